@@ -1,0 +1,143 @@
+"""Breathing transverse crack, physics.md section 3.
+
+The crack rotates with the shaft at the angle ``theta_c = omega t + phi_u + beta``.  An open crack
+lowers the bending stiffness by ``dk_xi`` along the crack normal and ``dk_eta`` across it; the
+breathing function ``0 <= f <= 1`` (1 = open) switches the change on and off:
+
+``K_s(t) = k0 I - f R(theta_c) diag(dk_xi, dk_eta) R(theta_c)^T``.
+
+References
+----------
+R. Gasch (1993), "A survey of the dynamic behaviour of a simple rotating shaft with a transverse
+crack", J. Sound Vib. 160(2), 313-332 (switching model).
+I. W. Mayes, W. G. R. Davies (1984), "Analysis of the response of a multi-rotor-bearing system
+containing a transverse crack in a rotor", J. Vib. Acoust. 106(1), 139-145 (cosine model).
+C. A. Papadopoulos, A. D. Dimarogonas (1987), "Coupled longitudinal and bending vibrations of a
+rotating shaft with an open crack", J. Sound Vib. 117(1), 81-93 (compliance table).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.interpolate import PchipInterpolator
+
+from ._jit import jit
+from ._validation import check_range
+
+#: Crack depth ratios a/R of the Papadopoulos compliance table (ROSS PAPADOPOULOS.csv).
+DEPTH_RATIOS = np.array([0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0])
+#: Dimensionless compliance c55 (bending that opens the crack -> xi direction).
+COMPLIANCE_C55 = np.array([0.0, 0.0278, 0.1446, 0.3722, 0.7249, 1.2215, 1.8922, 2.7846,
+                           3.9736, 5.5776, 7.7904])
+#: Dimensionless compliance c44 (the other bending plane -> eta direction).
+COMPLIANCE_C44 = np.array([0.0, 0.000426, 0.00475, 0.0196, 0.0545, 0.1232, 0.2470, 0.4610,
+                           0.8276, 1.4657, 2.6332])
+
+_C55 = PchipInterpolator(DEPTH_RATIOS, COMPLIANCE_C55)
+_C44 = PchipInterpolator(DEPTH_RATIOS, COMPLIANCE_C44)
+
+#: Breathing models understood by :func:`breathing_function` (value: kernel code).
+BREATHING_MODELS = {"cosine": 0, "switching": 1}
+#: How the opening angle is referenced (value: kernel code).
+BREATHING_REFERENCES = {"weight": 0, "response": 1}
+
+
+def crack_stiffness_change(depth_ratio, shaft_radius, span, poisson=0.3):
+    """Relative stiffness changes of an open mid-span crack, physics.md 3.4.
+
+    A hinge of compliance ``c_ii (1 - nu^2) / (E R_s^3)`` at mid-span of a simply supported shaft
+    gives ``dk / k0 = b / (1 + b)`` with ``b = 3 pi R_s (1 - nu^2) c_ii / (4 l)``.
+
+    Parameters
+    ----------
+    depth_ratio : float or ndarray
+        Crack depth over shaft radius ``a / R`` in [0, 1].
+    shaft_radius : float or ndarray
+        Shaft radius ``R_s`` (m).
+    span : float or ndarray
+        Bearing span ``l`` (m).
+    poisson : float, default 0.3
+        Poisson's ratio of the shaft material.
+
+    Returns
+    -------
+    dk_xi, dk_eta : ndarray
+        ``Delta k_xi / k0`` (opening direction) and ``Delta k_eta / k0``.
+
+    Examples
+    --------
+    >>> dxi, deta = crack_stiffness_change(0.5, 0.025, 0.498)
+    >>> round(float(dxi), 3), round(float(deta), 3)
+    (0.116, 0.013)
+    """
+    a = check_range("depth_ratio", depth_ratio, 0.0, 1.0)
+    rs = check_range("shaft_radius", shaft_radius, 0.0, low_open=True)
+    ell = check_range("span", span, 0.0, low_open=True)
+    nu = check_range("poisson", poisson, 0.0, 0.5, high_open=True)
+    factor = 3.0 * np.pi * rs * (1.0 - nu**2) / (4.0 * ell)
+    b_xi = factor * np.clip(_C55(a), 0.0, None)
+    b_eta = factor * np.clip(_C44(a), 0.0, None)
+    return b_xi / (1.0 + b_xi), b_eta / (1.0 + b_eta)
+
+
+@jit
+def breathing_function(cos_phi, model, n_terms, exponent):
+    """Opening ``f`` in [0, 1] of the crack for the opening angle ``phi`` (scalar kernel).
+
+    Parameters
+    ----------
+    cos_phi : float
+        Cosine of the angle between the crack normal and the shaft deflection (1: open).
+    model : int
+        0: cosine model ``(1 + cos phi) / 2`` (Mayes and Davies); 1: switching model (Gasch),
+        the Heaviside step ``H(cos phi)`` as a Fourier series of ``n_terms`` odd cosines,
+        evaluated with the Chebyshev recurrence ``cos(k phi) = T_k(cos phi)``.
+    n_terms : int
+        Number of series terms of the switching model (18, as in ROSS).
+    exponent : float
+        Optional shape exponent ``f**exponent`` (1: the model as published).
+    """
+    if model == 0:
+        f = 0.5 * (1.0 + cos_phi)
+    else:
+        c = cos_phi
+        t_prev, t_cur = 1.0, c  # T_0, T_1
+        f = 0.5
+        sign = 1.0
+        for n in range(1, n_terms + 1):
+            k = 2 * n - 1
+            f += 2.0 / math.pi * sign / k * t_cur
+            sign = -sign
+            t_next = 2.0 * c * t_cur - t_prev      # T_{k+1}
+            t_prev, t_cur = t_next, 2.0 * c * t_next - t_cur  # T_{k+2}
+        f = min(max(f, 0.0), 1.0)  # clip the Gibbs overshoot of the truncated series
+    return f if exponent == 1.0 else f**exponent
+
+
+@jit
+def opening_cosine(theta_c, dx, dy, reference):
+    """Cosine of the opening angle: weight-dominated (``reference`` 0, deflection along -Y) or
+    response-dependent (1: crack normal against the actual shaft deflection ``(dx, dy)``)."""
+    prescribed = -math.sin(theta_c)
+    if reference == 0:
+        return prescribed
+    d = math.hypot(dx, dy)
+    if d < 1e-9:
+        return prescribed
+    return (math.cos(theta_c) * dx + math.sin(theta_c) * dy) / d
+
+
+@jit
+def cracked_shaft_force(dx, dy, theta_c, opening, k0, dk_xi, dk_eta):
+    """Shaft restoring force ``K_s(t) d`` (N) for the deflection ``d = (dx, dy)`` (m).
+
+    ``dk_xi`` and ``dk_eta`` are absolute stiffness changes (N/m); ``opening`` is ``f``.
+    """
+    c = math.cos(theta_c)
+    s = math.sin(theta_c)
+    kxx = k0 - opening * (dk_xi * c * c + dk_eta * s * s)
+    kyy = k0 - opening * (dk_xi * s * s + dk_eta * c * c)
+    kxy = -opening * (dk_xi - dk_eta) * s * c
+    return kxx * dx + kxy * dy, kxy * dx + kyy * dy

@@ -1,0 +1,332 @@
+"""Batched fixed-step RK4 integration with in-kernel anti-alias decimation (physics.md 8).
+
+Each record of a batch is integrated independently (one parallel iteration per record, its own
+step), so a record's output depends only on its own parameters: the same record gives the same
+bits whatever batch it is computed in.  The step follows physics.md 8.1
+(``dt = min(2 pi / (steps_per_rev omega), max_dt)``), rounded down so that the sensor rate is an
+integer fraction ``fs = 1 / (q dt)`` of the integration rate.  The first ``transient_s`` seconds
+are discarded (8.3); the kept window is low-pass filtered by a zero-phase (centred, linear-phase)
+Kaiser FIR, flat to 0.01 dB up to ``0.38 fs`` and 80 dB down from ``0.6 fs``, and sampled at
+``fs`` (8.5).  Every kept
+integration step is checked: non-finite state, divergence, eccentricity above the bearing limit
+and dry-whip penetration flag the record (and stop its integration).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.signal import firwin
+
+from ._jit import jit, jit_parallel, prange
+from .model import (
+    H_FREE,
+    LIM_DISP,
+    LIM_ECC,
+    LIM_PEN,
+    N_DOF,
+    N_PARAMS,
+    N_STATE,
+    OMEGA,
+    RUB_ON,
+    journal_eccentricity,
+    rotor_derivatives,
+    rub_penetration,
+)
+
+#: Record status codes written by the kernel.
+STATUS_NAMES = ("ok", "non_finite", "diverged", "bearing_eccentricity", "dry_whip")
+STATUS_OK, STATUS_NONFINITE, STATUS_DIVERGED, STATUS_ECCENTRICITY, STATUS_DRY_WHIP = range(5)
+
+#: Half-length of the anti-alias FIR in output samples: ``M = FIR_HALF_TAPS_PER_Q * q`` steps.
+FIR_HALF_TAPS_PER_Q = 16
+#: Passband edge of the anti-alias filter as a fraction of the output rate ``fs``.
+PASSBAND_FRACTION = 0.38
+
+# columns of the per-record statistics array
+(ST_STATUS, ST_CONTACT, ST_LIFTOFF, ST_MAX_ECC, ST_MAX_PEN, ST_N_POINCARE, ST_FAIL_TIME,
+ ST_MAX_DISP) = range(8)
+N_STATS = 8
+
+
+@jit
+def _rk4_step(t, s, p, h, k1, k2, k3, k4, tmp):
+    rotor_derivatives(t, s, p, k1)
+    for i in range(N_STATE):
+        tmp[i] = s[i] + 0.5 * h * k1[i]
+    rotor_derivatives(t + 0.5 * h, tmp, p, k2)
+    for i in range(N_STATE):
+        tmp[i] = s[i] + 0.5 * h * k2[i]
+    rotor_derivatives(t + 0.5 * h, tmp, p, k3)
+    for i in range(N_STATE):
+        tmp[i] = s[i] + h * k3[i]
+    rotor_derivatives(t + h, tmp, p, k4)
+    for i in range(N_STATE):
+        s[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+
+
+@jit
+def _hermite(y0, v0, y1, v1, h, u):
+    """Cubic Hermite interpolation at fraction ``u`` of a step ``h``."""
+    u2 = u * u
+    u3 = u2 * u
+    return ((2 * u3 - 3 * u2 + 1) * y0 + (u3 - 2 * u2 + u) * h * v0
+            + (-2 * u3 + 3 * u2) * y1 + (u3 - u2) * h * v1)
+
+
+@jit
+def _state_bad(s, limit):
+    for i in range(N_STATE):
+        if not math.isfinite(s[i]):
+            return STATUS_NONFINITE
+    if abs(s[2]) > limit or abs(s[3]) > limit:
+        return STATUS_DIVERGED
+    return STATUS_OK
+
+
+@jit_parallel
+def _integrate_kernel(state0, params, dt, n_transient, q, taps_bank, n_out, signals, poincare,
+                      stats):
+    n_rec = state0.shape[0]
+    max_poincare = poincare.shape[1]
+    for b in prange(n_rec):
+        p = params[b]
+        s = state0[b].copy()
+        h = dt[b]
+        qb = q[b]
+        half = FIR_HALF_TAPS_PER_Q * qb if qb > 1 else 0
+        n_taps = 2 * half + 1
+        taps = taps_bank[qb, :n_taps]
+        n_window = n_out * qb                    # integration steps inside the kept window
+        n_raw = n_window + 2 * half              # plus the filter margins on both sides
+        raw = np.empty((N_DOF, n_raw))
+        k1 = np.empty(N_STATE)
+        k2 = np.empty(N_STATE)
+        k3 = np.empty(N_STATE)
+        k4 = np.empty(N_STATE)
+        tmp = np.empty(N_STATE)
+        prev = np.empty(N_STATE)
+        limit = p[LIM_DISP]
+        omega = p[OMEGA]
+        status = STATUS_OK
+        fail_time = -1.0
+        n_pre = n_transient[b] - half
+        for i in range(n_pre):
+            _rk4_step(i * h, s, p, h, k1, k2, k3, k4, tmp)
+            if i % 64 == 0:
+                status = _state_bad(s, limit)
+                if status != STATUS_OK:
+                    fail_time = (i + 1) * h
+                    break
+        n_contact = 0
+        n_lift = 0
+        max_ecc = 0.0
+        max_pen = -np.inf
+        max_disp = 0.0
+        n_p = 0
+        two_pi = 2.0 * math.pi
+        if status == STATUS_OK:
+            for j in range(n_raw):
+                step = n_pre + j
+                t = step * h
+                for c in range(N_DOF):
+                    raw[c, j] = s[c]
+                in_window = j >= half and j < half + n_window
+                if in_window:
+                    status = _state_bad(s, limit)
+                    ecc = journal_eccentricity(s, p)
+                    max_ecc = max(max_ecc, ecc)
+                    if ecc > p[LIM_ECC]:
+                        status = STATUS_ECCENTRICITY
+                    max_disp = max(max_disp, math.hypot(s[2], s[3]))
+                    if p[RUB_ON] > 0.5:
+                        pen = rub_penetration(s, p)
+                        max_pen = max(max_pen, pen)
+                        if pen > 0.0:
+                            n_contact += 1
+                        if pen > p[LIM_PEN]:
+                            status = STATUS_DRY_WHIP
+                    if p[H_FREE] > 0.5 and s[4] > 0.0:
+                        n_lift += 1
+                    if status != STATUS_OK:
+                        fail_time = t
+                        break
+                if j == n_raw - 1:
+                    break
+                for c in range(N_STATE):
+                    prev[c] = s[c]
+                _rk4_step(t, s, p, h, k1, k2, k3, k4, tmp)
+                # once-per-revolution (keyphasor) samples inside the window
+                if in_window:
+                    rev_a = math.floor(omega * t / two_pi)
+                    rev_b = math.floor(omega * (t + h) / two_pi)
+                    if rev_b > rev_a and n_p < max_poincare:
+                        u = (rev_b * two_pi / omega - t) / h
+                        for c in range(4):
+                            poincare[b, n_p, c] = _hermite(prev[c], prev[c + N_DOF], s[c],
+                                                           s[c + N_DOF], h, u)
+                        n_p += 1
+        stats[b, ST_STATUS] = status
+        stats[b, ST_FAIL_TIME] = fail_time
+        stats[b, ST_CONTACT] = n_contact / n_window
+        stats[b, ST_LIFTOFF] = n_lift / n_window
+        stats[b, ST_MAX_ECC] = max_ecc
+        stats[b, ST_MAX_PEN] = max_pen if p[RUB_ON] > 0.5 else np.nan
+        stats[b, ST_N_POINCARE] = n_p
+        stats[b, ST_MAX_DISP] = max_disp
+        if status != STATUS_OK:
+            for c in range(N_DOF):
+                for k in range(n_out):
+                    signals[b, c, k] = np.nan
+            continue
+        for c in range(N_DOF):
+            for k in range(n_out):
+                acc = 0.0
+                base = k * qb
+                for i in range(n_taps):
+                    acc += taps[i] * raw[c, base + i]
+                signals[b, c, k] = acc
+
+
+def anti_alias_taps(q: int) -> np.ndarray:
+    """Zero-phase low-pass FIR for decimation by ``q``: ``32 q + 1`` Kaiser taps (beta 8), flat
+    to 0.01 dB up to ``0.38 fs`` and at least 80 dB down from ``0.6 fs`` (``fs`` = output rate, so
+    nothing above ``0.6 fs`` folds below ``0.4 fs``), unit DC gain."""
+    if q <= 1:
+        return np.ones(1)
+    taps = firwin(2 * FIR_HALF_TAPS_PER_Q * q + 1, 0.9 / q, window=("kaiser", 8.0))
+    return taps / taps.sum()
+
+
+@dataclass(frozen=True)
+class StepPlan:
+    """Integration plan of a batch: per-record step (s), decimation factor and step counts."""
+
+    dt: np.ndarray
+    q: np.ndarray
+    n_transient: np.ndarray
+    n_out: int
+    fs: float
+
+
+def plan_steps(omega, fs: float, duration_s: float, transient_s, *, steps_per_rev,
+               max_dt) -> StepPlan:
+    """Choose per-record steps: ``dt = 1 / (q fs)`` with the smallest integer ``q`` such that
+    ``dt <= min(2 pi / (steps_per_rev omega), max_dt)`` (physics.md 8.1 and 8.5).
+
+    Parameters
+    ----------
+    omega : ndarray of shape (B,)
+        Spin speeds (rad/s), > 0.
+    fs : float
+        Output (sensor) sample rate (Hz).
+    duration_s : float
+        Kept record length (s); ``n_out = round(duration_s * fs)`` samples.
+    transient_s : float or ndarray of shape (B,)
+        Discarded start (s).
+    steps_per_rev : float or ndarray of shape (B,)
+        Minimum integration steps per revolution.
+    max_dt : float or ndarray of shape (B,)
+        Largest step allowed by the stiffness of the model (s).
+    """
+    omega = np.asarray(omega, dtype=float)
+    dt_rule = np.minimum(2.0 * np.pi / (np.asarray(steps_per_rev, float) * omega),
+                         np.asarray(max_dt, float))
+    q = np.maximum(np.ceil(1.0 / (fs * dt_rule) - 1e-9), 1).astype(np.int64)
+    dt = 1.0 / (q * fs)
+    n_out = int(round(duration_s * fs))
+    half = np.where(q > 1, FIR_HALF_TAPS_PER_Q * q, 0)
+    n_transient = np.maximum(np.round(np.asarray(transient_s, float) / dt).astype(np.int64),
+                             half)
+    return StepPlan(dt=dt, q=q, n_transient=n_transient, n_out=n_out, fs=float(fs))
+
+
+@dataclass
+class BatchResult:
+    """Output of :func:`integrate_batch`.
+
+    Attributes
+    ----------
+    signals : ndarray of shape (B, N_DOF, n_out)
+        Decimated positions (m) in :data:`~rotorfault.simulate.model.DOF_NAMES` order; NaN for
+        flagged records.
+    poincare : ndarray of shape (B, n_rev, 4)
+        Once-per-revolution samples of ``x1, y1, x2, y2`` (m); rows beyond ``n_poincare`` unused.
+    status : ndarray of shape (B,) of int
+        Index into :data:`STATUS_NAMES`.
+    contact_fraction, liftoff_fraction, max_eccentricity, max_penetration, max_displacement,
+    fail_time : ndarray of shape (B,)
+        Diagnostics over the kept window (integration steps).
+    n_poincare : ndarray of shape (B,) of int
+    t0 : ndarray of shape (B,)
+        Time (s) of the first kept sample (shaft angle ``omega t0`` there).
+    """
+
+    signals: np.ndarray
+    poincare: np.ndarray
+    status: np.ndarray
+    contact_fraction: np.ndarray
+    liftoff_fraction: np.ndarray
+    max_eccentricity: np.ndarray
+    max_penetration: np.ndarray
+    max_displacement: np.ndarray
+    fail_time: np.ndarray
+    n_poincare: np.ndarray
+    t0: np.ndarray
+    plan: StepPlan
+
+
+def integrate_batch(params: np.ndarray, state0: np.ndarray, plan: StepPlan) -> BatchResult:
+    """Integrate a batch of records with fixed-step RK4.
+
+    Parameters
+    ----------
+    params : ndarray of shape (B, N_PARAMS)
+        Parameter rows (see :data:`~rotorfault.simulate.model.PARAM_NAMES`).
+    state0 : ndarray of shape (B, N_STATE)
+        Initial states (m, m/s) at ``t = 0``.
+    plan : StepPlan
+        From :func:`plan_steps`.
+
+    Returns
+    -------
+    BatchResult
+    """
+    params = np.ascontiguousarray(params, dtype=np.float64)
+    state0 = np.ascontiguousarray(state0, dtype=np.float64)
+    if params.ndim != 2 or params.shape[1] != N_PARAMS:
+        raise ValueError(f"params must have shape (B, {N_PARAMS}), got {params.shape}")
+    n_rec = params.shape[0]
+    if state0.shape != (n_rec, N_STATE):
+        raise ValueError(f"state0 must have shape ({n_rec}, {N_STATE}), got {state0.shape}")
+    if not np.all(np.isfinite(params)) or not np.all(np.isfinite(state0)):
+        raise ValueError("params and state0 must be finite")
+    q_max = int(plan.q.max()) if n_rec else 1
+    bank = np.zeros((q_max + 1, 2 * FIR_HALF_TAPS_PER_Q * q_max + 1))
+    for qq in np.unique(plan.q):
+        taps = anti_alias_taps(int(qq))
+        bank[qq, : taps.size] = taps
+    omega = params[:, OMEGA]
+    duration = plan.n_out / plan.fs
+    n_rev = int(np.ceil(omega.max() * duration / (2 * np.pi))) + 2 if n_rec else 1
+    signals = np.empty((n_rec, N_DOF, plan.n_out))
+    poincare = np.full((n_rec, n_rev, 4), np.nan)
+    stats = np.zeros((n_rec, N_STATS))
+    _integrate_kernel(state0, params, plan.dt, plan.n_transient, plan.q, bank, plan.n_out,
+                      signals, poincare, stats)
+    return BatchResult(
+        signals=signals,
+        poincare=poincare,
+        status=stats[:, ST_STATUS].astype(np.int64),
+        contact_fraction=stats[:, ST_CONTACT],
+        liftoff_fraction=stats[:, ST_LIFTOFF],
+        max_eccentricity=stats[:, ST_MAX_ECC],
+        max_penetration=stats[:, ST_MAX_PEN],
+        max_displacement=stats[:, ST_MAX_DISP],
+        fail_time=stats[:, ST_FAIL_TIME],
+        n_poincare=stats[:, ST_N_POINCARE].astype(np.int64),
+        t0=plan.n_transient * plan.dt,
+        plan=plan,
+    )

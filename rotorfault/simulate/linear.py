@@ -1,0 +1,127 @@
+"""Linearised rotor: natural frequencies, first critical speed, 1X unbalance response.
+
+The state matrix is the Jacobian of the full nonlinear right-hand side
+(:func:`~rotorfault.simulate.model.rotor_derivatives`) at the static equilibrium, by central
+differences, so the oil-film stiffness and damping (physics.md 2.5), supports, housing and
+fluid terms all enter exactly as the simulator sees them.  Faults with a time dependence
+(crack) and the stator (rub) are left out of the linear model.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import model as m
+from .build import static_state
+
+
+def _autonomous(p: np.ndarray) -> np.ndarray:
+    q = p.copy()
+    q[m.UNB_E] = 0.0
+    q[m.CK_XI] = q[m.CK_ETA] = 0.0
+    q[m.RUB_ON] = 0.0
+    return q
+
+
+def state_matrix(p: np.ndarray, state: np.ndarray | None = None) -> np.ndarray:
+    """Jacobian ``A = d(ds/dt)/ds`` (shape ``(N_STATE, N_STATE)``) of the unforced rotor at
+    ``state`` (default: the static equilibrium)."""
+    q = _autonomous(np.asarray(p, dtype=float))
+    s0 = static_state(q) if state is None else np.asarray(state, dtype=float)
+    jac = np.zeros((m.N_STATE, m.N_STATE))
+    out_p, out_m = np.empty(m.N_STATE), np.empty(m.N_STATE)
+    scale = max(1e-9, 1e-6 * q[m.OIL_C]) if q[m.OIL] > 0.5 else 1e-9
+    for j in range(m.N_STATE):
+        h = scale if j < m.N_DOF else scale * max(q[m.OMEGA], 1.0)
+        sp, sm = s0.copy(), s0.copy()
+        sp[j] += h
+        sm[j] -= h
+        m.rotor_derivatives(0.0, sp, q, out_p)
+        m.rotor_derivatives(0.0, sm, q, out_m)
+        jac[:, j] = (out_p - out_m) / (2.0 * h)
+    return jac
+
+
+def _active_dofs(p: np.ndarray) -> np.ndarray:
+    dofs = [0, 1, 2, 3] + ([4] if p[m.H_FREE] > 0.5 else [])
+    return np.array(dofs + [d + m.N_DOF for d in dofs])
+
+
+def natural_frequencies(p: np.ndarray, *, undamped: bool = False) -> np.ndarray:
+    """Damped (or undamped) natural frequencies (rad/s), ascending, of the linearised rotor.
+
+    Parameters
+    ----------
+    p : ndarray of shape (N_PARAMS,)
+        Parameter row; for oil-film bearings the film is linearised at ``p[OMEGA]``.
+    undamped : bool
+        Set every damping coefficient to zero first (meaningful for linear supports).
+    """
+    q = np.asarray(p, dtype=float).copy()
+    if undamped:
+        q[[m.C1, m.C2, m.CX, m.CY, m.H_DAMP, m.FL_CF]] = 0.0
+    idx = _active_dofs(q)
+    eig = np.linalg.eigvals(state_matrix(q)[np.ix_(idx, idx)])
+    freqs = np.abs(eig.imag[eig.imag > 1e-6])
+    return np.sort(freqs)
+
+
+def first_critical_speed(p: np.ndarray, *, omega_max: float = 1e4) -> float:
+    """First critical speed (rad/s): the lowest speed at which 1X meets a natural frequency.
+
+    Linear supports: the lowest undamped natural frequency.  Oil-film bearings: the film
+    coefficients change with speed, so the lowest ``omega`` where a damped natural frequency
+    of the model linearised at ``omega`` equals ``omega`` (physics.md 9).
+    """
+    p = np.asarray(p, dtype=float)
+    if p[m.OIL] < 0.5:
+        return float(natural_frequencies(p, undamped=True)[0])
+
+    def gap(w: float) -> float:
+        q = p.copy()
+        q[m.OMEGA] = w
+        f = natural_frequencies(q)
+        return float(np.min(f - w)) if f.size else -w
+
+    grid = np.geomspace(20.0, omega_max, 120)
+    prev_w, prev_g = grid[0], gap(grid[0])
+    for w in grid[1:]:
+        g = gap(w)
+        if prev_g > 0.0 >= g:
+            lo, hi = prev_w, w
+            for _ in range(40):
+                mid = 0.5 * (lo + hi)
+                if gap(mid) > 0.0:
+                    lo = mid
+                else:
+                    hi = mid
+            return float(0.5 * (lo + hi))
+        prev_w, prev_g = w, g
+    raise ValueError("no critical speed found below omega_max")
+
+
+def unbalance_response(p: np.ndarray) -> np.ndarray:
+    """Complex 1X amplitudes (m) of ``x1, y1, x2, y2, yb`` of the linearised rotor:
+    ``position(t) = static + Re(Z exp(i omega t))``.
+
+    Parameters
+    ----------
+    p : ndarray of shape (N_PARAMS,)
+
+    Returns
+    -------
+    Z : ndarray of shape (N_DOF,), complex
+    """
+    p = np.asarray(p, dtype=float)
+    idx = _active_dofs(p)
+    a = state_matrix(p)[np.ix_(idx, idx)]
+    w = p[m.OMEGA]
+    force = p[m.M2] * p[m.UNB_E] * w * w * np.exp(1j * p[m.UNB_PHASE]) / (p[m.M2] + p[m.FL_MA])
+    b = np.zeros(m.N_STATE, dtype=complex)
+    b[m.N_DOF + 2] = force          # x2 acceleration:  cos -> 1
+    b[m.N_DOF + 3] = -1j * force    # y2 acceleration:  sin -> -i
+    sol = np.linalg.solve(1j * w * np.eye(idx.size) - a, b[idx])
+    z = np.zeros(m.N_DOF, dtype=complex)
+    n = idx.size // 2
+    z[idx[:n]] = sol[:n]
+    return z
