@@ -83,13 +83,13 @@ def first_critical_speed(p: np.ndarray, *, omega_max: float = 1e4) -> float:
         f = natural_frequencies(q)
         return float(np.min(f - w)) if f.size else -w
 
-    grid = np.geomspace(20.0, omega_max, 120)
+    grid = np.geomspace(20.0, omega_max, 48)
     prev_w, prev_g = grid[0], gap(grid[0])
     for w in grid[1:]:
         g = gap(w)
         if prev_g > 0.0 >= g:
             lo, hi = prev_w, w
-            for _ in range(40):
+            for _ in range(24):
                 mid = 0.5 * (lo + hi)
                 if gap(mid) > 0.0:
                     lo = mid

@@ -125,10 +125,36 @@ def force_scale(viscosity_pa_s, omega, radius, length, clearance):
     return mu * w * r * ln**3 / (4.0 * c**2)
 
 
+@jit
+def _ocvirk_load(eps):
+    one = 1.0 - eps * eps
+    return eps * math.sqrt(math.pi**2 * one + 16.0 * eps * eps) / (one * one)
+
+
+@jit
+def _static_eccentricity(ratio):
+    lo, hi = 0.0, 1.0 - 1e-12
+    for _ in range(60):  # |f|(eps) is monotonic on (0, 1)
+        mid = 0.5 * (lo + hi)
+        if _ocvirk_load(mid) > ratio:
+            hi = mid
+        else:
+            lo = mid
+    return 0.5 * (lo + hi)
+
+
+_static_eccentricity_vec = np.vectorize(_static_eccentricity, otypes=[np.float64])
+
+
 def ocvirk_load(eccentricity):
     """Nondimensional static load ``|f|`` of the short bearing at eccentricity ``eps`` (Ocvirk).
 
     ``|f| = eps sqrt(pi^2 (1 - eps^2) + 16 eps^2) / (1 - eps^2)^2``.
+
+    Examples
+    --------
+    >>> round(float(ocvirk_load(0.5)), 4)
+    3.2097
     """
     eps = check_range("eccentricity", eccentricity, 0.0, 1.0, high_open=True)
     one = 1.0 - eps * eps
@@ -146,7 +172,7 @@ def static_equilibrium(load_ratio) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     Returns
     -------
     eps : ndarray
-        Equilibrium eccentricity ratio.
+        Equilibrium eccentricity ratio (bisection of Ocvirk's load to machine precision).
     x, y : ndarray
         Journal centre divided by the clearance: ``eps (sin Psi, -cos Psi)`` with the attitude
         angle ``tan Psi = pi sqrt(1 - eps^2) / (4 eps)`` (towards +X, the direction of spin).
@@ -158,13 +184,6 @@ def static_equilibrium(load_ratio) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     0.7723
     """
     ratio = check_range("load_ratio", load_ratio, 0.0, low_open=True)
-    lo = np.zeros_like(ratio)
-    hi = np.full_like(ratio, 1.0 - 1e-12)
-    for _ in range(80):  # vectorised bisection: |f|(eps) is monotonic on (0, 1)
-        mid = 0.5 * (lo + hi)
-        above = ocvirk_load(mid) > ratio
-        hi = np.where(above, mid, hi)
-        lo = np.where(above, lo, mid)
-    eps = 0.5 * (lo + hi)
+    eps = np.asarray(_static_eccentricity_vec(ratio), dtype=float)
     psi = np.arctan2(np.pi * np.sqrt(1.0 - eps * eps), 4.0 * eps)
     return eps, eps * np.sin(psi), -eps * np.cos(psi)

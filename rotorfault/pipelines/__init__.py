@@ -1,0 +1,1 @@
+"""Pipelines stage: the command line and end-to-end jobs."""

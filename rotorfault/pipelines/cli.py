@@ -1,0 +1,259 @@
+"""``rotorfault`` command line: a thin layer over the Python API.
+
+Exit codes: 0 success, 1 a job failed, 2 bad arguments or config (one line naming the problem).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .. import __version__
+from ..simulate.config import ConfigError, load_config
+from ..simulate.dataset import DatasetError, generate_dataset, load_dataset, summarize
+from ..simulate.fluid import FLUIDS
+from ..simulate.noise import add_measurement_noise, noise_rng
+from ..simulate.presets import get_preset, preset_names
+from ..simulate.records import make_record, simulate_records
+from .csv_io import PROBES, probe_xy, write_record_csv
+from .progress import ProgressBar
+
+#: Residual unbalance of a rotor without ``--unbalance-um``: balance grade G1 (mm/s).
+RESIDUAL_GRADE_MM_S = 1.0
+
+
+class UsageError(ValueError):
+    """Bad command-line input (exit code 2)."""
+
+
+def _set_workers(workers: int | None) -> None:
+    if workers is None:
+        return
+    if workers < 1:
+        raise UsageError(f"--workers={workers} must be >= 1")
+    import numba
+
+    numba.set_num_threads(min(workers, numba.config.NUMBA_NUM_THREADS))
+
+
+def cmd_generate(args: argparse.Namespace) -> int:
+    _set_workers(args.workers)
+    cfg = load_config(args.config, n_records=args.n, seed=args.seed)
+    bar = ProgressBar(cfg.n_records, label=f"generate {cfg.name}")
+    ds = generate_dataset(args.out, cfg, overwrite=args.overwrite,
+                          progress=lambda d, n, f: bar.update(d, f"{f} flagged"))
+    table = summarize(ds.metadata)
+    print(table.to_string(index=False))
+    meta = ds.metadata
+    print(f"\n{len(meta)} records, {int(meta['good'].sum())} good, "
+          f"{int((~meta['good']).sum())} flagged "
+          f"({', '.join(f'{k}: {v}' for k, v in meta.loc[~meta['good'], 'status'].value_counts().items()) or 'none'}), "
+          f"{int((meta['relabelled'] != '').sum())} relabelled (fault not physically active)")
+    print(f"dataset: {Path(args.out).resolve()}")
+    return 0
+
+
+def _um(value: float | None) -> float | None:
+    return None if value is None else value * 1e-6
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    if args.speed_rpm <= 0:
+        raise UsageError(f"--speed-rpm={args.speed_rpm} must be > 0")
+    omega = args.speed_rpm * 2 * math.pi / 60
+    over: dict = {}
+    if args.unbalance_um is not None:
+        over["unbalance_e"] = _um(args.unbalance_um)
+    else:
+        over["unbalance_e"] = RESIDUAL_GRADE_MM_S * 1e-3 / omega
+    if args.unbalance_phase_deg is not None:
+        over["unbalance_phase"] = math.radians(args.unbalance_phase_deg)
+    if args.crack_depth is not None:
+        over["crack_depth"] = args.crack_depth
+    for flag, key in (("crack_angle_deg", "crack_beta"),):
+        if getattr(args, flag) is not None:
+            over[key] = math.radians(getattr(args, flag))
+    if args.crack_model is not None:
+        over["crack_model"] = args.crack_model
+    if args.rub_clearance_um is not None:
+        over["rub_clearance"] = _um(args.rub_clearance_um)
+    for flag, key in (("rub_stiffness", "rub_stiffness"), ("rub_friction", "rub_friction"),
+                      ("looseness_kappa", "loose_kappa"), ("fluid_swirl", "fluid_swirl"),
+                      ("fluid_density", "fluid_density"), ("transient", "transient_s")):
+        if getattr(args, flag) is not None:
+            over[key] = getattr(args, flag)
+    if args.fluid_viscosity_cst is not None:
+        over["fluid_viscosity"] = args.fluid_viscosity_cst * 1e-6
+    if args.looseness_gap_um is not None:
+        over["loose_gap"] = _um(args.looseness_gap_um)
+    if args.bearing is not None:
+        over["bearing_type"] = args.bearing
+    record = make_record(args.preset, omega=omega, crack=args.crack_depth is not None,
+                         rub=args.rub_clearance_um is not None,
+                         looseness=args.looseness_gap_um is not None, fluid=args.fluid,
+                         **over)
+    if args.probe == "housing" and not record["looseness"]:
+        print("note: without --looseness-gap-um the housing is rigid; its channel is zero",
+              file=sys.stderr)
+    res = simulate_records([record], fs=args.fs, duration_s=args.duration)
+    facts = res.facts[0]
+    if facts["status"] != "ok":
+        print(f"rotorfault simulate: the record was flagged ({facts['status']}): no data "
+              "written", file=sys.stderr)
+        return 1
+    signals = res.signals[0]
+    if args.snr is not None:
+        signals = add_measurement_noise(signals, args.snr, noise_rng(args.seed, 0, args.snr))
+    x, y = probe_xy(signals, args.probe)
+    t = np.arange(x.size) / args.fs
+    kp = None
+    if args.keyphasor:
+        kp = (np.mod(omega * (facts["t0_s"] + t), 2 * np.pi) < 2 * np.pi / 36).astype(float)
+    write_record_csv(args.out, t, x, y, keyphasor=kp)
+    print(f"wrote {args.out}: {x.size} samples at {args.fs:g} Hz, probe {args.probe}, "
+          f"motion {facts['motion']}, contact fraction {facts['contact_fraction']:.3f}, "
+          f"lift-off fraction {facts['liftoff_fraction']:.3f}")
+    return 0
+
+
+def cmd_presets(args: argparse.Namespace) -> int:
+    items = []
+    for name in preset_names():
+        p = get_preset(name)
+        items.append({"name": name, "description": p.description,
+                      "first_critical_rpm": round(p.first_critical_rpm, 1),
+                      "first_critical_rad_s": round(p.first_critical_speed, 3),
+                      "parameters": p.values})
+    if args.json:
+        print(json.dumps(items, indent=2))
+        return 0
+    for it in items:
+        print(f"{it['name']}: first critical {it['first_critical_rpm']:.0f} rpm "
+              f"({it['first_critical_rad_s']:.1f} rad/s)")
+        print(f"  {it['description']}")
+        for key, value in it["parameters"].items():
+            print(f"    {key:22s} {value:.6g}" if isinstance(value, float)
+                  else f"    {key:22s} {value}")
+    return 0
+
+
+def cmd_export_csv(args: argparse.Namespace) -> int:
+    ds = load_dataset(args.dir)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    meta = ds.metadata
+    good = meta[meta["good"]]
+    bar = ProgressBar(len(good), label="export-csv")
+    rows = []
+    for k, (_, row) in enumerate(good.iterrows()):
+        rid = int(row["record_id"])
+        sig = ds.signals(rid, snr_db=args.snr)[0]
+        x, y = probe_xy(sig, args.probe, channels=ds.channels)
+        name = f"record-{rid:06d}.csv"
+        kp = ds.keyphasor(rid) if args.keyphasor else None
+        write_record_csv(out / name, ds.time, x, y, keyphasor=kp)
+        rows.append({"file": name, "record_id": rid,
+                     **{lab: int(row[lab]) for lab in
+                        ("unbalance", "crack", "rub", "looseness", "fluid")},
+                     "class_name": row["class_name"], "speed_rpm": row["speed_rpm"],
+                     "preset": row["preset"], "probe": args.probe,
+                     "snr_db": "" if args.snr is None else args.snr})
+        if (k + 1) % 50 == 0 or k + 1 == len(good):
+            bar.update(k + 1)
+    labels = pd.DataFrame(rows)
+    tmp = out / ".labels.csv.tmp"
+    labels.to_csv(tmp, index=False)
+    os.replace(tmp, out / "labels.csv")
+    skipped = len(meta) - len(good)
+    print(f"wrote {len(good)} CSV files and labels.csv to {out}"
+          + (f" ({skipped} flagged records skipped)" if skipped else ""))
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="rotorfault", description=(
+        "Simulate, featurise and classify coexisting rotor faults from shaft vibration."))
+    parser.add_argument("--version", action="version", version=f"rotorfault {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    g = sub.add_parser("generate", help="generate a labelled dataset")
+    g.add_argument("--out", required=True, help="dataset directory (resumes if present)")
+    g.add_argument("--config", help="generation config TOML (default: built-in)")
+    g.add_argument("--n", type=int, help="number of records (overrides the config)")
+    g.add_argument("--seed", type=int, help="random seed (overrides the config)")
+    g.add_argument("--workers", type=int, help="integration threads (default: all cores)")
+    g.add_argument("--overwrite", action="store_true",
+                   help="replace a dataset made with a different config")
+    g.set_defaults(func=cmd_generate)
+
+    s = sub.add_parser("simulate", help="simulate one steady-state record to CSV")
+    s.add_argument("--preset", required=True, choices=preset_names())
+    s.add_argument("--speed-rpm", type=float, required=True)
+    s.add_argument("--unbalance-um", type=float,
+                   help="unbalance eccentricity (um); without it: residual grade G1")
+    s.add_argument("--unbalance-phase-deg", type=float)
+    s.add_argument("--crack-depth", type=float, help="breathing crack, depth ratio a/R")
+    s.add_argument("--crack-angle-deg", type=float, help="crack angle from the unbalance")
+    s.add_argument("--crack-model", choices=("cosine", "switching"))
+    s.add_argument("--rub-clearance-um", type=float,
+                   help="rub: radial clearance to a stator concentric with the bearings (um)")
+    s.add_argument("--rub-stiffness", type=float, help="stator contact stiffness (N/m)")
+    s.add_argument("--rub-friction", type=float, help="rub friction coefficient")
+    s.add_argument("--looseness-gap-um", type=float, help="pedestal looseness gap (um)")
+    s.add_argument("--looseness-kappa", type=float, help="stiffness ratio while lifted")
+    s.add_argument("--fluid", choices=sorted(FLUIDS), help="immerse the disk in this liquid")
+    s.add_argument("--fluid-swirl", type=float, help="fluid swirl ratio (default 0.45)")
+    s.add_argument("--fluid-density", type=float, help="override liquid density (kg/m^3)")
+    s.add_argument("--fluid-viscosity-cst", type=float, help="override viscosity (cSt)")
+    s.add_argument("--bearing", choices=("oil_film", "linear"))
+    s.add_argument("--duration", type=float, default=1.0, help="kept seconds (default 1)")
+    s.add_argument("--transient", type=float, help="discarded seconds (default: preset)")
+    s.add_argument("--fs", type=float, default=10_000.0, help="sample rate, Hz (default 10000)")
+    s.add_argument("--snr", type=float, help="add white noise at this SNR (dB)")
+    s.add_argument("--seed", type=int, default=0, help="noise seed")
+    s.add_argument("--probe", choices=PROBES, default="disk")
+    s.add_argument("--keyphasor", action="store_true", help="add a keyphasor column")
+    s.add_argument("--out", required=True, help="output CSV (t,x,y in s and m)")
+    s.set_defaults(func=cmd_simulate)
+
+    p = sub.add_parser("presets", help="list rotor presets")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_presets)
+
+    e = sub.add_parser("export-csv", help="export every good record of a dataset as CSV")
+    e.add_argument("dir", help="dataset directory")
+    e.add_argument("--out", required=True, help="output directory")
+    e.add_argument("--snr", type=float, help="add white noise at this SNR (dB)")
+    e.add_argument("--probe", choices=PROBES, default="disk")
+    e.add_argument("--keyphasor", action="store_true", help="add a keyphasor column")
+    e.set_defaults(func=cmd_export_csv)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``rotorfault`` console script."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except (UsageError, ConfigError, DatasetError, ValueError) as exc:
+        print(f"rotorfault {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"rotorfault {args.command}: interrupted (re-run to resume)", file=sys.stderr)
+        return 130
+    except BrokenPipeError:  # output piped into `head` and closed early
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,44 @@
+"""CSV files of one record: header ``t,x,y`` (seconds, metres), optional ``keyphasor``."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+from ..simulate.records import CHANNELS
+
+#: Probe planes a CSV can be taken from.
+PROBES = ("disk", "journal", "housing")
+
+
+def probe_xy(signals: np.ndarray, probe: str, channels=CHANNELS) -> tuple[np.ndarray, np.ndarray]:
+    """x and y signals of a probe plane from a record's channels (shape ``(n_ch, n)``).
+
+    The housing moves only vertically in the model, so its x is zero.
+    """
+    if probe not in PROBES:
+        raise ValueError(f"unknown probe {probe!r}; valid: {', '.join(PROBES)}")
+    channels = list(channels)
+    y = signals[channels.index(f"{probe}_y")]
+    x = (signals[channels.index(f"{probe}_x")] if f"{probe}_x" in channels
+         else np.zeros_like(y))
+    return x, y
+
+
+def write_record_csv(path: str | Path, t: np.ndarray, x: np.ndarray, y: np.ndarray, *,
+                     keyphasor: np.ndarray | None = None) -> None:
+    """Write one record atomically (temporary file, then rename)."""
+    path = Path(path)
+    cols = [t, x, y] + ([keyphasor] if keyphasor is not None else [])
+    header = "t,x,y" + (",keyphasor" if keyphasor is not None else "")
+    data = np.column_stack(cols)
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    try:
+        np.savetxt(tmp, data, delimiter=",", header=header, comments="",
+                   fmt=["%.7f", "%.9e", "%.9e"] + (["%g"] if keyphasor is not None else []))
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()

@@ -1,0 +1,344 @@
+"""Generation config (TOML): parsing and validation before any work is done.
+
+Every key is checked once; a bad value raises :class:`ConfigError` with one line naming the key
+and the allowed range.  See ``configs/default.toml`` for the built-in default.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import tomllib
+from dataclasses import asdict, dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from .crack import BREATHING_MODELS
+from .fluid import FLUIDS
+from .parameters import PARAMETERS
+from .presets import get_preset, preset_names
+
+
+class ConfigError(ValueError):
+    """A config value is missing, unknown or out of range."""
+
+
+@dataclass(frozen=True)
+class Interval:
+    """Closed interval ``[low, high]`` drawn uniformly (``log=True``: log-uniformly)."""
+
+    low: float
+    high: float
+    log: bool = False
+
+    def draw(self, rng) -> float:
+        if self.low == self.high:
+            return self.low
+        if self.log:
+            return float(math.exp(rng.uniform(math.log(self.low), math.log(self.high))))
+        return float(rng.uniform(self.low, self.high))
+
+
+@dataclass(frozen=True)
+class SpeedRule:
+    """Speed range of a preset: ``kind`` is ``ratio`` (to the first critical), ``rpm`` or
+    ``rad_s``."""
+
+    kind: str
+    interval: Interval
+
+
+@dataclass(frozen=True)
+class GenerationConfig:
+    """Validated scenario-sampling config of a generated dataset."""
+
+    name: str = "default"
+    seed: int = 0
+    n_records: int = 320
+    shard_size: int = 64
+    presets: tuple[str, ...] = ("lab", "seed001")
+    balanced: bool = True
+    max_attempts: int = 6
+    duration_s: float = 1.0
+    fs_hz: float = 10_000.0
+    speed: dict[str, SpeedRule] = field(default_factory=dict)
+    randomise: dict[str, Interval] = field(default_factory=dict)
+    overrides: dict[str, Any] = field(default_factory=dict)
+    unbalance_healthy_grade: Interval = Interval(0.4, 6.3, True)
+    unbalance_fault_grade: Interval = Interval(16.0, 63.0, True)
+    max_eccentricity: float = 200e-6
+    crack_depth: Interval = Interval(0.3, 0.8)
+    crack_beta: Interval = Interval(0.0, 2 * math.pi)
+    crack_model: str = "cosine"
+    rub_clearance_ratio: Interval = Interval(0.3, 0.9)
+    rub_stiffness_factor: Interval = Interval(0.5, 2.0, True)
+    rub_friction: Interval = Interval(0.05, 0.15)
+    loose_kappa: Interval = Interval(0.05, 0.3)
+    loose_gap: Interval = Interval(10e-6, 50e-6)
+    loose_min_lift_ratio: float = 0.8
+    liquids: tuple[str, ...] = ("water", "oil")
+    fluid_swirl: Interval = Interval(0.3, 0.5)
+
+    def speed_rule(self, preset: str) -> SpeedRule:
+        """Speed rule of ``preset`` (its own, else the default ``*`` rule)."""
+        return self.speed.get(preset, self.speed["*"])
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain-JSON form (stored with the dataset)."""
+        return json.loads(json.dumps(asdict(self), default=str))
+
+    def fingerprint(self) -> str:
+        """SHA-256 of the canonical JSON form: two configs that generate the same data share it."""
+        return hashlib.sha256(json.dumps(self.to_dict(), sort_keys=True).encode()).hexdigest()
+
+
+_TOP = {"name", "seed", "n_records", "shard_size", "presets", "balanced", "max_attempts",
+        "record", "speed", "randomise", "overrides", "unbalance", "crack", "rub", "looseness",
+        "fluid"}
+_SECTIONS = {
+    "record": {"duration_s", "fs_hz"},
+    "unbalance": {"healthy_grade_mm_s", "fault_grade_mm_s", "max_eccentricity_um"},
+    "crack": {"depth", "beta_deg", "model"},
+    "rub": {"clearance_ratio", "stiffness_factor", "friction"},
+    "looseness": {"kappa", "gap_um", "min_lift_ratio"},
+    "fluid": {"liquids", "swirl"},
+}
+
+
+def _number(key: str, value: Any, low=None, high=None, *, low_open=False, integer=False):
+    if isinstance(value, bool) or not isinstance(value, int | float) or (
+            integer and not isinstance(value, int)):
+        kind = "an integer" if integer else "a number"
+        raise ConfigError(f"{key} must be {kind}, got {value!r}")
+    ok = math.isfinite(value)
+    if low is not None:
+        ok &= value > low if low_open else value >= low
+    if high is not None:
+        ok &= value <= high
+    if not ok:
+        lo = "-inf" if low is None else f"{low:g}"
+        hi = "inf" if high is None else f"{high:g}"
+        raise ConfigError(f"{key}={value!r} is outside the allowed range "
+                          f"{'(' if low_open or low is None else '['}{lo}, {hi}"
+                          f"{']' if high is not None else ')'}")
+    return value
+
+
+def _interval(key: str, value: Any, low=None, high=None, *, low_open=False, log=False,
+              scale=1.0) -> Interval:
+    if not (isinstance(value, list) and len(value) == 2):
+        raise ConfigError(f"{key} must be a [low, high] pair, got {value!r}")
+    lo = _number(f"{key}[0]", value[0], low, high, low_open=low_open or log)
+    hi = _number(f"{key}[1]", value[1], low, high, low_open=low_open or log)
+    if hi < lo:
+        raise ConfigError(f"{key}: low {lo:g} exceeds high {hi:g}")
+    return Interval(lo * scale, hi * scale, log)
+
+
+def _check_keys(where: str, table: dict, allowed: set[str]) -> None:
+    for key in table:
+        if key not in allowed:
+            raise ConfigError(f"unknown config key {where}{key!r}; valid: "
+                              f"{', '.join(sorted(allowed))}")
+
+
+def _speed(table: Any, where: str) -> SpeedRule:
+    if not isinstance(table, dict):
+        raise ConfigError(f"{where} must be a table")
+    kinds = [k for k in ("ratio", "rpm", "rad_s") if k in table]
+    if len(kinds) != 1:
+        raise ConfigError(f"{where} needs exactly one of ratio, rpm, rad_s")
+    kind = kinds[0]
+    interval = _interval(f"{where}.{kind}", table[kind], 0.0, 1e6, low_open=True)
+    return SpeedRule(kind, interval)
+
+
+def parse_config(table: dict[str, Any]) -> GenerationConfig:
+    """Validate a config mapping (as read from TOML) into a :class:`GenerationConfig`.
+
+    Raises
+    ------
+    ConfigError
+        One line naming the first bad key and what is allowed.
+    """
+    _check_keys("", table, _TOP)
+    for sec, allowed in _SECTIONS.items():
+        if sec in table:
+            if not isinstance(table[sec], dict):
+                raise ConfigError(f"{sec} must be a table")
+            _check_keys(f"{sec}.", table[sec], allowed)
+    kw: dict[str, Any] = {}
+    if "name" in table:
+        if not isinstance(table["name"], str) or not table["name"].strip():
+            raise ConfigError("name must be a non-empty string")
+        kw["name"] = table["name"]
+    if "seed" in table:
+        kw["seed"] = _number("seed", table["seed"], 0, 2**63 - 1, integer=True)
+    if "n_records" in table:
+        kw["n_records"] = _number("n_records", table["n_records"], 1, 10**8, integer=True)
+    if "shard_size" in table:
+        kw["shard_size"] = _number("shard_size", table["shard_size"], 1, 10**6, integer=True)
+    if "max_attempts" in table:
+        kw["max_attempts"] = _number("max_attempts", table["max_attempts"], 1, 100,
+                                     integer=True)
+    if "balanced" in table:
+        if not isinstance(table["balanced"], bool):
+            raise ConfigError("balanced must be true or false")
+        kw["balanced"] = table["balanced"]
+    presets = table.get("presets", list(GenerationConfig.presets))
+    if not isinstance(presets, list) or not presets:
+        raise ConfigError("presets must be a non-empty list of preset names")
+    for name in presets:
+        if name not in preset_names():
+            raise ConfigError(f"presets: unknown preset {name!r}; valid: "
+                              f"{', '.join(preset_names())}")
+    kw["presets"] = tuple(presets)
+    rec = table.get("record", {})
+    if "duration_s" in rec:
+        kw["duration_s"] = _number("record.duration_s", rec["duration_s"], 0.0, 600.0,
+                                   low_open=True)
+    if "fs_hz" in rec:
+        kw["fs_hz"] = _number("record.fs_hz", rec["fs_hz"], 0.0, 1e7, low_open=True)
+
+    speed_table = table.get("speed", {"ratio": [0.3, 2.2]})
+    if not isinstance(speed_table, dict):
+        raise ConfigError("speed must be a table")
+    nested = {k: v for k, v in speed_table.items() if isinstance(v, dict)}
+    flat = {k: v for k, v in speed_table.items() if not isinstance(v, dict)}
+    _check_keys("speed.", flat, {"ratio", "rpm", "rad_s"})
+    speed = {"*": _speed(flat or {"ratio": [0.3, 2.2]}, "speed")}
+    for name, sub in nested.items():
+        if name not in preset_names():
+            raise ConfigError(f"speed.{name}: unknown preset; valid: {', '.join(preset_names())}")
+        _check_keys(f"speed.{name}.", sub, {"ratio", "rpm", "rad_s"})
+        speed[name] = _speed(sub, f"speed.{name}")
+    kw["speed"] = speed
+
+    randomise = {}
+    for key, value in table.get("randomise", {}).items():
+        if key not in PARAMETERS:
+            raise ConfigError(f"randomise: unknown parameter {key!r}; valid: "
+                              f"{', '.join(sorted(PARAMETERS))}")
+        randomise[key] = _interval(f"randomise.{key}", value, 0.0, 100.0, log=True)
+    kw["randomise"] = randomise
+    overrides = {}
+    for key, value in table.get("overrides", {}).items():
+        if key == "bearing_type":
+            if value not in ("oil_film", "linear"):
+                raise ConfigError(f"overrides.bearing_type={value!r} is not one of "
+                                  "oil_film, linear")
+            overrides[key] = value
+            continue
+        if key not in PARAMETERS:
+            raise ConfigError(f"overrides: unknown parameter {key!r}; valid: bearing_type, "
+                              f"{', '.join(sorted(PARAMETERS))}")
+        try:
+            overrides[key] = PARAMETERS[key].check(f"overrides.{key}", value)
+        except ValueError as exc:
+            raise ConfigError(str(exc)) from None
+    kw["overrides"] = overrides
+
+    unb = table.get("unbalance", {})
+    if "healthy_grade_mm_s" in unb:
+        kw["unbalance_healthy_grade"] = _interval("unbalance.healthy_grade_mm_s",
+                                                  unb["healthy_grade_mm_s"], 0.0, 1e4, log=True)
+    if "fault_grade_mm_s" in unb:
+        kw["unbalance_fault_grade"] = _interval("unbalance.fault_grade_mm_s",
+                                                unb["fault_grade_mm_s"], 0.0, 1e4, log=True)
+    if "max_eccentricity_um" in unb:
+        kw["max_eccentricity"] = 1e-6 * _number("unbalance.max_eccentricity_um",
+                                                unb["max_eccentricity_um"], 0.0, 1e4,
+                                                low_open=True)
+    healthy = kw.get("unbalance_healthy_grade", GenerationConfig.unbalance_healthy_grade)
+    fault = kw.get("unbalance_fault_grade", GenerationConfig.unbalance_fault_grade)
+    if healthy.high >= fault.low:
+        raise ConfigError("unbalance.healthy_grade_mm_s must lie below fault_grade_mm_s "
+                          f"(got healthy up to {healthy.high:g}, fault from {fault.low:g})")
+    crack = table.get("crack", {})
+    if "depth" in crack:
+        kw["crack_depth"] = _interval("crack.depth", crack["depth"], 0.0, 1.0, low_open=True)
+    if "beta_deg" in crack:
+        kw["crack_beta"] = _interval("crack.beta_deg", crack["beta_deg"], -720.0, 720.0,
+                                     scale=math.pi / 180.0)
+    if "model" in crack:
+        if crack["model"] not in BREATHING_MODELS:
+            raise ConfigError(f"crack.model={crack['model']!r} is not one of "
+                              f"{', '.join(BREATHING_MODELS)}")
+        kw["crack_model"] = crack["model"]
+    rub = table.get("rub", {})
+    if "clearance_ratio" in rub:
+        kw["rub_clearance_ratio"] = _interval("rub.clearance_ratio", rub["clearance_ratio"],
+                                              0.0, 1.0, low_open=True)
+    if "stiffness_factor" in rub:
+        kw["rub_stiffness_factor"] = _interval("rub.stiffness_factor", rub["stiffness_factor"],
+                                               0.0, 100.0, log=True)
+    if "friction" in rub:
+        kw["rub_friction"] = _interval("rub.friction", rub["friction"], 0.0, 2.0)
+    loose = table.get("looseness", {})
+    if "kappa" in loose:
+        kw["loose_kappa"] = _interval("looseness.kappa", loose["kappa"], 0.0, 1.0,
+                                      low_open=True)
+    if "gap_um" in loose:
+        kw["loose_gap"] = _interval("looseness.gap_um", loose["gap_um"], 0.0, 1e4,
+                                    low_open=True, scale=1e-6)
+    if "min_lift_ratio" in loose:
+        kw["loose_min_lift_ratio"] = _number("looseness.min_lift_ratio",
+                                             loose["min_lift_ratio"], 0.0, 100.0)
+    fl = table.get("fluid", {})
+    if "liquids" in fl:
+        liquids = fl["liquids"]
+        if not isinstance(liquids, list) or not liquids:
+            raise ConfigError("fluid.liquids must be a non-empty list")
+        for name in liquids:
+            if name not in FLUIDS:
+                raise ConfigError(f"fluid.liquids: unknown liquid {name!r}; valid: "
+                                  f"{', '.join(FLUIDS)}")
+        kw["liquids"] = tuple(liquids)
+    if "swirl" in fl:
+        kw["fluid_swirl"] = _interval("fluid.swirl", fl["swirl"], 0.0, 1.0)
+    cfg = GenerationConfig(**kw)
+    _check_sample_rate(cfg)
+    return cfg
+
+
+def _check_sample_rate(cfg: GenerationConfig) -> None:
+    from .records import check_sample_rate
+
+    for preset in cfg.presets:
+        rule = cfg.speed_rule(preset)
+        top = rule.interval.high
+        if rule.kind == "ratio":
+            factor = max((iv.high for k, iv in cfg.randomise.items() if k == "k0"), default=1.0)
+            m2f = min((iv.low for k, iv in cfg.randomise.items() if k == "m2"), default=1.0)
+            top *= get_preset(preset).first_critical_speed * math.sqrt(factor / m2f)
+        elif rule.kind == "rpm":
+            top *= 2 * math.pi / 60
+        try:
+            check_sample_rate(top, cfg.fs_hz)
+        except ValueError as exc:
+            raise ConfigError(f"record.{exc} (preset {preset})") from None
+    if cfg.duration_s * cfg.fs_hz < 16:
+        raise ConfigError("record.duration_s * record.fs_hz must give at least 16 samples")
+
+
+def default_config_path() -> Path:
+    """Path of the built-in default config."""
+    return Path(str(resources.files(__package__) / "configs" / "default.toml"))
+
+
+def load_config(path: str | Path | None = None, **overrides: Any) -> GenerationConfig:
+    """Read and validate a TOML config (default: the built-in one).
+
+    ``overrides`` replace top-level keys (``n_records``, ``seed``) after reading.
+    """
+    p = default_config_path() if path is None else Path(path)
+    try:
+        table = tomllib.loads(p.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ConfigError(f"config file {p} does not exist") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"config file {p} is not valid TOML: {exc}") from None
+    table.update({k: v for k, v in overrides.items() if v is not None})
+    return parse_config(table)

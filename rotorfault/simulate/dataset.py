@@ -1,0 +1,418 @@
+"""Labelled datasets on disk: resumable generation and memory-mapped reading.
+
+Layout of a dataset directory::
+
+    dataset.json              format version, resolved config and its fingerprint, channels, fs
+    shards/shard-00000.npy    float32 signals, shape (n_in_shard, n_channels, n_samples)
+    shards/shard-00000.parquet  metadata rows of the shard (written after its signals)
+    metadata.parquet          one row per record (written when every shard is done)
+
+Every file is written to a temporary name and renamed into place, so an interrupted run never
+leaves a half-written shard; a shard counts as done when its metadata file exists.  Re-running
+``generate`` on the directory completes the missing shards; since every record is computed from
+its own seed, the result is identical to an uninterrupted run.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from .. import __version__
+from .build import fluid_coefficients
+from .config import GenerationConfig
+from .crack import crack_stiffness_change
+from .labels import LABELS, class_id, class_name
+from .noise import add_measurement_noise, noise_rng
+from .records import CHANNELS, simulate_records
+from .sampling import inactive_faults, sample_scenario
+
+FORMAT_VERSION = 1
+INFO_FILE = "dataset.json"
+METADATA_FILE = "metadata.parquet"
+
+
+class DatasetError(ValueError):
+    """A dataset directory is missing, incomplete, or was made with another config."""
+
+
+def _atomic_write(path: Path, write: Callable[[Path], None]) -> None:
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
+def _write_json(path: Path, obj: Any) -> None:
+    _atomic_write(path, lambda p: p.write_text(json.dumps(obj, indent=2, sort_keys=True) + "\n"))
+
+
+def _shard_paths(root: Path, shard: int) -> tuple[Path, Path]:
+    base = root / "shards" / f"shard-{shard:05d}"
+    return base.with_suffix(".npy"), base.with_suffix(".parquet")
+
+
+def _rank(facts: dict[str, Any], inactive: list[str]) -> int:
+    return 2 if facts["status"] == "ok" and not inactive else (1 if facts["status"] == "ok" else 0)
+
+
+def _metadata_row(cfg: GenerationConfig, scen, facts, inactive, shard, row) -> dict[str, Any]:
+    rec = scen.record
+    labels = {k: int(v) for k, v in scen.labels.items()}
+    for name in inactive:
+        labels[name] = 0
+    cid = class_id(labels)
+    ma, cf, buoy = fluid_coefficients(rec)
+    dxi, deta = (crack_stiffness_change(rec["crack_depth"], rec["shaft_radius"], rec["span"],
+                                        rec["poisson"]) if rec["crack_depth"] > 0 else (0.0, 0.0))
+    row_out: dict[str, Any] = {
+        "record_id": scen.record_id, "shard": shard, "row": row,
+        **labels, "class_id": cid, "class_name": class_name(cid),
+        "target_class_id": scen.target_class,
+        "status": facts["status"], "good": facts["status"] == "ok",
+        "relabelled": ",".join(inactive), "attempts": scen.attempt + 1,
+        "dataset_seed": cfg.seed, "record_seed": scen.record_seed,
+        "speed_rpm": rec["omega"] * 60 / (2 * math.pi), "speed_hz": rec["omega"] / (2 * math.pi),
+        "stator_present": bool(rec["rub"]), "housing_free": bool(rec["looseness"]),
+        "fluid_added_mass_kg": ma, "fluid_damping_ns_m": cf, "fluid_buoyancy_n": buoy,
+        "crack_dk_xi_rel": float(dxi), "crack_dk_eta_rel": float(deta),
+    }
+    for key, value in rec.items():
+        if key not in ("rub", "looseness", "fluid"):
+            row_out[key] = value
+    row_out.update(facts)
+    row_out.update({k: v for k, v in scen.info.items()})
+    row_out["first_critical_rpm"] = scen.info["first_critical_rad_s"] * 60 / (2 * math.pi)
+    return row_out
+
+
+def generate_shard(cfg: GenerationConfig, shard: int) -> tuple[np.ndarray, pd.DataFrame]:
+    """Simulate one shard: signals of shape ``(n, n_channels, n_samples)`` (float32; NaN for
+    flagged records) and its metadata rows.
+
+    Each record is redrawn up to ``cfg.max_attempts`` times while it is flagged or one of its
+    labelled faults is not physically active (no rub contact, no housing lift-off); the best
+    attempt is kept (active and ok > ok with the inactive labels cleared > flagged).
+    """
+    start = shard * cfg.shard_size
+    ids = list(range(start, min(start + cfg.shard_size, cfg.n_records)))
+    best: dict[int, tuple[int, Any, dict, list[str], np.ndarray]] = {}
+    pending = list(ids)
+    for attempt in range(cfg.max_attempts):
+        if not pending:
+            break
+        scenarios = [sample_scenario(cfg, rid, attempt) for rid in pending]
+        sim = simulate_records([s.record for s in scenarios], fs=cfg.fs_hz,
+                               duration_s=cfg.duration_s)
+        still = []
+        for k, scen in enumerate(scenarios):
+            facts = sim.facts[k]
+            inactive = inactive_faults(scen.labels, facts) if facts["status"] == "ok" else []
+            rank = _rank(facts, inactive)
+            if scen.record_id not in best or rank > best[scen.record_id][0]:
+                best[scen.record_id] = (rank, scen, facts, inactive, sim.signals[k])
+            if rank < 2:
+                still.append(scen.record_id)
+        pending = still
+    n_samples = int(round(cfg.duration_s * cfg.fs_hz))
+    signals = np.empty((len(ids), len(CHANNELS), n_samples), dtype=np.float32)
+    rows = []
+    for row, rid in enumerate(ids):
+        _, scen, facts, inactive, sig = best[rid]
+        signals[row] = sig
+        rows.append(_metadata_row(cfg, scen, facts, inactive, shard, row))
+    return signals, pd.DataFrame(rows)
+
+
+def _info(cfg: GenerationConfig) -> dict[str, Any]:
+    return {
+        "format_version": FORMAT_VERSION, "rotorfault_version": __version__,
+        "name": cfg.name, "fingerprint": cfg.fingerprint(), "config": cfg.to_dict(),
+        "fs_hz": cfg.fs_hz, "n_samples": int(round(cfg.duration_s * cfg.fs_hz)),
+        "channels": list(CHANNELS), "units": "m", "dtype": "float32",
+        "n_records": cfg.n_records, "shard_size": cfg.shard_size,
+        "n_shards": math.ceil(cfg.n_records / cfg.shard_size),
+        "frame": "bearing centre line, X horizontal, Y up; static sag included",
+    }
+
+
+def generate_dataset(out: str | Path, config: GenerationConfig, *,
+                     progress: Callable[[int, int, int], None] | None = None,
+                     overwrite: bool = False) -> Dataset:
+    """Generate (or complete) a labelled dataset directory.
+
+    Parameters
+    ----------
+    out : path
+        Dataset directory (created if missing).  If it holds a dataset made with the same
+        config, only the missing shards are computed.
+    config : GenerationConfig
+    progress : callable, optional
+        ``progress(records_done, records_total, records_flagged)`` after each shard.
+    overwrite : bool
+        Replace a dataset made with a different config instead of refusing.
+
+    Returns
+    -------
+    Dataset
+    """
+    root = Path(out)
+    cfg = config
+    info = _info(cfg)
+    info_path = root / INFO_FILE
+    if info_path.exists():
+        old = json.loads(info_path.read_text())
+        if old.get("fingerprint") != info["fingerprint"]:
+            if not overwrite:
+                raise DatasetError(f"{root} holds a dataset made with a different config; "
+                                   "choose another --out or pass --overwrite")
+            shutil.rmtree(root / "shards", ignore_errors=True)
+            (root / METADATA_FILE).unlink(missing_ok=True)
+    elif root.exists() and any(root.iterdir()) and not overwrite:
+        raise DatasetError(f"{root} exists and is not a rotorfault dataset; choose an empty "
+                           "or new directory")
+    (root / "shards").mkdir(parents=True, exist_ok=True)
+    _write_json(info_path, info)
+    n_shards = info["n_shards"]
+    done = flagged = 0
+    frames = []
+    for shard in range(n_shards):
+        npy, meta = _shard_paths(root, shard)
+        if meta.exists() and npy.exists():
+            frame = pd.read_parquet(meta)
+        else:
+            signals, frame = generate_shard(cfg, shard)
+            _atomic_write(npy, lambda p, s=signals: _save_npy(p, s))
+            _atomic_write(meta, lambda p, f=frame: f.to_parquet(p, index=False))
+        frames.append(frame)
+        done += len(frame)
+        flagged += int((~frame["good"]).sum())
+        if progress is not None:
+            progress(done, cfg.n_records, flagged)
+    metadata = pd.concat(frames, ignore_index=True)
+    _atomic_write(root / METADATA_FILE, lambda p: metadata.to_parquet(p, index=False))
+    return load_dataset(root)
+
+
+def _save_npy(path: Path, array: np.ndarray) -> None:
+    with open(path, "wb") as fh:
+        np.save(fh, array)
+
+
+@dataclass
+class Dataset:
+    """A generated dataset, read lazily: metadata in memory, signals memory-mapped per shard.
+
+    Use :func:`load_dataset` to open one.
+
+    Attributes
+    ----------
+    path : Path
+    info : dict
+        Contents of ``dataset.json``.
+    metadata : pandas.DataFrame
+        One row per record, indexed by position = ``record_id``.
+    """
+
+    path: Path
+    info: dict[str, Any]
+    metadata: pd.DataFrame
+
+    def __post_init__(self) -> None:
+        self._shards: dict[int, np.ndarray] = {}
+
+    def __len__(self) -> int:
+        return len(self.metadata)
+
+    @property
+    def fs(self) -> float:
+        """Sample rate (Hz)."""
+        return float(self.info["fs_hz"])
+
+    @property
+    def channels(self) -> tuple[str, ...]:
+        return tuple(self.info["channels"])
+
+    @property
+    def n_samples(self) -> int:
+        return int(self.info["n_samples"])
+
+    @property
+    def config(self) -> GenerationConfig:
+        """The generation config, re-validated."""
+        raw = self.info["config"]
+        return _config_from_dict(raw)
+
+    @property
+    def good(self) -> np.ndarray:
+        """Record ids of the records that are good data (not flagged)."""
+        return self.metadata.loc[self.metadata["good"], "record_id"].to_numpy()
+
+    @property
+    def time(self) -> np.ndarray:
+        """Sample times (s) from the first kept sample, shape ``(n_samples,)``."""
+        return np.arange(self.n_samples) / self.fs
+
+    def _shard(self, shard: int) -> np.ndarray:
+        if shard not in self._shards:
+            npy, _ = _shard_paths(self.path, shard)
+            self._shards[shard] = np.load(npy, mmap_mode="r")
+        return self._shards[shard]
+
+    def _ids(self, ids) -> np.ndarray:
+        arr = np.atleast_1d(np.asarray(ids))
+        if arr.dtype.kind not in "iu":
+            raise ValueError("record ids must be integers")
+        if arr.size and (arr.min() < 0 or arr.max() >= len(self)):
+            raise ValueError(f"record ids must lie in 0..{len(self) - 1}")
+        return arr.astype(np.int64)
+
+    def signals(self, ids: int | Sequence[int] | np.ndarray, *, channels=None,
+                snr_db: float | Sequence[float] | None = None, runout: float = 0.0,
+                allow_flagged: bool = False) -> np.ndarray:
+        """Signals of records, optionally with measurement noise.
+
+        Parameters
+        ----------
+        ids : int or sequence of int
+            Record ids.
+        channels : sequence of str, optional
+            Subset of :attr:`channels` (default: all).
+        snr_db : float or sequence of float, optional
+            Add white noise at this SNR (one value, or one per record); the noise of a record
+            at an SNR is always the same (seeded by dataset seed, record id and SNR).
+        runout : float
+            Runout amplitude (m), see :func:`~rotorfault.simulate.noise.add_measurement_noise`.
+        allow_flagged : bool
+            Return flagged records (all NaN) instead of raising.
+
+        Returns
+        -------
+        signals : ndarray of shape (n_ids, n_channels, n_samples), float64, metres
+        """
+        arr = self._ids(ids)
+        meta = self.metadata.iloc[arr]
+        if not allow_flagged and not meta["good"].all():
+            bad = meta.loc[~meta["good"], ["record_id", "status"]].head(3).to_dict("records")
+            raise ValueError(f"flagged records carry no data: {bad}")
+        chan = list(self.channels) if channels is None else list(channels)
+        for c in chan:
+            if c not in self.channels:
+                raise ValueError(f"unknown channel {c!r}; valid: {', '.join(self.channels)}")
+        cidx = [self.channels.index(c) for c in chan]
+        out = np.empty((arr.size, len(cidx), self.n_samples))
+        for k, (shard, row) in enumerate(zip(meta["shard"], meta["row"])):
+            out[k] = self._shard(int(shard))[int(row)][cidx]
+        if snr_db is not None:
+            snrs = np.broadcast_to(np.asarray(snr_db, dtype=float), arr.shape)
+            seed = int(self.info["config"]["seed"])
+            for k, rid in enumerate(arr):
+                full = np.asarray(self._shard(int(meta["shard"].iloc[k]))[
+                    int(meta["row"].iloc[k])], dtype=np.float64)
+                noisy = add_measurement_noise(full, float(snrs[k]),
+                                              noise_rng(seed, int(rid), float(snrs[k])),
+                                              runout=runout, speed_hz=meta["speed_hz"].iloc[k],
+                                              fs=self.fs)
+                out[k] = noisy[cidx]
+        return out
+
+    def keyphasor(self, record_id: int, pulse_fraction: float = 1 / 36) -> np.ndarray:
+        """Once-per-revolution keyphasor of a record: 1 during the first ``pulse_fraction`` of
+        each revolution (shaft angle ``omega t`` from 0), else 0."""
+        row = self.metadata.iloc[int(self._ids(record_id)[0])]
+        angle = row["omega"] * (row["t0_s"] + self.time)
+        return (np.mod(angle, 2 * np.pi) < 2 * np.pi * pulse_fraction).astype(np.float64)
+
+    def iter_batches(self, batch_size: int = 256, *, ids=None, **kwargs
+                     ) -> Iterator[tuple[np.ndarray, np.ndarray]]:
+        """Yield ``(ids, signals)`` in batches (default: all good records); keyword arguments
+        go to :meth:`signals`."""
+        if batch_size < 1:
+            raise ValueError("batch_size must be >= 1")
+        todo = self.good if ids is None else self._ids(ids)
+        for k in range(0, todo.size, batch_size):
+            chunk = todo[k: k + batch_size]
+            yield chunk, self.signals(chunk, **kwargs)
+
+
+def _config_from_dict(raw: dict[str, Any]) -> GenerationConfig:
+    """Rebuild a config from its stored JSON form."""
+    from .config import Interval, SpeedRule
+
+    def iv(d):
+        return Interval(float(d["low"]), float(d["high"]), bool(d["log"]))
+
+    kw = dict(raw)
+    for key, value in raw.items():
+        if isinstance(value, dict) and set(value) == {"low", "high", "log"}:
+            kw[key] = iv(value)
+    kw["speed"] = {k: SpeedRule(v["kind"], iv(v["interval"])) for k, v in raw["speed"].items()}
+    kw["randomise"] = {k: iv(v) for k, v in raw["randomise"].items()}
+    kw["presets"] = tuple(raw["presets"])
+    kw["liquids"] = tuple(raw["liquids"])
+    return GenerationConfig(**kw)
+
+
+def load_dataset(path: str | Path) -> Dataset:
+    """Open a dataset directory made by :func:`generate_dataset`.
+
+    Parameters
+    ----------
+    path : path
+        Dataset directory.
+
+    Returns
+    -------
+    Dataset
+        ``.metadata`` (pandas DataFrame, one row per record), ``.signals(ids, snr_db=...)``,
+        ``.iter_batches(...)``, ``.keyphasor(id)``.
+
+    Raises
+    ------
+    DatasetError
+        Not a dataset, an incomplete one (re-run ``generate`` to finish it) or an unknown
+        format version.
+    """
+    root = Path(path)
+    info_path = root / INFO_FILE
+    if not info_path.exists():
+        raise DatasetError(f"{root} is not a rotorfault dataset (no {INFO_FILE})")
+    info = json.loads(info_path.read_text())
+    if info.get("format_version") != FORMAT_VERSION:
+        raise DatasetError(f"{root}: dataset format {info.get('format_version')} is not "
+                           f"supported (this rotorfault reads format {FORMAT_VERSION})")
+    meta_path = root / METADATA_FILE
+    if not meta_path.exists():
+        raise DatasetError(f"{root} is incomplete; run `rotorfault generate --out {root}` "
+                           "again with the same config to finish it")
+    metadata = pd.read_parquet(meta_path)
+    return Dataset(path=root, info=info, metadata=metadata)
+
+
+def summarize(metadata: pd.DataFrame) -> pd.DataFrame:
+    """Counts per class: records, good, flagged (by reason) and relabelled."""
+    rows = []
+    for cid, grp in metadata.groupby("class_id"):
+        row = {"class_id": int(cid), "class": grp["class_name"].iloc[0], "records": len(grp),
+               "good": int(grp["good"].sum()), "flagged": int((~grp["good"]).sum()),
+               "relabelled": int((grp["relabelled"] != "").sum())}
+        rows.append(row)
+    table = pd.DataFrame(rows)
+    if not len(table):
+        return table
+    return table.sort_values("class_id").reset_index(drop=True)
+
+
+__all__ = ["LABELS", "Dataset", "DatasetError", "generate_dataset", "load_dataset", "summarize"]

@@ -1,0 +1,121 @@
+"""The command line: presets, simulate, generate, export-csv, and clear errors (exit code 2)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import tomllib
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from rotorfault.pipelines.cli import main
+from rotorfault.simulate.dataset import load_dataset
+
+
+def _write_toml(path, table):
+    lines = []
+    scalars = {k: v for k, v in table.items() if not isinstance(v, dict)}
+    for k, v in scalars.items():
+        lines.append(f"{k} = {json.dumps(v)}")
+    for sec, sub in table.items():
+        if isinstance(sub, dict):
+            lines.append(f"[{sec}]")
+            lines += [f"{k} = {json.dumps(v)}" for k, v in sub.items()]
+    path.write_text("\n".join(lines) + "\n")
+    tomllib.loads(path.read_text())  # the file is valid TOML
+    return path
+
+
+def test_presets_json_lists_both_presets_with_first_critical(capsys):
+    assert main(["presets", "--json"]) == 0
+    items = {p["name"]: p for p in json.loads(capsys.readouterr().out)}
+    assert {"seed001", "lab"} <= set(items)
+    assert abs(items["lab"]["first_critical_rpm"] - 3453) < 5
+    assert items["seed001"]["parameters"]["m2"] == 32.0
+
+
+def test_simulate_writes_t_x_y_csv_in_seconds_and_metres(tmp_path, capsys):
+    out = tmp_path / "rec.csv"
+    rc = main(["simulate", "--preset", "lab", "--speed-rpm", "1726", "--crack-depth", "0.5",
+               "--unbalance-um", "2", "--duration", "0.2", "--out", str(out)])
+    assert rc == 0
+    frame = pd.read_csv(out)
+    assert list(frame.columns) == ["t", "x", "y"]
+    assert len(frame) == 2000
+    np.testing.assert_allclose(np.diff(frame["t"]), 1e-4, atol=1e-9)
+    # disk probe, bearing-centre-line frame: the static sag (about 68 um) is a DC offset
+    assert -80e-6 < frame["y"].mean() < -55e-6
+    assert "motion P1" in capsys.readouterr().out
+
+
+def test_simulate_probe_and_noise_options(tmp_path):
+    base = ["simulate", "--preset", "lab", "--speed-rpm", "4000", "--unbalance-um", "30",
+            "--looseness-gap-um", "30", "--duration", "0.1"]
+    assert main([*base, "--probe", "housing", "--out", str(tmp_path / "h.csv")]) == 0
+    housing = pd.read_csv(tmp_path / "h.csv")
+    assert (housing["x"] == 0).all() and housing["y"].std() > 0
+    assert main([*base, "--snr", "10", "--seed", "3", "--keyphasor",
+                 "--out", str(tmp_path / "n.csv")]) == 0
+    noisy = pd.read_csv(tmp_path / "n.csv")
+    assert list(noisy.columns) == ["t", "x", "y", "keyphasor"]
+    assert set(np.unique(noisy["keyphasor"])) == {0.0, 1.0}
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--preset", "lab", "--speed-rpm", "3000", "--crack-depth", "1.5"], "crack_depth=1.5"),
+        (["--preset", "lab", "--speed-rpm", "-1"], "--speed-rpm=-1"),
+        (["--preset", "lab", "--speed-rpm", "3000", "--rub-clearance-um", "0"],
+         "rub_clearance=0"),
+        (["--preset", "lab", "--speed-rpm", "3000", "--fs", "500"], "fs_hz=500 is too low"),
+    ],
+)
+def test_simulate_bad_values_exit_2_with_one_line(tmp_path, capsys, args, message):
+    rc = main(["simulate", *args, "--out", str(tmp_path / "x.csv")])
+    err = capsys.readouterr().err
+    assert rc == 2
+    assert message in err and err.count("\n") == 1
+    assert not (tmp_path / "x.csv").exists()
+
+
+def test_generate_then_export_csv_round_trip(tmp_path, capsys, tiny_table):
+    cfg = _write_toml(tmp_path / "tiny.toml", tiny_table)
+    data = tmp_path / "data"
+    assert main(["generate", "--out", str(data), "--config", str(cfg), "--n", "6"]) == 0
+    out = capsys.readouterr().out
+    assert "class" in out and "6 records" in out
+    ds = load_dataset(data)
+    assert len(ds) == 6
+    csvdir = tmp_path / "csv"
+    assert main(["export-csv", str(data), "--out", str(csvdir)]) == 0
+    labels = pd.read_csv(csvdir / "labels.csv")
+    assert len(labels) == len(ds.good)
+    first = labels.iloc[0]
+    frame = pd.read_csv(csvdir / first["file"])
+    sig = ds.signals(int(first["record_id"]))[0]
+    np.testing.assert_allclose(frame["x"], sig[0], rtol=1e-7, atol=1e-15)
+    np.testing.assert_allclose(frame["y"], sig[1], rtol=1e-7, atol=1e-15)
+    row = ds.metadata.iloc[int(first["record_id"])]
+    for lab in ("unbalance", "crack", "rub", "looseness", "fluid"):
+        assert first[lab] == row[lab]
+
+
+def test_generate_bad_config_fails_before_work(tmp_path, capsys, tiny_table):
+    tiny_table["overrides"]["m1"] = -4.0
+    cfg = _write_toml(tmp_path / "bad.toml", tiny_table)
+    rc = main(["generate", "--out", str(tmp_path / "d"), "--config", str(cfg)])
+    err = capsys.readouterr().err
+    assert rc == 2 and "overrides.m1=-4" in err and "allowed range" in err
+    assert not (tmp_path / "d").exists()
+
+
+def test_console_script_reports_errors_without_traceback(tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "rotorfault.pipelines.cli", "generate",
+                           "--out", str(tmp_path / "d"), "--config", str(tmp_path / "no.toml")],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2
+    assert "does not exist" in proc.stderr and "Traceback" not in proc.stderr
