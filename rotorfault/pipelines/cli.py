@@ -53,9 +53,10 @@ def cmd_generate(args: argparse.Namespace) -> int:
     table = summarize(ds.metadata)
     print(table.to_string(index=False))
     meta = ds.metadata
+    reasons = meta.loc[~meta["good"], "status"].value_counts()
+    reason_txt = ", ".join(f"{k}: {v}" for k, v in reasons.items()) or "none"
     print(f"\n{len(meta)} records, {int(meta['good'].sum())} good, "
-          f"{int((~meta['good']).sum())} flagged "
-          f"({', '.join(f'{k}: {v}' for k, v in meta.loc[~meta['good'], 'status'].value_counts().items()) or 'none'}), "
+          f"{int((~meta['good']).sum())} flagged ({reason_txt}), "
           f"{int((meta['relabelled'] != '').sum())} relabelled (fault not physically active)")
     print(f"dataset: {Path(args.out).resolve()}")
     return 0

@@ -8,7 +8,7 @@ compiled function.
 from numba import njit, prange  # noqa: F401  (prange re-exported for the kernels)
 
 #: Scalar force laws and helpers: compiled, cached on disk, no fast-math (bit-reproducible).
-jit = njit(cache=True, nogil=True, fastmath=False)
+jit = njit(cache=True, nogil=True, fastmath=False, error_model="numpy")
 
 #: Batch kernels: one record per parallel iteration; records never interact.
-jit_parallel = njit(cache=True, nogil=True, fastmath=False, parallel=True)
+jit_parallel = njit(cache=True, nogil=True, fastmath=False, parallel=True, error_model="numpy")

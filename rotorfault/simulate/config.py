@@ -60,7 +60,7 @@ class GenerationConfig:
     shard_size: int = 64
     presets: tuple[str, ...] = ("lab", "seed001")
     balanced: bool = True
-    max_attempts: int = 6
+    max_attempts: int = 8
     duration_s: float = 1.0
     fs_hz: float = 10_000.0
     speed: dict[str, SpeedRule] = field(default_factory=dict)
@@ -77,7 +77,7 @@ class GenerationConfig:
     rub_friction: Interval = Interval(0.05, 0.15)
     loose_kappa: Interval = Interval(0.05, 0.3)
     loose_gap: Interval = Interval(10e-6, 50e-6)
-    loose_min_lift_ratio: float = 0.8
+    loose_min_lift_ratio: float = 1.2
     liquids: tuple[str, ...] = ("water", "oil")
     fluid_swirl: Interval = Interval(0.3, 0.5)
 

@@ -104,16 +104,19 @@ def generate_shard(cfg: GenerationConfig, shard: int) -> tuple[np.ndarray, pd.Da
 
     Each record is redrawn up to ``cfg.max_attempts`` times while it is flagged or one of its
     labelled faults is not physically active (no rub contact, no housing lift-off); the best
-    attempt is kept (active and ok > ok with the inactive labels cleared > flagged).
+    attempt is kept (active and ok > ok with the inactive labels cleared > flagged).  Every
+    attempt depends only on the record's own seed and earlier attempts, never on its shard
+    neighbours.
     """
     start = shard * cfg.shard_size
     ids = list(range(start, min(start + cfg.shard_size, cfg.n_records)))
     best: dict[int, tuple[int, Any, dict, list[str], np.ndarray]] = {}
     pending = list(ids)
+    shrink = dict.fromkeys(ids, 0)
     for attempt in range(cfg.max_attempts):
         if not pending:
             break
-        scenarios = [sample_scenario(cfg, rid, attempt) for rid in pending]
+        scenarios = [sample_scenario(cfg, rid, attempt, shrink[rid]) for rid in pending]
         sim = simulate_records([s.record for s in scenarios], fs=cfg.fs_hz,
                                duration_s=cfg.duration_s)
         still = []
@@ -125,6 +128,9 @@ def generate_shard(cfg: GenerationConfig, shard: int) -> tuple[np.ndarray, pd.Da
                 best[scen.record_id] = (rank, scen, facts, inactive, sim.signals[k])
             if rank < 2:
                 still.append(scen.record_id)
+            if scen.labels["rub"]:
+                shrink[scen.record_id] += (1 if "rub" in inactive else
+                                           -1 if facts["status"] == "dry_whip" else 0)
         pending = still
     n_samples = int(round(cfg.duration_s * cfg.fs_hz))
     signals = np.empty((len(ids), len(CHANNELS), n_samples), dtype=np.float32)

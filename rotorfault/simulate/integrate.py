@@ -182,12 +182,17 @@ def _integrate_kernel(state0, params, dt, n_transient, q, taps_bank, n_out, sign
                     signals[b, c, k] = np.nan
             continue
         for c in range(N_DOF):
+            if c == 4 and p[H_FREE] < 0.5:      # rigid housing: the channel is exactly zero
+                for k in range(n_out):
+                    signals[b, c, k] = 0.0
+                continue
+            # taps outside, samples inside: independent accumulators, no serial add chain
             for k in range(n_out):
-                acc = 0.0
-                base = k * qb
-                for i in range(n_taps):
-                    acc += taps[i] * raw[c, base + i]
-                signals[b, c, k] = acc
+                signals[b, c, k] = taps[0] * raw[c, k * qb]
+            for i in range(1, n_taps):
+                ti = taps[i]
+                for k in range(n_out):
+                    signals[b, c, k] += ti * raw[c, k * qb + i]
 
 
 def anti_alias_taps(q: int) -> np.ndarray:
@@ -232,6 +237,16 @@ def plan_steps(omega, fs: float, duration_s: float, transient_s, *, steps_per_re
         Largest step allowed by the stiffness of the model (s).
     """
     omega = np.asarray(omega, dtype=float)
+    if omega.ndim != 1 or omega.size == 0 or not np.all(np.isfinite(omega)) or np.any(omega <= 0):
+        raise ValueError("omega must be a non-empty 1-D array of positive speeds (rad/s)")
+    if not (np.isfinite(fs) and fs > 0 and np.isfinite(duration_s) and duration_s * fs >= 1):
+        raise ValueError(f"fs={fs} and duration_s={duration_s} must give at least one sample")
+    for name, val in (("transient_s", transient_s), ("steps_per_rev", steps_per_rev),
+                      ("max_dt", max_dt)):
+        arr = np.asarray(val, dtype=float)
+        if not np.all(np.isfinite(arr)) or np.any(arr < 0) or (name != "transient_s"
+                                                               and np.any(arr == 0)):
+            raise ValueError(f"{name} must be finite and positive")
     dt_rule = np.minimum(2.0 * np.pi / (np.asarray(steps_per_rev, float) * omega),
                          np.asarray(max_dt, float))
     q = np.maximum(np.ceil(1.0 / (fs * dt_rule) - 1e-9), 1).astype(np.int64)

@@ -154,7 +154,7 @@ def ocvirk_load(eccentricity):
     Examples
     --------
     >>> round(float(ocvirk_load(0.5)), 4)
-    3.2097
+    3.0015
     """
     eps = check_range("eccentricity", eccentricity, 0.0, 1.0, high_open=True)
     one = 1.0 - eps * eps

@@ -83,7 +83,7 @@ PARAMETERS: dict[str, ParameterSpec] = {
     "crack_terms": _p("-", 0.0, 200.0, description="terms of the switching series"),
     "crack_exponent": _p("-", 0.0, 10.0, description="shape exponent of the breathing function"),
     # rub (physics.md 4)
-    "rub_clearance": _p("m", 0.0, description="radial clearance disk-stator, from the stator centre"),
+    "rub_clearance": _p("m", 0.0, description="disk-stator radial clearance"),
     "rub_stiffness": _p("N/m", 0.0, description="stator contact stiffness k_c"),
     "rub_friction": _p("-", 0.0, 2.0, low_open=False, description="Coulomb friction coefficient"),
     "rub_radius": _p("m", 0.0, description="rub surface radius"),
@@ -108,10 +108,10 @@ PARAMETERS: dict[str, ParameterSpec] = {
     "eccentricity_limit": _p("-", 0.0, 1.0, description="flag above this bearing eccentricity"),
     "dry_whip_penetration": _p("m", 0.0, description="flag dry whip above this rub penetration"),
     "divergence_limit": _p("m", 0.0, description="flag divergence above this disk displacement"),
-    "steps_per_rev": _p("-", 8.0, 1e5, low_open=False, description="minimum RK4 steps per revolution"),
-    "max_dt": _p("s", 0.0, 1e-2, description="largest RK4 step allowed by the model's stiffness"),
-    "oil_film_max_dt": _p("s", 0.0, 1e-2, description="largest RK4 step with the oil-film bearings"),
-    "transient_s": _p("s", 0.0, 600.0, low_open=False, description="discarded start of each record"),
+    "steps_per_rev": _p("-", 8.0, 1e5, low_open=False, description="min RK4 steps per rev"),
+    "max_dt": _p("s", 0.0, 1e-2, description="largest RK4 step for the model"),
+    "oil_film_max_dt": _p("s", 0.0, 1e-2, description="largest RK4 step, oil film"),
+    "transient_s": _p("s", 0.0, 600.0, low_open=False, description="discarded start"),
 }
 
 #: Categorical parameters and their allowed values.

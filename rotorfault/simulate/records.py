@@ -135,9 +135,9 @@ def simulate_records(records: list[dict[str, Any]], *, fs: float = 10_000.0,
     Examples
     --------
     >>> res = simulate_records([make_record("lab", speed_rpm=1800, unbalance_e=5e-6)],
-    ...                        duration_s=0.1)
+    ...                        duration_s=0.5)
     >>> res.signals.shape, res.facts[0]["status"], res.facts[0]["motion"]
-    ((1, 5, 1000), 'ok', 'P1')
+    ((1, 5, 5000), 'ok', 'P1')
     """
     if not records:
         raise ValueError("records is empty")

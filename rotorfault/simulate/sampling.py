@@ -4,7 +4,15 @@ Each record draws from its own random stream, ``SeedSequence([seed, record_id, a
 record does not depend on which batch, shard or worker computes it.  The target label
 combination is fixed per record (balanced: every block of 32 records holds each combination
 once, in a seeded order); parameters are redrawn (``attempt`` + 1) when the simulated record
-shows a labelled fault not physically active, or is flagged.
+shows a labelled fault not physically active, or is flagged.  Two things steer the redraws
+towards physically active faults without fixing any parameter:
+
+- a cheap linear pre-check per draw (the free 1X orbit must be able to reach the stator; the
+  bolted housing's 1X amplitude must reach its static preload deflection), redrawn up to
+  :data:`MAX_PRECHECK_DRAWS` times;
+- the linearised orbit can overestimate the nonlinear one (oil film, loose pedestal), so after
+  an attempt without contact the rub clearance ratio drawn from the config is multiplied by
+  :data:`RUB_RETRY_SHRINK` (``rub_shrink`` times), and after dry whip divided by it again.
 """
 
 from __future__ import annotations
@@ -24,7 +32,9 @@ from .parameters import validate_record
 from .presets import get_preset
 
 #: Cheap linear pre-checks tried per attempt before simulating anyway.
-MAX_PRECHECK_DRAWS = 64
+MAX_PRECHECK_DRAWS = 128
+#: Factor on the rub clearance ratio per earlier attempt without contact.
+RUB_RETRY_SHRINK = 0.75
 _BLOCK_STREAM = 1 << 40
 
 
@@ -71,7 +81,8 @@ def _lift_ratio(record: dict[str, Any]) -> float:
     return float(abs(unbalance_response(p)[4]) / abs(static_state(p)[4]))
 
 
-def sample_scenario(cfg: GenerationConfig, record_id: int, attempt: int = 0) -> Scenario:
+def sample_scenario(cfg: GenerationConfig, record_id: int, attempt: int = 0,
+                    rub_shrink: int = 0) -> Scenario:
     """Draw the physical description of record ``record_id`` (attempt ``attempt``).
 
     Parameters
@@ -81,6 +92,8 @@ def sample_scenario(cfg: GenerationConfig, record_id: int, attempt: int = 0) -> 
         Index of the record in the dataset (>= 0).
     attempt : int
         Redraw number (0 first).
+    rub_shrink : int
+        Net number of earlier attempts without rub contact (minus those in dry whip).
 
     Returns
     -------
@@ -94,7 +107,7 @@ def sample_scenario(cfg: GenerationConfig, record_id: int, attempt: int = 0) -> 
     labels = labels_of(cid)
     precheck_ok = False
     for _ in range(MAX_PRECHECK_DRAWS):
-        record, info = _draw(cfg, rng, labels)
+        record, info = _draw(cfg, rng, labels, rub_shrink)
         precheck_ok = info.pop("_precheck_ok")
         if precheck_ok:
             break
@@ -104,8 +117,8 @@ def sample_scenario(cfg: GenerationConfig, record_id: int, attempt: int = 0) -> 
                     target_class=cid, labels=dict(labels), record=record, info=info)
 
 
-def _draw(cfg: GenerationConfig, rng: np.random.Generator,
-          labels: dict[str, int]) -> tuple[dict[str, Any], dict[str, Any]]:
+def _draw(cfg: GenerationConfig, rng: np.random.Generator, labels: dict[str, int],
+          rub_shrink: int) -> tuple[dict[str, Any], dict[str, Any]]:
     preset = cfg.presets[int(rng.integers(len(cfg.presets)))]
     rec: dict[str, Any] = {**get_preset(preset).values, "preset": preset}
     rec.update(cfg.overrides)
@@ -134,7 +147,7 @@ def _draw(cfg: GenerationConfig, rng: np.random.Generator,
     # always draw every severity so a record's stream does not depend on its class
     depth, beta = cfg.crack_depth.draw(rng), cfg.crack_beta.draw(rng)
     kc_factor, friction = cfg.rub_stiffness_factor.draw(rng), cfg.rub_friction.draw(rng)
-    clearance_ratio = cfg.rub_clearance_ratio.draw(rng)
+    clearance_ratio = min(cfg.rub_clearance_ratio.draw(rng) * RUB_RETRY_SHRINK**rub_shrink, 1.0)
     kappa, gap = cfg.loose_kappa.draw(rng), cfg.loose_gap.draw(rng)
     liquid = get_fluid(cfg.liquids[int(rng.integers(len(cfg.liquids)))])
     swirl = cfg.fluid_swirl.draw(rng)

@@ -1,0 +1,159 @@
+"""Benchmark of the batched simulator against per-record ``solve_ivp`` on the standard workload.
+
+Standard workload (issue 2): preset ``seed001``, mixed fault classes (the balanced sampler of the
+dataset generator), speeds drawn from 300-1500 rad/s, 1.3 s simulated per record of which 0.3 s
+is discarded, 10 kHz output; RK4 with a 2e-5 s step (5 steps per output sample).
+
+Prints records/s of the batched integrator at B = 1, 64 and 512, records/s of per-record
+``scipy.integrate.solve_ivp`` (RK45, rtol 1e-6, atol 1e-12 m) on the same scenarios, their ratio,
+and the largest relative difference of the 1X and 2X amplitudes of the disk probes between the
+two.  The ``solve_ivp`` baseline runs the very same right-hand side and force laws as plain
+Python (a subprocess with ``NUMBA_DISABLE_JIT=1``), as a user without a compiled kernel would;
+the same baseline with the compiled right-hand side is printed beside it.
+
+    python benchmarks/bench_simulate.py            # full run (a few minutes)
+    python benchmarks/bench_simulate.py --quick --json   # one JSON object, under a minute
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from rotorfault.features import order_amplitudes
+from rotorfault.simulate.build import parameter_row, static_state
+from rotorfault.simulate.config import parse_config
+from rotorfault.simulate.model import derivatives
+from rotorfault.simulate.records import simulate_records
+from rotorfault.simulate.sampling import sample_scenario
+
+FS = 10_000.0
+DURATION = 1.0
+TRANSIENT = 0.3
+
+WORKLOAD = {
+    "name": "bench-standard", "seed": 2026, "n_records": 10**6, "presets": ["seed001"],
+    "record": {"duration_s": DURATION, "fs_hz": FS}, "speed": {"rad_s": [300.0, 1500.0]},
+    "overrides": {"transient_s": TRANSIENT, "max_dt": 2e-5, "oil_film_max_dt": 2e-5},
+}
+
+
+def scenarios(n: int, offset: int = 0) -> list[dict]:
+    cfg = parse_config(WORKLOAD)
+    return [sample_scenario(cfg, offset + i).record for i in range(n)]
+
+
+def batched_rate(records: list[dict]) -> tuple[float, object]:
+    t = time.perf_counter()
+    res = simulate_records(records, fs=FS, duration_s=DURATION)
+    return len(records) / (time.perf_counter() - t), res
+
+
+def solve_ivp_record(record: dict) -> tuple[float, np.ndarray]:
+    p = parameter_row(record)
+    s0 = static_state(p)
+    t0 = TRANSIENT
+    t_eval = t0 + np.arange(int(DURATION * FS)) / FS
+    start = time.perf_counter()
+    sol = solve_ivp(derivatives, (0.0, t_eval[-1]), s0, method="RK45", rtol=1e-6, atol=1e-12,
+                    t_eval=t_eval, args=(p,))
+    elapsed = time.perf_counter() - start
+    if not sol.success:
+        raise RuntimeError(sol.message)
+    return elapsed, sol.y[2:4]
+
+
+def amp_12(xy: np.ndarray, speed_hz: float) -> np.ndarray:
+    amp, _ = order_amplitudes(xy, FS, speed_hz, [1.0, 2.0])
+    return amp
+
+
+def ivp_worker(offset: int, n: int) -> None:
+    """Run solve_ivp on records ``offset .. offset + n`` and print JSON (time, amplitudes)."""
+    out = []
+    for rec in scenarios(n, offset=offset):
+        elapsed, xy = solve_ivp_record(rec)
+        out.append({"elapsed": elapsed, "amp": amp_12(xy, rec["omega"] / (2 * np.pi)).tolist()})
+    print(json.dumps(out))
+
+
+def run_ivp(offset: int, n: int, *, plain_python: bool) -> list[dict]:
+    env = dict(os.environ, NUMBA_DISABLE_JIT="1" if plain_python else "0")
+    proc = subprocess.run([sys.executable, __file__, "--ivp-worker", str(offset), str(n)],
+                          env=env, capture_output=True, text=True, check=True)
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="short run (under a minute)")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument("--ivp-worker", nargs=2, type=int, help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    if args.ivp_worker:
+        ivp_worker(*args.ivp_worker)
+        return 0
+    sizes = [1, 16] if args.quick else [1, 64, 512]
+    n_ivp = 1 if args.quick else 4
+
+    # warm-up: compile (or load the cached) kernel
+    simulate_records(scenarios(2), fs=FS, duration_s=0.01)
+    rates = {}
+    result_small = None
+    for b in sizes:
+        recs = scenarios(b, offset=1000 * b)
+        rates[b], res = batched_rate(recs)
+        if b == sizes[-1]:
+            result_small = (recs, res)
+    recs, res = result_small
+    offset = 1000 * sizes[-1]
+    plain = run_ivp(offset, n_ivp, plain_python=True)
+    compiled = run_ivp(offset, n_ivp, plain_python=False)
+    diffs = []
+    rows = []
+    for k in range(n_ivp):
+        speed = recs[k]["omega"] / (2 * np.pi)
+        a_rk4 = amp_12(res.signals[k, :2], speed)
+        worst = 0.0
+        for ref in (plain[k], compiled[k]):
+            a_ivp = np.asarray(ref["amp"])
+            keep = a_ivp > 1e-3 * a_ivp[:, :1]        # lines at least 0.1 % of 1X
+            worst = max(worst, float((np.abs(a_rk4 - a_ivp)[keep] / a_ivp[keep]).max()))
+        diffs.append(worst)
+        rows.append((k, recs[k]["omega"], res.facts[k]["motion"], res.facts[k]["status"], worst))
+    ivp_rate = n_ivp / sum(r["elapsed"] for r in plain)
+    ivp_compiled_rate = n_ivp / sum(r["elapsed"] for r in compiled)
+    best = max(rates.values())
+    out = {"records_per_s": round(best, 2), "solve_ivp_records_per_s": round(ivp_rate, 4),
+           "solve_ivp_compiled_rhs_records_per_s": round(ivp_compiled_rate, 4),
+           "speedup": round(best / ivp_rate, 1), "max_rel_amp_diff": float(max(diffs)),
+           "records_per_s_by_batch": {str(b): round(r, 2) for b, r in rates.items()},
+           "threads": int(os.environ.get("NUMBA_NUM_THREADS", os.cpu_count() or 1))}
+    if args.json:
+        print(json.dumps(out))
+        return 0
+    print("standard workload: seed001, mixed classes, 300-1500 rad/s, 1.3 s simulated "
+          "(0.3 s discarded), 10 kHz output, RK4 dt = 2e-5 s")
+    print(f"{'integrator':34s} {'records/s':>10s}")
+    for b, r in rates.items():
+        print(f"{'batched RK4, B = ' + str(b):34s} {r:10.2f}")
+    print(f"{'solve_ivp RK45 rtol 1e-6, Python RHS':34s} {ivp_rate:10.4f}")
+    print(f"{'solve_ivp RK45 rtol 1e-6, compiled':34s} {ivp_compiled_rate:10.4f}")
+    print(f"speed-up (best batch / solve_ivp, Python RHS): {best / ivp_rate:.0f}x; "
+          f"against the compiled RHS: {best / ivp_compiled_rate:.0f}x")
+    print("\nper-record accuracy, largest relative 1X/2X amplitude difference (disk x, y):")
+    for k, omega, motion, status, d in rows:
+        print(f"  record {k}: omega {omega:7.1f} rad/s  {motion:15s} {status:10s} {d:.2e}")
+    print(f"max relative amplitude difference: {max(diffs):.2e}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
