@@ -84,11 +84,12 @@ def parameter_row(record: dict[str, Any]) -> np.ndarray:
     p[m.RUB_KC], p[m.RUB_DELTA], p[m.RUB_FRIC] = (r["rub_stiffness"], r["rub_clearance"],
                                                   r["rub_friction"])
     p[m.RUB_RD], p[m.RUB_XS], p[m.RUB_YS] = r["rub_radius"], r["rub_xs"], r["rub_ys"]
-    p[m.RUB_W], p[m.RUB_VS], p[m.RUB_CC] = r["rub_width"], r["rub_vs"], r["rub_damping"]
+    p[m.RUB_W] = r["rub_width_ratio"] * r["rub_clearance"]
+    p[m.RUB_VS], p[m.RUB_CC] = r["rub_vs"], r["rub_damping"]
     p[m.FL_MA], p[m.FL_CF], p[m.FL_BUOY] = fluid_coefficients(r)
     p[m.FL_SWIRL] = r["fluid_swirl"]
     p[m.LIM_ECC] = r["eccentricity_limit"]
-    p[m.LIM_PEN] = min(r["dry_whip_penetration"], 0.5 * r["rub_clearance"])
+    p[m.LIM_PEN] = r["dry_whip_penetration_ratio"] * r["rub_clearance"]
     p[m.LIM_DISP] = r["divergence_limit"]
     return p
 

@@ -100,7 +100,14 @@ def hydrodynamic_function(inner_radius, outer_radius, omega, kinematic_viscosity
     g, dg = a3 * v1[2] + a4 * v1[3], a3 * d1[2] + a4 * d1[3]
     phi2 = 2.0 * a2 / r1**3 + k**2 * g - dg / r1 + g / r1**2
     force = np.pi * r1 * (1j * om * (a1 * r1 - a2 / r1) + nu * phi2)  # per unit length, density
-    return complex(-force / (np.pi * r1**2 * 1j * om))
+    h = complex(-force / (np.pi * r1**2 * 1j * om))
+    if not np.isfinite(h):
+        # beyond Re ~ 1e17 the scaled solve loses all digits; the boundary-layer asymptote
+        # (physics.md 6.2) is then exact to far better than float precision
+        gam = r1 / r2
+        kappa = 2.0 * np.sqrt(2.0) * (1.0 + gam**3) / (1.0 - gam**2) ** 2
+        h = (1.0 + gam**2) / (1.0 - gam**2) + (1.0 - 1j) * kappa / np.sqrt(om * r1**2 / nu)
+    return h
 
 
 def added_mass_damping(density, kinematic_viscosity, inner_radius, outer_radius,

@@ -6,10 +6,11 @@ bits whatever batch it is computed in.  The step follows physics.md 8.1
 (``dt = min(2 pi / (steps_per_rev omega), max_dt)``), rounded down so that the sensor rate is an
 integer fraction ``fs = 1 / (q dt)`` of the integration rate.  The first ``transient_s`` seconds
 are discarded (8.3); the kept window is low-pass filtered by a zero-phase (centred, linear-phase)
-Kaiser FIR, flat to 0.01 dB up to ``0.38 fs`` and 80 dB down from ``0.6 fs``, and sampled at
-``fs`` (8.5).  Every kept
-integration step is checked: non-finite state, divergence, eccentricity above the bearing limit
-and dry-whip penetration flag the record (and stop its integration).
+Kaiser FIR, flat to 0.02 dB up to ``0.38 fs`` and 80 dB down from ``0.6 fs``, and sampled at
+``fs`` (8.5).  Every kept integration step is checked: non-finite state, divergence, eccentricity
+above the bearing limit and rub penetration beyond the contact law's range flag the record (and
+stop its integration); so does dry whip (physics.md 4.3), recognised as backward whirl about the
+stator during most of a window spent mostly in contact, or as a run-away while rubbing.
 """
 
 from __future__ import annotations
@@ -31,6 +32,8 @@ from .model import (
     N_STATE,
     OMEGA,
     RUB_ON,
+    RUB_XS,
+    RUB_YS,
     journal_eccentricity,
     rotor_derivatives,
     rub_penetration,
@@ -42,6 +45,9 @@ STATUS_OK, STATUS_NONFINITE, STATUS_DIVERGED, STATUS_ECCENTRICITY, STATUS_DRY_WH
 
 #: Half-length of the anti-alias FIR in output samples: ``M = FIR_HALF_TAPS_PER_Q * q`` steps.
 FIR_HALF_TAPS_PER_Q = 16
+#: Dry whip: at least this contact fraction with at least this share of it whirling backwards.
+DRY_WHIP_CONTACT = 0.5
+DRY_WHIP_BACKWARD = 0.5
 #: Passband edge of the anti-alias filter as a fraction of the output rate ``fs``.
 PASSBAND_FRACTION = 0.38
 
@@ -119,8 +125,12 @@ def _integrate_kernel(state0, params, dt, n_transient, q, taps_bank, n_out, sign
                 status = _state_bad(s, limit)
                 if status != STATUS_OK:
                     fail_time = (i + 1) * h
+                    if (status == STATUS_DIVERGED and p[RUB_ON] > 0.5
+                            and rub_penetration(s, p) > 0.0):
+                        status = STATUS_DRY_WHIP   # ran away while rubbing: dry whip
                     break
         n_contact = 0
+        n_backward = 0
         n_lift = 0
         max_ecc = 0.0
         max_pen = -np.inf
@@ -146,6 +156,9 @@ def _integrate_kernel(state0, params, dt, n_transient, q, taps_bank, n_out, sign
                         max_pen = max(max_pen, pen)
                         if pen > 0.0:
                             n_contact += 1
+                            # whirl direction about the stator centre (negative: backward)
+                            if ((s[2] - p[RUB_XS]) * s[8] - (s[3] - p[RUB_YS]) * s[7]) < 0.0:
+                                n_backward += 1
                         if pen > p[LIM_PEN]:
                             status = STATUS_DRY_WHIP
                     if p[H_FREE] > 0.5 and s[4] > 0.0:
@@ -168,6 +181,10 @@ def _integrate_kernel(state0, params, dt, n_transient, q, taps_bank, n_out, sign
                             poincare[b, n_p, c] = _hermite(prev[c], prev[c + N_DOF], s[c],
                                                            s[c + N_DOF], h, u)
                         n_p += 1
+        if (status == STATUS_OK and n_contact >= DRY_WHIP_CONTACT * n_window
+                and n_backward > DRY_WHIP_BACKWARD * n_contact):
+            status = STATUS_DRY_WHIP
+            fail_time = (n_pre + half + n_window) * h
         stats[b, ST_STATUS] = status
         stats[b, ST_FAIL_TIME] = fail_time
         stats[b, ST_CONTACT] = n_contact / n_window
@@ -197,8 +214,9 @@ def _integrate_kernel(state0, params, dt, n_transient, q, taps_bank, n_out, sign
 
 def anti_alias_taps(q: int) -> np.ndarray:
     """Zero-phase low-pass FIR for decimation by ``q``: ``32 q + 1`` Kaiser taps (beta 8), flat
-    to 0.01 dB up to ``0.38 fs`` and at least 80 dB down from ``0.6 fs`` (``fs`` = output rate, so
-    nothing above ``0.6 fs`` folds below ``0.4 fs``), unit DC gain."""
+    to 0.01 dB up to ``0.37 fs`` (0.02 dB at ``0.38 fs``) and at least 80 dB down from
+    ``0.6 fs`` (``fs`` = output rate, so nothing above ``0.6 fs`` folds below ``0.4 fs``), unit
+    DC gain."""
     if q <= 1:
         return np.ones(1)
     taps = firwin(2 * FIR_HALF_TAPS_PER_Q * q + 1, 0.9 / q, window=("kaiser", 8.0))

@@ -125,3 +125,19 @@ def unbalance_response(p: np.ndarray) -> np.ndarray:
     n = idx.size // 2
     z[idx[:n]] = sol[:n]
     return z
+
+
+#: Largest ``Lambda_max dt`` allowed (RK4's real-axis stability limit is 2.785).
+RK4_STABILITY_MARGIN = 2.0
+
+
+def stable_time_step(p: np.ndarray) -> float:
+    """Largest RK4 step (s) that keeps ``Lambda_max dt <= 2`` (physics.md 8.1), with
+    ``Lambda_max`` the largest eigenvalue modulus of the rotor linearised at its static
+    equilibrium (oil film, supports, housing and fluid included; rub contact excluded, it is
+    mild).  The stiff oil film at low speed and high eccentricity is what this guards.
+    """
+    p = np.asarray(p, dtype=float)
+    idx = _active_dofs(p)
+    lam = np.abs(np.linalg.eigvals(state_matrix(p)[np.ix_(idx, idx)])).max()
+    return float(RK4_STABILITY_MARGIN / lam) if lam > 0 else float("inf")

@@ -72,7 +72,7 @@ PARAM_NAMES = (
     "rub_radius",            # rub surface radius, m
     "rub_xs",                # stator centre, m
     "rub_ys",                # m
-    "rub_width",             # ramp width, m
+    "rub_width",             # ramp width w, m
     "rub_vs",                # tanh width as a fraction of omega * rub_radius
     "rub_damping",           # contact damping, N s/m
     "fluid_added_mass",      # kg

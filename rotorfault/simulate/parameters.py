@@ -88,7 +88,7 @@ PARAMETERS: dict[str, ParameterSpec] = {
     "rub_friction": _p("-", 0.0, 2.0, low_open=False, description="Coulomb friction coefficient"),
     "rub_radius": _p("m", 0.0, description="rub surface radius"),
     "rub_damping": _p("N s/m", 0.0, low_open=False, description="contact damping"),
-    "rub_width": _p("m", 0.0, description="ramp width of the smoothed contact law"),
+    "rub_width_ratio": _p("-", 0.0, 1.0, description="contact ramp width / clearance"),
     "rub_vs": _p("-", 0.0, 1.0, description="friction tanh width, fraction of omega * rub_radius"),
     "rub_xs": _p("m", None, None, description="stator centre, horizontal"),
     "rub_ys": _p("m", None, None, description="stator centre, vertical"),
@@ -106,7 +106,7 @@ PARAMETERS: dict[str, ParameterSpec] = {
     "fluid_scale": _p("-", 0.0, 100.0, description="factor on added mass and damping (1: physics)"),
     # limits and integration (physics.md 2.4, 4.3, 8)
     "eccentricity_limit": _p("-", 0.0, 1.0, description="flag above this bearing eccentricity"),
-    "dry_whip_penetration": _p("m", 0.0, description="flag dry whip above this rub penetration"),
+    "dry_whip_penetration_ratio": _p("-", 0.0, description="flag above penetration / clearance"),
     "divergence_limit": _p("m", 0.0, description="flag divergence above this disk displacement"),
     "steps_per_rev": _p("-", 8.0, 1e5, low_open=False, description="min RK4 steps per rev"),
     "max_dt": _p("s", 0.0, 1e-2, description="largest RK4 step for the model"),

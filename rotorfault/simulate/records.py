@@ -12,6 +12,7 @@ from . import model as m
 from .build import parameter_row, static_state
 from .fluid import FLUIDS, Fluid, get_fluid
 from .integrate import PASSBAND_FRACTION, STATUS_NAMES, integrate_batch, plan_steps
+from .linear import stable_time_step
 from .motion import classify_motion
 from .parameters import validate_record
 from .presets import get_preset
@@ -154,6 +155,7 @@ def simulate_records(records: list[dict[str, Any]], *, fs: float = 10_000.0,
     oil = params[:, m.OIL] > 0.5
     max_dt = np.array([min(r["max_dt"], r["oil_film_max_dt"]) if o else r["max_dt"]
                        for r, o in zip(records, oil)])
+    max_dt = np.minimum(max_dt, [stable_time_step(p) for p in params])
     plan = plan_steps(omega, fs, duration_s, [r["transient_s"] for r in records],
                       steps_per_rev=[r["steps_per_rev"] for r in records], max_dt=max_dt)
     res = integrate_batch(params, state0, plan)

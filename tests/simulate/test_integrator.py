@@ -107,8 +107,10 @@ HEALTHY = make_record("lab", omega=0.5 * WC, unbalance_e=2e-6)
 FLAG_CASES = {
     # linear response e r^2/|1 - r^2| of a 5 mm unbalance at 0.83 omega_c is about 11 mm
     "diverged": make_record("lab", omega=300.0, unbalance_e=5e-3),
-    # seed001's own rub case: penetration passes min(20 um, delta/2)
-    "dry_whip": make_record("seed001", omega=700.0, unbalance_e=50e-6, rub=True),
+    # friction-driven backward whirl (physics.md 4.3, 11.5: f_c >= 0.2 whips): runs away in
+    # contact during the transient
+    "dry_whip": make_record("lab", omega=1.3 * 361.5658, unbalance_e=30e-6, rub=True,
+                            rub_friction=0.2),
     # a thin lubricant: static eccentricity 0.951 (W/sigma as at 30 rad/s) > limit 0.95
     "bearing_eccentricity": make_record("seed001", omega=200.0, unbalance_e=1e-6,
                                         bearing_viscosity=0.018 * 30.0 / 200.0),
@@ -129,10 +131,32 @@ def test_flagged_record_has_status_and_nan_signals(flagged_batch, index, status)
 
 
 def test_flag_reasons_carry_their_evidence(flagged_batch):
-    whip = flagged_batch.facts[1 + list(FLAG_CASES).index("dry_whip")]
-    assert whip["max_penetration_m"] > 20e-6 * (1 - 1e-9)
     ecc = flagged_batch.facts[1 + list(FLAG_CASES).index("bearing_eccentricity")]
     assert ecc["max_eccentricity"] > 0.95
+
+
+def test_dry_whip_in_the_window_is_backward_whirl_or_runaway_penetration():
+    """Started late in its run-away, the whip record reaches the window: flagged there by a
+    penetration beyond the clearance (the contact law's range)."""
+    rec = dict(FLAG_CASES["dry_whip"], transient_s=0.05)
+    f = simulate_records([rec], duration_s=0.2).facts[0]
+    assert f["status"] == "dry_whip"
+    assert f["max_penetration_m"] > rec["rub_clearance"] * rec["dry_whip_penetration_ratio"]
+
+
+def test_soft_stator_partial_rub_with_large_penetration_is_not_dry_whip():
+    """seed001's own rub case (k_c = 3.5e6 N/m, a seventh of the shaft): about 50 um
+    penetration of the soft stator in forward whirl and partial contact is rub, not whip."""
+    rec = make_record("seed001", omega=700.0, unbalance_e=50e-6, rub=True)
+    res = simulate_records([rec], duration_s=0.2)
+    f = res.facts[0]
+    assert f["status"] == "ok"
+    assert 0.0 < f["contact_fraction"] < 0.9
+    assert f["max_penetration_m"] > 20e-6
+    x, y = res.signals[0, 0], res.signals[0, 1]
+    z = np.fft.fft((x - x.mean()) + 1j * (y - y.mean()))
+    n = z.size
+    assert np.sum(np.abs(z[1:n // 2]) ** 2) > 5 * np.sum(np.abs(z[n // 2 + 1:]) ** 2)  # forward
 
 
 def test_flags_do_not_disturb_other_records(flagged_batch):
@@ -149,12 +173,9 @@ def test_low_speed_oil_film_beyond_eccentricity_limit_is_flagged_with_small_step
     assert res.facts[0]["status"] == "bearing_eccentricity"
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "package bug: plan_steps ignores the RK4 stability limit of the stiff oil film "
-    "(physics.md 8.1, Lambda_max dt <~ 2); at 30 rad/s Lambda_max = 2.3e5 1/s and dt = 2e-5 s "
-    "(Lambda dt = 4.6), the journal settles at eps 0.939 instead of 0.951 and the record is "
-    "returned 'ok' instead of 'bearing_eccentricity'"))
 def test_low_speed_oil_film_beyond_eccentricity_limit_is_flagged_with_default_step():
+    """The step respects Lambda_max dt <= 2 (physics.md 8.1) of the stiff film at 30 rad/s
+    (Lambda_max = 2.3e5 1/s), so RK4 finds the true eccentricity 0.9509 > 0.95, not 0.939."""
     rec = make_record("seed001", omega=30.0, unbalance_e=1e-6)
     res = simulate_records([rec], duration_s=0.05)
     assert res.facts[0]["status"] == "bearing_eccentricity"

@@ -47,7 +47,7 @@ def _records():
     # 11.4 rub row: stator centred on the disk's static position, delta = 0.7 x 52.9 um,
     # ramp width w = 0.01 delta (11.2)
     r["rub_static_0.8"] = _lab(0.8, rub=True, rub_ys=-67.9e-6, rub_clearance=37.0e-6,
-                               rub_width=0.37e-6)
+                               rub_width_ratio=0.01)
     for s in (1.1, 1.2, 1.6):
         r[f"bolted_{s}"] = _lab(s)
         r[f"loose_{s}"] = _lab(s, looseness=True)
