@@ -112,6 +112,12 @@ def sample_scenario(cfg: GenerationConfig, record_id: int, attempt: int = 0,
         if precheck_ok:
             break
     info["precheck_ok"] = precheck_ok
+    if "first_critical_rad_s" not in info:  # absolute speed rule: needed for the record only
+        omega_c = first_critical_speed(parameter_row({**record, "rub": False,
+                                                      "looseness": False, "fluid": False,
+                                                      "crack_depth": 0.0}))
+        info["first_critical_rad_s"] = omega_c
+        info["speed_ratio"] = record["omega"] / omega_c
     return Scenario(record_id=record_id, attempt=attempt,
                     record_seed=int(seq.generate_state(1, dtype=np.uint64)[0] >> 1),
                     target_class=cid, labels=dict(labels), record=record, info=info)
@@ -128,10 +134,15 @@ def _draw(cfg: GenerationConfig, rng: np.random.Generator, labels: dict[str, int
         rec[key] = rec[key] * factors[key]
     rec.update(rub=False, looseness=False, fluid=False, omega=100.0, crack_depth=0.0,
                fluid_name="none", fluid_density=1000.0, fluid_viscosity=1e-6)
-    omega_c = first_critical_speed(parameter_row(rec))
     rule = cfg.speed_rule(preset)
     speed = rule.interval.draw(rng)
-    omega = {"ratio": speed * omega_c, "rpm": speed * 2 * math.pi / 60, "rad_s": speed}[rule.kind]
+    info: dict[str, Any] = {}
+    if rule.kind == "ratio":
+        omega_c = first_critical_speed(parameter_row(rec))
+        omega = speed * omega_c
+        info.update(first_critical_rad_s=omega_c, speed_ratio=speed)
+    else:
+        omega = speed * 2 * math.pi / 60 if rule.kind == "rpm" else speed
     rec["omega"] = omega
     ok = True
 
@@ -158,9 +169,8 @@ def _draw(cfg: GenerationConfig, rng: np.random.Generator, labels: dict[str, int
     if labels["crack"]:
         rec.update(crack_depth=depth, crack_beta=beta % (2 * math.pi),
                    crack_model=cfg.crack_model)
-    info: dict[str, Any] = {"first_critical_rad_s": omega_c, "speed_ratio": omega / omega_c,
-                            "unbalance_grade_mm_s": e * omega * 1e3,
-                            "rub_clearance_ratio": np.nan, "lift_ratio_linear": np.nan}
+    info.update(unbalance_grade_mm_s=e * omega * 1e3, rub_clearance_ratio=np.nan,
+                lift_ratio_linear=np.nan)
     for key, f in factors.items():
         info[f"factor_{key}"] = f
     if labels["looseness"]:
