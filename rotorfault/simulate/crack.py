@@ -117,26 +117,28 @@ def breathing_function(cos_phi, model, n_terms, exponent):
 
 
 @jit
-def opening_cosine(theta_c, dx, dy, reference):
-    """Cosine of the opening angle: weight-dominated (``reference`` 0, deflection along -Y) or
-    response-dependent (1: crack normal against the actual shaft deflection ``(dx, dy)``)."""
-    prescribed = -math.sin(theta_c)
+def opening_cosine(cos_c, sin_c, dx, dy, reference):
+    """Cosine of the opening angle for the crack at angle ``theta_c`` (given as its cosine and
+    sine): weight-dominated (``reference`` 0, deflection along -Y, so ``-sin theta_c``) or
+    response-dependent (1: crack normal against the actual shaft deflection ``(dx, dy)`` in m,
+    the weight form below 1 nm)."""
     if reference == 0:
-        return prescribed
+        return -sin_c
     d = math.hypot(dx, dy)
     if d < 1e-9:
-        return prescribed
-    return (math.cos(theta_c) * dx + math.sin(theta_c) * dy) / d
+        return -sin_c
+    return (cos_c * dx + sin_c * dy) / d
 
 
 @jit
-def cracked_shaft_force(dx, dy, theta_c, opening, k0, dk_xi, dk_eta):
+def cracked_shaft_force(dx, dy, cos_c, sin_c, opening, k0, dk_xi, dk_eta):
     """Shaft restoring force ``K_s(t) d`` (N) for the deflection ``d = (dx, dy)`` (m).
 
-    ``dk_xi`` and ``dk_eta`` are absolute stiffness changes (N/m); ``opening`` is ``f``.
+    ``cos_c, sin_c`` are the cosine and sine of the crack angle ``theta_c``; ``dk_xi`` and
+    ``dk_eta`` are absolute stiffness changes (N/m); ``opening`` is ``f``.
     """
-    c = math.cos(theta_c)
-    s = math.sin(theta_c)
+    c = cos_c
+    s = sin_c
     kxx = k0 - opening * (dk_xi * c * c + dk_eta * s * s)
     kyy = k0 - opening * (dk_xi * s * s + dk_eta * c * c)
     kxy = -opening * (dk_xi - dk_eta) * s * c

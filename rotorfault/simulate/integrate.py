@@ -30,12 +30,14 @@ from .model import (
     N_DOF,
     N_PARAMS,
     N_STATE,
+    C_BETA,
     OMEGA,
     RUB_ON,
     RUB_XS,
     RUB_YS,
+    UNB_PHASE,
     journal_eccentricity,
-    rotor_derivatives,
+    rotor_derivatives_at,
     rub_penetration,
 )
 
@@ -58,17 +60,29 @@ N_STATS = 8
 
 
 @jit
-def _rk4_step(t, s, p, h, k1, k2, k3, k4, tmp):
-    rotor_derivatives(t, s, p, k1)
+def _rk4_step(t, s, p, h, k1, k2, k3, k4, tmp, trig, cb, sb):
+    """One RK4 step.  ``trig`` holds ``cos, sin`` of the unbalance angle at ``t`` (in) and is
+    updated to ``t + h`` (out); the two half-step stages share one evaluation of it, and
+    ``cb, sb`` are ``cos, sin`` of the crack offset.  The angles are computed from the step's
+    time, never accumulated, so they do not drift."""
+    w = p[OMEGA]
+    phase = p[UNB_PHASE]
+    ch = math.cos(w * (t + 0.5 * h) + phase)
+    sh = math.sin(w * (t + 0.5 * h) + phase)
+    c1 = math.cos(w * (t + h) + phase)
+    s1 = math.sin(w * (t + h) + phase)
+    rotor_derivatives_at(s, p, trig[0], trig[1], cb, sb, k1)
     for i in range(N_STATE):
         tmp[i] = s[i] + 0.5 * h * k1[i]
-    rotor_derivatives(t + 0.5 * h, tmp, p, k2)
+    rotor_derivatives_at(tmp, p, ch, sh, cb, sb, k2)
     for i in range(N_STATE):
         tmp[i] = s[i] + 0.5 * h * k2[i]
-    rotor_derivatives(t + 0.5 * h, tmp, p, k3)
+    rotor_derivatives_at(tmp, p, ch, sh, cb, sb, k3)
     for i in range(N_STATE):
         tmp[i] = s[i] + h * k3[i]
-    rotor_derivatives(t + h, tmp, p, k4)
+    rotor_derivatives_at(tmp, p, c1, s1, cb, sb, k4)
+    trig[0] = c1
+    trig[1] = s1
     for i in range(N_STATE):
         s[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
@@ -114,13 +128,18 @@ def _integrate_kernel(state0, params, dt, n_transient, q, taps_bank, n_out, sign
         k4 = np.empty(N_STATE)
         tmp = np.empty(N_STATE)
         prev = np.empty(N_STATE)
+        trig = np.empty(2)
+        trig[0] = math.cos(p[UNB_PHASE])
+        trig[1] = math.sin(p[UNB_PHASE])
+        cb = math.cos(p[C_BETA])
+        sb = math.sin(p[C_BETA])
         limit = p[LIM_DISP]
         omega = p[OMEGA]
         status = STATUS_OK
         fail_time = -1.0
         n_pre = n_transient[b] - half
         for i in range(n_pre):
-            _rk4_step(i * h, s, p, h, k1, k2, k3, k4, tmp)
+            _rk4_step(i * h, s, p, h, k1, k2, k3, k4, tmp, trig, cb, sb)
             if i % 64 == 0:
                 status = _state_bad(s, limit)
                 if status != STATUS_OK:
@@ -170,7 +189,7 @@ def _integrate_kernel(state0, params, dt, n_transient, q, taps_bank, n_out, sign
                     break
                 for c in range(N_STATE):
                     prev[c] = s[c]
-                _rk4_step(t, s, p, h, k1, k2, k3, k4, tmp)
+                _rk4_step(t, s, p, h, k1, k2, k3, k4, tmp, trig, cb, sb)
                 # once-per-revolution (keyphasor) samples inside the window
                 if in_window:
                     rev_a = math.floor(omega * t / two_pi)

@@ -107,6 +107,16 @@ def rotor_derivatives(t, s, p, out):
     out : ndarray of shape (N_STATE,)
         Receives the derivative.
     """
+    theta_u = p[OMEGA] * t + p[UNB_PHASE]
+    rotor_derivatives_at(s, p, math.cos(theta_u), math.sin(theta_u), math.cos(p[C_BETA]),
+                         math.sin(p[C_BETA]), out)
+
+
+@jit
+def rotor_derivatives_at(s, p, cos_u, sin_u, cos_beta, sin_beta, out):
+    """:func:`rotor_derivatives` with the shaft angle given as ``cos, sin`` of the unbalance
+    angle ``theta_u = omega t + phi_u`` and of the crack offset ``beta``, so that an integrator
+    can reuse them across the stages that share a time."""
     x1, y1, x2, y2, yb = s[0], s[1], s[2], s[3], s[4]
     vx1, vy1, vx2, vy2, vyb = s[5], s[6], s[7], s[8], s[9]
     w = p[OMEGA]
@@ -119,10 +129,11 @@ def rotor_derivatives(t, s, p, out):
     dx = x2 - x1
     dy = y2 - y1
     if p[CK_XI] > 0.0 or p[CK_ETA] > 0.0:
-        theta_c = w * t + p[UNB_PHASE] + p[C_BETA]
-        cphi = opening_cosine(theta_c, dx, dy, int(p[C_REF]))
+        cos_c = cos_u * cos_beta - sin_u * sin_beta     # theta_c = theta_u + beta
+        sin_c = sin_u * cos_beta + cos_u * sin_beta
+        cphi = opening_cosine(cos_c, sin_c, dx, dy, int(p[C_REF]))
         f_open = breathing_function(cphi, int(p[C_MODEL]), int(p[C_TERMS]), p[C_EXP])
-        fsx, fsy = cracked_shaft_force(dx, dy, theta_c, f_open, k0, p[CK_XI], p[CK_ETA])
+        fsx, fsy = cracked_shaft_force(dx, dy, cos_c, sin_c, f_open, k0, p[CK_XI], p[CK_ETA])
     else:
         fsx = k0 * dx
         fsy = k0 * dy
@@ -159,10 +170,9 @@ def rotor_derivatives(t, s, p, out):
         out[9] = 0.0
 
     # disk: shaft, damping, unbalance, gravity, rub, fluid
-    theta_u = w * t + p[UNB_PHASE]
     unb = m2 * p[UNB_E] * w * w
-    fx = -p[C2] * vx2 - fsx + unb * math.cos(theta_u)
-    fy = -p[C2] * vy2 - fsy + unb * math.sin(theta_u) - m2 * g + p[FL_BUOY]
+    fx = -p[C2] * vx2 - fsx + unb * cos_u
+    fy = -p[C2] * vy2 - fsy + unb * sin_u - m2 * g + p[FL_BUOY]
     if p[RUB_ON] > 0.5:
         px, py, _ = rub_force(x2, y2, vx2, vy2, w, p[RUB_KC], p[RUB_DELTA], p[RUB_FRIC],
                               p[RUB_RD], p[RUB_XS], p[RUB_YS], p[RUB_W], p[RUB_VS], p[RUB_CC])

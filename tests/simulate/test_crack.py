@@ -126,7 +126,7 @@ class TestCrackedShaftForce:
         rot = np.array([[math.cos(theta), -math.sin(theta)], [math.sin(theta), math.cos(theta)]])
         ks = k0 * np.eye(2) - f * rot @ np.diag([dxi, deta]) @ rot.T
         d = np.array([3e-6, -65e-6])
-        np.testing.assert_allclose(cracked_shaft_force(*d, theta, f, k0, dxi, deta), ks @ d,
+        np.testing.assert_allclose(cracked_shaft_force(*d, math.cos(theta), math.sin(theta), f, k0, dxi, deta), ks @ d,
                                    rtol=1e-13)
 
     def test_open_crack_softens_along_its_normal_only_by_dk_xi(self):
@@ -134,9 +134,9 @@ class TestCrackedShaftForce:
         theta = 0.9
         n = np.array([math.cos(theta), math.sin(theta)])
         t = np.array([-n[1], n[0]])
-        assert np.dot(cracked_shaft_force(*n, theta, 1.0, k0, dxi, deta), n) == pytest.approx(
+        assert np.dot(cracked_shaft_force(*n, math.cos(theta), math.sin(theta), 1.0, k0, dxi, deta), n) == pytest.approx(
             k0 - dxi, rel=1e-14)
-        assert np.dot(cracked_shaft_force(*t, theta, 1.0, k0, dxi, deta), t) == pytest.approx(
+        assert np.dot(cracked_shaft_force(*t, math.cos(theta), math.sin(theta), 1.0, k0, dxi, deta), t) == pytest.approx(
             k0 - deta, rel=1e-14)
         # a closed crack (f = 0) is a sound shaft
-        np.testing.assert_allclose(cracked_shaft_force(*n, theta, 0.0, k0, dxi, deta), n * k0)
+        np.testing.assert_allclose(cracked_shaft_force(*n, math.cos(theta), math.sin(theta), 0.0, k0, dxi, deta), n * k0)
