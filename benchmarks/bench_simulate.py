@@ -24,6 +24,7 @@ import subprocess
 import sys
 import time
 
+import numba
 import numpy as np
 from scipy.integrate import solve_ivp
 
@@ -135,7 +136,7 @@ def main() -> int:
            "solve_ivp_compiled_rhs_records_per_s": round(ivp_compiled_rate, 4),
            "speedup": round(best / ivp_rate, 1), "max_rel_amp_diff": float(max(diffs)),
            "records_per_s_by_batch": {str(b): round(r, 2) for b, r in rates.items()},
-           "threads": int(os.environ.get("NUMBA_NUM_THREADS", os.cpu_count() or 1))}
+           "threads": numba.get_num_threads()}
     if args.json:
         print(json.dumps(out))
         return 0

@@ -9,6 +9,7 @@ import argparse
 import json
 import math
 import os
+import shutil
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -20,6 +21,7 @@ from .. import __version__
 from ..simulate.config import ConfigError, load_config
 from ..simulate.dataset import DatasetError, generate_dataset, load_dataset, summarize
 from ..simulate.fluid import FLUIDS
+from ..simulate.labels import LABELS
 from ..simulate.noise import add_measurement_noise, noise_rng
 from ..simulate.presets import get_preset, preset_names
 from ..simulate.records import make_record, simulate_records
@@ -46,6 +48,8 @@ def _set_workers(workers: int | None) -> None:
 
 def cmd_generate(args: argparse.Namespace) -> int:
     _set_workers(args.workers)
+    if Path(args.out).exists() and not Path(args.out).is_dir():
+        raise UsageError(f"--out {args.out} exists and is not a directory")
     cfg = load_config(args.config, n_records=args.n, seed=args.seed)
     bar = ProgressBar(cfg.n_records, label=f"generate {cfg.name}")
     ds = generate_dataset(args.out, cfg, overwrite=args.overwrite,
@@ -66,9 +70,45 @@ def _um(value: float | None) -> float | None:
     return None if value is None else value * 1e-6
 
 
+#: Severity flags of ``simulate`` and the fault flag each one needs.
+_NEEDS = {
+    "crack_angle_deg": "crack_depth", "crack_model": "crack_depth",
+    "rub_stiffness": "rub_clearance_um", "rub_friction": "rub_clearance_um",
+    "looseness_kappa": "looseness_gap_um", "fluid_swirl": "fluid", "fluid_density": "fluid",
+    "fluid_viscosity_cst": "fluid",
+}
+
+
+def _flag(name: str) -> str:
+    return "--" + name.replace("_", "-")
+
+
+def _check_output_file(path: str) -> None:
+    out = Path(path)
+    if out.is_dir():
+        raise UsageError(f"--out {path} is a directory; give a file name")
+    if not out.parent.exists():
+        raise UsageError(f"--out {path}: directory {out.parent} does not exist")
+
+
 def cmd_simulate(args: argparse.Namespace) -> int:
-    if args.speed_rpm <= 0:
-        raise UsageError(f"--speed-rpm={args.speed_rpm} must be > 0")
+    for name in ("speed_rpm", "duration", "fs"):
+        value = getattr(args, name)
+        if not (math.isfinite(value) and value > 0):
+            raise UsageError(f"{_flag(name)}={value} must be a positive number")
+    if args.duration > 600:
+        raise UsageError(f"--duration={args.duration} exceeds 600 s")
+    if args.snr is not None and not math.isfinite(args.snr):
+        raise UsageError(f"--snr={args.snr} must be a finite number of dB")
+    if args.seed < 0:
+        raise UsageError(f"--seed={args.seed} must be >= 0")
+    for name, needed in _NEEDS.items():
+        if getattr(args, name) is not None and getattr(args, needed) is None:
+            raise UsageError(f"{_flag(name)} needs {_flag(needed)}")
+    if args.probe == "housing" and args.looseness_gap_um is None:
+        raise UsageError("--probe housing needs --looseness-gap-um (a bolted housing is rigid "
+                         "in the model: its signal would be zero)")
+    _check_output_file(args.out)
     omega = args.speed_rpm * 2 * math.pi / 60
     over: dict = {}
     if args.unbalance_um is not None:
@@ -101,9 +141,6 @@ def cmd_simulate(args: argparse.Namespace) -> int:
                          rub=args.rub_clearance_um is not None,
                          looseness=args.looseness_gap_um is not None, fluid=args.fluid,
                          **over)
-    if args.probe == "housing" and not record["looseness"]:
-        print("note: without --looseness-gap-um the housing is rigid; its channel is zero",
-              file=sys.stderr)
     res = simulate_records([record], fs=args.fs, duration_s=args.duration)
     facts = res.facts[0]
     if facts["status"] != "ok":
@@ -115,9 +152,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         signals = add_measurement_noise(signals, args.snr, noise_rng(args.seed, 0, args.snr))
     x, y = probe_xy(signals, args.probe)
     t = np.arange(x.size) / args.fs
-    kp = None
-    if args.keyphasor:
-        kp = (np.mod(omega * (facts["t0_s"] + t), 2 * np.pi) < 2 * np.pi / 36).astype(float)
+    kp = res.keyphasor(0) if args.keyphasor else None
     write_record_csv(args.out, t, x, y, keyphasor=kp)
     print(f"wrote {args.out}: {x.size} samples at {args.fs:g} Hz, probe {args.probe}, "
           f"motion {facts['motion']}, contact fraction {facts['contact_fraction']:.3f}, "
@@ -147,11 +182,24 @@ def cmd_presets(args: argparse.Namespace) -> int:
 
 
 def cmd_export_csv(args: argparse.Namespace) -> int:
+    if args.snr is not None and not math.isfinite(args.snr):
+        raise UsageError(f"--snr={args.snr} must be a finite number of dB")
     ds = load_dataset(args.dir)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    final = Path(args.out)
+    if final.exists() and (not final.is_dir() or any(final.iterdir())) and not args.overwrite:
+        raise UsageError(f"--out {final} exists and is not empty; pass --overwrite to replace "
+                         "it")
+    if not final.parent.exists():
+        raise UsageError(f"--out {final}: directory {final.parent} does not exist")
     meta = ds.metadata
     good = meta[meta["good"]]
+    if args.probe == "housing":
+        good = good[good["housing_free"]]
+        print(f"--probe housing: exporting the {len(good)} records with a free (loose) "
+              "housing; the others have a rigid housing", file=sys.stderr)
+    out = final.with_name(f".{final.name}.tmp-{os.getpid()}")
+    shutil.rmtree(out, ignore_errors=True)
+    out.mkdir()
     bar = ProgressBar(len(good), label="export-csv")
     rows = []
     for k, (_, row) in enumerate(good.iterrows()):
@@ -162,19 +210,20 @@ def cmd_export_csv(args: argparse.Namespace) -> int:
         kp = ds.keyphasor(rid) if args.keyphasor else None
         write_record_csv(out / name, ds.time, x, y, keyphasor=kp)
         rows.append({"file": name, "record_id": rid,
-                     **{lab: int(row[lab]) for lab in
-                        ("unbalance", "crack", "rub", "looseness", "fluid")},
+                     **{lab: int(row[lab]) for lab in LABELS},
                      "class_name": row["class_name"], "speed_rpm": row["speed_rpm"],
                      "preset": row["preset"], "probe": args.probe,
                      "snr_db": "" if args.snr is None else args.snr})
         if (k + 1) % 50 == 0 or k + 1 == len(good):
             bar.update(k + 1)
-    labels = pd.DataFrame(rows)
-    tmp = out / ".labels.csv.tmp"
-    labels.to_csv(tmp, index=False)
-    os.replace(tmp, out / "labels.csv")
-    skipped = len(meta) - len(good)
-    print(f"wrote {len(good)} CSV files and labels.csv to {out}"
+    columns = ["file", "record_id", *LABELS, "class_name", "speed_rpm", "preset", "probe",
+               "snr_db"]
+    pd.DataFrame(rows, columns=columns).to_csv(out / "labels.csv", index=False)
+    if final.exists():
+        shutil.rmtree(final) if final.is_dir() else final.unlink()
+    os.replace(out, final)
+    skipped = int((~meta["good"]).sum())
+    print(f"wrote {len(good)} CSV files and labels.csv to {final}"
           + (f" ({skipped} flagged records skipped)" if skipped else ""))
     return 0
 
@@ -235,6 +284,7 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--snr", type=float, help="add white noise at this SNR (dB)")
     e.add_argument("--probe", choices=PROBES, default="disk")
     e.add_argument("--keyphasor", action="store_true", help="add a keyphasor column")
+    e.add_argument("--overwrite", action="store_true", help="replace a non-empty --out")
     e.set_defaults(func=cmd_export_csv)
     return parser
 
@@ -248,6 +298,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (UsageError, ConfigError, DatasetError, ValueError) as exc:
         print(f"rotorfault {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:
+        print(f"rotorfault {args.command}: error: {exc.strerror or exc}: "
+              f"{exc.filename or ''}".rstrip(": "), file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print(f"rotorfault {args.command}: interrupted (re-run to resume)", file=sys.stderr)
         return 130

@@ -11,7 +11,7 @@ import numpy as np
 from . import model as m
 from .crack import BREATHING_MODELS, BREATHING_REFERENCES, crack_stiffness_change
 from .fluid import added_mass_damping
-from .oil_film import _static_eccentricity, force_scale
+from .oil_film import force_scale, static_position
 
 
 def vertical_bearing_stiffness(record: dict[str, Any]) -> float:
@@ -114,9 +114,8 @@ def static_state(p: np.ndarray) -> np.ndarray:
     yb = -(load + p[m.H_MASS] * g) / p[m.H_STIFF] if p[m.H_FREE] > 0.5 else 0.0
     if p[m.OIL] > 0.5:
         sigma = p[m.SIGMA_W] * p[m.OMEGA]
-        eps = _static_eccentricity(load / sigma)
-        psi = math.atan2(math.pi * math.sqrt(1.0 - eps * eps), 4.0 * eps)
-        x1, y1 = p[m.OIL_C] * eps * math.sin(psi), yb - p[m.OIL_C] * eps * math.cos(psi)
+        _, xe, ye = static_position(load / sigma)
+        x1, y1 = p[m.OIL_C] * xe, yb + p[m.OIL_C] * ye
     else:
         x1, y1 = 0.0, yb - load / p[m.KY]
     s = np.zeros(m.N_STATE)

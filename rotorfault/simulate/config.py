@@ -15,9 +15,9 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from .crack import BREATHING_MODELS
+from .crack import BREATHING_MODELS, BREATHING_REFERENCES
 from .fluid import FLUIDS
-from .parameters import PARAMETERS
+from .parameters import CHOICES, PARAMETERS
 from .presets import get_preset, preset_names
 
 
@@ -68,10 +68,11 @@ class GenerationConfig:
     overrides: dict[str, Any] = field(default_factory=dict)
     unbalance_healthy_grade: Interval = Interval(0.4, 6.3, True)
     unbalance_fault_grade: Interval = Interval(16.0, 63.0, True)
-    max_eccentricity: float = 200e-6
+    max_unbalance_e: float = 150e-6
     crack_depth: Interval = Interval(0.3, 0.8)
     crack_beta: Interval = Interval(0.0, 2 * math.pi)
     crack_model: str = "cosine"
+    crack_reference: str = "response"
     rub_clearance_ratio: Interval = Interval(0.3, 0.9)
     rub_stiffness_factor: Interval = Interval(0.5, 2.0, True)
     rub_friction: Interval = Interval(0.05, 0.15)
@@ -94,13 +95,20 @@ class GenerationConfig:
         return hashlib.sha256(json.dumps(self.to_dict(), sort_keys=True).encode()).hexdigest()
 
 
+#: Parameters the sampler draws itself (from the fault and speed sections); configs may not
+#: override or randomise them directly.
+SAMPLER_OWNED = frozenset({
+    "omega", "unbalance_e", "unbalance_phase", "crack_depth", "crack_beta", "rub_clearance",
+    "rub_friction", "loose_kappa", "loose_gap", "fluid_density", "fluid_viscosity",
+    "fluid_swirl"})
+
 _TOP = {"name", "seed", "n_records", "shard_size", "presets", "balanced", "max_attempts",
         "record", "speed", "randomise", "overrides", "unbalance", "crack", "rub", "looseness",
         "fluid"}
 _SECTIONS = {
     "record": {"duration_s", "fs_hz"},
     "unbalance": {"healthy_grade_mm_s", "fault_grade_mm_s", "max_eccentricity_um"},
-    "crack": {"depth", "beta_deg", "model"},
+    "crack": {"depth", "beta_deg", "model", "reference"},
     "rub": {"clearance_ratio", "stiffness_factor", "friction"},
     "looseness": {"kappa", "gap_um", "min_lift_ratio"},
     "fluid": {"liquids", "swirl"},
@@ -218,22 +226,28 @@ def parse_config(table: dict[str, Any]) -> GenerationConfig:
 
     randomise = {}
     for key, value in table.get("randomise", {}).items():
-        if key not in PARAMETERS:
-            raise ConfigError(f"randomise: unknown parameter {key!r}; valid: "
-                              f"{', '.join(sorted(PARAMETERS))}")
+        if key not in PARAMETERS or key in SAMPLER_OWNED:
+            raise ConfigError(f"randomise: {key!r} cannot be randomised here"
+                              + (" (the sampler draws it from its own section)"
+                                 if key in SAMPLER_OWNED else
+                                 f"; valid: {', '.join(sorted(set(PARAMETERS) - SAMPLER_OWNED))}"))
         randomise[key] = _interval(f"randomise.{key}", value, 0.0, 100.0, log=True)
     kw["randomise"] = randomise
-    overrides = {}
+    overrides: dict[str, Any] = {}
     for key, value in table.get("overrides", {}).items():
-        if key == "bearing_type":
-            if value not in ("oil_film", "linear"):
-                raise ConfigError(f"overrides.bearing_type={value!r} is not one of "
-                                  "oil_film, linear")
+        if key in SAMPLER_OWNED:
+            raise ConfigError(f"overrides: {key!r} is drawn by the sampler; set its range in "
+                              "the [speed], [unbalance], [crack], [rub], [looseness] or [fluid] "
+                              "section instead")
+        if key in CHOICES:
+            if value not in CHOICES[key]:
+                raise ConfigError(f"overrides.{key}={value!r} is not one of "
+                                  f"{', '.join(CHOICES[key])}")
             overrides[key] = value
             continue
         if key not in PARAMETERS:
-            raise ConfigError(f"overrides: unknown parameter {key!r}; valid: bearing_type, "
-                              f"{', '.join(sorted(PARAMETERS))}")
+            valid = sorted([*CHOICES, *(set(PARAMETERS) - SAMPLER_OWNED)])
+            raise ConfigError(f"overrides: unknown parameter {key!r}; valid: {', '.join(valid)}")
         try:
             overrides[key] = PARAMETERS[key].check(f"overrides.{key}", value)
         except ValueError as exc:
@@ -248,7 +262,7 @@ def parse_config(table: dict[str, Any]) -> GenerationConfig:
         kw["unbalance_fault_grade"] = _interval("unbalance.fault_grade_mm_s",
                                                 unb["fault_grade_mm_s"], 0.0, 1e4, log=True)
     if "max_eccentricity_um" in unb:
-        kw["max_eccentricity"] = 1e-6 * _number("unbalance.max_eccentricity_um",
+        kw["max_unbalance_e"] = 1e-6 * _number("unbalance.max_eccentricity_um",
                                                 unb["max_eccentricity_um"], 0.0, 1e4,
                                                 low_open=True)
     healthy = kw.get("unbalance_healthy_grade", GenerationConfig.unbalance_healthy_grade)
@@ -267,6 +281,11 @@ def parse_config(table: dict[str, Any]) -> GenerationConfig:
             raise ConfigError(f"crack.model={crack['model']!r} is not one of "
                               f"{', '.join(BREATHING_MODELS)}")
         kw["crack_model"] = crack["model"]
+    if "reference" in crack:
+        if crack["reference"] not in BREATHING_REFERENCES:
+            raise ConfigError(f"crack.reference={crack['reference']!r} is not one of "
+                              f"{', '.join(BREATHING_REFERENCES)}")
+        kw["crack_reference"] = crack["reference"]
     rub = table.get("rub", {})
     if "clearance_ratio" in rub:
         kw["rub_clearance_ratio"] = _interval("rub.clearance_ratio", rub["clearance_ratio"],
@@ -299,8 +318,26 @@ def parse_config(table: dict[str, Any]) -> GenerationConfig:
     if "swirl" in fl:
         kw["fluid_swirl"] = _interval("fluid.swirl", fl["swirl"], 0.0, 1.0)
     cfg = GenerationConfig(**kw)
+    _check_preset_ranges(cfg)
     _check_sample_rate(cfg)
     return cfg
+
+
+def _check_preset_ranges(cfg: GenerationConfig) -> None:
+    """Every overridden and randomised value must be valid for every preset used."""
+    from .parameters import validate_record
+
+    for preset in cfg.presets:
+        base = {**get_preset(preset).values, **cfg.overrides}
+        for corner in ("low", "high"):
+            values = dict(base)
+            for key, interval in cfg.randomise.items():
+                values[key] = base[key] * getattr(interval, corner)
+            try:
+                validate_record(values)
+            except ValueError as exc:
+                which = "randomise" if any(k in str(exc) for k in cfg.randomise) else "overrides"
+                raise ConfigError(f"{which} gives an invalid {preset} rotor: {exc}") from None
 
 
 def _check_sample_rate(cfg: GenerationConfig) -> None:

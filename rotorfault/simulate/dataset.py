@@ -28,12 +28,12 @@ import numpy as np
 import pandas as pd
 
 from .. import __version__
-from .build import fluid_coefficients
+from . import model as m
+from .build import parameter_row
 from .config import GenerationConfig
-from .crack import crack_stiffness_change
 from .labels import LABELS, class_id, class_name
 from .noise import add_measurement_noise, noise_rng
-from .records import CHANNELS, simulate_records
+from .records import CHANNELS, keyphasor_signal, simulate_records
 from .sampling import inactive_faults, sample_scenario
 
 FORMAT_VERSION = 1
@@ -46,9 +46,12 @@ class DatasetError(ValueError):
 
 
 def _atomic_write(path: Path, write: Callable[[Path], None]) -> None:
+    """Write through ``write(tmp)`` to a temporary sibling, flush it to disk, then rename."""
     tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
     try:
         write(tmp)
+        with open(tmp, "rb") as fh:
+            os.fsync(fh.fileno())
         os.replace(tmp, path)
     finally:
         if tmp.exists():
@@ -74,9 +77,7 @@ def _metadata_row(cfg: GenerationConfig, scen, facts, inactive, shard, row) -> d
     for name in inactive:
         labels[name] = 0
     cid = class_id(labels)
-    ma, cf, buoy = fluid_coefficients(rec)
-    dxi, deta = (crack_stiffness_change(rec["crack_depth"], rec["shaft_radius"], rec["span"],
-                                        rec["poisson"]) if rec["crack_depth"] > 0 else (0.0, 0.0))
+    p = parameter_row(rec)
     row_out: dict[str, Any] = {
         "record_id": scen.record_id, "shard": shard, "row": row,
         **labels, "class_id": cid, "class_name": class_name(cid),
@@ -86,8 +87,9 @@ def _metadata_row(cfg: GenerationConfig, scen, facts, inactive, shard, row) -> d
         "dataset_seed": cfg.seed, "record_seed": scen.record_seed,
         "speed_rpm": rec["omega"] * 60 / (2 * math.pi), "speed_hz": rec["omega"] / (2 * math.pi),
         "stator_present": bool(rec["rub"]), "housing_free": bool(rec["looseness"]),
-        "fluid_added_mass_kg": ma, "fluid_damping_ns_m": cf, "fluid_buoyancy_n": buoy,
-        "crack_dk_xi_rel": float(dxi), "crack_dk_eta_rel": float(deta),
+        "fluid_added_mass_kg": p[m.FL_MA], "fluid_damping_ns_m": p[m.FL_CF],
+        "fluid_buoyancy_n": p[m.FL_BUOY], "crack_dk_xi_rel": p[m.CK_XI] / p[m.K0],
+        "crack_dk_eta_rel": p[m.CK_ETA] / p[m.K0],
     }
     for key, value in rec.items():
         if key not in ("rub", "looseness", "fluid"):
@@ -179,13 +181,22 @@ def generate_dataset(out: str | Path, config: GenerationConfig, *,
     info = _info(cfg)
     info_path = root / INFO_FILE
     if info_path.exists():
-        old = json.loads(info_path.read_text())
-        if old.get("fingerprint") != info["fingerprint"]:
+        try:
+            old = json.loads(info_path.read_text())
+        except json.JSONDecodeError:
+            raise DatasetError(f"{info_path} is corrupt; pass --overwrite to start again") from None
+        same = (old.get("fingerprint") == info["fingerprint"]
+                and old.get("rotorfault_version") == info["rotorfault_version"])
+        if not same:
             if not overwrite:
-                raise DatasetError(f"{root} holds a dataset made with a different config; "
-                                   "choose another --out or pass --overwrite")
+                what = ("a different config" if old.get("fingerprint") != info["fingerprint"]
+                        else f"rotorfault {old.get('rotorfault_version')}")
+                raise DatasetError(f"{root} holds a dataset made with {what}; choose another "
+                                   "--out or pass --overwrite")
             shutil.rmtree(root / "shards", ignore_errors=True)
             (root / METADATA_FILE).unlink(missing_ok=True)
+    elif root.exists() and not root.is_dir():
+        raise DatasetError(f"{root} exists and is not a directory")
     elif root.exists() and any(root.iterdir()) and not overwrite:
         raise DatasetError(f"{root} exists and is not a rotorfault dataset; choose an empty "
                            "or new directory")
@@ -334,12 +345,11 @@ class Dataset:
                 out[k] = noisy[cidx]
         return out
 
-    def keyphasor(self, record_id: int, pulse_fraction: float = 1 / 36) -> np.ndarray:
-        """Once-per-revolution keyphasor of a record: 1 during the first ``pulse_fraction`` of
-        each revolution (shaft angle ``omega t`` from 0), else 0."""
+    def keyphasor(self, record_id: int) -> np.ndarray:
+        """Once-per-revolution keyphasor of a record (see
+        :func:`~rotorfault.simulate.records.keyphasor_signal`), shape ``(n_samples,)``."""
         row = self.metadata.iloc[int(self._ids(record_id)[0])]
-        angle = row["omega"] * (row["t0_s"] + self.time)
-        return (np.mod(angle, 2 * np.pi) < 2 * np.pi * pulse_fraction).astype(np.float64)
+        return keyphasor_signal(row["omega"], row["t0_s"], self.n_samples, self.fs)
 
     def iter_batches(self, batch_size: int = 256, *, ids=None, **kwargs
                      ) -> Iterator[tuple[np.ndarray, np.ndarray]]:
@@ -402,13 +412,30 @@ def load_dataset(path: str | Path) -> Dataset:
     meta_path = root / METADATA_FILE
     if not meta_path.exists():
         raise DatasetError(f"{root} is incomplete; run `rotorfault generate --out {root}` "
-                           "again with the same config to finish it")
+                           "again with the same --config, --n and --seed to finish it")
+    for shard in range(int(info["n_shards"])):
+        for part in _shard_paths(root, shard):
+            if not part.exists():
+                raise DatasetError(f"{root} is damaged: {part.name} is missing; re-run "
+                                   "`rotorfault generate` with the same config to rebuild it")
     metadata = pd.read_parquet(meta_path)
     return Dataset(path=root, info=info, metadata=metadata)
 
 
 def summarize(metadata: pd.DataFrame) -> pd.DataFrame:
-    """Counts per class: records, good, flagged (by reason) and relabelled."""
+    """Counts per class (final labels): records, good, flagged and relabelled.
+
+    Parameters
+    ----------
+    metadata : pandas.DataFrame
+        ``Dataset.metadata``.
+
+    Returns
+    -------
+    table : pandas.DataFrame
+        Columns ``class_id, class, records, good, flagged, relabelled``, one row per class
+        present.
+    """
     rows = []
     for cid, grp in metadata.groupby("class_id"):
         row = {"class_id": int(cid), "class": grp["class_name"].iloc[0], "records": len(grp),

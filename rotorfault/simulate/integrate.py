@@ -23,6 +23,7 @@ from scipy.signal import firwin
 
 from ._jit import jit, jit_parallel, prange
 from .model import (
+    C_BETA,
     H_FREE,
     LIM_DISP,
     LIM_ECC,
@@ -30,7 +31,6 @@ from .model import (
     N_DOF,
     N_PARAMS,
     N_STATE,
-    C_BETA,
     OMEGA,
     RUB_ON,
     RUB_XS,
@@ -116,7 +116,7 @@ def _integrate_kernel(state0, params, dt, n_transient, q, taps_bank, n_out, sign
         s = state0[b].copy()
         h = dt[b]
         qb = q[b]
-        half = FIR_HALF_TAPS_PER_Q * qb if qb > 1 else 0
+        half = FIR_HALF_TAPS_PER_Q * qb
         n_taps = 2 * half + 1
         taps = taps_bank[qb, :n_taps]
         n_window = n_out * qb                    # integration steps inside the kept window
@@ -200,6 +200,10 @@ def _integrate_kernel(state0, params, dt, n_transient, q, taps_bank, n_out, sign
                             poincare[b, n_p, c] = _hermite(prev[c], prev[c + N_DOF], s[c],
                                                            s[c + N_DOF], h, u)
                         n_p += 1
+        if status == STATUS_OK:
+            status = _state_bad(s, limit)          # the filter's trailing margin
+            if status != STATUS_OK:
+                fail_time = (n_pre + n_raw) * h
         if (status == STATUS_OK and n_contact >= DRY_WHIP_CONTACT * n_window
                 and n_backward > DRY_WHIP_BACKWARD * n_contact):
             status = STATUS_DRY_WHIP
@@ -236,8 +240,8 @@ def anti_alias_taps(q: int) -> np.ndarray:
     to 0.01 dB up to ``0.37 fs`` (0.02 dB at ``0.38 fs``) and at least 80 dB down from
     ``0.6 fs`` (``fs`` = output rate, so nothing above ``0.6 fs`` folds below ``0.4 fs``), unit
     DC gain."""
-    if q <= 1:
-        return np.ones(1)
+    if int(q) != q or q < 2:
+        raise ValueError(f"q={q} must be an integer >= 2")
     taps = firwin(2 * FIR_HALF_TAPS_PER_Q * q + 1, 0.9 / q, window=("kaiser", 8.0))
     return taps / taps.sum()
 
@@ -286,10 +290,11 @@ def plan_steps(omega, fs: float, duration_s: float, transient_s, *, steps_per_re
             raise ValueError(f"{name} must be finite and positive")
     dt_rule = np.minimum(2.0 * np.pi / (np.asarray(steps_per_rev, float) * omega),
                          np.asarray(max_dt, float))
-    q = np.maximum(np.ceil(1.0 / (fs * dt_rule) - 1e-9), 1).astype(np.int64)
+    # q >= 2: the output is always anti-alias filtered (physics.md 8.5)
+    q = np.maximum(np.ceil(1.0 / (fs * dt_rule) - 1e-9), 2).astype(np.int64)
     dt = 1.0 / (q * fs)
     n_out = int(round(duration_s * fs))
-    half = np.where(q > 1, FIR_HALF_TAPS_PER_Q * q, 0)
+    half = FIR_HALF_TAPS_PER_Q * q
     n_transient = np.maximum(np.round(np.asarray(transient_s, float) / dt).astype(np.int64),
                              half)
     return StepPlan(dt=dt, q=q, n_transient=n_transient, n_out=n_out, fs=float(fs))
@@ -355,6 +360,13 @@ def integrate_batch(params: np.ndarray, state0: np.ndarray, plan: StepPlan) -> B
         raise ValueError(f"state0 must have shape ({n_rec}, {N_STATE}), got {state0.shape}")
     if not np.all(np.isfinite(params)) or not np.all(np.isfinite(state0)):
         raise ValueError("params and state0 must be finite")
+    for name in ("dt", "q", "n_transient"):
+        arr = getattr(plan, name)
+        if np.shape(arr) != (n_rec,):
+            raise ValueError(f"plan.{name} must have shape ({n_rec},), got {np.shape(arr)}: "
+                             "make the plan with plan_steps for this batch")
+    if np.any(plan.q < 2) or plan.n_out < 1 or np.any(plan.dt <= 0):
+        raise ValueError("plan needs q >= 2, dt > 0 and n_out >= 1 (use plan_steps)")
     q_max = int(plan.q.max()) if n_rec else 1
     bank = np.zeros((q_max + 1, 2 * FIR_HALF_TAPS_PER_Q * q_max + 1))
     for qq in np.unique(plan.q):

@@ -21,8 +21,8 @@ from ._smooth import smooth_ramp
 
 @jit
 def pedestal_force(yb, kb, kappa, gap, width):
-    """Support force (N, positive upwards restoring ``-F`` acts on the housing) of a loose
-    pedestal at housing displacement ``yb`` (m).
+    """Force (N) of the loose pedestal's base on the housing, as a spring force: the housing
+    feels ``-pedestal_force(yb, ...)`` (upwards when pressed down, ``yb < 0``).
 
     Parameters
     ----------
@@ -36,6 +36,19 @@ def pedestal_force(yb, kb, kappa, gap, width):
         Lift before the bolt head stops the housing (m).
     width : float
         Smoothing width of the corners (m).
+
+    Returns
+    -------
+    force : float
+        ``k_b yb`` pressed, ``kappa k_b yb`` lifted, ``kappa k_b g + k_b (yb - g)`` on the bolt
+        head, with C1 corners of width ``width``.
+
+    Examples
+    --------
+    >>> round(pedestal_force(-10e-6, 1e6, 0.1, 30e-6, 1e-6), 6)    # pressed: k_b yb
+    -10.0
+    >>> round(pedestal_force(10e-6, 1e6, 0.1, 30e-6, 1e-6), 6)     # lifted: kappa k_b yb
+    1.0
     """
     soft = (1.0 - kappa) * kb
     return kb * yb - soft * (smooth_ramp(yb, width) - smooth_ramp(yb - gap, width))

@@ -84,7 +84,6 @@ PARAM_NAMES = (
     "limit_displacement",    # flag divergence above this disk displacement, m
 )
 N_PARAMS = len(PARAM_NAMES)
-PARAM_INDEX = {name: i for i, name in enumerate(PARAM_NAMES)}
 
 (OMEGA, UNB_E, UNB_PHASE, M1, M2, C1, C2, K0, GRAV, OIL, SIGMA_W, OIL_C, KX, KY, CX, CY,
  H_FREE, H_MASS, H_DAMP, H_STIFF, L_KAPPA, L_GAP, L_WIDTH, CK_XI, CK_ETA, C_BETA, C_MODEL,

@@ -52,3 +52,31 @@ def classify_motion(poincare: np.ndarray, orbit_scale: float, *, rtol: float = 2
         if np.max(np.abs(pts[period:] - pts[:-period])) < tol:
             return f"P{period}", dispersion
     return "quasi-periodic", dispersion
+
+
+def poincare_drift(poincare: np.ndarray, orbit_scale: float) -> float:
+    """Settling check: distance between the means of the first and last thirds of the Poincare
+    samples, over ``orbit_scale``.  A settled motion (periodic or quasi-periodic) gives a small
+    value; a transient still decaying through the window gives a large one.
+
+    Examples
+    --------
+    >>> settled = np.tile([[1.0, 0.0], [-1.0, 0.0]], (15, 1))
+    >>> poincare_drift(settled, 4.0)
+    0.0
+    >>> decaying = np.column_stack([np.exp(-np.arange(30) / 10.0), np.zeros(30)])
+    >>> round(poincare_drift(decaying, 1.0), 2)
+    0.64
+    """
+    pts = np.asarray(poincare, dtype=float)
+    pts = pts[np.all(np.isfinite(pts), axis=1)]
+    if orbit_scale <= 0 or not np.isfinite(orbit_scale):
+        raise ValueError(f"orbit_scale must be positive and finite, got {orbit_scale}")
+    n = len(pts) // 3
+    if n < 2:
+        return float("nan")
+    # equal-length thirds whose length is a multiple of 8 revolutions when possible, so that
+    # periods up to 8 average out in both
+    if n >= 8:
+        n -= n % 8
+    return float(np.linalg.norm(pts[:n].mean(0) - pts[-n:].mean(0)) / orbit_scale)

@@ -9,6 +9,10 @@ _NOISE_STREAM = 0x6E6F697365  # "noise"
 
 def noise_rng(dataset_seed: int, record_id: int, snr_db: float) -> np.random.Generator:
     """Random stream of one record's noise at one SNR: the same arguments give the same noise."""
+    if not np.isfinite(snr_db):
+        raise ValueError(f"snr_db={snr_db} must be finite")
+    if int(dataset_seed) < 0 or int(record_id) < 0:
+        raise ValueError(f"seed={dataset_seed} and record_id={record_id} must be >= 0")
     snr_key = int(round(float(snr_db) * 1000.0)) % (1 << 32)
     return np.random.default_rng(
         np.random.SeedSequence([int(dataset_seed), _NOISE_STREAM, int(record_id), snr_key]))

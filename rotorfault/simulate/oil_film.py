@@ -20,8 +20,6 @@ import numpy as np
 from ._jit import jit
 from ._validation import as_float_array, check_range
 
-#: Eccentricity above which a record is flagged "bearing contact" (film under 5 % of c).
-ECCENTRICITY_LIMIT = 0.95
 #: Floor of 1 - x^2 - y^2 inside the force law: an RK4 substage cannot produce NaN.
 CHI_MIN = 1e-6
 
@@ -143,7 +141,17 @@ def _static_eccentricity(ratio):
     return 0.5 * (lo + hi)
 
 
-_static_eccentricity_vec = np.vectorize(_static_eccentricity, otypes=[np.float64])
+@jit
+def static_position(ratio):
+    """Static journal equilibrium under a vertical load (scalar kernel): ``(eps, x, y)`` with
+    ``x, y = eps (sin Psi, -cos Psi)``, ``tan Psi = pi sqrt(1 - eps^2) / (4 eps)``."""
+    eps = _static_eccentricity(ratio)
+    psi = math.atan2(math.pi * math.sqrt(1.0 - eps * eps), 4.0 * eps)
+    return eps, eps * math.sin(psi), -eps * math.cos(psi)
+
+
+_static_position_vec = np.vectorize(static_position, otypes=[np.float64] * 3)
+_ocvirk_load_vec = np.vectorize(_ocvirk_load, otypes=[np.float64])
 
 
 def ocvirk_load(eccentricity):
@@ -157,8 +165,7 @@ def ocvirk_load(eccentricity):
     3.0015
     """
     eps = check_range("eccentricity", eccentricity, 0.0, 1.0, high_open=True)
-    one = 1.0 - eps * eps
-    return eps * np.sqrt(np.pi**2 * one + 16.0 * eps * eps) / one**2
+    return np.asarray(_ocvirk_load_vec(eps))
 
 
 def static_equilibrium(load_ratio) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -184,6 +191,5 @@ def static_equilibrium(load_ratio) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     0.7723
     """
     ratio = check_range("load_ratio", load_ratio, 0.0, low_open=True)
-    eps = np.asarray(_static_eccentricity_vec(ratio), dtype=float)
-    psi = np.arctan2(np.pi * np.sqrt(1.0 - eps * eps), 4.0 * eps)
-    return eps, eps * np.sin(psi), -eps * np.cos(psi)
+    eps, x, y = _static_position_vec(ratio)
+    return np.asarray(eps), np.asarray(x), np.asarray(y)

@@ -80,7 +80,7 @@ PARAMETERS: dict[str, ParameterSpec] = {
     # crack (physics.md 3)
     "crack_depth": _p("a/R", 0.0, 1.0, low_open=False, description="crack depth ratio (0: none)"),
     "crack_beta": _p("rad", None, None, description="crack angle from the unbalance"),
-    "crack_terms": _p("-", 0.0, 200.0, description="terms of the switching series"),
+    "crack_terms": _p("-", 1.0, 200.0, low_open=False, description="switching series terms"),
     "crack_exponent": _p("-", 0.0, 10.0, description="shape exponent of the breathing function"),
     # rub (physics.md 4)
     "rub_clearance": _p("m", 0.0, description="disk-stator radial clearance"),

@@ -15,9 +15,6 @@ from typing import Any
 
 from .parameters import validate_record
 
-#: Liquid used by a preset's "fluid" default when none is named.
-DEFAULT_FLUID = "water"
-
 
 @dataclass(frozen=True)
 class Preset:

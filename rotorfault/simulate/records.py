@@ -13,13 +13,57 @@ from .build import parameter_row, static_state
 from .fluid import FLUIDS, Fluid, get_fluid
 from .integrate import PASSBAND_FRACTION, STATUS_NAMES, integrate_batch, plan_steps
 from .linear import stable_time_step
-from .motion import classify_motion
+from .motion import classify_motion, poincare_drift
 from .parameters import validate_record
 from .presets import get_preset
 
 #: Stored signal channels, in storage order (metres, bearing-centre-line frame).
 CHANNELS = ("disk_x", "disk_y", "journal_x", "journal_y", "housing_y")
 _DOF_OF_CHANNEL = [m.DOF_NAMES.index(c) for c in CHANNELS]
+
+
+#: Width of the keyphasor pulse as a fraction of a revolution (10 degrees).
+KEYPHASOR_PULSE = 1.0 / 36.0
+
+
+def keyphasor_signal(omega: float, t0: float, n_samples: int, fs: float, *,
+                     pulse_fraction: float = KEYPHASOR_PULSE) -> np.ndarray:
+    """Once-per-revolution keyphasor: 1 during the first ``pulse_fraction`` of each revolution
+    of the shaft angle ``omega t`` (reference mark at angle 0), else 0.
+
+    Parameters
+    ----------
+    omega : float
+        Spin speed (rad/s), > 0.
+    t0 : float
+        Time (s) of the first sample (``SimulationResult.facts[i]["t0_s"]``).
+    n_samples : int
+        Number of samples.
+    fs : float
+        Sample rate (Hz).
+    pulse_fraction : float
+        Pulse width as a fraction of a revolution, in (0, 1).
+
+    Returns
+    -------
+    keyphasor : ndarray of shape (n_samples,)
+
+    Examples
+    --------
+    >>> kp = keyphasor_signal(2 * np.pi * 10.0, 0.0, 1000, 1000.0)
+    >>> int((np.diff(kp) > 0).sum())   # 10 rev/s for 1 s: 10 pulses, the first at t = 0
+    9
+    >>> kp[:4].tolist()                 # 100 samples per revolution, 10 degrees high
+    [1.0, 1.0, 1.0, 0.0]
+    """
+    if not (np.isfinite(omega) and omega > 0 and np.isfinite(fs) and fs > 0):
+        raise ValueError(f"omega={omega} and fs={fs} must be positive")
+    if not 0 < pulse_fraction < 1:
+        raise ValueError(f"pulse_fraction={pulse_fraction} must lie in (0, 1)")
+    if int(n_samples) != n_samples or n_samples < 0:
+        raise ValueError(f"n_samples={n_samples} must be a non-negative integer")
+    angle = omega * (t0 + np.arange(int(n_samples)) / fs)
+    return (np.mod(angle, 2 * np.pi) < 2 * np.pi * pulse_fraction).astype(np.float64)
 
 
 def make_record(preset: str = "lab", *, omega: float | None = None,
@@ -86,7 +130,8 @@ class SimulationResult:
         Sample rate (Hz).
     facts : list of dict
         Per record: ``status`` (``"ok"`` or the flag reason), ``motion`` (P1, P2, ...,
-        quasi-periodic), ``poincare_dispersion``, ``contact_fraction``, ``liftoff_fraction``,
+        quasi-periodic), ``poincare_dispersion``, ``poincare_drift`` (settling: small when the
+        transient is gone), ``contact_fraction``, ``liftoff_fraction``,
         ``max_eccentricity``, ``max_penetration_m``, ``max_displacement_m``, ``t0_s`` (time of
         the first sample; the shaft angle there is ``omega t0``), ``dt_s`` and ``q``.
     poincare : ndarray of shape (B, n_rev, 4)
@@ -97,6 +142,13 @@ class SimulationResult:
     fs: float
     facts: list[dict[str, Any]]
     poincare: np.ndarray
+
+    def keyphasor(self, index: int) -> np.ndarray:
+        """Keyphasor of record ``index`` (see :func:`keyphasor_signal`), shape
+        ``(n_samples,)``."""
+        omega = self.facts[index]["omega"]
+        return keyphasor_signal(omega, self.facts[index]["t0_s"], self.signals.shape[-1],
+                                self.fs)
 
     def channel(self, name: str) -> np.ndarray:
         """Signals of one channel, shape ``(B, n_samples)``."""
@@ -163,21 +215,24 @@ def simulate_records(records: list[dict[str, Any]], *, fs: float = 10_000.0,
     facts = []
     for b in range(len(records)):
         status = STATUS_NAMES[res.status[b]]
-        motion, dispersion = "unknown", float("nan")
+        motion, dispersion, drift = "unknown", float("nan"), float("nan")
         if status == "ok":
-            scale = float(np.ptp(signals[b, 0]) + np.ptp(signals[b, 1]))
+            scale = max(float(np.ptp(signals[b, 0]) + np.ptp(signals[b, 1])), 1e-12)
             pts = res.poincare[b, : res.n_poincare[b], 2:4]
-            motion, dispersion = classify_motion(pts, max(scale, 1e-12))
+            motion, dispersion = classify_motion(pts, scale)
+            drift = poincare_drift(pts, scale)
         facts.append({
             "status": status,
             "motion": motion,
             "poincare_dispersion": dispersion,
+            "poincare_drift": drift,
             "contact_fraction": float(res.contact_fraction[b]),
             "liftoff_fraction": float(res.liftoff_fraction[b]),
             "max_eccentricity": float(res.max_eccentricity[b]),
             "max_penetration_m": float(res.max_penetration[b]),
             "max_displacement_m": float(res.max_displacement[b]),
             "t0_s": float(res.t0[b]),
+            "omega": float(omega[b]),
             "dt_s": float(plan.dt[b]),
             "q": int(plan.q[b]),
         })

@@ -129,7 +129,7 @@ def _draw(cfg: GenerationConfig, rng: np.random.Generator, labels: dict[str, int
     rec: dict[str, Any] = {**get_preset(preset).values, "preset": preset}
     rec.update(cfg.overrides)
     factors = {}
-    for key, interval in cfg.randomise.items():
+    for key, interval in sorted(cfg.randomise.items()):  # order-free, as the fingerprint
         factors[key] = interval.draw(rng)
         rec[key] = rec[key] * factors[key]
     rec.update(rub=False, looseness=False, fluid=False, omega=100.0, crack_depth=0.0,
@@ -149,8 +149,8 @@ def _draw(cfg: GenerationConfig, rng: np.random.Generator, labels: dict[str, int
     grade = (cfg.unbalance_fault_grade if labels["unbalance"]
              else cfg.unbalance_healthy_grade).draw(rng)
     e = grade * 1e-3 / omega
-    if e > cfg.max_eccentricity:
-        e = cfg.max_eccentricity
+    if e > cfg.max_unbalance_e:
+        e = cfg.max_unbalance_e
         ok &= not labels["unbalance"] or e * omega * 1e3 >= cfg.unbalance_fault_grade.low
     rec["unbalance_e"] = e
     rec["unbalance_phase"] = rng.uniform(0.0, 2 * math.pi)
@@ -168,7 +168,7 @@ def _draw(cfg: GenerationConfig, rng: np.random.Generator, labels: dict[str, int
                    fluid_viscosity=liquid.kinematic_viscosity, fluid_swirl=swirl)
     if labels["crack"]:
         rec.update(crack_depth=depth, crack_beta=beta % (2 * math.pi),
-                   crack_model=cfg.crack_model)
+                   crack_model=cfg.crack_model, crack_reference=cfg.crack_reference)
     info.update(unbalance_grade_mm_s=e * omega * 1e3, rub_clearance_ratio=np.nan,
                 lift_ratio_linear=np.nan)
     for key, f in factors.items():

@@ -119,3 +119,56 @@ def test_console_script_reports_errors_without_traceback(tmp_path):
                           capture_output=True, text=True)
     assert proc.returncode == 2
     assert "does not exist" in proc.stderr and "Traceback" not in proc.stderr
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--rub-friction", "0.2"], "--rub-friction needs --rub-clearance-um"),
+        (["--crack-model", "switching"], "--crack-model needs --crack-depth"),
+        (["--fluid-swirl", "0.3"], "--fluid-swirl needs --fluid"),
+        (["--probe", "housing"], "--probe housing needs --looseness-gap-um"),
+        (["--snr", "nan"], "--snr=nan must be a finite"),
+        (["--duration", "1e6"], "exceeds 600 s"),
+    ],
+)
+def test_simulate_severity_flags_need_their_fault(tmp_path, capsys, args, message):
+    rc = main(["simulate", "--preset", "lab", "--speed-rpm", "3000", *args,
+               "--out", str(tmp_path / "x.csv")])
+    assert rc == 2 and message in capsys.readouterr().err
+
+
+def test_simulate_bad_output_path_fails_before_work(tmp_path, capsys):
+    rc = main(["simulate", "--preset", "lab", "--speed-rpm", "3000",
+               "--out", str(tmp_path / "missing" / "x.csv")])
+    assert rc == 2 and "does not exist" in capsys.readouterr().err
+    rc = main(["simulate", "--preset", "lab", "--speed-rpm", "3000", "--out", str(tmp_path)])
+    assert rc == 2 and "is a directory" in capsys.readouterr().err
+
+
+def test_export_csv_refuses_to_overwrite_without_flag(tmp_path, capsys, tiny_table):
+    cfg = _write_toml(tmp_path / "tiny.toml", tiny_table)
+    data = tmp_path / "data"
+    assert main(["generate", "--out", str(data), "--config", str(cfg), "--n", "3"]) == 0
+    out = tmp_path / "csv"
+    out.mkdir()
+    (out / "keep.txt").write_text("earlier work")
+    capsys.readouterr()
+    assert main(["export-csv", str(data), "--out", str(out)]) == 2
+    assert "--overwrite" in capsys.readouterr().err
+    assert (out / "keep.txt").read_text() == "earlier work"
+    assert main(["export-csv", str(data), "--out", str(out), "--overwrite"]) == 0
+    assert not (out / "keep.txt").exists() and (out / "labels.csv").exists()
+
+
+def test_generate_on_a_damaged_dataset_reports_the_missing_shard(tmp_path, capsys, tiny_table):
+    cfg = _write_toml(tmp_path / "tiny.toml", tiny_table)
+    data = tmp_path / "data"
+    assert main(["generate", "--out", str(data), "--config", str(cfg), "--n", "6"]) == 0
+    (data / "shards" / "shard-00001.npy").unlink()
+    capsys.readouterr()
+    assert main(["export-csv", str(data), "--out", str(tmp_path / "csv")]) == 2
+    assert "shard-00001.npy is missing" in capsys.readouterr().err
+    # re-running generate rebuilds it (the shard's parquet is there, so remove it too)
+    (data / "shards" / "shard-00001.parquet").unlink()
+    assert main(["generate", "--out", str(data), "--config", str(cfg), "--n", "6"]) == 0

@@ -9,6 +9,10 @@ import pytest
 from rotorfault.simulate import crack_stiffness_change
 from rotorfault.simulate.crack import breathing_function, cracked_shaft_force
 
+
+def _cs(theta):
+    return math.cos(theta), math.sin(theta)
+
 DEPTHS = np.round(np.arange(1, 11) / 10, 1)
 
 # physics.md 3.4: R_s = 25 mm, span 0.498 m, nu = 0.3 (seed001)
@@ -126,17 +130,17 @@ class TestCrackedShaftForce:
         rot = np.array([[math.cos(theta), -math.sin(theta)], [math.sin(theta), math.cos(theta)]])
         ks = k0 * np.eye(2) - f * rot @ np.diag([dxi, deta]) @ rot.T
         d = np.array([3e-6, -65e-6])
-        np.testing.assert_allclose(cracked_shaft_force(*d, math.cos(theta), math.sin(theta), f, k0, dxi, deta), ks @ d,
+        np.testing.assert_allclose(cracked_shaft_force(*d, *_cs(theta), f, k0, dxi, deta), ks @ d,
                                    rtol=1e-13)
 
     def test_open_crack_softens_along_its_normal_only_by_dk_xi(self):
         k0, dxi, deta = 1.0, 0.3, 0.05
         theta = 0.9
-        n = np.array([math.cos(theta), math.sin(theta)])
+        n = np.array([*_cs(theta)])
         t = np.array([-n[1], n[0]])
-        assert np.dot(cracked_shaft_force(*n, math.cos(theta), math.sin(theta), 1.0, k0, dxi, deta), n) == pytest.approx(
+        assert np.dot(cracked_shaft_force(*n, *_cs(theta), 1.0, k0, dxi, deta), n) == pytest.approx(
             k0 - dxi, rel=1e-14)
-        assert np.dot(cracked_shaft_force(*t, math.cos(theta), math.sin(theta), 1.0, k0, dxi, deta), t) == pytest.approx(
+        assert np.dot(cracked_shaft_force(*t, *_cs(theta), 1.0, k0, dxi, deta), t) == pytest.approx(
             k0 - deta, rel=1e-14)
         # a closed crack (f = 0) is a sound shaft
-        np.testing.assert_allclose(cracked_shaft_force(*n, math.cos(theta), math.sin(theta), 0.0, k0, dxi, deta), n * k0)
+        np.testing.assert_allclose(cracked_shaft_force(*n, *_cs(theta), 0.0, k0, dxi, deta), n * k0)

@@ -268,3 +268,20 @@ def test_period_two_poincare_points_alternate(poincare_batch):
     two = np.max(np.abs(pts[2:] - pts[:-2]))
     one = np.min(np.hypot(*(pts[1:] - pts[:-1]).T))
     assert one > 100 * two  # every other revolution repeats; neighbours differ
+
+
+def test_integrate_batch_rejects_a_plan_made_for_another_batch():
+    from rotorfault.simulate.build import parameter_row, static_state
+    from rotorfault.simulate.integrate import integrate_batch
+
+    recs = [make_record("lab", omega=200.0), make_record("lab", omega=250.0)]
+    params = np.stack([parameter_row(r) for r in recs])
+    state0 = np.stack([static_state(p) for p in params])
+    plan = plan_steps(params[:1, 0], 10_000.0, 0.01, 0.01, steps_per_rev=256, max_dt=2e-5)
+    with pytest.raises(ValueError, match="plan.dt must have shape"):
+        integrate_batch(params, state0, plan)
+
+
+def test_output_is_always_filtered_even_at_high_sample_rates():
+    plan = plan_steps(np.array([300.0]), 50_000.0, 0.01, 0.1, steps_per_rev=256, max_dt=2e-5)
+    assert plan.q[0] >= 2

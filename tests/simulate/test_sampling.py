@@ -55,7 +55,7 @@ def test_unbalance_grade_and_speed_follow_the_config(cfg):
         assert math.isclose(grade, info["unbalance_grade_mm_s"], rel_tol=1e-12)
         rng = cfg.unbalance_fault_grade if sc.labels["unbalance"] else cfg.unbalance_healthy_grade
         assert rng.low * (1 - 1e-9) <= grade <= rng.high * (1 + 1e-9) or (
-            rec["unbalance_e"] == pytest.approx(cfg.max_eccentricity))
+            rec["unbalance_e"] == pytest.approx(cfg.max_unbalance_e))
         rule = cfg.speed_rule(rec["preset"])
         value = info["speed_ratio"] if rule.kind == "ratio" else rec["omega"]
         assert rule.interval.low <= value <= rule.interval.high
