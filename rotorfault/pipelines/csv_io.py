@@ -17,6 +17,12 @@ def probe_xy(signals: np.ndarray, probe: str, channels=CHANNELS) -> tuple[np.nda
     """x and y signals of a probe plane from a record's channels (shape ``(n_ch, n)``).
 
     The housing moves only vertically in the model, so its x is zero.
+
+    Examples
+    --------
+    >>> sig = np.arange(10.0).reshape(5, 2)
+    >>> probe_xy(sig, "journal")
+    (array([4., 5.]), array([6., 7.]))
     """
     if probe not in PROBES:
         raise ValueError(f"unknown probe {probe!r}; valid: {', '.join(PROBES)}")

@@ -38,6 +38,10 @@ def fluid_coefficients(record: dict[str, Any]) -> tuple[float, float, float]:
     return ma * scale, cf * scale, buoyancy
 
 
+_REQUIRED = ("omega", "unbalance_e", "m1", "m2", "k0", "bearing_type", "support_ky",
+             "crack_depth", "rub_clearance", "fluid_swirl", "eccentricity_limit")
+
+
 def parameter_row(record: dict[str, Any]) -> np.ndarray:
     """Kernel parameter row of shape ``(N_PARAMS,)`` for one record.
 
@@ -45,8 +49,24 @@ def parameter_row(record: dict[str, Any]) -> np.ndarray:
     ----------
     record : dict
         Flat, validated record mapping (all keys of a preset plus ``omega`` and the fault
-        switches ``rub``, ``looseness``, ``fluid``).
+        switches ``rub``, ``looseness``, ``fluid``), e.g. from
+        :func:`~rotorfault.simulate.records.make_record`.
+
+    Returns
+    -------
+    p : ndarray of shape (N_PARAMS,)
+
+    Examples
+    --------
+    >>> from rotorfault.simulate import make_record
+    >>> from rotorfault.simulate.model import PARAM_NAMES
+    >>> p = parameter_row(make_record("lab", omega=300.0, crack=True))
+    >>> round(float(p[PARAM_NAMES.index("crack_dk_xi")] / p[PARAM_NAMES.index("k0")]), 4)
+    0.0393
     """
+    missing = [k for k in _REQUIRED if k not in record]
+    if missing:
+        raise ValueError(f"record lacks {', '.join(missing)}: build it with make_record")
     p = np.zeros(m.N_PARAMS)
     r = record
     p[m.OMEGA] = r["omega"]
@@ -108,7 +128,17 @@ def static_state(p: np.ndarray) -> np.ndarray:
     Returns
     -------
     state : ndarray of shape (N_STATE,)
+
+    Examples
+    --------
+    >>> from rotorfault.simulate import make_record
+    >>> s = static_state(parameter_row(make_record("lab", omega=300.0)))
+    >>> (s[[1, 3]] * 1e6).round(2).tolist()       # journal and disk sag, um
+    [-2.94, -67.91]
     """
+    p = np.asarray(p, dtype=float)
+    if p.shape != (m.N_PARAMS,):
+        raise ValueError(f"p must have shape ({m.N_PARAMS},), got {p.shape}")
     g = p[m.GRAV]
     load = max((p[m.M1] + 0.5 * p[m.M2]) * g - 0.5 * p[m.FL_BUOY], 1e-9)
     yb = -(load + p[m.H_MASS] * g) / p[m.H_STIFF] if p[m.H_FREE] > 0.5 else 0.0

@@ -170,6 +170,16 @@ def parse_config(table: dict[str, Any]) -> GenerationConfig:
     ------
     ConfigError
         One line naming the first bad key and what is allowed.
+
+    Examples
+    --------
+    >>> cfg = parse_config({"n_records": 64, "presets": ["lab"]})
+    >>> cfg.n_records, cfg.presets
+    (64, ('lab',))
+    >>> parse_config({"crack": {"depth": [0.2, 1.5]}})
+    Traceback (most recent call last):
+    ...
+    rotorfault.simulate.config.ConfigError: crack.depth[1]=1.5 is outside the allowed range (0, 1]
     """
     _check_keys("", table, _TOP)
     for sec, allowed in _SECTIONS.items():
@@ -369,6 +379,11 @@ def load_config(path: str | Path | None = None, **overrides: Any) -> GenerationC
     """Read and validate a TOML config (default: the built-in one).
 
     ``overrides`` replace top-level keys (``n_records``, ``seed``) after reading.
+
+    Examples
+    --------
+    >>> load_config(n_records=96).n_records
+    96
     """
     p = default_config_path() if path is None else Path(path)
     try:

@@ -45,7 +45,13 @@ FLUIDS: dict[str, Fluid] = {
 
 
 def get_fluid(name: str) -> Fluid:
-    """Return the built-in :class:`Fluid` called ``name``; ValueError lists the valid names."""
+    """Return the built-in :class:`Fluid` called ``name``; ValueError lists the valid names.
+
+    Examples
+    --------
+    >>> get_fluid("oil").kinematic_viscosity
+    3.2e-05
+    """
     try:
         return FLUIDS[name]
     except KeyError:

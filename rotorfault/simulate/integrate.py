@@ -239,7 +239,14 @@ def anti_alias_taps(q: int) -> np.ndarray:
     """Zero-phase low-pass FIR for decimation by ``q``: ``32 q + 1`` Kaiser taps (beta 8), flat
     to 0.01 dB up to ``0.37 fs`` (0.02 dB at ``0.38 fs``) and at least 80 dB down from
     ``0.6 fs`` (``fs`` = output rate, so nothing above ``0.6 fs`` folds below ``0.4 fs``), unit
-    DC gain."""
+    DC gain.
+
+    Examples
+    --------
+    >>> taps = anti_alias_taps(5)
+    >>> taps.size, round(float(taps.sum()), 12)
+    (161, 1.0)
+    """
     if int(q) != q or q < 2:
         raise ValueError(f"q={q} must be an integer >= 2")
     taps = firwin(2 * FIR_HALF_TAPS_PER_Q * q + 1, 0.9 / q, window=("kaiser", 8.0))
@@ -276,6 +283,17 @@ def plan_steps(omega, fs: float, duration_s: float, transient_s, *, steps_per_re
         Minimum integration steps per revolution.
     max_dt : float or ndarray of shape (B,)
         Largest step allowed by the stiffness of the model (s).
+
+    Returns
+    -------
+    StepPlan
+
+    Examples
+    --------
+    >>> plan = plan_steps(np.array([700.0, 1500.0]), 10_000.0, 1.0, 0.3, steps_per_rev=200,
+    ...                   max_dt=2e-5)
+    >>> plan.q.tolist(), plan.dt.tolist(), plan.n_out
+    ([5, 5], [2e-05, 2e-05], 10000)
     """
     omega = np.asarray(omega, dtype=float)
     if omega.ndim != 1 or omega.size == 0 or not np.all(np.isfinite(omega)) or np.any(omega <= 0):

@@ -56,6 +56,19 @@ def natural_frequencies(p: np.ndarray, *, undamped: bool = False) -> np.ndarray:
         Parameter row; for oil-film bearings the film is linearised at ``p[OMEGA]``.
     undamped : bool
         Set every damping coefficient to zero first (meaningful for linear supports).
+
+    Returns
+    -------
+    freqs : ndarray
+        One entry per mode (rad/s).
+
+    Examples
+    --------
+    >>> from rotorfault.simulate import make_record
+    >>> from rotorfault.simulate.build import parameter_row
+    >>> f = natural_frequencies(parameter_row(make_record("lab", omega=300.0)), undamped=True)
+    >>> (f[:2] * 60 / (2 * np.pi)).round().tolist()      # horizontal, vertical modes (rpm)
+    [3453.0, 3642.0]
     """
     q = np.asarray(p, dtype=float).copy()
     if undamped:
@@ -72,6 +85,13 @@ def first_critical_speed(p: np.ndarray, *, omega_max: float = 1e4) -> float:
     Linear supports: the lowest undamped natural frequency.  Oil-film bearings: the film
     coefficients change with speed, so the lowest ``omega`` where a damped natural frequency
     of the model linearised at ``omega`` equals ``omega`` (physics.md 9).
+
+    Examples
+    --------
+    >>> from rotorfault.simulate import make_record
+    >>> from rotorfault.simulate.build import parameter_row
+    >>> round(first_critical_speed(parameter_row(make_record("seed001", omega=500.0))), 1)
+    278.4
     """
     p = np.asarray(p, dtype=float)
     if p[m.OIL] < 0.5:
@@ -111,6 +131,15 @@ def unbalance_response(p: np.ndarray) -> np.ndarray:
     Returns
     -------
     Z : ndarray of shape (N_DOF,), complex
+
+    Examples
+    --------
+    >>> from rotorfault.simulate import get_preset, make_record
+    >>> from rotorfault.simulate.build import parameter_row
+    >>> w = 0.8 * get_preset("lab").first_critical_speed
+    >>> z = unbalance_response(parameter_row(make_record("lab", omega=w, unbalance_e=30e-6)))
+    >>> (np.abs(z[2:4]) * 1e6).round(1).tolist()        # disk x, y 1X amplitude, um
+    [52.9, 40.5]
     """
     p = np.asarray(p, dtype=float)
     idx = _active_dofs(p)

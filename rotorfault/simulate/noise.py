@@ -8,7 +8,15 @@ _NOISE_STREAM = 0x6E6F697365  # "noise"
 
 
 def noise_rng(dataset_seed: int, record_id: int, snr_db: float) -> np.random.Generator:
-    """Random stream of one record's noise at one SNR: the same arguments give the same noise."""
+    """Random stream of one record's noise at one SNR: the same arguments give the same noise.
+
+    Examples
+    --------
+    >>> a = noise_rng(0, 5, 10.0).standard_normal(3)
+    >>> b = noise_rng(0, 5, 10.0).standard_normal(3)
+    >>> bool((a == b).all()), bool((a == noise_rng(0, 5, 20.0).standard_normal(3)).all())
+    (True, False)
+    """
     if not np.isfinite(snr_db):
         raise ValueError(f"snr_db={snr_db} must be finite")
     if int(dataset_seed) < 0 or int(record_id) < 0:
@@ -42,6 +50,15 @@ def add_measurement_noise(signals, snr_db: float, rng: np.random.Generator, *,
     Returns
     -------
     noisy : ndarray, same shape as ``signals``
+
+    Examples
+    --------
+    >>> t = np.arange(10000) / 1000.0
+    >>> clean = np.stack([np.sin(2 * np.pi * 5 * t), np.cos(2 * np.pi * 5 * t)])
+    >>> noisy = add_measurement_noise(clean, 10.0, noise_rng(0, 0, 10.0))
+    >>> snr = 10 * np.log10(clean.var(axis=1) / (noisy - clean).var(axis=1))
+    >>> bool(np.all(np.abs(snr - 10.0) < 0.2))
+    True
     """
     x = np.asarray(signals, dtype=np.float64)
     if x.ndim < 2:

@@ -79,7 +79,13 @@ def _load_all() -> dict[str, Preset]:
 
 
 def preset_names() -> list[str]:
-    """Names of the built-in presets."""
+    """Names of the built-in presets.
+
+    Examples
+    --------
+    >>> preset_names()
+    ['lab', 'seed001']
+    """
     return list(_load_all())
 
 

@@ -159,7 +159,16 @@ class SimulationResult:
 
 def check_sample_rate(omega_max: float, fs: float, highest_order: float = 10.0) -> None:
     """Raise ``ValueError`` unless the ``highest_order`` line of the fastest record lies in the
-    flat passband (``0.38 fs``) of the anti-alias filter."""
+    flat passband (``0.38 fs``) of the anti-alias filter.
+
+    Examples
+    --------
+    >>> check_sample_rate(1500.0, 10_000.0)          # 10X = 2387 Hz < 3800 Hz: fine
+    >>> check_sample_rate(1500.0, 5_000.0)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    ValueError: fs_hz=5000 is too low: the 10X line of the fastest record (2387 Hz) must ...
+    """
     f_line = highest_order * omega_max / (2.0 * math.pi)
     if f_line > PASSBAND_FRACTION * fs:
         raise ValueError(
