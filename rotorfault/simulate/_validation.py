@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 
-def as_float_array(name: str, value, *, finite: bool = True) -> np.ndarray:
+def as_float_array(name: str, value: object, *, finite: bool = True) -> np.ndarray:
     """Return ``value`` as a float64 array, raising ``ValueError`` naming ``name`` if it is not
     numeric or (with ``finite``) holds NaN or infinity."""
     try:
@@ -17,7 +17,8 @@ def as_float_array(name: str, value, *, finite: bool = True) -> np.ndarray:
     return arr
 
 
-def check_range(name: str, value, low=None, high=None, *, low_open=False, high_open=False):
+def check_range(name: str, value: object, low: float | None = None, high: float | None = None,
+                *, low_open: bool = False, high_open: bool = False) -> np.ndarray:
     """Raise ``ValueError`` unless every element of ``value`` lies in the interval.
 
     The message names the parameter, the offending value and the allowed interval.

@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.interpolate import PchipInterpolator
 
 from ._jit import jit
@@ -44,7 +45,8 @@ BREATHING_MODELS = {"cosine": 0, "switching": 1}
 BREATHING_REFERENCES = {"weight": 0, "response": 1}
 
 
-def crack_stiffness_change(depth_ratio, shaft_radius, span, poisson=0.3):
+def crack_stiffness_change(depth_ratio: ArrayLike, shaft_radius: ArrayLike, span: ArrayLike,
+                           poisson: ArrayLike = 0.3) -> tuple[np.ndarray, np.ndarray]:
     """Relative stiffness changes of an open mid-span crack, physics.md 3.4.
 
     A hinge of compliance ``c_ii (1 - nu^2) / (E R_s^3)`` at mid-span of a simply supported shaft

@@ -58,7 +58,8 @@ def get_fluid(name: str) -> Fluid:
         raise ValueError(f"unknown fluid {name!r}; valid: {', '.join(sorted(FLUIDS))}") from None
 
 
-def hydrodynamic_function(inner_radius, outer_radius, omega, kinematic_viscosity) -> complex:
+def hydrodynamic_function(inner_radius: float, outer_radius: float, omega: float,
+                          kinematic_viscosity: float) -> complex:
     """Complex hydrodynamic function ``H`` of a cylinder in a concentric annulus.
 
     Parameters
@@ -116,8 +117,9 @@ def hydrodynamic_function(inner_radius, outer_radius, omega, kinematic_viscosity
     return h
 
 
-def added_mass_damping(density, kinematic_viscosity, inner_radius, outer_radius,
-                       immersed_length, omega) -> tuple[float, float]:
+def added_mass_damping(density: float, kinematic_viscosity: float, inner_radius: float,
+                       outer_radius: float, immersed_length: float,
+                       omega: float) -> tuple[float, float]:
     """Added mass ``M_a = C_m rho pi R1^2 L_f`` (kg) and damping ``c_f = C_d Omega rho pi R1^2
     L_f`` (N s/m) of the immersed section at the vibration frequency ``omega`` (physics.md 6.3).
 

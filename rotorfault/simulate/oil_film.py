@@ -16,6 +16,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ._jit import jit
 from ._validation import as_float_array, check_range
@@ -63,7 +64,8 @@ def capone_force(x, y, xp, yp):
 _capone_vectorized = np.vectorize(capone_force, otypes=[np.float64, np.float64])
 
 
-def oil_film_force(x, y, xp, yp) -> tuple[np.ndarray, np.ndarray]:
+def oil_film_force(x: ArrayLike, y: ArrayLike, xp: ArrayLike,
+                   yp: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     """Nondimensional short-bearing oil-film force for arrays of journal states.
 
     Parameters
@@ -92,7 +94,8 @@ def oil_film_force(x, y, xp, yp) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(fx), np.asarray(fy)
 
 
-def force_scale(viscosity_pa_s, omega, radius, length, clearance):
+def force_scale(viscosity_pa_s: ArrayLike, omega: ArrayLike, radius: ArrayLike,
+                length: ArrayLike, clearance: ArrayLike) -> np.ndarray:
     """Short-bearing force scale ``sigma = mu omega R L^3 / (4 c^2)`` in newtons.
 
     Parameters
@@ -154,7 +157,7 @@ _static_position_vec = np.vectorize(static_position, otypes=[np.float64] * 3)
 _ocvirk_load_vec = np.vectorize(_ocvirk_load, otypes=[np.float64])
 
 
-def ocvirk_load(eccentricity):
+def ocvirk_load(eccentricity: ArrayLike) -> np.ndarray:
     """Nondimensional static load ``|f|`` of the short bearing at eccentricity ``eps`` (Ocvirk).
 
     ``|f| = eps sqrt(pi^2 (1 - eps^2) + 16 eps^2) / (1 - eps^2)^2``.
@@ -168,7 +171,7 @@ def ocvirk_load(eccentricity):
     return np.asarray(_ocvirk_load_vec(eps))
 
 
-def static_equilibrium(load_ratio) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def static_equilibrium(load_ratio: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Static journal position for a vertical load (along -Y), physics.md 2.5.
 
     Parameters

@@ -285,3 +285,19 @@ def test_integrate_batch_rejects_a_plan_made_for_another_batch():
 def test_output_is_always_filtered_even_at_high_sample_rates():
     plan = plan_steps(np.array([300.0]), 50_000.0, 0.01, 0.1, steps_per_rev=256, max_dt=2e-5)
     assert plan.q[0] >= 2
+
+
+def test_dry_whip_is_recognised_by_backward_whirl_in_contact():
+    """physics.md 4.3: a stiff stator centred on the static disk position, tight clearance,
+    1.3 omega_c: full annular contact and friction-driven backward whirl.  With the
+    penetration and divergence limits out of the way, the backward-whirl test alone flags it."""
+    wc = 361.5658
+    rec = make_record("lab", omega=1.3 * wc, unbalance_e=20e-6, rub=True, rub_clearance=25e-6,
+                      rub_ys=-67.9e-6, rub_stiffness=1e6, rub_friction=0.1, transient_s=0.05,
+                      divergence_limit=0.5, dry_whip_penetration_ratio=100.0)
+    f = simulate_records([rec], duration_s=0.2).facts[0]
+    assert f["status"] == "dry_whip"
+    assert f["contact_fraction"] > 0.5
+    # the same record without friction cannot whip: synchronous forward full rub, not flagged
+    calm = dict(rec, rub_friction=0.0)
+    assert simulate_records([calm], duration_s=0.2).facts[0]["status"] == "ok"
