@@ -1,0 +1,383 @@
+"""Amplitude spectra in Hz and in orders, exact order lines, whirl peak, harmonic decay.
+
+Order lines are measured by a joint least-squares fit in the frequency domain: the record is
+Hann-windowed and transformed once, and the complex amplitudes of all requested orders (plus
+the mean) are fitted to the FFT bins around each line using the exact spectrum of a windowed
+sinusoid at its fractional bin.  Speeds between FFT bins, close lines (0.25X next to 1/3X) and
+the negative-frequency images of low orders are handled exactly; the cost is one FFT plus a
+small solve per record.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.fft
+from numba import njit, prange
+
+from ._checks import as_signal, check_fs, check_orders, check_resolvable, check_speed
+
+#: Orders measured by default: sub-harmonics, 0.5X, 1X, 1.5X and 2X ... 10X.
+DEFAULT_ORDERS = (0.25, 1 / 3, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0)
+#: FFT bins used on each side of a line.
+_HALF_BINS = 2
+#: Closest two requested orders must be this many bins apart.
+MIN_LINE_SEPARATION_BINS = 2.0
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _dirichlet_ratio(sin_pi_delta, d, n):
+    """``sin(pi d) / sin(pi d / n)`` given ``sin(pi d)``; ``n`` at ``d = 0``."""
+    sd = np.sin(np.pi * d / n)
+    if abs(sd) < 1e-12:
+        return float(n)
+    return sin_pi_delta / sd
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _hann_kernel(delta, n):
+    """Spectrum of the periodic Hann window at real bin offset ``delta`` (``|delta| < n - 1``).
+
+    ``W = 0.5 D(delta) - 0.25 D(delta - 1) - 0.25 D(delta + 1)`` with the Dirichlet kernel
+    ``D(d) = exp(-i pi d (n - 1) / n) sin(pi d) / sin(pi d / n)``; the three share one
+    exponential and one ``sin(pi delta)`` (``sin(pi (delta +- 1)) = -sin(pi delta)``).
+    """
+    phase = np.exp(-1j * np.pi * delta * (n - 1) / n)
+    rot = np.exp(-1j * np.pi * (n - 1) / n)
+    s = np.sin(np.pi * delta)
+    r0 = _dirichlet_ratio(s, delta, n)
+    r_plus = _dirichlet_ratio(-s, delta + 1.0, n)
+    r_minus = _dirichlet_ratio(-s, delta - 1.0, n)
+    return phase * (0.5 * r0 - 0.25 * rot * r_plus - 0.25 * np.conj(rot) * r_minus)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _kernel_pair(sign_j, e_j, sa, ca, e_b, s_pib, sb, cb, n, rot):
+    """Hann kernels ``W(j - b)`` and ``W(j + b)`` for an integer bin ``j`` and a fractional
+    line bin ``b`` from separable factors: ``e_j = exp(-i pi j (n-1)/n)``, ``sign_j = (-1)^j``,
+    ``sa[s], ca[s] = sin, cos(pi (j + s - 1) / n)`` for ``s = 0, 1, 2``, and for the line
+    ``e_b = exp(-i pi b (n-1)/n)``, ``s_pib = sin(pi b)``, ``sb, cb = sin, cos(pi b / n)``."""
+    wm = 0j
+    wp = 0j
+    s_minus = -sign_j * s_pib          # sin(pi (j - b))
+    s_plus = sign_j * s_pib            # sin(pi (j + b))
+    for idx in range(3):               # shifts -1, 0, +1 of the Hann three-term sum
+        shift = idx - 1
+        weight = 0.5 if shift == 0 else -0.25
+        turn = 1.0 + 0j if shift == 0 else (rot if shift == 1 else np.conj(rot))
+        flip = 1.0 if shift == 0 else -1.0        # sin(pi (d + s)) = -sin(pi d) for s = +-1
+        den_m = sa[idx] * cb - ca[idx] * sb        # sin(pi (j - b + s) / n)
+        den_p = sa[idx] * cb + ca[idx] * sb        # sin(pi (j + b + s) / n)
+        r_m = float(n) if abs(den_m) < 1e-12 else flip * s_minus / den_m
+        r_p = float(n) if abs(den_p) < 1e-12 else flip * s_plus / den_p
+        wm += weight * turn * r_m
+        wp += weight * turn * r_p
+    return e_j * np.conj(e_b) * wm, e_j * e_b * wp
+
+
+@njit(cache=True, nogil=True, error_model="numpy", parallel=True)
+def _fit_lines(spec, centre, n, half_bins):
+    """Joint least-squares fit of ``K`` line amplitudes and the mean to the windowed spectra.
+
+    ``spec``: (B, n//2 + 1) complex; ``centre``: (B, K) fractional bins.  Returns the complex
+    half-amplitudes ``c_k`` (B, K)."""
+    n_rec, k_lines = centre.shape
+    n_unk = 2 * k_lines + 1
+    out = np.empty((n_rec, k_lines), dtype=np.complex128)
+    top = n // 2
+    rot = np.exp(-1j * np.pi * (n - 1) / n)
+    for b in prange(n_rec):
+        n_bins = k_lines * 2 * half_bins + half_bins
+        bins = np.empty(n_bins, dtype=np.int64)
+        m = 0
+        for k in range(k_lines):
+            base = int(np.floor(centre[b, k]))
+            for off in range(-half_bins + 1, half_bins + 1):
+                bins[m] = min(max(base + off, 0), top)
+                m += 1
+        for j in range(half_bins):
+            bins[m] = j
+            m += 1
+        e_b = np.empty(k_lines + 1, dtype=np.complex128)
+        s_pib = np.empty(k_lines + 1)
+        sb = np.empty(k_lines + 1)
+        cb = np.empty(k_lines + 1)
+        for k in range(k_lines + 1):
+            bb = centre[b, k] if k < k_lines else 0.0     # last "line": the mean at bin 0
+            e_b[k] = np.exp(-1j * np.pi * bb * (n - 1) / n)
+            s_pib[k] = np.sin(np.pi * bb)
+            sb[k] = np.sin(np.pi * bb / n)
+            cb[k] = np.cos(np.pi * bb / n)
+        ata = np.zeros((n_unk, n_unk))
+        atb = np.zeros(n_unk)
+        row_re = np.empty(n_unk)
+        row_im = np.empty(n_unk)
+        sa = np.empty(3)
+        ca = np.empty(3)
+        for i in range(m):
+            jj = bins[i]
+            sign_j = 1.0 if jj % 2 == 0 else -1.0
+            e_j = np.exp(-1j * np.pi * jj * (n - 1) / n)
+            for idx in range(3):
+                sa[idx] = np.sin(np.pi * (jj + idx - 1) / n)
+                ca[idx] = np.cos(np.pi * (jj + idx - 1) / n)
+            for k in range(k_lines + 1):
+                wm, wp = _kernel_pair(sign_j, e_j, sa, ca, e_b[k], s_pib[k], sb[k], cb[k], n,
+                                      rot)
+                if k < k_lines:
+                    col_u = wm + wp
+                    col_v = 1j * (wm - wp)
+                    row_re[k] = col_u.real
+                    row_im[k] = col_u.imag
+                    row_re[k_lines + k] = col_v.real
+                    row_im[k_lines + k] = col_v.imag
+                else:
+                    row_re[n_unk - 1] = wm.real
+                    row_im[n_unk - 1] = wm.imag
+            y = spec[b, jj]
+            for p in range(n_unk):
+                atb[p] += row_re[p] * y.real + row_im[p] * y.imag
+                for q in range(p, n_unk):
+                    ata[p, q] += row_re[p] * row_re[q] + row_im[p] * row_im[q]
+        for p in range(n_unk):
+            for q in range(p):
+                ata[p, q] = ata[q, p]
+        coef = np.linalg.solve(ata, atb)
+        for k in range(k_lines):
+            out[b, k] = coef[k] + 1j * coef[k_lines + k]
+    return out
+
+
+def _hann(n: int) -> np.ndarray:
+    return 0.5 - 0.5 * np.cos(2.0 * np.pi * np.arange(n) / n)
+
+
+#: Records per FFT chunk: keeps the windowed copy in cache instead of one huge temporary.
+_CHUNK = 64
+
+
+def windowed_rfft(x: np.ndarray) -> np.ndarray:
+    """Real FFT of the periodic-Hann-windowed signals (last axis), in cache-sized chunks."""
+    x = np.asarray(x, dtype=np.float64)
+    n = x.shape[-1]
+    flat = x.reshape(-1, n)
+    window = _hann(n)
+    out = np.empty((flat.shape[0], n // 2 + 1), dtype=np.complex128)
+    buf = np.empty((min(_CHUNK, flat.shape[0]), n))
+    for start in range(0, flat.shape[0], _CHUNK):
+        stop = min(start + _CHUNK, flat.shape[0])
+        chunk = buf[: stop - start]
+        np.multiply(flat[start:stop], window, out=chunk)
+        out[start:stop] = scipy.fft.rfft(chunk, axis=-1, workers=-1)
+    return out.reshape(*x.shape[:-1], n // 2 + 1)
+
+
+def order_lines(x, fs: float, speed_hz, orders=DEFAULT_ORDERS, *, axis: int = -1,
+                spectrum: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Amplitude and phase of shaft-order lines, exact between FFT bins.
+
+    Model: ``x(t) = m + sum_k A_k cos(2 pi n_k f_r t + phi_k)`` with ``t = 0`` at the first
+    sample; fitted jointly to the Hann-windowed spectrum near each line.
+
+    Parameters
+    ----------
+    x : array_like, shape (..., n_samples)
+        Signals (any unit; amplitudes come out in the same unit), time along ``axis``.
+    fs : float
+        Sample rate (Hz).
+    speed_hz : float or array_like broadcastable to ``x.shape[:-1]``
+        Rotation frequency ``f_r`` of each signal (Hz).
+    orders : sequence of float
+        Orders ``n_k`` (multiples of 1X); default :data:`DEFAULT_ORDERS`.
+    axis : int
+        Time axis.
+    spectrum : ndarray, optional
+        :func:`windowed_rfft` of ``x`` if already computed.
+
+    Returns
+    -------
+    amplitude, phase : ndarray of shape (..., n_orders)
+        Zero-to-peak amplitudes and phases (rad).
+
+    Raises
+    ------
+    ValueError
+        Bad input, a line above the Nyquist frequency, or too few revolutions to separate the
+        closest two orders.
+
+    Examples
+    --------
+    >>> fs, n = 10_000.0, 10_000
+    >>> t = np.arange(n) / fs
+    >>> fr = 23.456                      # between FFT bins
+    >>> x = 2.0 * np.cos(2 * np.pi * fr * t + 0.3) + 0.5 * np.cos(2 * np.pi * 2 * fr * t - 1.0)
+    >>> amp, ph = order_lines(x, fs, fr, [0.5, 1, 2])
+    >>> np.round(amp, 6).tolist(), np.round(ph[1:], 6).tolist()
+    ([0.0, 2.0, 0.5], [0.3, -1.0])
+    """
+    fs = check_fs(fs)
+    xm = as_signal(x, axis=axis)
+    orders = check_orders(orders)
+    batch = xm.shape[:-1]
+    n = xm.shape[-1]
+    speed = check_speed(speed_hz, batch)
+    check_resolvable(orders, speed, fs, n, min_bins=MIN_LINE_SEPARATION_BINS)
+    flat = xm.reshape(-1, n)
+    spec = (windowed_rfft(flat) if spectrum is None
+            else np.asarray(spectrum).reshape(-1, n // 2 + 1))
+    sp = speed.reshape(-1)
+    n_ord = orders.size
+    centre = np.ascontiguousarray(orders[None, :] * sp[:, None] * n / fs)  # fractional bins
+    c = _fit_lines(np.ascontiguousarray(spec), centre, n, _HALF_BINS)
+    amp = (2.0 * np.abs(c)).reshape(*batch, n_ord)
+    phase = np.angle(c).reshape(*batch, n_ord)
+    return amp, phase
+
+
+def amplitude_spectrum(x, fs: float, *, axis: int = -1) -> tuple[np.ndarray, np.ndarray]:
+    """Single-sided amplitude spectrum (Hann window, amplitude-corrected: a sinusoid on a bin
+    reads its zero-to-peak amplitude).
+
+    Parameters
+    ----------
+    x : array_like, shape (..., n_samples)
+    fs : float
+        Sample rate (Hz).
+    axis : int
+        Time axis.
+
+    Returns
+    -------
+    freqs : ndarray of shape (n_samples // 2 + 1,)
+        Frequencies (Hz).
+    amplitude : ndarray of shape (..., n_samples // 2 + 1)
+        Same unit as ``x``; the mean is removed first.
+
+    Examples
+    --------
+    >>> t = np.arange(1000) / 1000.0
+    >>> f, a = amplitude_spectrum(3.0 * np.sin(2 * np.pi * 50 * t), 1000.0)
+    >>> float(f[a.argmax()]), round(float(a.max()), 6)
+    (50.0, 3.0)
+    """
+    fs = check_fs(fs)
+    xm = as_signal(x, axis=axis)
+    n = xm.shape[-1]
+    spec = windowed_rfft(xm - xm.mean(axis=-1, keepdims=True))
+    amp = 2.0 * np.abs(spec) / (0.5 * n)
+    amp[..., 0] *= 0.5
+    return np.fft.rfftfreq(n, 1.0 / fs), amp
+
+
+def order_spectrum(x, fs: float, speed_hz: float, *, axis: int = -1
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`amplitude_spectrum` with the frequency axis in orders of ``speed_hz``.
+
+    Examples
+    --------
+    >>> t = np.arange(2000) / 1000.0
+    >>> o, a = order_spectrum(np.cos(2 * np.pi * 40 * t), 1000.0, 20.0)
+    >>> float(o[a.argmax()])
+    2.0
+    """
+    if not np.isscalar(speed_hz) or not np.isfinite(speed_hz) or speed_hz <= 0:
+        raise ValueError(f"speed_hz={speed_hz!r} must be a positive number of Hz")
+    f, a = amplitude_spectrum(x, fs, axis=axis)
+    return f / float(speed_hz), a
+
+
+def nonsynchronous_peak(x, fs: float, speed_hz, *, axis: int = -1, tolerance: float = 0.03,
+                        max_order: float = 10.5) -> tuple[np.ndarray, np.ndarray]:
+    """Largest spectral peak away from the synchronous lines (whirl, whip, resonances).
+
+    Lines within ``tolerance`` (orders) of a multiple of 0.5X, and below 0.1X, are excluded,
+    so locked sub-harmonics (period doubling) do not count but oil whirl near 0.42-0.48X does.
+
+    Returns
+    -------
+    ratio : ndarray of shape x.shape[:-1]
+        Frequency of the peak in orders (NaN if nothing is left).
+    amplitude : ndarray of shape x.shape[:-1]
+        Its amplitude (unit of ``x``).
+
+    Examples
+    --------
+    >>> t = np.arange(10_000) / 10_000.0
+    >>> x = np.cos(2 * np.pi * 50 * t) + 0.3 * np.cos(2 * np.pi * 0.44 * 50 * t)
+    >>> r, a = nonsynchronous_peak(x, 10_000.0, 50.0)
+    >>> round(float(r), 2), round(float(a), 2)
+    (0.44, 0.3)
+    """
+    f, amp = amplitude_spectrum(x, fs, axis=axis)
+    batch = amp.shape[:-1]
+    speed = check_speed(speed_hz, batch)[..., None]
+    orders = f[None, :] / speed.reshape(-1, 1)
+    amp2 = amp.reshape(-1, f.size)
+    half = np.abs(orders * 2.0 - np.round(orders * 2.0)) / 2.0
+    keep = (half > tolerance) & (orders > 0.1) & (orders < max_order)
+    masked = np.where(keep, amp2, -1.0)
+    idx = masked.argmax(axis=1)
+    rows = np.arange(amp2.shape[0])
+    found = masked[rows, idx] >= 0
+    ratio = np.where(found, orders[rows, idx], np.nan)
+    peak = np.where(found, amp2[rows, idx], np.nan)
+    return ratio.reshape(batch), peak.reshape(batch)
+
+
+def harmonic_decay_exponent(amplitudes, orders=(1, 2, 3, 4, 5, 6), *, floor: float = 1e-12
+                            ) -> np.ndarray:
+    """Exponent ``p`` of ``A_n ~ n^-p`` fitted to harmonic amplitudes (log-log least squares).
+
+    Seed 002 gives about 1 for a rub (clipped pulse train) and 2 for looseness (triangle wave);
+    physics.md notes the rotor filters displacement lines further.
+
+    Parameters
+    ----------
+    amplitudes : array_like, shape (..., n_orders)
+        Amplitudes of the lines at ``orders``.
+    orders : sequence of float
+    floor : float
+        Amplitudes are clipped below at ``floor`` times the largest one (avoids log 0).
+
+    Examples
+    --------
+    >>> n = np.arange(1, 7)
+    >>> round(float(harmonic_decay_exponent(5.0 / n**2)), 6)
+    2.0
+    """
+    a = np.asarray(amplitudes, dtype=np.float64)
+    n = np.asarray(orders, dtype=np.float64)
+    if a.shape[-1] != n.size or n.size < 2:
+        raise ValueError(f"amplitudes must end in {n.size} >= 2 values (one per order)")
+    if not np.all(np.isfinite(a)) or np.any(a < 0):
+        raise ValueError("amplitudes must be finite and >= 0")
+    top = np.max(a, axis=-1, keepdims=True)
+    la = np.log(np.maximum(a, floor * np.where(top > 0, top, 1.0)))
+    ln = np.log(n)
+    ln_c = ln - ln.mean()
+    slope = np.sum((la - la.mean(axis=-1, keepdims=True)) * ln_c, axis=-1) / np.sum(ln_c**2)
+    return -slope
+
+
+def band_energy_fractions(x, fs: float, speed_hz, bands, *, axis: int = -1) -> np.ndarray:
+    """Share of the AC power in bands given in orders ``[(lo, hi), ...]`` (Hann spectrum).
+
+    Examples
+    --------
+    >>> t = np.arange(10_000) / 10_000.0
+    >>> x = np.cos(2 * np.pi * 50 * t) + np.cos(2 * np.pi * 100 * t)
+    >>> np.round(band_energy_fractions(x, 10_000.0, 50.0, [(0.5, 1.5), (1.5, 2.5)]), 3).tolist()
+    [0.5, 0.5]
+    """
+    f, amp = amplitude_spectrum(x, fs, axis=axis)
+    batch = amp.shape[:-1]
+    speed = check_speed(speed_hz, batch).reshape(-1, 1)
+    power = amp.reshape(-1, f.size) ** 2
+    orders = f[None, :] / speed
+    total = power[:, 1:].sum(axis=1)
+    out = []
+    for lo, hi in bands:
+        if not hi > lo >= 0:
+            raise ValueError(f"band ({lo}, {hi}) must satisfy 0 <= lo < hi")
+        sel = (orders >= lo) & (orders < hi)
+        out.append(np.where(sel, power, 0.0).sum(axis=1) / np.where(total > 0, total, 1.0))
+    return np.stack(out, axis=-1).reshape(*batch, len(bands))

@@ -1,0 +1,275 @@
+"""The feature table: one row per record, stable column names with units.
+
+Column groups (``c`` is ``x`` or ``y``; amplitudes in micrometres, phases in degrees):
+
+- ``speed_hz``, ``speed_estimated`` (1 if taken from the signals, 0 if given or keyphasor);
+- ``{c}_amp_{o}x_um`` for the orders of :data:`~rotorfault.features.spectrum.DEFAULT_ORDERS`
+  (``o`` = ``0p25, 0p33, 0p5, 1, 1p5, 2, 3, ... 10``) and ``{c}_ratio_{o}x`` = amplitude / 1X;
+  ``{c}_phase_{k}x_rel_deg`` = phase of kX minus k times the phase of 1X (k = 2, 3: independent
+  of where the record starts);
+- ``{c}_rms_um``, ``{c}_ptp_um``, ``{c}_crest``, ``{c}_kurtosis``, ``{c}_skewness``,
+  ``{c}_clip_fraction``;
+- ``{c}_nonsync_ratio`` (order of the largest non-synchronous peak), ``{c}_nonsync_rel``
+  (its amplitude / 1X), ``{c}_harmonic_decay`` (exponent p of A_n ~ n^-p over 1X..6X),
+  ``{c}_band_sub``, ``{c}_band_1x``, ``{c}_band_2x3x``, ``{c}_band_high`` (shares of the AC
+  power in 0.1-0.9X, 0.9-1.1X, 1.9-3.1X, 3.5-10.5X), ``{c}_wp{k}`` (wavelet-packet energy
+  shares, k = 0..7);
+- ``fullspec_fw_1x_um``, ``fullspec_bw_1x_um``, ``fullspec_bw_fw_1x``, and the same at 2X;
+- ``orbit_major_um``, ``orbit_minor_um``, ``orbit_ellipticity``, ``orbit_orientation_deg``,
+  ``orbit_precession``, ``orbit_max_radius_um``, ``orbit_max_radius_rel`` (/ 1X major),
+  ``orbit_area_um2``, ``orbit_inner_loops``, ``orbit_flattening``, ``orbit_vh_ratio``,
+  ``orbit_updown_asym``, ``poincare_dispersion``, ``poincare_p2``.
+
+Orders 0.25X and 1/3X need at least 24 revolutions in the record; below that their columns
+are NaN.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+import pandas as pd
+
+from ._checks import as_signal, check_fs
+from .full_spectrum import forward_backward
+from .orbit import orbit_metrics
+from .spectrum import (
+    DEFAULT_ORDERS,
+    MIN_LINE_SEPARATION_BINS,
+    harmonic_decay_exponent,
+    order_lines,
+    windowed_rfft,
+)
+from .speed import estimate_speed, speed_from_keyphasor
+from .time_domain import time_statistics
+from .wavelet import RULES, packet_band_energies, wavelet_denoise
+
+#: Spectral bands (orders) of the ``band_*`` columns.
+BANDS = {"sub": (0.1, 0.9), "1x": (0.9, 1.1), "2x3x": (1.9, 3.1), "high": (3.5, 10.5)}
+_CLOSE = (0.25, 1 / 3)           # sub-harmonics that need many revolutions to separate
+_UM = 1e6
+
+
+def order_tag(order: float) -> str:
+    """Column tag of an order: ``0p25``, ``0p33``, ``0p5``, ``1``, ``1p5``, ``10``.
+
+    Examples
+    --------
+    >>> [order_tag(o) for o in (0.25, 1 / 3, 1.0, 1.5)]
+    ['0p25', '0p33', '1', '1p5']
+    """
+    if abs(order - round(order)) < 1e-9:
+        return str(round(order))
+    return f"{order:.2f}".rstrip("0").replace(".", "p")
+
+
+def feature_names(channels=("x", "y")) -> list[str]:
+    """The columns :func:`extract_features` returns, in order."""
+    names = ["speed_hz", "speed_estimated"]
+    for c in channels:
+        names += [f"{c}_amp_{order_tag(o)}x_um" for o in DEFAULT_ORDERS]
+        names += [f"{c}_ratio_{order_tag(o)}x" for o in DEFAULT_ORDERS if o != 1.0]
+        names += [f"{c}_phase_2x_rel_deg", f"{c}_phase_3x_rel_deg"]
+        names += [f"{c}_rms_um", f"{c}_ptp_um", f"{c}_crest", f"{c}_kurtosis", f"{c}_skewness",
+                  f"{c}_clip_fraction", f"{c}_nonsync_ratio", f"{c}_nonsync_rel",
+                  f"{c}_harmonic_decay"]
+        names += [f"{c}_band_{b}" for b in BANDS]
+        names += [f"{c}_wp{k}" for k in range(8)]
+    names += ["fullspec_fw_1x_um", "fullspec_bw_1x_um", "fullspec_bw_fw_1x",
+              "fullspec_fw_2x_um", "fullspec_bw_2x_um", "fullspec_bw_fw_2x",
+              "orbit_major_um", "orbit_minor_um", "orbit_ellipticity", "orbit_orientation_deg",
+              "orbit_precession", "orbit_max_radius_um", "orbit_max_radius_rel",
+              "orbit_area_um2", "orbit_inner_loops", "orbit_flattening", "orbit_vh_ratio",
+              "orbit_updown_asym", "poincare_dispersion", "poincare_p2"]
+    return names
+
+
+def _denoiser(denoise) -> Callable[[np.ndarray], np.ndarray] | None:
+    if denoise is None:
+        return None
+    if isinstance(denoise, str):
+        if denoise not in RULES:
+            raise ValueError(f"unknown denoise rule {denoise!r}; valid: {', '.join(RULES)}")
+        return lambda x: wavelet_denoise(x, rule=denoise)
+    if isinstance(denoise, dict):
+        return lambda x: wavelet_denoise(x, **denoise)
+    raise ValueError("denoise must be None, a rule name or a dict of wavelet_denoise arguments")
+
+
+def _lines(x: np.ndarray, spec: np.ndarray, fs: float, speed: np.ndarray
+           ) -> tuple[np.ndarray, np.ndarray]:
+    """Amplitudes and phases at DEFAULT_ORDERS, NaN for close sub-harmonics that the record is
+    too short to separate."""
+    n = x.shape[-1]
+    orders = np.array(DEFAULT_ORDERS)
+    revs = speed * n / fs
+    need = MIN_LINE_SEPARATION_BINS / (1 / 3 - 1 / 4)
+    amp = np.full((x.shape[0], orders.size), np.nan)
+    ph = np.full_like(amp, np.nan)
+    full = revs >= need
+    if full.any():
+        amp[full], ph[full] = order_lines(x[full], fs, speed[full], orders,
+                                          spectrum=spec[full])
+    if (~full).any():
+        keep = ~np.isin(orders, _CLOSE)
+        a, p = order_lines(x[~full], fs, speed[~full], orders[keep], spectrum=spec[~full])
+        sub = np.flatnonzero(~full)
+        amp[np.ix_(sub, np.flatnonzero(keep))] = a
+        ph[np.ix_(sub, np.flatnonzero(keep))] = p
+    return amp, ph
+
+
+def _spectral(spec: np.ndarray, fs: float, n: int, speed: np.ndarray, amp1: np.ndarray
+              ) -> dict[str, np.ndarray]:
+    freqs = np.arange(spec.shape[-1]) * fs / n
+    amp = np.abs(spec) / (0.25 * n)
+    orders = freqs[None, :] / speed[:, None]
+    power = amp**2
+    valid = orders > 0.1            # away from the DC gap offset and its window leakage
+    total = np.where(valid, power, 0.0).sum(axis=1)
+    total = np.where(total > 0, total, 1.0)
+    out = {}
+    for name, (lo, hi) in BANDS.items():
+        sel = (orders >= lo) & (orders < hi)
+        out[f"band_{name}"] = np.where(sel, power, 0.0).sum(axis=1) / total
+    half = np.abs(orders * 2.0 - np.round(orders * 2.0)) / 2.0
+    keep = (half > 0.03) & valid & (orders < 10.5)
+    masked = np.where(keep, amp, -1.0)
+    idx = masked.argmax(axis=1)
+    rows = np.arange(amp.shape[0])
+    found = masked[rows, idx] >= 0
+    out["nonsync_ratio"] = np.where(found, orders[rows, idx], np.nan)
+    out["nonsync_rel"] = np.where(found & (amp1 > 0), amp[rows, idx] / np.where(
+        amp1 > 0, amp1, 1.0), np.nan)
+    return out
+
+
+def extract_features(signals, fs: float, speed=None, denoise=None, *, keyphasor=None
+                     ) -> pd.DataFrame:
+    """Feature table of one record or a batch of x/y probe records.
+
+    Parameters
+    ----------
+    signals : array_like, shape (2, n_samples) or (n_records, 2, n_samples)
+        Horizontal (x) and vertical (y) displacement in metres, any DC offset.
+    fs : float
+        Sample rate (Hz).
+    speed : float or array_like of shape (n_records,), optional
+        Rotation frequency (Hz); estimated from the signals (or the keyphasor) when omitted.
+    denoise : str or dict, optional
+        Wavelet-denoise each channel first: a rule (``"universal"``, ``"sure"``, ``"bayes"``)
+        or keyword arguments of :func:`~rotorfault.features.wavelet.wavelet_denoise`.
+    keyphasor : array_like, shape (n_samples,) or (n_records, n_samples), optional
+        Once-per-revolution pulses, used for the speed when ``speed`` is omitted.
+
+    Returns
+    -------
+    features : pandas.DataFrame
+        One row per record, the columns of :func:`feature_names` (see the module docstring).
+
+    Examples
+    --------
+    >>> fs, fr = 10_000.0, 29.3
+    >>> t = np.arange(10_000) / fs
+    >>> x = 50e-6 * np.cos(2 * np.pi * fr * t) + 10e-6 * np.cos(4 * np.pi * fr * t)
+    >>> y = 50e-6 * np.sin(2 * np.pi * fr * t) - 60e-6
+    >>> row = extract_features(np.stack([x, y]), fs, speed=fr).iloc[0]
+    >>> [round(float(row[c]), 3) for c in ("x_amp_1x_um", "x_ratio_2x", "orbit_precession")]
+    [50.0, 0.2, 1.0]
+    """
+    fs = check_fs(fs)
+    sig = as_signal(signals, "signals")
+    if sig.ndim == 2:
+        sig = sig[None]
+    if sig.ndim != 3 or sig.shape[1] != 2:
+        raise ValueError(f"signals must have shape (2, n) or (n_records, 2, n) with x and y, "
+                         f"got {np.shape(signals)}")
+    n_rec, _, n = sig.shape
+    den = _denoiser(denoise)
+    if den is not None:
+        sig = den(sig)
+    estimated = np.zeros(n_rec)
+    if speed is None:
+        if keyphasor is not None:
+            kp = np.atleast_2d(np.asarray(keyphasor, dtype=float))
+            if kp.shape != (n_rec, n):
+                raise ValueError(f"keyphasor must have shape ({n_rec}, {n}), got {kp.shape}")
+            sp = np.array([speed_from_keyphasor(k, fs) for k in kp])
+        else:
+            sp = np.array([estimate_speed(s[0], s[1], fs) for s in sig])
+            estimated[:] = 1.0
+    else:
+        sp = np.asarray(speed, dtype=float)
+        sp = np.broadcast_to(sp, (n_rec,)).copy() if sp.ndim <= 1 else sp
+        if sp.shape != (n_rec,) or not np.all(np.isfinite(sp)) or np.any(sp <= 0):
+            raise ValueError(f"speed must be positive, one value or one per record "
+                             f"({n_rec}), got {speed!r}")
+    if np.any(10.0 * sp >= 0.5 * fs):
+        raise ValueError(f"fs={fs:g} Hz is below twice the 10X line of {sp.max():g} Hz "
+                         f"({20 * sp.max():g} Hz needed)")
+    if np.any(sp * n / fs < 4):
+        raise ValueError(f"records hold {np.min(sp * n / fs):.1f} revolutions; features "
+                         "need at least 4")
+    cols: dict[str, np.ndarray] = {"speed_hz": sp, "speed_estimated": estimated}
+    phasors = {}
+    for ci, c in enumerate(("x", "y")):
+        x = np.ascontiguousarray(sig[:, ci])
+        spec = windowed_rfft(x)
+        amp, ph = _lines(x, spec, fs, sp)
+        phasors[c] = amp * np.exp(1j * ph)
+        i1 = DEFAULT_ORDERS.index(1.0)
+        a1 = amp[:, i1]
+        for k, o in enumerate(DEFAULT_ORDERS):
+            cols[f"{c}_amp_{order_tag(o)}x_um"] = amp[:, k] * _UM
+        for k, o in enumerate(DEFAULT_ORDERS):
+            if o != 1.0:
+                cols[f"{c}_ratio_{order_tag(o)}x"] = np.where(a1 > 0, amp[:, k] / np.where(
+                    a1 > 0, a1, 1.0), np.nan)
+        for k in (2, 3):
+            rel = ph[:, DEFAULT_ORDERS.index(float(k))] - k * ph[:, i1]
+            cols[f"{c}_phase_{k}x_rel_deg"] = np.degrees(np.angle(np.exp(1j * rel)))
+        st = time_statistics(x)
+        cols[f"{c}_rms_um"] = st["rms"] * _UM
+        cols[f"{c}_ptp_um"] = st["peak_to_peak"] * _UM
+        cols[f"{c}_crest"] = st["crest_factor"]
+        cols[f"{c}_kurtosis"] = st["kurtosis"]
+        cols[f"{c}_skewness"] = st["skewness"]
+        cols[f"{c}_clip_fraction"] = st["clip_fraction"]
+        spectral = _spectral(spec, fs, n, sp, a1)
+        cols[f"{c}_nonsync_ratio"] = spectral["nonsync_ratio"]
+        cols[f"{c}_nonsync_rel"] = spectral["nonsync_rel"]
+        harm = amp[:, [DEFAULT_ORDERS.index(float(k)) for k in range(1, 7)]]
+        cols[f"{c}_harmonic_decay"] = harmonic_decay_exponent(harm, floor=1e-6)
+        for b in BANDS:
+            cols[f"{c}_band_{b}"] = spectral[f"band_{b}"]
+        wp = packet_band_energies(x)
+        for k in range(8):
+            cols[f"{c}_wp{k}"] = wp[:, k]
+    idx = [DEFAULT_ORDERS.index(1.0), DEFAULT_ORDERS.index(2.0)]
+    fw, bw = forward_backward(phasors["x"][:, idx], phasors["y"][:, idx])
+    for j, tag in enumerate(("1x", "2x")):
+        cols[f"fullspec_fw_{tag}_um"] = fw[:, j] * _UM
+        cols[f"fullspec_bw_{tag}_um"] = bw[:, j] * _UM
+        cols[f"fullspec_bw_fw_{tag}"] = np.where(fw[:, j] > 0, bw[:, j] / np.where(
+            fw[:, j] > 0, fw[:, j], 1.0), np.inf)
+    harm_idx = [DEFAULT_ORDERS.index(float(k)) for k in range(1, 5)]
+    om = orbit_metrics(sig[:, 0], sig[:, 1], fs, sp,
+                       phasors=(phasors["x"][:, harm_idx], phasors["y"][:, harm_idx]))
+    cols["orbit_major_um"] = om["major"] * _UM
+    cols["orbit_minor_um"] = om["minor"] * _UM
+    cols["orbit_ellipticity"] = om["ellipticity"]
+    cols["orbit_orientation_deg"] = np.degrees(om["orientation"])
+    cols["orbit_precession"] = om["precession"]
+    cols["orbit_max_radius_um"] = om["max_radius"] * _UM
+    cols["orbit_max_radius_rel"] = np.where(om["major"] > 0, om["max_radius"] / np.where(
+        om["major"] > 0, om["major"], 1.0), np.nan)
+    cols["orbit_area_um2"] = om["area"] * _UM**2
+    cols["orbit_inner_loops"] = om["inner_loops"].astype(float)
+    cols["orbit_flattening"] = om["flattening"]
+    cols["orbit_vh_ratio"] = om["vh_ratio"]
+    cols["orbit_updown_asym"] = om["updown_asymmetry"]
+    cols["poincare_dispersion"] = om["poincare_dispersion"]
+    cols["poincare_p2"] = om["poincare_p2"]
+    frame = pd.DataFrame(cols)
+    return frame[feature_names()]
