@@ -69,13 +69,16 @@ def _orbit_shape(x, y, major, minor, orientation, speed, fs, out):
     Poincare dispersion, Poincare period-2 distance (unnormalised)."""
     n_rows, n = x.shape
     for r in prange(n_rows):
+        # orbit centre: mean over a whole number of revolutions (a partial one biases it)
+        n_mean = int(np.floor(n * speed[r] / fs)) * fs / speed[r]
+        n_mean = max(min(int(round(n_mean)), n), 1)
         mx = 0.0
         my = 0.0
-        for i in range(n):
+        for i in range(n_mean):
             mx += x[r, i]
             my += y[r, i]
-        mx /= n
-        my /= n
+        mx /= n_mean
+        my /= n_mean
         xhi, xlo, yhi, ylo, rmax, area = -np.inf, np.inf, -np.inf, np.inf, 0.0, 0.0
         reach = np.zeros(36)
         seen = np.zeros(36, dtype=np.bool_)

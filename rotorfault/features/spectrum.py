@@ -285,6 +285,24 @@ def order_spectrum(x, fs: float, speed_hz: float, *, axis: int = -1
     return f / float(speed_hz), a
 
 
+def refine_peak(amp: np.ndarray, idx: np.ndarray) -> np.ndarray:
+    """Fractional bin of spectral peaks ``amp[row, idx[row]]`` by parabolic interpolation of
+    the log amplitude over the three bins around each (Hann: about 0.01 bin).
+
+    Examples
+    --------
+    >>> a = np.array([[0.0, 0.5, 1.0, 0.5, 0.0]])
+    >>> refine_peak(a, np.array([2])).tolist()
+    [2.0]
+    """
+    rows = np.arange(amp.shape[0])
+    i = np.clip(idx, 1, amp.shape[1] - 2)
+    a0, a1, a2 = (np.log(np.maximum(amp[rows, i + d], 1e-300)) for d in (-1, 0, 1))
+    den = a0 - 2 * a1 + a2
+    shift = np.where(den < 0, 0.5 * (a0 - a2) / np.where(den < 0, den, -1.0), 0.0)
+    return i + np.clip(shift, -0.5, 0.5)
+
+
 def nonsynchronous_peak(x, fs: float, speed_hz, *, axis: int = -1, tolerance: float = 0.03,
                         max_order: float = 10.5) -> tuple[np.ndarray, np.ndarray]:
     """Largest spectral peak away from the synchronous lines (whirl, whip, resonances).
@@ -318,8 +336,11 @@ def nonsynchronous_peak(x, fs: float, speed_hz, *, axis: int = -1, tolerance: fl
     idx = masked.argmax(axis=1)
     rows = np.arange(amp2.shape[0])
     found = masked[rows, idx] >= 0
-    ratio = np.where(found, orders[rows, idx], np.nan)
-    peak = np.where(found, amp2[rows, idx], np.nan)
+    where = refine_peak(amp2, idx)
+    d = where - idx                              # offset from the bin: correct the scalloping
+    gain = np.abs(np.sinc(d) / (1.0 - d * d))    # Hann response at that offset
+    ratio = np.where(found, where * (f[1] - f[0]) / speed.reshape(-1), np.nan)
+    peak = np.where(found, amp2[rows, idx] / gain, np.nan)
     return ratio.reshape(batch), peak.reshape(batch)
 
 

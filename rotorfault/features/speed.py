@@ -12,8 +12,9 @@ COMB_HARMONICS = 6
 
 
 def speed_from_keyphasor(keyphasor, fs: float) -> float:
-    """Rotation frequency (Hz) from a once-per-revolution pulse train (rising edges through
-    the mid level, located to a fraction of a sample).
+    """Rotation frequency (Hz) from a once-per-revolution pulse train: rising edges through
+    the mid level (interpolated between samples), period by a least-squares line through all
+    edge times.
 
     Examples
     --------
@@ -35,7 +36,10 @@ def speed_from_keyphasor(keyphasor, fs: float) -> float:
         raise ValueError(f"keyphasor has {i.size} pulse(s); need at least 2")
     frac = (mid - k[i]) / (k[i + 1] - k[i])
     edges = (i + frac) / fs
-    return float((edges.size - 1) / (edges[-1] - edges[0]))
+    # least-squares period over all edges: sample quantisation of the edges averages out
+    idx = np.arange(edges.size, dtype=float)
+    period = np.polyfit(idx, edges, 1)[0]
+    return float(1.0 / period)
 
 
 def estimate_speed(x, y, fs: float, *, keyphasor=None, speed_range_hz=(1.0, None)) -> float:

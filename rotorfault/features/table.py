@@ -39,6 +39,7 @@ from .spectrum import (
     MIN_LINE_SEPARATION_BINS,
     harmonic_decay_exponent,
     order_lines,
+    refine_peak,
     windowed_rfft,
 )
 from .speed import estimate_speed, speed_from_keyphasor
@@ -139,9 +140,12 @@ def _spectral(spec: np.ndarray, fs: float, n: int, speed: np.ndarray, amp1: np.n
     idx = masked.argmax(axis=1)
     rows = np.arange(amp.shape[0])
     found = masked[rows, idx] >= 0
-    out["nonsync_ratio"] = np.where(found, orders[rows, idx], np.nan)
-    out["nonsync_rel"] = np.where(found & (amp1 > 0), amp[rows, idx] / np.where(
-        amp1 > 0, amp1, 1.0), np.nan)
+    where = refine_peak(amp, idx)
+    d = where - idx
+    peak = amp[rows, idx] / np.abs(np.sinc(d) / (1.0 - d * d))      # undo Hann scalloping
+    out["nonsync_ratio"] = np.where(found, where * fs / n / speed, np.nan)
+    out["nonsync_rel"] = np.where(found & (amp1 > 0), peak / np.where(amp1 > 0, amp1, 1.0),
+                                  np.nan)
     return out
 
 
@@ -201,7 +205,8 @@ def extract_features(signals, fs: float, speed=None, denoise=None, *, keyphasor=
             estimated[:] = 1.0
     else:
         sp = np.asarray(speed, dtype=float)
-        sp = np.broadcast_to(sp, (n_rec,)).copy() if sp.ndim <= 1 else sp
+        if sp.ndim == 0 or sp.shape == (n_rec,):
+            sp = np.broadcast_to(sp, (n_rec,)).copy()
         if sp.shape != (n_rec,) or not np.all(np.isfinite(sp)) or np.any(sp <= 0):
             raise ValueError(f"speed must be positive, one value or one per record "
                              f"({n_rec}), got {speed!r}")

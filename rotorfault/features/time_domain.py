@@ -34,6 +34,9 @@ def _moments(x, clip_tolerance, out):
         m3 /= n
         m4 /= n
         ptp = hi - lo
+        if ptp <= 1e-12 * abs(mean):             # constant to rounding: no vibration
+            ptp = 0.0
+            m2 = 0.0
         rms = np.sqrt(m2)
         tol = clip_tolerance * ptp
         count = 0

@@ -125,6 +125,9 @@ def wavelet_denoise(x, wavelet: str = "sym8", level: int | None = None,
     for r in range(flat.shape[0]):
         row = flat[r]
         mean = row.mean()
+        if np.ptp(row) <= 1e-12 * abs(mean):    # constant (to rounding): nothing to denoise
+            out[r] = row
+            continue
         coeffs = pywt.wavedec(row - mean, wavelet, level=level, mode="periodization")
         sigma = float(np.median(np.abs(coeffs[-1])) / 0.6745)
         if sigma == 0.0:                       # constant or noise-free: nothing to remove
@@ -132,7 +135,8 @@ def wavelet_denoise(x, wavelet: str = "sym8", level: int | None = None,
             continue
         new = [coeffs[0]] + [pywt.threshold(d, thresh_fn(d, sigma, n), mode=mode)
                              for d in coeffs[1:]]
-        out[r] = pywt.waverec(new, wavelet, mode="periodization")[:n] + mean
+        rec = pywt.waverec(new, wavelet, mode="periodization")[:n]
+        out[r] = rec - rec.mean() + mean     # odd-length padding must not move the mean
     return np.moveaxis(out.reshape(xm.shape), -1, axis)
 
 

@@ -228,6 +228,33 @@ def cmd_export_csv(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_features(args: argparse.Namespace) -> int:
+    from ..features.dataset import dataset_features
+
+    if args.snr is not None and not math.isfinite(args.snr):
+        raise UsageError(f"--snr={args.snr} must be a finite number of dB")
+    out = Path(args.out)
+    if out.suffix != ".parquet":
+        raise UsageError(f"--out {args.out} must end in .parquet")
+    if not out.parent.exists():
+        raise UsageError(f"--out {args.out}: directory {out.parent} does not exist")
+    ds = load_dataset(args.dir)
+    bar = ProgressBar(len(ds.good), label="features")
+    table = dataset_features(ds, probe=args.probe, snr_db=args.snr, denoise=args.denoise,
+                             speed=args.speed, progress=lambda d, n: bar.update(d))
+    tmp = out.with_name(f".{out.name}.tmp-{os.getpid()}")
+    try:
+        table.to_parquet(tmp, index=False)
+        os.replace(tmp, out)
+    finally:
+        tmp.unlink(missing_ok=True)
+    print(f"wrote {out}: {len(table)} records x {table.shape[1] - 2} features "
+          f"(probe {args.probe}, speed from {args.speed}"
+          + (f", SNR {args.snr:g} dB" if args.snr is not None else "")
+          + (f", denoised ({args.denoise})" if args.denoise else "") + ")")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="rotorfault", description=(
         "Simulate, featurise and classify coexisting rotor faults from shaft vibration."))
@@ -286,6 +313,17 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--keyphasor", action="store_true", help="add a keyphasor column")
     e.add_argument("--overwrite", action="store_true", help="replace a non-empty --out")
     e.set_defaults(func=cmd_export_csv)
+
+    f = sub.add_parser("features", help="feature table of a dataset (Parquet)")
+    f.add_argument("dir", help="dataset directory")
+    f.add_argument("--out", required=True, help="output .parquet file")
+    f.add_argument("--snr", type=float, help="add white noise at this SNR (dB) first")
+    f.add_argument("--denoise", choices=("universal", "sure", "bayes"),
+                   help="wavelet-denoise the signals first with this threshold rule")
+    f.add_argument("--probe", choices=("disk", "journal"), default="disk")
+    f.add_argument("--speed", choices=("keyphasor", "estimate"), default="keyphasor",
+                   help="speed from the keyphasor (default) or estimated from the signals")
+    f.set_defaults(func=cmd_features)
     return parser
 
 

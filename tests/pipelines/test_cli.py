@@ -172,3 +172,21 @@ def test_generate_on_a_damaged_dataset_reports_the_missing_shard(tmp_path, capsy
     # re-running generate rebuilds it (the shard's parquet is there, so remove it too)
     (data / "shards" / "shard-00001.parquet").unlink()
     assert main(["generate", "--out", str(data), "--config", str(cfg), "--n", "6"]) == 0
+
+
+def test_features_command_writes_a_parquet_table(tmp_path, capsys, tiny_table):
+    tiny_table["record"]["duration_s"] = 0.5
+    cfg = _write_toml(tmp_path / "tiny.toml", tiny_table)
+    data = tmp_path / "data"
+    assert main(["generate", "--out", str(data), "--config", str(cfg), "--n", "4"]) == 0
+    out = tmp_path / "feat.parquet"
+    assert main(["features", str(data), "--out", str(out), "--snr", "20",
+                 "--denoise", "bayes"]) == 0
+    table = pd.read_parquet(out)
+    ds = load_dataset(data)
+    assert list(table["record_id"]) == list(ds.good)
+    assert (table["snr_db"] == 20).all()
+    truth = ds.metadata.iloc[ds.good]["speed_hz"].to_numpy()
+    np.testing.assert_allclose(table["speed_hz"], truth, rtol=1e-4)     # from the keyphasor
+    assert main(["features", str(data), "--out", str(tmp_path / "f.csv")]) == 2
+    assert "must end in .parquet" in capsys.readouterr().err

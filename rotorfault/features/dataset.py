@@ -1,0 +1,76 @@
+"""Feature table of a whole generated dataset, in batches, with noise and denoising options."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+import pandas as pd
+
+from ..simulate.dataset import Dataset, load_dataset
+from .speed import speed_from_keyphasor
+from .table import extract_features
+
+#: Probe planes and their channels.
+PROBE_CHANNELS = {"disk": ("disk_x", "disk_y"), "journal": ("journal_x", "journal_y")}
+#: How the speed of each record is obtained.
+SPEED_SOURCES = ("keyphasor", "estimate")
+
+
+def dataset_features(dataset: Dataset | str, *, probe: str = "disk",
+                     snr_db: float | None = None, denoise=None, speed: str = "keyphasor",
+                     batch_size: int = 256,
+                     progress: Callable[[int, int], None] | None = None) -> pd.DataFrame:
+    """Feature table of every good record of a dataset.
+
+    Parameters
+    ----------
+    dataset : Dataset or path
+        From :func:`~rotorfault.simulate.load_dataset`.
+    probe : {"disk", "journal"}
+        Probe plane whose x/y signals are used.
+    snr_db : float, optional
+        Add measurement noise at this SNR first (reproducible per record).
+    denoise : str or dict, optional
+        Wavelet denoising, as in :func:`~rotorfault.features.extract_features`.
+    speed : {"keyphasor", "estimate"}
+        Take each record's speed from its keyphasor (as with a tachometer) or estimate it from
+        the signals alone.
+    batch_size : int
+        Records per batch.
+    progress : callable, optional
+        ``progress(done, total)`` after each batch.
+
+    Returns
+    -------
+    features : pandas.DataFrame
+        ``record_id``, ``snr_db`` (NaN when clean), then the feature columns.
+    """
+    ds = load_dataset(dataset) if not isinstance(dataset, Dataset) else dataset
+    if probe not in PROBE_CHANNELS:
+        raise ValueError(f"unknown probe {probe!r}; valid: {', '.join(PROBE_CHANNELS)}")
+    if speed not in SPEED_SOURCES:
+        raise ValueError(f"unknown speed source {speed!r}; valid: {', '.join(SPEED_SOURCES)}")
+    if snr_db is not None and not np.isfinite(snr_db):
+        raise ValueError(f"snr_db={snr_db} must be finite")
+    if batch_size < 1:
+        raise ValueError("batch_size must be >= 1")
+    ids = ds.good
+    frames = []
+    done = 0
+    for chunk, signals in ds.iter_batches(batch_size, ids=ids, channels=PROBE_CHANNELS[probe],
+                                          snr_db=snr_db):
+        if speed == "keyphasor":
+            sp = np.array([speed_from_keyphasor(ds.keyphasor(int(r)), ds.fs) for r in chunk])
+        else:
+            sp = None
+        feats = extract_features(signals, ds.fs, speed=sp, denoise=denoise)
+        feats.insert(0, "snr_db", np.nan if snr_db is None else float(snr_db))
+        feats.insert(0, "record_id", chunk)
+        frames.append(feats)
+        done += len(chunk)
+        if progress is not None:
+            progress(done, len(ids))
+    if not frames:
+        raise ValueError(f"{ds.path} has no good records to featurise")
+    return pd.concat(frames, ignore_index=True)

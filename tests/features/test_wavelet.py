@@ -1,0 +1,68 @@
+"""Wavelet threshold denoising (Donoho-Johnstone) and packet energies."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+from rotorfault.features import noise_sigma, packet_band_energies, wavelet_denoise
+
+FS = 10_000.0
+T = np.arange(10_000) / FS
+CLEAN = (np.cos(2 * np.pi * 30 * T) + 0.3 * np.cos(2 * np.pi * 60 * T + 1)
+         + 0.1 * np.cos(2 * np.pi * 90 * T))
+
+
+def _snr(est):
+    return 10 * np.log10(CLEAN.var() / np.var(est - CLEAN))
+
+
+@pytest.mark.parametrize("snr_in", [0.0, 10.0])
+@pytest.mark.parametrize("rule", ["universal", "sure", "bayes"])
+@pytest.mark.parametrize("mode", ["soft", "hard"])
+def test_each_rule_improves_snr_by_at_least_3_db(snr_in, rule, mode):
+    """Measured on this signal: +5.2 to +15.9 dB (universal soft is the weakest)."""
+    rng = np.random.default_rng(int(snr_in) + 7)
+    noisy = CLEAN + np.sqrt(CLEAN.var() / 10 ** (snr_in / 10)) * rng.standard_normal(T.size)
+    gain = _snr(wavelet_denoise(noisy, rule=rule, mode=mode)) - snr_in
+    assert gain >= 3.0
+
+
+def test_noise_sigma_from_mad_of_finest_details():
+    rng = np.random.default_rng(2)
+    assert noise_sigma(CLEAN + 0.2 * rng.standard_normal(T.size)) == pytest.approx(0.2, rel=0.05)
+
+
+@pytest.mark.parametrize("signal", [np.zeros(1000), np.full(1000, -68e-6)])
+def test_zero_and_constant_input_return_themselves_without_warnings(signal):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        out = wavelet_denoise(signal)
+    np.testing.assert_array_equal(out, signal)
+
+
+def test_denoise_keeps_shape_axis_and_mean():
+    rng = np.random.default_rng(5)
+    x = np.stack([CLEAN, 2 * CLEAN]) + 5.0 + 0.3 * rng.standard_normal((2, T.size))
+    out = wavelet_denoise(x.T, axis=0)
+    assert out.shape == x.T.shape
+    np.testing.assert_allclose(out.mean(axis=0), x.mean(axis=1), atol=1e-9)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [({"rule": "magic"}, "unknown rule 'magic'; valid: universal, sure, bayes"),
+     ({"mode": "medium"}, "unknown mode 'medium'; valid: soft, hard"),
+     ({"wavelet": "nope"}, "unknown wavelet 'nope'"),
+     ({"level": 99}, "level=99 must be an integer in 1..")],
+)
+def test_invalid_choices_list_the_valid_ones(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        wavelet_denoise(CLEAN, **kwargs)
+
+
+def test_packet_energies_put_a_tone_in_its_band():
+    e = packet_band_energies(np.sin(2 * np.pi * 3000 * T), level=3)   # 3 kHz of 5 kHz: band 4
+    assert int(np.argmax(e)) == 4 and e.sum() == pytest.approx(1.0)
