@@ -109,6 +109,8 @@ def _lines(x: np.ndarray, spec: np.ndarray, fs: float, speed: np.ndarray
     amp = np.full((x.shape[0], orders.size), np.nan)
     ph = np.full_like(amp, np.nan)
     full = revs >= need
+    if full.all():                                   # the usual case: no row copies
+        return order_lines(x, fs, speed, orders, spectrum=spec)
     if full.any():
         amp[full], ph[full] = order_lines(x[full], fs, speed[full], orders,
                                           spectrum=spec[full])
