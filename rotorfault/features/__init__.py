@@ -6,14 +6,15 @@ Pure functions on arrays (time on the last axis by default, explicit ``fs``), re
 - spectra: :func:`amplitude_spectrum`, :func:`order_spectrum`, :func:`order_lines`,
   :func:`nonsynchronous_peak`, :func:`harmonic_decay_exponent`, :func:`band_energy_fractions`
 - full spectrum: :func:`full_spectrum`, :func:`order_whirl`, :func:`forward_backward`
-- orbits: :func:`orbit_metrics`, :func:`ellipse_from_phasors`, :func:`inner_loops`
+- orbits: :func:`orbit_metrics`, :func:`filtered_orbit`, :func:`ellipse_from_phasors`,
+  :func:`inner_loops`
 - time domain: :func:`time_statistics`
 - wavelets: :func:`wavelet_denoise`, :func:`noise_sigma`, :func:`packet_band_energies`
 - the feature table: :func:`extract_features`, :func:`feature_names`
 """
 
 from .full_spectrum import forward_backward, full_spectrum, order_whirl
-from .orbit import ellipse_from_phasors, inner_loops, orbit_metrics
+from .orbit import ellipse_from_phasors, filtered_orbit, inner_loops, orbit_metrics
 from .orders import order_amplitudes
 from .spectrum import (
     DEFAULT_ORDERS,
@@ -37,6 +38,7 @@ __all__ = [
     "estimate_speed",
     "extract_features",
     "feature_names",
+    "filtered_orbit",
     "forward_backward",
     "full_spectrum",
     "harmonic_decay_exponent",

@@ -170,6 +170,50 @@ def inner_loops(x_phasors, y_phasors, orders, *, points: int = 128) -> np.ndarra
     return np.array([_count_crossings(px[i], py[i]) for i in range(px.shape[0])])
 
 
+def filtered_orbit(x, y, fs: float, speed_hz: float, orders=(1.0,), *, axis: int = -1
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """The orbit filtered to chosen orders (e.g. 1X, or 1X..4X): the measured lines
+    re-synthesised at the sample times, about the orbit centre.
+
+    Parameters
+    ----------
+    x, y : array_like, shape (..., n_samples)
+    fs : float
+        Sample rate (Hz).
+    speed_hz : float or array_like
+        Rotation frequency (Hz).
+    orders : sequence of float
+        Orders kept.
+
+    Returns
+    -------
+    xf, yf : ndarray, same shape as ``x``
+
+    Examples
+    --------
+    >>> t = np.arange(10_000) / 10_000.0
+    >>> th = 2 * np.pi * 20.3 * t
+    >>> xf, yf = filtered_orbit(np.cos(th) + 0.3 * np.cos(3 * th) + 7.0, np.sin(th), 1e4, 20.3)
+    >>> bool(np.max(np.abs(xf - np.cos(th))) < 1e-6)     # 3X and the offset are gone
+    True
+    """
+    fs = check_fs(fs)
+    xm = as_signal(x, "x", axis=axis)
+    ym = as_signal(y, "y", axis=axis)
+    if xm.shape != ym.shape:
+        raise ValueError(f"x and y must have the same shape, got {xm.shape} and {ym.shape}")
+    speed = check_speed(speed_hz, xm.shape[:-1])
+    orders = np.asarray(orders, dtype=float)
+    t = np.arange(xm.shape[-1]) / fs
+    out = []
+    for sig in (xm, ym):
+        amp, ph = order_lines(sig, fs, speed, orders)
+        arg = 2 * np.pi * speed[..., None, None] * orders[:, None] * t[None, :]
+        out.append(np.moveaxis(np.sum(amp[..., None] * np.cos(arg + ph[..., None]), axis=-2),
+                               -1, axis))
+    return out[0], out[1]
+
+
 def orbit_metrics(x, y, fs: float, speed_hz, *, axis: int = -1, n_harmonics: int = 4,
                   phasors: tuple[np.ndarray, np.ndarray] | None = None) -> dict[str, np.ndarray]:
     """Orbit metrics of x/y displacement pairs.
