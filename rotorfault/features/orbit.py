@@ -42,6 +42,18 @@ def ellipse_from_phasors(x_phasor, y_phasor) -> dict[str, np.ndarray]:
 
 
 @njit(cache=True, nogil=True)
+def _turning_number(px, py):
+    """Net number of turns of the tangent of the closed polygon ``(px, py)``."""
+    n = px.size
+    total = 0.0
+    for i in range(n):
+        ax, ay = px[(i + 1) % n] - px[i], py[(i + 1) % n] - py[i]
+        bx, by = px[(i + 2) % n] - px[(i + 1) % n], py[(i + 2) % n] - py[(i + 1) % n]
+        total += np.arctan2(ax * by - ay * bx, ax * bx + ay * by)
+    return int(np.round(total / (2 * np.pi)))
+
+
+@njit(cache=True, nogil=True)
 def _count_crossings(px, py):
     """Self-intersections of the closed polygon ``(px, py)`` (non-adjacent edges)."""
     n = px.size
@@ -150,8 +162,10 @@ def _orbit_shape(x, y, major, minor, orientation, speed, fs, out):
 
 
 def inner_loops(x_phasors, y_phasors, orders, *, points: int = 128) -> np.ndarray:
-    """Number of inner loops (self-crossings) of the filtered orbit over one revolution,
-    rebuilt from the line phasors of integer ``orders`` (e.g. 1X..4X).
+    """Number of inner loops of the filtered orbit over one revolution, rebuilt from the line
+    phasors of integer ``orders`` (e.g. 1X..4X): the larger of its self-crossings and its
+    tangent's turning number minus one (a dominant forward 2X draws two nested loops that need
+    not cross, but the tangent turns twice).
 
     Examples
     --------
@@ -167,7 +181,8 @@ def inner_loops(x_phasors, y_phasors, orders, *, points: int = 128) -> np.ndarra
     basis = np.exp(1j * orders[:, None] * theta[None, :])           # (K, P)
     px = np.real(xp @ basis)
     py = np.real(yp @ basis)
-    return np.array([_count_crossings(px[i], py[i]) for i in range(px.shape[0])])
+    return np.array([max(_count_crossings(px[i], py[i]), abs(_turning_number(px[i], py[i])) - 1)
+                     for i in range(px.shape[0])])
 
 
 def filtered_orbit(x, y, fs: float, speed_hz: float, orders=(1.0,), *, axis: int = -1

@@ -303,12 +303,48 @@ def refine_peak(amp: np.ndarray, idx: np.ndarray) -> np.ndarray:
     return i + np.clip(shift, -0.5, 0.5)
 
 
+#: Half-width (FFT bins) kept free around every multiple of 0.5X: the Hann main lobe.
+SYNC_GUARD_BINS = 2.5
+
+
+def nonsync_peak_from_amplitude(amp: np.ndarray, df: float, speed: np.ndarray, *,
+                                tolerance: float = 0.03, max_order: float = 10.5
+                                ) -> tuple[np.ndarray, np.ndarray]:
+    """Largest non-synchronous local maximum of single-sided Hann amplitude spectra.
+
+    ``amp``: (B, n_bins) zero-to-peak amplitudes on bins ``k * df``; ``speed``: (B,) Hz.
+    Bins within ``max(tolerance, 2.5 bins)`` of a multiple of 0.5X and below 0.1X are
+    excluded, and only true local maxima count, so the skirts of the synchronous lines never
+    win.  Returns the order of the peak (parabolic interpolation) and its amplitude (corrected
+    for the Hann scalloping), NaN where there is none.
+    """
+    speed = np.asarray(speed, dtype=float).reshape(-1, 1)
+    orders = np.arange(amp.shape[1])[None, :] * df / speed
+    half = np.abs(orders * 2.0 - np.round(orders * 2.0)) / 2.0
+    guard = np.maximum(tolerance, SYNC_GUARD_BINS * df / speed)
+    local = np.zeros(amp.shape, dtype=bool)
+    local[:, 1:-1] = (amp[:, 1:-1] > amp[:, :-2]) & (amp[:, 1:-1] >= amp[:, 2:])
+    keep = local & (half > guard) & (orders > 0.1) & (orders < max_order)
+    masked = np.where(keep, amp, -1.0)
+    idx = masked.argmax(axis=1)
+    rows = np.arange(amp.shape[0])
+    found = masked[rows, idx] >= 0
+    idx = np.where(found, idx, 1)
+    where = refine_peak(amp, idx)
+    d = where - np.clip(idx, 1, amp.shape[1] - 2)  # |d| <= 0.5
+    gain = np.abs(np.sinc(d) / (1.0 - d * d))      # Hann response at that offset
+    ratio = np.where(found, where * df / speed[:, 0], np.nan)
+    peak = np.where(found, amp[rows, idx] / gain, np.nan)
+    return ratio, peak
+
+
 def nonsynchronous_peak(x, fs: float, speed_hz, *, axis: int = -1, tolerance: float = 0.03,
                         max_order: float = 10.5) -> tuple[np.ndarray, np.ndarray]:
     """Largest spectral peak away from the synchronous lines (whirl, whip, resonances).
 
-    Lines within ``tolerance`` (orders) of a multiple of 0.5X, and below 0.1X, are excluded,
-    so locked sub-harmonics (period doubling) do not count but oil whirl near 0.42-0.48X does.
+    Lines within ``tolerance`` (orders, and at least 2.5 FFT bins) of a multiple of 0.5X, and
+    below 0.1X, are excluded, so locked sub-harmonics (period doubling) do not count but oil
+    whirl near 0.42-0.48X does; only local maxima of the spectrum count.
 
     Returns
     -------
@@ -327,20 +363,9 @@ def nonsynchronous_peak(x, fs: float, speed_hz, *, axis: int = -1, tolerance: fl
     """
     f, amp = amplitude_spectrum(x, fs, axis=axis)
     batch = amp.shape[:-1]
-    speed = check_speed(speed_hz, batch)[..., None]
-    orders = f[None, :] / speed.reshape(-1, 1)
-    amp2 = amp.reshape(-1, f.size)
-    half = np.abs(orders * 2.0 - np.round(orders * 2.0)) / 2.0
-    keep = (half > tolerance) & (orders > 0.1) & (orders < max_order)
-    masked = np.where(keep, amp2, -1.0)
-    idx = masked.argmax(axis=1)
-    rows = np.arange(amp2.shape[0])
-    found = masked[rows, idx] >= 0
-    where = refine_peak(amp2, idx)
-    d = where - idx                              # offset from the bin: correct the scalloping
-    gain = np.abs(np.sinc(d) / (1.0 - d * d))    # Hann response at that offset
-    ratio = np.where(found, where * (f[1] - f[0]) / speed.reshape(-1), np.nan)
-    peak = np.where(found, amp2[rows, idx] / gain, np.nan)
+    speed = check_speed(speed_hz, batch).reshape(-1)
+    ratio, peak = nonsync_peak_from_amplitude(amp.reshape(-1, f.size), f[1] - f[0], speed,
+                                              tolerance=tolerance, max_order=max_order)
     return ratio.reshape(batch), peak.reshape(batch)
 
 

@@ -10,7 +10,8 @@ Column groups (``c`` is ``x`` or ``y``; amplitudes in micrometres, phases in deg
 - ``{c}_rms_um``, ``{c}_ptp_um``, ``{c}_crest``, ``{c}_kurtosis``, ``{c}_skewness``,
   ``{c}_clip_fraction``;
 - ``{c}_nonsync_ratio`` (order of the largest non-synchronous peak), ``{c}_nonsync_rel``
-  (its amplitude / 1X), ``{c}_harmonic_decay`` (exponent p of A_n ~ n^-p over 1X..6X),
+  (its amplitude / 1X; both 0 when the spectrum has no such peak), ``{c}_harmonic_decay``
+  (exponent p of A_n ~ n^-p over 1X..6X),
   ``{c}_band_sub``, ``{c}_band_1x``, ``{c}_band_2x3x``, ``{c}_band_high`` (shares of the AC
   power in 0.1-0.9X, 0.9-1.1X, 1.9-3.1X, 3.5-10.5X), ``{c}_wp{k}`` (wavelet-packet energy
   shares, k = 0..7);
@@ -26,8 +27,6 @@ are NaN.
 
 from __future__ import annotations
 
-from collections.abc import Callable
-
 import numpy as np
 import pandas as pd
 
@@ -38,8 +37,8 @@ from .spectrum import (
     DEFAULT_ORDERS,
     MIN_LINE_SEPARATION_BINS,
     harmonic_decay_exponent,
+    nonsync_peak_from_amplitude,
     order_lines,
-    refine_peak,
     windowed_rfft,
 )
 from .speed import estimate_speed, speed_from_keyphasor
@@ -86,16 +85,38 @@ def feature_names(channels=("x", "y")) -> list[str]:
     return names
 
 
-def _denoiser(denoise) -> Callable[[np.ndarray], np.ndarray] | None:
-    if denoise is None:
-        return None
-    if isinstance(denoise, str):
-        if denoise not in RULES:
-            raise ValueError(f"unknown denoise rule {denoise!r}; valid: {', '.join(RULES)}")
-        return lambda x: wavelet_denoise(x, rule=denoise)
+#: A rule-name ``denoise`` keeps the band below about this order in the approximation.
+DENOISE_KEEP_ORDER = 12.0
+
+
+def synchronous_level(fs: float, speed_hz: float, keep_order: float = DENOISE_KEEP_ORDER
+                      ) -> int:
+    """Wavelet depth whose approximation band (up to ``fs / 2**(level + 1)``) still holds
+    ``keep_order`` x the speed, so thresholding touches only the details above the rotor's
+    harmonics (at least 1).
+
+    Examples
+    --------
+    >>> synchronous_level(10_000.0, 28.8)      # approximation up to 625 Hz = 21.7X
+    3
+    """
+    return max(int(np.floor(np.log2(fs / (2.0 * keep_order * speed_hz)))), 1)
+
+
+def _denoise(sig: np.ndarray, fs: float, speed: np.ndarray, denoise) -> np.ndarray:
     if isinstance(denoise, dict):
-        return lambda x: wavelet_denoise(x, **denoise)
-    raise ValueError("denoise must be None, a rule name or a dict of wavelet_denoise arguments")
+        return wavelet_denoise(sig, **denoise)
+    if not isinstance(denoise, str):
+        raise ValueError("denoise must be None, a rule name or a dict of wavelet_denoise "
+                         "arguments")
+    if denoise not in RULES:
+        raise ValueError(f"unknown denoise rule {denoise!r}; valid: {', '.join(RULES)}")
+    out = np.empty_like(sig)
+    levels = np.array([synchronous_level(fs, s) for s in speed])
+    for level in np.unique(levels):
+        rows = levels == level
+        out[rows] = wavelet_denoise(sig[rows], rule=denoise, level=int(level))
+    return out
 
 
 def _lines(x: np.ndarray, spec: np.ndarray, fs: float, speed: np.ndarray
@@ -136,18 +157,11 @@ def _spectral(spec: np.ndarray, fs: float, n: int, speed: np.ndarray, amp1: np.n
     for name, (lo, hi) in BANDS.items():
         sel = (orders >= lo) & (orders < hi)
         out[f"band_{name}"] = np.where(sel, power, 0.0).sum(axis=1) / total
-    half = np.abs(orders * 2.0 - np.round(orders * 2.0)) / 2.0
-    keep = (half > 0.03) & valid & (orders < 10.5)
-    masked = np.where(keep, amp, -1.0)
-    idx = masked.argmax(axis=1)
-    rows = np.arange(amp.shape[0])
-    found = masked[rows, idx] >= 0
-    where = refine_peak(amp, idx)
-    d = where - idx
-    peak = amp[rows, idx] / np.abs(np.sinc(d) / (1.0 - d * d))      # undo Hann scalloping
-    out["nonsync_ratio"] = np.where(found, where * fs / n / speed, np.nan)
+    ratio, peak = nonsync_peak_from_amplitude(amp, fs / n, speed)
+    found = np.isfinite(ratio)            # none: a clean synchronous record -> 0 and 0
+    out["nonsync_ratio"] = np.where(found, ratio, 0.0)
     out["nonsync_rel"] = np.where(found & (amp1 > 0), peak / np.where(amp1 > 0, amp1, 1.0),
-                                  np.nan)
+                                  0.0)
     return out
 
 
@@ -164,8 +178,12 @@ def extract_features(signals, fs: float, speed=None, denoise=None, *, keyphasor=
     speed : float or array_like of shape (n_records,), optional
         Rotation frequency (Hz); estimated from the signals (or the keyphasor) when omitted.
     denoise : str or dict, optional
-        Wavelet-denoise each channel first: a rule (``"universal"``, ``"sure"``, ``"bayes"``)
-        or keyword arguments of :func:`~rotorfault.features.wavelet.wavelet_denoise`.
+        Wavelet-denoise each channel first.  A rule (``"universal"``, ``"sure"``,
+        ``"bayes"``) thresholds only the detail levels above the rotor's harmonics (depth from
+        :func:`synchronous_level`: a narrow line such as a weak 1X beside a strong 2X would
+        otherwise be shrunk with the noise); a dict gives the keyword arguments of
+        :func:`~rotorfault.features.wavelet.wavelet_denoise` directly.  When the speed is
+        estimated, it is estimated from the raw signals.
     keyphasor : array_like, shape (n_samples,) or (n_records, n_samples), optional
         Once-per-revolution pulses, used for the speed when ``speed`` is omitted.
 
@@ -192,9 +210,11 @@ def extract_features(signals, fs: float, speed=None, denoise=None, *, keyphasor=
         raise ValueError(f"signals must have shape (2, n) or (n_records, 2, n) with x and y, "
                          f"got {np.shape(signals)}")
     n_rec, _, n = sig.shape
-    den = _denoiser(denoise)
-    if den is not None:
-        sig = den(sig)
+    if denoise is not None and not isinstance(denoise, str | dict):
+        raise ValueError("denoise must be None, a rule name or a dict of wavelet_denoise "
+                         "arguments")
+    if isinstance(denoise, str) and denoise not in RULES:
+        raise ValueError(f"unknown denoise rule {denoise!r}; valid: {', '.join(RULES)}")
     estimated = np.zeros(n_rec)
     if speed is None:
         if keyphasor is not None:
@@ -218,6 +238,8 @@ def extract_features(signals, fs: float, speed=None, denoise=None, *, keyphasor=
     if np.any(sp * n / fs < 4):
         raise ValueError(f"records hold {np.min(sp * n / fs):.1f} revolutions; features "
                          "need at least 4")
+    if denoise is not None:
+        sig = _denoise(sig, fs, sp, denoise)
     cols: dict[str, np.ndarray] = {"speed_hz": sp, "speed_estimated": estimated}
     phasors = {}
     for ci, c in enumerate(("x", "y")):
