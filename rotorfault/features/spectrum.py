@@ -75,11 +75,12 @@ def _kernel_pair(sign_j, e_j, sa, ca, e_b, s_pib, sb, cb, n, rot):
 
 
 @njit(cache=True, nogil=True, error_model="numpy", parallel=True)
-def _fit_lines(spec, centre, n, half_bins):
+def _fit_lines(spec, centre, active, n, half_bins):
     """Joint least-squares fit of ``K`` line amplitudes and the mean to the windowed spectra.
 
-    ``spec``: (B, n//2 + 1) complex; ``centre``: (B, K) fractional bins.  Returns the complex
-    half-amplitudes ``c_k`` (B, K)."""
+    ``spec``: (B, n//2 + 1) complex; ``centre``: (B, K) fractional bins; ``active``: (B, K)
+    which lines to fit (an inactive line gets no bins and a zero amplitude).  Returns the
+    complex half-amplitudes ``c_k`` (B, K)."""
     n_rec, k_lines = centre.shape
     n_unk = 2 * k_lines + 1
     out = np.empty((n_rec, k_lines), dtype=np.complex128)
@@ -90,6 +91,8 @@ def _fit_lines(spec, centre, n, half_bins):
         bins = np.empty(n_bins, dtype=np.int64)
         m = 0
         for k in range(k_lines):
+            if not active[b, k]:
+                continue
             base = int(np.floor(centre[b, k]))
             for off in range(-half_bins + 1, half_bins + 1):
                 bins[m] = min(max(base + off, 0), top)
@@ -121,6 +124,9 @@ def _fit_lines(spec, centre, n, half_bins):
                 sa[idx] = np.sin(np.pi * (jj + idx - 1) / n)
                 ca[idx] = np.cos(np.pi * (jj + idx - 1) / n)
             for k in range(k_lines + 1):
+                if k < k_lines and not active[b, k]:
+                    row_re[k] = row_im[k] = row_re[k_lines + k] = row_im[k_lines + k] = 0.0
+                    continue
                 wm, wp = _kernel_pair(sign_j, e_j, sa, ca, e_b[k], s_pib[k], sb[k], cb[k], n,
                                       rot)
                 if k < k_lines:
@@ -141,6 +147,10 @@ def _fit_lines(spec, centre, n, half_bins):
         for p in range(n_unk):
             for q in range(p):
                 ata[p, q] = ata[q, p]
+        for k in range(k_lines):
+            if not active[b, k]:          # pin the unused unknowns at zero
+                ata[k, k] = 1.0
+                ata[k_lines + k, k_lines + k] = 1.0
         coef = np.linalg.solve(ata, atb)
         for k in range(k_lines):
             out[b, k] = coef[k] + 1j * coef[k_lines + k]
@@ -169,6 +179,18 @@ def windowed_rfft(x: np.ndarray) -> np.ndarray:
         np.multiply(flat[start:stop], window, out=chunk)
         out[start:stop] = scipy.fft.rfft(chunk, axis=-1, workers=-1)
     return out.reshape(*x.shape[:-1], n // 2 + 1)
+
+
+def fit_lines_masked(spectrum: np.ndarray, n: int, fs: float, speed: np.ndarray,
+                     orders: np.ndarray, active: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`order_lines` on precomputed windowed spectra ``(B, n//2 + 1)`` with a per-record
+    choice of lines ``active`` (B, K); inactive lines come back as NaN.  No checks: for
+    callers that have validated their input."""
+    centre = np.ascontiguousarray(orders[None, :] * speed[:, None] * n / fs)
+    c = _fit_lines(np.ascontiguousarray(spectrum), centre, np.ascontiguousarray(active), n,
+                   _HALF_BINS)
+    amp = np.where(active, 2.0 * np.abs(c), np.nan)
+    return amp, np.where(active, np.angle(c), np.nan)
 
 
 def order_lines(x, fs: float, speed_hz, orders=DEFAULT_ORDERS, *, axis: int = -1,
@@ -227,7 +249,8 @@ def order_lines(x, fs: float, speed_hz, orders=DEFAULT_ORDERS, *, axis: int = -1
     sp = speed.reshape(-1)
     n_ord = orders.size
     centre = np.ascontiguousarray(orders[None, :] * sp[:, None] * n / fs)  # fractional bins
-    c = _fit_lines(np.ascontiguousarray(spec), centre, n, _HALF_BINS)
+    active = np.ones(centre.shape, dtype=np.bool_)
+    c = _fit_lines(np.ascontiguousarray(spec), centre, active, n, _HALF_BINS)
     amp = (2.0 * np.abs(c)).reshape(*batch, n_ord)
     phase = np.angle(c).reshape(*batch, n_ord)
     return amp, phase

@@ -36,9 +36,9 @@ from .orbit import orbit_metrics
 from .spectrum import (
     DEFAULT_ORDERS,
     MIN_LINE_SEPARATION_BINS,
+    fit_lines_masked,
     harmonic_decay_exponent,
     nonsync_peak_from_amplitude,
-    order_lines,
     windowed_rfft,
 )
 from .speed import estimate_speed, speed_from_keyphasor
@@ -127,21 +127,9 @@ def _lines(x: np.ndarray, spec: np.ndarray, fs: float, speed: np.ndarray
     orders = np.array(DEFAULT_ORDERS)
     revs = speed * n / fs
     need = MIN_LINE_SEPARATION_BINS / (1 / 3 - 1 / 4)
-    amp = np.full((x.shape[0], orders.size), np.nan)
-    ph = np.full_like(amp, np.nan)
-    full = revs >= need
-    if full.all():                                   # the usual case: no row copies
-        return order_lines(x, fs, speed, orders, spectrum=spec)
-    if full.any():
-        amp[full], ph[full] = order_lines(x[full], fs, speed[full], orders,
-                                          spectrum=spec[full])
-    if (~full).any():
-        keep = ~np.isin(orders, _CLOSE)
-        a, p = order_lines(x[~full], fs, speed[~full], orders[keep], spectrum=spec[~full])
-        sub = np.flatnonzero(~full)
-        amp[np.ix_(sub, np.flatnonzero(keep))] = a
-        ph[np.ix_(sub, np.flatnonzero(keep))] = p
-    return amp, ph
+    active = np.ones((x.shape[0], orders.size), dtype=bool)
+    active[:, np.isin(orders, _CLOSE)] = (revs >= need)[:, None]
+    return fit_lines_masked(spec, n, fs, speed, orders, active)
 
 
 def _spectral(spec: np.ndarray, fs: float, n: int, speed: np.ndarray, amp1: np.ndarray
