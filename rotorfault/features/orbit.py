@@ -114,10 +114,11 @@ def _orbit_shape(x, y, major, minor, orientation, speed, fs, out):
             # r / r_ellipse = sqrt((b u)^2 + (a v)^2) / (a b) in the ellipse's own axes (u, v)
             u = dx * ca + dy * sa
             v = -dx * sa + dy * ca
-            ratio = np.sqrt(b * b * u * u + a * a * v * v) / ab if ab > 0 else 0.0
-            k = int((np.arctan2(dy, dx) + np.pi) / (2 * np.pi) * 36) % 36
-            reach[k] = max(reach[k], ratio)
-            seen[k] = True
+            if i % 2 == 0:                     # every other sample is plenty per sector
+                ratio = np.sqrt(b * b * u * u + a * a * v * v) / ab if ab > 0 else 0.0
+                k = int((np.arctan2(dy, dx) + np.pi) / (2 * np.pi) * 36) % 36
+                reach[k] = max(reach[k], ratio)
+                seen[k] = True
         low = np.inf
         for k in range(36):
             if seen[k]:
@@ -161,6 +162,14 @@ def _orbit_shape(x, y, major, minor, orientation, speed, fs, out):
             out[r, 7] = np.nan
 
 
+@njit(cache=True, nogil=True, parallel=True)
+def _loops_batch(px, py):
+    out = np.empty(px.shape[0], dtype=np.int64)
+    for i in prange(px.shape[0]):
+        out[i] = max(_count_crossings(px[i], py[i]), abs(_turning_number(px[i], py[i])) - 1)
+    return out
+
+
 def inner_loops(x_phasors, y_phasors, orders, *, points: int = 128) -> np.ndarray:
     """Number of inner loops of the filtered orbit over one revolution, rebuilt from the line
     phasors of integer ``orders`` (e.g. 1X..4X): the larger of its self-crossings and its
@@ -181,8 +190,7 @@ def inner_loops(x_phasors, y_phasors, orders, *, points: int = 128) -> np.ndarra
     basis = np.exp(1j * orders[:, None] * theta[None, :])           # (K, P)
     px = np.real(xp @ basis)
     py = np.real(yp @ basis)
-    return np.array([max(_count_crossings(px[i], py[i]), abs(_turning_number(px[i], py[i])) - 1)
-                     for i in range(px.shape[0])])
+    return _loops_batch(np.ascontiguousarray(px), np.ascontiguousarray(py))
 
 
 def filtered_orbit(x, y, fs: float, speed_hz: float, orders=(1.0,), *, axis: int = -1

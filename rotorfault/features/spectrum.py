@@ -330,35 +330,99 @@ def refine_peak(amp: np.ndarray, idx: np.ndarray) -> np.ndarray:
 SYNC_GUARD_BINS = 2.5
 
 
-def nonsync_peak_from_amplitude(amp: np.ndarray, df: float, speed: np.ndarray, *,
-                                tolerance: float = 0.03, max_order: float = 10.5
-                                ) -> tuple[np.ndarray, np.ndarray]:
-    """Largest non-synchronous local maximum of single-sided Hann amplitude spectra.
+@njit(cache=True, nogil=True, parallel=True, error_model="numpy")
+def _spectral_summary(spec, n, df, speed, band_lo, band_hi, tolerance, guard_bins, max_order,
+                      bands_out, peak_out):
+    """Per row of Hann spectra: AC power shares in order bands (above 0.1X) and the largest
+    non-synchronous local maximum (order, scallop-corrected amplitude; NaN if none)."""
+    n_rows, n_bins = spec.shape
+    scale = 1.0 / (0.25 * n)
+    n_bands = band_lo.size
+    for r in prange(n_rows):
+        sp = speed[r]
+        guard = max(tolerance, guard_bins * df / sp)
+        total = 0.0
+        acc = np.zeros(n_bands)
+        best = -1.0
+        best_k = -1
+        prev = abs(spec[r, 0]) * scale
+        cur = abs(spec[r, 1]) * scale
+        for k in range(1, n_bins - 1):
+            nxt = abs(spec[r, k + 1]) * scale
+            order = k * df / sp
+            if order > 0.1:
+                p = cur * cur
+                total += p
+                for b in range(n_bands):
+                    if band_lo[b] <= order < band_hi[b]:
+                        acc[b] += p
+                half = abs(order * 2.0 - np.round(order * 2.0)) / 2.0
+                if (half > guard and order < max_order and cur > prev and cur >= nxt
+                        and cur > best):
+                    best = cur
+                    best_k = k
+            prev = cur
+            cur = nxt
+        for b in range(n_bands):
+            bands_out[r, b] = acc[b] / total if total > 0 else 0.0
+        if best_k < 0:
+            peak_out[r, 0] = np.nan
+            peak_out[r, 1] = np.nan
+            continue
+        a0 = np.log(max(abs(spec[r, best_k - 1]) * scale, 1e-300))
+        a1 = np.log(max(best, 1e-300))
+        a2 = np.log(max(abs(spec[r, best_k + 1]) * scale, 1e-300))
+        den = a0 - 2 * a1 + a2
+        d = min(max(0.5 * (a0 - a2) / den, -0.5), 0.5) if den < 0 else 0.0
+        gain = abs(np.sinc(d) / (1.0 - d * d))       # Hann response at that offset
+        peak_out[r, 0] = (best_k + d) * df / sp
+        peak_out[r, 1] = best / gain
 
-    ``amp``: (B, n_bins) zero-to-peak amplitudes on bins ``k * df``; ``speed``: (B,) Hz.
-    Bins within ``max(tolerance, 2.5 bins)`` of a multiple of 0.5X and below 0.1X are
-    excluded, and only true local maxima count, so the skirts of the synchronous lines never
-    win.  Returns the order of the peak (parabolic interpolation) and its amplitude (corrected
-    for the Hann scalloping), NaN where there is none.
+
+#: Half-width (FFT bins) kept free around every multiple of 0.5X: the Hann main lobe.
+SYNC_GUARD_BINS = 2.5
+
+
+def spectral_summary(spectrum: np.ndarray, n: int, fs: float, speed: np.ndarray, bands, *,
+                     tolerance: float = 0.03, max_order: float = 10.5
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Band power shares and the non-synchronous peak from windowed spectra.
+
+    Parameters
+    ----------
+    spectrum : ndarray of shape (B, n // 2 + 1)
+        :func:`windowed_rfft` of the records.
+    n : int
+        Record length (samples).
+    fs : float
+        Sample rate (Hz).
+    speed : ndarray of shape (B,)
+        Rotation frequency (Hz).
+    bands : sequence of (low, high)
+        Order bands; shares are of the AC power above 0.1X.
+    tolerance : float
+        Lines within ``max(tolerance, 2.5 bins)`` of a multiple of 0.5X are synchronous.
+    max_order : float
+        Highest order searched for the peak.
+
+    Returns
+    -------
+    shares : ndarray of shape (B, n_bands)
+    ratio, amplitude : ndarray of shape (B,)
+        Order of the largest non-synchronous local maximum (parabolic interpolation) and its
+        zero-to-peak amplitude corrected for the Hann scalloping; NaN where there is none.
     """
-    speed = np.asarray(speed, dtype=float).reshape(-1, 1)
-    orders = np.arange(amp.shape[1])[None, :] * df / speed
-    half = np.abs(orders * 2.0 - np.round(orders * 2.0)) / 2.0
-    guard = np.maximum(tolerance, SYNC_GUARD_BINS * df / speed)
-    local = np.zeros(amp.shape, dtype=bool)
-    local[:, 1:-1] = (amp[:, 1:-1] > amp[:, :-2]) & (amp[:, 1:-1] >= amp[:, 2:])
-    keep = local & (half > guard) & (orders > 0.1) & (orders < max_order)
-    masked = np.where(keep, amp, -1.0)
-    idx = masked.argmax(axis=1)
-    rows = np.arange(amp.shape[0])
-    found = masked[rows, idx] >= 0
-    idx = np.where(found, idx, 1)
-    where = refine_peak(amp, idx)
-    d = where - np.clip(idx, 1, amp.shape[1] - 2)  # |d| <= 0.5
-    gain = np.abs(np.sinc(d) / (1.0 - d * d))      # Hann response at that offset
-    ratio = np.where(found, where * df / speed[:, 0], np.nan)
-    peak = np.where(found, amp[rows, idx] / gain, np.nan)
-    return ratio, peak
+    lo = np.array([b[0] for b in bands], dtype=float)
+    hi = np.array([b[1] for b in bands], dtype=float)
+    if np.any(~(hi > lo)) or np.any(lo < 0):
+        raise ValueError(f"bands {bands!r} must satisfy 0 <= low < high")
+    spec = np.ascontiguousarray(spectrum).reshape(-1, n // 2 + 1)
+    speed = np.ascontiguousarray(speed, dtype=float).reshape(-1)
+    shares = np.empty((spec.shape[0], lo.size))
+    peak = np.empty((spec.shape[0], 2))
+    _spectral_summary(spec, n, fs / n, speed, lo, hi, tolerance, SYNC_GUARD_BINS, max_order,
+                      shares, peak)
+    return shares, peak[:, 0], peak[:, 1]
 
 
 def nonsynchronous_peak(x, fs: float, speed_hz, *, axis: int = -1, tolerance: float = 0.03,
@@ -384,11 +448,13 @@ def nonsynchronous_peak(x, fs: float, speed_hz, *, axis: int = -1, tolerance: fl
     >>> round(float(r), 2), round(float(a), 2)
     (0.44, 0.3)
     """
-    f, amp = amplitude_spectrum(x, fs, axis=axis)
-    batch = amp.shape[:-1]
+    fs = check_fs(fs)
+    xm = as_signal(x, axis=axis)
+    batch, n = xm.shape[:-1], xm.shape[-1]
     speed = check_speed(speed_hz, batch).reshape(-1)
-    ratio, peak = nonsync_peak_from_amplitude(amp.reshape(-1, f.size), f[1] - f[0], speed,
-                                              tolerance=tolerance, max_order=max_order)
+    spec = windowed_rfft((xm - xm.mean(axis=-1, keepdims=True)).reshape(-1, n))
+    _, ratio, peak = spectral_summary(spec, n, fs, speed, [(0.0, 1.0)], tolerance=tolerance,
+                                      max_order=max_order)
     return ratio.reshape(batch), peak.reshape(batch)
 
 

@@ -38,7 +38,7 @@ from .spectrum import (
     MIN_LINE_SEPARATION_BINS,
     fit_lines_masked,
     harmonic_decay_exponent,
-    nonsync_peak_from_amplitude,
+    spectral_summary,
     windowed_rfft,
 )
 from .speed import estimate_speed, speed_from_keyphasor
@@ -134,18 +134,8 @@ def _lines(x: np.ndarray, spec: np.ndarray, fs: float, speed: np.ndarray
 
 def _spectral(spec: np.ndarray, fs: float, n: int, speed: np.ndarray, amp1: np.ndarray
               ) -> dict[str, np.ndarray]:
-    freqs = np.arange(spec.shape[-1]) * fs / n
-    amp = np.abs(spec) / (0.25 * n)
-    orders = freqs[None, :] / speed[:, None]
-    power = amp**2
-    valid = orders > 0.1            # away from the DC gap offset and its window leakage
-    total = np.where(valid, power, 0.0).sum(axis=1)
-    total = np.where(total > 0, total, 1.0)
-    out = {}
-    for name, (lo, hi) in BANDS.items():
-        sel = (orders >= lo) & (orders < hi)
-        out[f"band_{name}"] = np.where(sel, power, 0.0).sum(axis=1) / total
-    ratio, peak = nonsync_peak_from_amplitude(amp, fs / n, speed)
+    shares, ratio, peak = spectral_summary(spec, n, fs, speed, list(BANDS.values()))
+    out = {f"band_{name}": shares[:, k] for k, name in enumerate(BANDS)}
     found = np.isfinite(ratio)            # none: a clean synchronous record -> 0 and 0
     out["nonsync_ratio"] = np.where(found, ratio, 0.0)
     out["nonsync_rel"] = np.where(found & (amp1 > 0), peak / np.where(amp1 > 0, amp1, 1.0),

@@ -14,40 +14,41 @@ from __future__ import annotations
 
 import numpy as np
 import pywt
+from numba import njit, prange
 
 from ._checks import as_signal
 
 
-def _universal(d: np.ndarray, sigma: float, n: int) -> float:
+def _universal(d: np.ndarray, sigma: np.ndarray, n: int) -> np.ndarray:
     return sigma * np.sqrt(2.0 * np.log(n))
 
 
-def _sure(d: np.ndarray, sigma: float, n: int) -> float:
-    """SureShrink threshold of one level (soft), with the hybrid fallback of Donoho and
-    Johnstone (1995) to the universal threshold for sparse levels."""
-    if sigma <= 0 or d.size == 0:
-        return 0.0
-    u = np.abs(d) / sigma
-    m = u.size
+def _sure(d: np.ndarray, sigma: np.ndarray, n: int) -> np.ndarray:
+    """SureShrink threshold per row of one level (soft), with the hybrid fallback of Donoho
+    and Johnstone (1995) to the universal threshold for sparse levels."""
+    m = d.shape[-1]
+    safe = np.where(sigma > 0, sigma, 1.0)
+    u2 = (d / safe) ** 2
     universal = np.sqrt(2.0 * np.log(m))
-    if (np.sum(u**2) - m) / m <= np.log2(m) ** 1.5 / np.sqrt(m):
-        return sigma * universal
-    s = np.sort(u**2)
-    cum = np.cumsum(s)
+    sparse = (u2.sum(axis=-1, keepdims=True) - m) / m <= np.log2(m) ** 1.5 / np.sqrt(m)
+    s = np.sort(u2, axis=-1)
+    cum = np.cumsum(s, axis=-1)
     k = np.arange(1, m + 1)
     risk = (m - 2.0 * k + cum + (m - k) * s) / m
-    t = np.sqrt(s[np.argmin(risk)])
-    return sigma * min(t, universal)
+    best = np.sqrt(np.take_along_axis(s, risk.argmin(axis=-1)[..., None], axis=-1))
+    t = np.where(sparse, universal, np.minimum(best, universal))
+    return np.where(sigma > 0, sigma * t, 0.0)
 
 
-def _bayes(d: np.ndarray, sigma: float, n: int) -> float:
-    signal_var = max(float(np.mean(d * d)) - sigma * sigma, 0.0)
-    if signal_var == 0.0:
-        return float(np.max(np.abs(d))) if d.size else 0.0
-    return sigma * sigma / np.sqrt(signal_var)
+def _bayes(d: np.ndarray, sigma: np.ndarray, n: int) -> np.ndarray:
+    signal_var = np.maximum(np.mean(d * d, axis=-1, keepdims=True) - sigma * sigma, 0.0)
+    none = signal_var == 0.0            # all noise: remove the whole level
+    return np.where(none, np.max(np.abs(d), axis=-1, keepdims=True),
+                    sigma * sigma / np.sqrt(np.where(none, 1.0, signal_var)))
 
 
-#: Threshold rules (name -> function of coefficients, noise sigma, signal length).
+#: Threshold rules (name -> function of one level's coefficients (rows), the rows' noise
+#: sigma and the signal length).
 RULES = {"universal": _universal, "sure": _sure, "bayes": _bayes}
 #: Thresholding modes.
 MODES = ("soft", "hard")
@@ -121,28 +122,101 @@ def wavelet_denoise(x, wavelet: str = "sym8", level: int | None = None,
         raise ValueError(f"level={level!r} must be an integer in 1..{max(max_level, 1)}")
     flat = xm.reshape(-1, n)
     out = np.empty_like(flat)
-    thresh_fn = RULES[rule]
-    for r in range(flat.shape[0]):
-        row = flat[r]
-        mean = row.mean()
-        if np.ptp(row) <= 1e-12 * abs(mean):    # constant (to rounding): nothing to denoise
-            out[r] = row
-            continue
-        coeffs = pywt.wavedec(row - mean, wavelet, level=level, mode="periodization")
-        sigma = float(np.median(np.abs(coeffs[-1])) / 0.6745)
-        if sigma == 0.0:                       # constant or noise-free: nothing to remove
-            out[r] = row
-            continue
-        new = [coeffs[0]] + [pywt.threshold(d, thresh_fn(d, sigma, n), mode=mode)
-                             for d in coeffs[1:]]
-        rec = pywt.waverec(new, wavelet, mode="periodization")[:n]
-        out[r] = rec - rec.mean() + mean     # odd-length padding must not move the mean
+    for start in range(0, flat.shape[0], _CHUNK_ROWS):     # cache-sized blocks of rows
+        stop = min(start + _CHUNK_ROWS, flat.shape[0])
+        out[start:stop] = _denoise_rows(flat[start:stop], wavelet, level, RULES[rule], mode, n)
     return np.moveaxis(out.reshape(xm.shape), -1, axis)
+
+
+#: Rows denoised together.
+_CHUNK_ROWS = 32
+
+
+def _denoise_rows(flat: np.ndarray, wavelet: str, level: int, thresh_fn, mode: str,
+                  n: int) -> np.ndarray:
+    mean = flat.mean(axis=1, keepdims=True)
+    coeffs = pywt.wavedec(flat - mean, wavelet, level=level, mode="periodization", axis=-1)
+    sigma = np.median(np.abs(coeffs[-1]), axis=-1, keepdims=True) / 0.6745
+    new = [coeffs[0]]
+    for d in coeffs[1:]:
+        t = thresh_fn(d, sigma, n)
+        if mode == "soft":
+            new.append(np.sign(d) * np.maximum(np.abs(d) - t, 0.0))
+        else:
+            new.append(np.where(np.abs(d) > t, d, 0.0))
+    rec = pywt.waverec(new, wavelet, mode="periodization", axis=-1)[:, :n]
+    out = rec - rec.mean(axis=1, keepdims=True) + mean   # odd lengths must not move the mean
+    # constant (to rounding) or noise-free rows: nothing to remove
+    keep = (sigma[:, 0] == 0.0) | (np.ptp(flat, axis=1) <= 1e-12 * np.abs(mean[:, 0]))
+    out[keep] = flat[keep]
+    return out
+
+
+@njit(cache=True, nogil=True, parallel=True)
+def _packet_energies(x, dec_lo, dec_hi, level, out):
+    """Periodized wavelet-packet energies per row, bands in frequency order.  Matches
+    ``pywt.dwt(..., mode="periodization")``: ``a[k] = sum_j h[j] x[(2k + L/2 - j) mod n]``."""
+    n_rows, n = x.shape
+    taps = dec_lo.size
+    shift = taps // 2
+    n_bands = 1 << level
+    for r in prange(n_rows):
+        mean = 0.0
+        for i in range(n):
+            mean += x[r, i]
+        mean /= n
+        nodes = np.empty((n_bands, n))
+        for i in range(n):
+            nodes[0, i] = x[r, i] - mean
+        length = n
+        count = 1
+        for _ in range(level):
+            half = length // 2
+            nxt = np.empty((2 * count, half))
+            for c in range(count):
+                # a high-pass parent mirrors the spectrum: its children swap (Gray code)
+                lo_slot, hi_slot = (2 * c, 2 * c + 1) if c % 2 == 0 else (2 * c + 1, 2 * c)
+                k_lo = (taps - 1 - shift + 1) // 2          # no wrap-around from here ...
+                k_hi = (length - 1 - shift) // 2            # ... to here
+                for k in range(half):
+                    acc_a = 0.0
+                    acc_d = 0.0
+                    base = 2 * k + shift
+                    if k_lo <= k <= k_hi:
+                        for j in range(taps):
+                            v = nodes[c, base - j]
+                            acc_a += dec_lo[j] * v
+                            acc_d += dec_hi[j] * v
+                    else:
+                        for j in range(taps):
+                            v = nodes[c, (base - j) % length]
+                            acc_a += dec_lo[j] * v
+                            acc_d += dec_hi[j] * v
+                    nxt[lo_slot, k] = acc_a
+                    nxt[hi_slot, k] = acc_d
+            count *= 2
+            length = half
+            for c in range(count):
+                for k in range(length):
+                    nodes[c, k] = nxt[c, k]
+        total = 0.0
+        for c in range(n_bands):
+            e = 0.0
+            for k in range(length):
+                e += nodes[c, k] * nodes[c, k]
+            out[r, c] = e
+            total += e
+        for c in range(n_bands):
+            out[r, c] = out[r, c] / total if total > 0 else 0.0
 
 
 def packet_band_energies(x, wavelet: str = "db4", level: int = 3, *, axis: int = -1
                          ) -> np.ndarray:
     """Share of the AC energy in each of the ``2**level`` wavelet-packet bands (frequency order).
+
+    The packet tree is the periodized one of PyWavelets (``WaveletPacket(...,
+    mode="periodization").get_level(level, "freq")``), computed on the first
+    ``n - n % 2**level`` samples.
 
     Examples
     --------
@@ -157,17 +231,11 @@ def packet_band_energies(x, wavelet: str = "db4", level: int = 3, *, axis: int =
         raise ValueError(f"unknown wavelet {wavelet!r}; valid: any of pywt.wavelist("
                          "kind='discrete')")
     xm = as_signal(x, axis=axis)
-    n = xm.shape[-1]
-    flat = xm.reshape(-1, n)
-    nodes = [flat - flat.mean(axis=1, keepdims=True)]     # frequency order at each level
-    for _ in range(level):
-        nxt = []
-        for i, node in enumerate(nodes):
-            a, d = pywt.dwt(node, wavelet, mode="periodization", axis=-1)
-            # a high-pass branch mirrors the spectrum: its children swap order (Gray code)
-            nxt += [a, d] if i % 2 == 0 else [d, a]
-        nodes = nxt
-    energies = np.stack([np.sum(nd * nd, axis=-1) for nd in nodes], axis=-1)
-    total = energies.sum(axis=-1, keepdims=True)
-    out = np.where(total > 0, energies / np.where(total > 0, total, 1.0), 0.0)
-    return out.reshape(*xm.shape[:-1], 2**level)
+    n = xm.shape[-1] - xm.shape[-1] % (1 << level)
+    wav = pywt.Wavelet(wavelet)
+    if n < wav.dec_len:
+        raise ValueError(f"{xm.shape[-1]} samples are too few for {level} packet levels")
+    flat = np.ascontiguousarray(xm.reshape(-1, xm.shape[-1])[:, :n])
+    out = np.empty((flat.shape[0], 1 << level))
+    _packet_energies(flat, np.array(wav.dec_lo), np.array(wav.dec_hi), level, out)
+    return out.reshape(*xm.shape[:-1], 1 << level)
