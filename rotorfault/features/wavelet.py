@@ -54,6 +54,144 @@ RULES = {"universal": _universal, "sure": _sure, "bayes": _bayes}
 MODES = ("soft", "hard")
 
 
+@njit(cache=True, nogil=True)
+def _dwt_step(src, length, h, g, lo, hi):
+    """One periodized analysis step on ``src[:length]`` (even): PyWavelets' convention
+    ``a[k] = sum_j h[j] x[(2k + L/2 - j) mod n]``."""
+    taps = h.size
+    shift = taps // 2
+    half = length // 2
+    k_lo = (taps - shift) // 2
+    k_hi = (length - 1 - shift) // 2
+    for k in range(half):
+        acc_a = 0.0
+        acc_d = 0.0
+        base = 2 * k + shift
+        if k_lo <= k <= k_hi:
+            for j in range(taps):
+                v = src[base - j]
+                acc_a += h[j] * v
+                acc_d += g[j] * v
+        else:
+            for j in range(taps):
+                v = src[(base - j) % length]
+                acc_a += h[j] * v
+                acc_d += g[j] * v
+        lo[k] = acc_a
+        hi[k] = acc_d
+
+
+@njit(cache=True, nogil=True)
+def _idwt_step(lo, hi, half, h, g, dst):
+    """Inverse of :func:`_dwt_step` (its transpose: the periodized transform is orthogonal)."""
+    taps = h.size
+    shift = taps // 2
+    length = 2 * half
+    for m in range(length):
+        dst[m] = 0.0
+    k_lo = (taps - shift) // 2
+    k_hi = (length - 1 - shift) // 2
+    for k in range(half):
+        base = 2 * k + shift
+        a = lo[k]
+        d = hi[k]
+        if k_lo <= k <= k_hi:
+            for j in range(taps):
+                dst[base - j] += h[j] * a + g[j] * d
+        else:
+            for j in range(taps):
+                dst[(base - j) % length] += h[j] * a + g[j] * d
+
+
+@njit(cache=True, nogil=True)
+def _threshold_level(d, sigma, n, rule, mode):
+    m = d.size
+    if rule == 0:                                   # universal (VisuShrink)
+        t = sigma * np.sqrt(2.0 * np.log(n))
+    elif rule == 1:                                 # SURE, hybrid
+        universal = np.sqrt(2.0 * np.log(m))
+        u2 = (d / sigma) ** 2
+        if (u2.sum() - m) / m <= np.log2(m) ** 1.5 / np.sqrt(m):
+            t = sigma * universal
+        else:
+            s = np.sort(u2)
+            cum = 0.0
+            best = np.inf
+            best_s = 0.0
+            for k in range(m):
+                cum += s[k]
+                risk = (m - 2.0 * (k + 1) + cum + (m - k - 1) * s[k]) / m
+                if risk < best:
+                    best = risk
+                    best_s = s[k]
+            t = sigma * min(np.sqrt(best_s), universal)
+    else:                                           # BayesShrink
+        var = 0.0
+        for k in range(m):
+            var += d[k] * d[k]
+        var = var / m - sigma * sigma
+        if var <= 0.0:
+            t = np.inf
+        else:
+            t = sigma * sigma / np.sqrt(var)
+    for k in range(m):
+        v = d[k]
+        if mode == 0:
+            a = abs(v) - t
+            d[k] = np.sign(v) * a if a > 0 else 0.0
+        elif abs(v) <= t:
+            d[k] = 0.0
+
+
+@njit(cache=True, nogil=True, parallel=True)
+def _denoise_kernel(x, h, g, level, rule, mode, out):
+    """Per row: periodized DWT to ``level`` (length divisible by 2**level), MAD noise from the
+    finest details, per-level thresholds, inverse DWT; the mean is kept."""
+    n_rows, n = x.shape
+    for r in prange(n_rows):
+        mean = 0.0
+        lo_v = np.inf
+        hi_v = -np.inf
+        for i in range(n):
+            mean += x[r, i]
+            lo_v = min(lo_v, x[r, i])
+            hi_v = max(hi_v, x[r, i])
+        mean /= n
+        if hi_v - lo_v <= 1e-12 * abs(mean):        # constant to rounding
+            for i in range(n):
+                out[r, i] = x[r, i]
+            continue
+        work = np.empty(n)
+        for i in range(n):
+            work[i] = x[r, i] - mean
+        details = np.empty(n)                       # level l details at offset n >> l
+        length = n
+        for _ in range(level):
+            half = length // 2
+            lo = np.empty(half)
+            _dwt_step(work, length, h, g, lo, details[half: length])
+            work[:half] = lo
+            length = half
+        d1 = details[n // 2: n]
+        sigma = np.median(np.abs(d1)) / 0.6745
+        if sigma == 0.0:
+            for i in range(n):
+                out[r, i] = x[r, i]
+            continue
+        length = n
+        for _ in range(level):
+            half = length // 2
+            _threshold_level(details[half: length], sigma, n, rule, mode)
+            length = half
+        buf = np.empty(n)
+        for _ in range(level):
+            _idwt_step(work[:length], details[length: 2 * length], length, h, g, buf)
+            work[: 2 * length] = buf[: 2 * length]
+            length *= 2
+        for i in range(n):
+            out[r, i] = work[i] + mean
+
+
 def noise_sigma(x, wavelet: str = "sym8", *, axis: int = -1) -> np.ndarray:
     """Noise level from the MAD of the finest detail coefficients: ``median|d1| / 0.6745``.
 
@@ -121,6 +259,12 @@ def wavelet_denoise(x, wavelet: str = "sym8", level: int | None = None,
     elif not (isinstance(level, int | np.integer) and 1 <= level <= max(max_level, 1)):
         raise ValueError(f"level={level!r} must be an integer in 1..{max(max_level, 1)}")
     flat = xm.reshape(-1, n)
+    if n % (1 << level) == 0:                      # compiled path (no padding needed)
+        wav = pywt.Wavelet(wavelet)
+        out = np.empty_like(flat)
+        _denoise_kernel(np.ascontiguousarray(flat), np.array(wav.dec_lo), np.array(wav.dec_hi),
+                        level, list(RULES).index(rule), MODES.index(mode), out)
+        return np.moveaxis(out.reshape(xm.shape), -1, axis)
     out = np.empty_like(flat)
     for start in range(0, flat.shape[0], _CHUNK_ROWS):     # cache-sized blocks of rows
         stop = min(start + _CHUNK_ROWS, flat.shape[0])
