@@ -66,3 +66,27 @@ def test_invalid_choices_list_the_valid_ones(kwargs, message):
 def test_packet_energies_put_a_tone_in_its_band():
     e = packet_band_energies(np.sin(2 * np.pi * 3000 * T), level=3)   # 3 kHz of 5 kHz: band 4
     assert int(np.argmax(e)) == 4 and e.sum() == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize("rule", ["universal", "sure", "bayes"])
+@pytest.mark.parametrize("mode", ["soft", "hard"])
+def test_compiled_denoising_equals_the_pywavelets_reference(rule, mode):
+    from rotorfault.features.wavelet import RULES, _denoise_rows
+
+    rng = np.random.default_rng(11)
+    x = CLEAN + 0.4 * rng.standard_normal((3, T.size))
+    fast = wavelet_denoise(x, level=3, rule=rule, mode=mode)          # 10000 % 8 == 0
+    reference = _denoise_rows(x, "sym8", 3, RULES[rule], mode, T.size)   # pywt wavedec/waverec
+    np.testing.assert_allclose(fast, reference, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("wavelet", ["db4", "sym8", "haar"])
+def test_packet_energies_equal_pywavelets_wavelet_packet(wavelet):
+    import pywt
+
+    rng = np.random.default_rng(4)
+    x = rng.standard_normal(4096) + np.sin(0.9 * np.arange(4096))
+    ours = packet_band_energies(x, wavelet=wavelet, level=3)
+    wp = pywt.WaveletPacket(x - x.mean(), wavelet, mode="periodization", maxlevel=3)
+    ref = np.array([np.sum(node.data**2) for node in wp.get_level(3, "freq")])
+    np.testing.assert_allclose(ours, ref / ref.sum(), rtol=0, atol=1e-12)
