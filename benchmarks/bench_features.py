@@ -1,7 +1,7 @@
 """Benchmark of the feature table: records/s of ``extract_features`` on 2 channels x 10,000
 samples, with and without wavelet denoising, against a baseline in the same run.
 
-Records: the lab rotor with mixed faults at 0.3-2.2 times its first critical speed (simulated
+Records: the lab rotor with mixed faults at 0.5-2.2 times its first critical speed (simulated
 once, then repeated to the batch size), 10 kHz, 1 s.  The baseline is the straightforward
 approach to the most expensive feature group, the 14 order lines per channel: a time-domain
 joint least-squares fit per record (``rotorfault.features.order_amplitudes``), without any of

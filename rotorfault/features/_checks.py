@@ -11,6 +11,8 @@ def as_signal(x, name: str = "x", *, axis: int = -1, min_samples: int = 16) -> n
     Raises ``ValueError`` for non-numeric input, NaN or infinity, or fewer than
     ``min_samples`` samples.
     """
+    if np.iscomplexobj(x):
+        raise ValueError(f"{name} must be real (got complex values); pass x and y separately")
     try:
         arr = np.asarray(x, dtype=np.float64)
     except (TypeError, ValueError) as exc:
@@ -28,7 +30,8 @@ def as_signal(x, name: str = "x", *, axis: int = -1, min_samples: int = 16) -> n
 
 def check_fs(fs) -> float:
     """The sample rate as a positive float (Hz)."""
-    if isinstance(fs, bool) or not np.isscalar(fs) or not np.isfinite(fs) or fs <= 0:
+    if (isinstance(fs, bool | str) or not np.isscalar(fs) or not np.isreal(fs)
+            or not np.isfinite(fs) or fs <= 0):
         raise ValueError(f"fs={fs!r} must be a positive number of Hz")
     return float(fs)
 
@@ -58,19 +61,25 @@ def check_orders(orders) -> np.ndarray:
     return arr
 
 
+#: Bins kept between the highest line and the Nyquist frequency (the fit uses 2 on each side).
+NYQUIST_MARGIN_BINS = 3
+
+
 def check_resolvable(orders: np.ndarray, speed_hz: np.ndarray, fs: float, n: int, *,
                      min_bins: float) -> None:
-    """Raise unless every order lies below the Nyquist frequency and the record holds enough
-    revolutions to separate the closest two orders by ``min_bins`` FFT bins."""
+    """Raise unless every order lies at least :data:`NYQUIST_MARGIN_BINS` bins below the
+    Nyquist frequency and the record holds enough revolutions to separate the closest two
+    orders by ``min_bins`` FFT bins."""
     top = float(orders.max() * speed_hz.max())
-    if top >= 0.5 * fs:
+    if top > 0.5 * fs - NYQUIST_MARGIN_BINS * fs / n:
         raise ValueError(f"fs={fs:g} Hz is too low for order {orders.max():g} at "
-                         f"{speed_hz.max():g} Hz (line at {top:g} Hz); need fs > {2 * top:g}")
+                         f"{speed_hz.max():g} Hz (line at {top:g} Hz); need fs > "
+                         f"{2 * top + 2 * NYQUIST_MARGIN_BINS * fs / n:g}")
     revs = float(speed_hz.min() * n / fs)
     srt = np.sort(np.concatenate([[0.0], orders]))
     gap = float(np.diff(srt).min())
     need = min_bins / gap
-    if revs < need:
+    if revs < need * (1 - 1e-9):            # 2 / (1/3 - 1/4) is 24 to rounding
         raise ValueError(f"the record holds {revs:.1f} revolutions; orders "
                          f"{', '.join(f'{o:g}' for o in orders)} need at least {need:.0f} "
                          f"to be measured apart (lines {gap:g}X apart)")

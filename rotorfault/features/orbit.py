@@ -166,6 +166,17 @@ def _orbit_shape(x, y, major, minor, orientation, speed, fs, out):
 def _loops_batch(px, py):
     out = np.empty(px.shape[0], dtype=np.int64)
     for i in prange(px.shape[0]):
+        # a degenerate (line-like) path through the centre reverses on itself: its tangent
+        # "turns" without any loop; it sweeps no area (sum of |cross products| about 0)
+        area = 0.0
+        extent = 0.0
+        n = px.shape[1]
+        for k in range(n):
+            area += abs(px[i, k] * py[i, (k + 1) % n] - px[i, (k + 1) % n] * py[i, k])
+            extent = max(extent, abs(px[i, k]), abs(py[i, k]))
+        if abs(area) <= 1e-9 * extent * extent:
+            out[i] = 0
+            continue
         out[i] = max(_count_crossings(px[i], py[i]), abs(_turning_number(px[i], py[i])) - 1)
     return out
 
@@ -301,9 +312,9 @@ def orbit_metrics(x, y, fs: float, speed_hz, *, axis: int = -1, n_harmonics: int
     out["area"] = res[..., 3]
     out["inner_loops"] = inner_loops(xph.reshape(-1, orders.size), yph.reshape(-1, orders.size),
                                      orders).reshape(batch)
-    out["flattening"] = res[..., 4]
+    out["flattening"] = np.where(out["ellipticity"] > 1e-9, res[..., 4], np.nan)  # no ellipse
     out["vh_ratio"] = np.where(out["ptp_x"] > 0, out["ptp_y"] / np.where(
-        out["ptp_x"] > 0, out["ptp_x"], 1.0), np.inf)
+        out["ptp_x"] > 0, out["ptp_x"], 1.0), np.nan)
     out["updown_asymmetry"] = res[..., 5]
     size = np.maximum(out["ptp_x"] + out["ptp_y"], 1e-300)
     out["poincare_dispersion"] = res[..., 6] / size

@@ -379,8 +379,6 @@ def _spectral_summary(spec, n, df, speed, band_lo, band_hi, tolerance, guard_bin
         peak_out[r, 1] = best / gain
 
 
-#: Half-width (FFT bins) kept free around every multiple of 0.5X: the Hann main lobe.
-SYNC_GUARD_BINS = 2.5
 
 
 def spectral_summary(spectrum: np.ndarray, n: int, fs: float, speed: np.ndarray, bands, *,

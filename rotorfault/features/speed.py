@@ -131,4 +131,59 @@ def estimate_speed(x, y, fs: float, *, keyphasor=None, speed_range_hz=(1.0, None
         score = sum(max(line(k * f) - floor, 0.0) / k for k in range(1, COMB_HARMONICS + 1))
         if score > best_score:
             best, best_score = f, score
-    return float(best)
+    f0 = _refine_with_harmonics(best, amp, df, floor, refine)
+    return float(_maximise_line_power(xm, ym, fs, f0, df))
+
+
+def _maximise_line_power(x: np.ndarray, y: np.ndarray, fs: float, f0: float, df: float
+                         ) -> float:
+    """Final refinement: the speed whose harmonics 1X..6X (those below Nyquist) hold the most
+    fitted power in x and y (golden-section search over +-0.25 bin); the exact windowed-line fit
+    of :func:`~rotorfault.features.spectrum.order_lines` makes the optimum sharp."""
+    from .spectrum import _HALF_BINS, fit_lines_masked, windowed_rfft
+
+    n = x.size
+    spec = windowed_rfft(np.stack([x - x.mean(), y - y.mean()]))
+    top = max(1, min(COMB_HARMONICS, int((0.5 * fs - (_HALF_BINS + 2) * df) // (f0 + df))))
+    orders = np.arange(1.0, top + 1.0)
+    active = np.ones((2, orders.size), dtype=bool)
+
+    def power(f: float) -> float:
+        amp, _ = fit_lines_masked(spec, n, fs, np.array([f, f]), orders, active)
+        return float(np.sum(amp**2))
+
+    lo, hi = f0 - 0.25 * df, f0 + 0.25 * df
+    ratio = (np.sqrt(5.0) - 1.0) / 2.0
+    a, b = hi - ratio * (hi - lo), lo + ratio * (hi - lo)
+    pa, pb = power(a), power(b)
+    for _ in range(24):
+        if pa > pb:
+            hi, b, pb = b, a, pa
+            a = hi - ratio * (hi - lo)
+            pa = power(a)
+        else:
+            lo, a, pa = a, b, pb
+            b = lo + ratio * (hi - lo)
+            pb = power(b)
+    return 0.5 * (lo + hi)
+
+
+def _refine_with_harmonics(f: float, amp: np.ndarray, df: float, floor: float, refine) -> float:
+    """Average the fundamental over the clear harmonics ``k f`` (peak located to a fraction of a
+    bin near each), weighted by amplitude times ``k``: the k-th line pins ``f`` k times more
+    finely."""
+    num = den = 0.0
+    for k in range(1, COMB_HARMONICS + 1):
+        b = int(round(k * f / df))
+        if b < 2 or b > amp.size - 3:
+            break
+        j = b - 1 + int(np.argmax(amp[b - 1: b + 2]))
+        if amp[j] < 10.0 * floor or not (amp[j] >= amp[j - 1] and amp[j] >= amp[j + 1]):
+            continue
+        fk = refine(j) * df / k
+        if abs(fk - f) > 0.5 * df:
+            continue
+        w = amp[j] * k
+        num += w * fk
+        den += w
+    return num / den if den > 0 else f

@@ -1,6 +1,7 @@
 """The feature table: one row per record, stable column names with units.
 
-Column groups (``c`` is ``x`` or ``y``; amplitudes in micrometres, phases in degrees):
+Column groups (``c`` is ``x`` or ``y``; amplitudes are zero-to-peak in micrometres, phases in
+degrees and referenced to the record's first sample):
 
 - ``speed_hz``, ``speed_estimated`` (1 if taken from the signals, 0 if given or keyphasor);
 - ``{c}_amp_{o}x_um`` for the orders of :data:`~rotorfault.features.spectrum.DEFAULT_ORDERS`
@@ -128,7 +129,7 @@ def _lines(x: np.ndarray, spec: np.ndarray, fs: float, speed: np.ndarray
     revs = speed * n / fs
     need = MIN_LINE_SEPARATION_BINS / (1 / 3 - 1 / 4)
     active = np.ones((x.shape[0], orders.size), dtype=bool)
-    active[:, np.isin(orders, _CLOSE)] = (revs >= need)[:, None]
+    active[:, np.isin(orders, _CLOSE)] = (revs >= need * (1 - 1e-9))[:, None]
     return fit_lines_masked(spec, n, fs, speed, orders, active)
 
 
@@ -222,7 +223,7 @@ def extract_features(signals, fs: float, speed=None, denoise=None, *, keyphasor=
     phasors = {}
     for ci, c in enumerate(("x", "y")):
         x = np.ascontiguousarray(sig[:, ci])
-        spec = windowed_rfft(x)
+        spec = windowed_rfft(x - x.mean(axis=1, keepdims=True))   # no DC leakage into bands
         amp, ph = _lines(x, spec, fs, sp)
         phasors[c] = amp * np.exp(1j * ph)
         i1 = DEFAULT_ORDERS.index(1.0)
@@ -259,7 +260,7 @@ def extract_features(signals, fs: float, speed=None, denoise=None, *, keyphasor=
         cols[f"fullspec_fw_{tag}_um"] = fw[:, j] * _UM
         cols[f"fullspec_bw_{tag}_um"] = bw[:, j] * _UM
         cols[f"fullspec_bw_fw_{tag}"] = np.where(fw[:, j] > 0, bw[:, j] / np.where(
-            fw[:, j] > 0, fw[:, j], 1.0), np.inf)
+            fw[:, j] > 0, fw[:, j], 1.0), np.nan)
     harm_idx = [DEFAULT_ORDERS.index(float(k)) for k in range(1, 5)]
     om = orbit_metrics(sig[:, 0], sig[:, 1], fs, sp,
                        phasors=(phasors["x"][:, harm_idx], phasors["y"][:, harm_idx]))
@@ -278,5 +279,24 @@ def extract_features(signals, fs: float, speed=None, denoise=None, *, keyphasor=
     cols["orbit_updown_asym"] = om["updown_asymmetry"]
     cols["poincare_dispersion"] = om["poincare_dispersion"]
     cols["poincare_p2"] = om["poincare_p2"]
+    # a channel without vibration (constant to rounding) has amplitudes but no shape: the
+    # ratios, phases, spectral shares and statistics of rounding noise would be garbage
+    for c in ("x", "y"):
+        dead = cols[f"{c}_ptp_um"] == 0
+        if not dead.any():
+            continue
+        for name in list(cols):
+            if not name.startswith(f"{c}_") or name.endswith("_um"):
+                continue
+            cols[name] = np.where(dead, np.nan, cols[name])
+        for o in DEFAULT_ORDERS:
+            key = f"{c}_amp_{order_tag(o)}x_um"
+            cols[key] = np.where(dead, 0.0, cols[key])
+    both = (cols["x_ptp_um"] == 0) & (cols["y_ptp_um"] == 0)
+    if both.any():
+        for name in list(cols):
+            if name.startswith(("orbit_", "poincare_", "fullspec_bw_fw")) and not name.endswith(
+                    "_um") and not name.endswith("_um2"):
+                cols[name] = np.where(both, np.nan, cols[name])
     frame = pd.DataFrame(cols)
     return frame[feature_names()]

@@ -67,15 +67,23 @@ def test_short_records_leave_close_subharmonics_nan():
     assert row["x_amp_1x_um"] == pytest.approx(50.0, rel=1e-6)
 
 
-def test_denoise_option_runs_each_rule_and_rejects_unknown():
+@pytest.mark.parametrize("rule", ["universal", "sure", "bayes"])
+def test_denoise_option_brings_statistics_back_and_keeps_the_lines(rule):
     rng = np.random.default_rng(0)
     noisy = _record() + 20e-6 * rng.standard_normal((2, T.size))
     clean = extract_features(_record(), FS, speed=29.3)
     raw = extract_features(noisy, FS, speed=29.3)
-    den = extract_features(noisy, FS, speed=29.3, denoise="sure")
-    # denoising brings the noise-dominated statistics back towards the clean record
-    assert abs(den["x_kurtosis"][0] - clean["x_kurtosis"][0]) < abs(
+    den = extract_features(noisy, FS, speed=29.3, denoise=rule)
+    # denoising brings the noise-dominated statistics back towards the clean record ...
+    assert abs(den["x_kurtosis"][0] - clean["x_kurtosis"][0]) < 0.5 * abs(
         raw["x_kurtosis"][0] - clean["x_kurtosis"][0])
+    # ... and leaves the synchronous lines (and the noise sharing their band) alone
+    assert den["x_amp_1x_um"][0] == pytest.approx(raw["x_amp_1x_um"][0], rel=1e-3)
+    assert den["x_amp_2x_um"][0] == pytest.approx(raw["x_amp_2x_um"][0], rel=1e-3)
+
+
+def test_unknown_denoise_rule_lists_the_valid_ones():
+    noisy = _record()
     with pytest.raises(ValueError, match="unknown denoise rule 'x'; valid: universal, sure"):
         extract_features(noisy, FS, speed=29.3, denoise="x")
 
