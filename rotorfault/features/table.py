@@ -14,8 +14,9 @@ degrees and referenced to the record's first sample):
   (its amplitude / 1X; both 0 when the spectrum has no such peak), ``{c}_harmonic_decay``
   (exponent p of A_n ~ n^-p over 1X..6X),
   ``{c}_band_sub``, ``{c}_band_1x``, ``{c}_band_2x3x``, ``{c}_band_high`` (shares of the AC
-  power in 0.1-0.9X, 0.9-1.1X, 1.9-3.1X, 3.5-10.5X), ``{c}_wp{k}`` (wavelet-packet energy
-  shares, k = 0..7);
+  power in 0.1-0.9X, 0.9-1.1X, 1.9-3.1X, 3.5-10.5X), ``{c}_wp{k}`` (energy shares of the
+  eight level-3 db4 wavelet-packet bands, each fs/16 wide, k = 0..7, over the first 4096
+  samples);
 - ``fullspec_fw_1x_um``, ``fullspec_bw_1x_um``, ``fullspec_bw_fw_1x``, and the same at 2X;
 - ``orbit_major_um``, ``orbit_minor_um``, ``orbit_ellipticity``, ``orbit_orientation_deg``,
   ``orbit_precession``, ``orbit_max_radius_um``, ``orbit_max_radius_rel`` (/ 1X major),
@@ -46,6 +47,8 @@ from .speed import estimate_speed, speed_from_keyphasor
 from .time_domain import time_statistics
 from .wavelet import RULES, packet_band_energies, wavelet_denoise
 
+#: Samples (from the start) used for the wavelet-packet energy shares.
+PACKET_SAMPLES = 4096
 #: Spectral bands (orders) of the ``band_*`` columns.
 BANDS = {"sub": (0.1, 0.9), "1x": (0.9, 1.1), "2x3x": (1.9, 3.1), "high": (3.5, 10.5)}
 _CLOSE = (0.25, 1 / 3)           # sub-harmonics that need many revolutions to separate
@@ -251,7 +254,7 @@ def extract_features(signals, fs: float, speed=None, denoise=None, *, keyphasor=
         cols[f"{c}_harmonic_decay"] = harmonic_decay_exponent(harm, floor=1e-6)
         for b in BANDS:
             cols[f"{c}_band_{b}"] = spectral[f"band_{b}"]
-        wp = packet_band_energies(x)
+        wp = packet_band_energies(x[:, :PACKET_SAMPLES])
         for k in range(8):
             cols[f"{c}_wp{k}"] = wp[:, k]
     idx = [DEFAULT_ORDERS.index(1.0), DEFAULT_ORDERS.index(2.0)]
