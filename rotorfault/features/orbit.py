@@ -130,16 +130,23 @@ def _orbit_shape(x, y, major, minor, orientation, speed, fs, out):
         out[r, 3] = 0.5 * area / revs
         out[r, 4] = min(max(1.0 - low, 0.0), 1.0)
         out[r, 5] = yhi / (-ylo) if ylo < 0 else 1.0
-        # once-per-revolution samples by linear interpolation
+        # once-per-revolution samples
         n_rev = int(np.floor((n - 1) / fs * speed[r])) + 1
         sx = np.empty(n_rev)
         sy = np.empty(n_rev)
         for k in range(n_rev):
+            # cubic Lagrange interpolation through samples i0-1 .. i0+2 (error O(h^4))
             pos = k / speed[r] * fs
-            i0 = min(int(pos), n - 2)
+            i0 = min(max(int(pos), 1), n - 3)
             f = pos - i0
-            sx[k] = (1 - f) * x[r, i0] + f * x[r, i0 + 1] - mx
-            sy[k] = (1 - f) * y[r, i0] + f * y[r, i0 + 1] - my
+            w0 = -f * (f - 1.0) * (f - 2.0) / 6.0
+            w1 = (f + 1.0) * (f - 1.0) * (f - 2.0) / 2.0
+            w2 = -(f + 1.0) * f * (f - 2.0) / 2.0
+            w3 = (f + 1.0) * f * (f - 1.0) / 6.0
+            sx[k] = (w0 * x[r, i0 - 1] + w1 * x[r, i0] + w2 * x[r, i0 + 1]
+                     + w3 * x[r, i0 + 2] - mx)
+            sy[k] = (w0 * y[r, i0 - 1] + w1 * y[r, i0] + w2 * y[r, i0 + 1]
+                     + w3 * y[r, i0 + 2] - my)
         cx = sx.mean()
         cy = sy.mean()
         acc = 0.0

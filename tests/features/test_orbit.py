@@ -19,7 +19,7 @@ def test_forward_circle_has_ellipticity_one_and_forward_precession():
     assert m["precession"] == 1.0 and m["major"] == pytest.approx(3.0)
     assert m["area"] == pytest.approx(np.pi * 9, rel=1e-3)        # forward: positive area
     assert m["inner_loops"] == 0 and m["flattening"] == pytest.approx(0.0, abs=1e-3)
-    assert m["poincare_dispersion"] < 1e-4          # linear interpolation of 268 samples/rev
+    assert m["poincare_dispersion"] < 1e-6          # cubic interpolation, 268 samples/rev
 
 
 def test_pure_backward_ellipse_is_backward():
