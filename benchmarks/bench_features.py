@@ -40,13 +40,15 @@ def records(n_unique: int) -> tuple[np.ndarray, np.ndarray]:
     return res.signals[ok, 0:2], speed
 
 
-def rate(fn, n: int, repeat: int = 2) -> float:
-    best = np.inf
+def rate(fn, n: int, repeat: int = 5) -> float:
+    """Records/s of the median of ``repeat`` runs (this machine is noisy: best and worst differ
+    by up to 30 %)."""
+    times = []
     for _ in range(repeat):
         t = time.perf_counter()
         fn()
-        best = min(best, time.perf_counter() - t)
-    return n / best
+        times.append(time.perf_counter() - t)
+    return n / float(np.median(times))
 
 
 def main() -> int:
@@ -61,9 +63,10 @@ def main() -> int:
     speeds = np.tile(speed, reps)[:batch]
     extract_features(signals[:4], 10_000.0, speed=speeds[:4])            # compile / warm up
     extract_features(signals[:4], 10_000.0, speed=speeds[:4], denoise="universal")
-    plain = rate(lambda: extract_features(signals, 10_000.0, speed=speeds), batch)
+    reps = 3 if args.quick else 5
+    plain = rate(lambda: extract_features(signals, 10_000.0, speed=speeds), batch, reps)
     denoised = rate(lambda: extract_features(signals, 10_000.0, speed=speeds,
-                                             denoise="universal"), batch)
+                                             denoise="universal"), batch, reps)
     one = min(64, batch)
     single = rate(lambda: [extract_features(signals[i], 10_000.0, speed=speeds[i])
                            for i in range(one)], one, repeat=1)
@@ -79,7 +82,7 @@ def main() -> int:
         return 0
     print(f"extract_features, 2 channels x 10,000 samples, batch {batch}, "
           f"{numba.get_num_threads()} threads")
-    print(f"{'variant':48s} {'records/s':>10s}")
+    print(f"{'variant (median of runs)':48s} {'records/s':>10s}")
     print(f"{'all features, batched':48s} {plain:10.1f}")
     print(f"{'all features + universal wavelet denoising':48s} {denoised:10.1f}")
     print(f"{'all features, one record per call':48s} {single:10.1f}")

@@ -114,7 +114,7 @@ def _orbit_shape(x, y, major, minor, orientation, speed, fs, out):
             # r / r_ellipse = sqrt((b u)^2 + (a v)^2) / (a b) in the ellipse's own axes (u, v)
             u = dx * ca + dy * sa
             v = -dx * sa + dy * ca
-            if i % 2 == 0:                     # every other sample is plenty per sector
+            if i % 4 == 0:                     # every 4th sample is plenty per sector
                 ratio = np.sqrt(b * b * u * u + a * a * v * v) / ab if ab > 0 else 0.0
                 k = int((np.arctan2(dy, dx) + np.pi) / (2 * np.pi) * 36) % 36
                 reach[k] = max(reach[k], ratio)
@@ -298,7 +298,7 @@ def orbit_metrics(x, y, fs: float, speed_hz, *, axis: int = -1, n_harmonics: int
     ym = as_signal(y, "y", axis=axis)
     if xm.shape != ym.shape:
         raise ValueError(f"x and y must have the same shape, got {xm.shape} and {ym.shape}")
-    batch, n = xm.shape[:-1], xm.shape[-1]
+    batch = xm.shape[:-1]
     speed = check_speed(speed_hz, batch)
     orders = np.arange(1, n_harmonics + 1, dtype=float)
     if phasors is None:
@@ -307,6 +307,17 @@ def orbit_metrics(x, y, fs: float, speed_hz, *, axis: int = -1, n_harmonics: int
         xph, yph = ax * np.exp(1j * px), ay * np.exp(1j * py)
     else:
         xph, yph = (np.asarray(p, dtype=complex) for p in phasors)
+        if xph.shape != batch + (orders.size,) or yph.shape != xph.shape:
+            raise ValueError(f"phasors must have shape {batch + (orders.size,)} each")
+    return orbit_shape_metrics(xm, ym, fs, speed, xph, yph)
+
+
+def orbit_shape_metrics(xm: np.ndarray, ym: np.ndarray, fs: float, speed: np.ndarray,
+                        xph: np.ndarray, yph: np.ndarray) -> dict[str, np.ndarray]:
+    """The body of :func:`orbit_metrics` for validated input: ``xm, ym`` float64 of shape
+    (..., n), ``speed`` of the batch shape, ``xph, yph`` the phasors of orders 1..K."""
+    batch, n = xm.shape[:-1], xm.shape[-1]
+    orders = np.arange(1, xph.shape[-1] + 1, dtype=float)
     out = ellipse_from_phasors(xph[..., 0], yph[..., 0])
     flat_x = np.ascontiguousarray(xm.reshape(-1, n))
     flat_y = np.ascontiguousarray(ym.reshape(-1, n))

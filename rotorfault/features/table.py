@@ -31,10 +31,11 @@ from __future__ import annotations
 
 import numpy as np
 import pandas as pd
+import pywt
 
 from ._checks import as_signal, check_fs
 from .full_spectrum import forward_backward
-from .orbit import orbit_metrics
+from .orbit import orbit_shape_metrics
 from .spectrum import (
     DEFAULT_ORDERS,
     MIN_LINE_SEPARATION_BINS,
@@ -44,8 +45,19 @@ from .spectrum import (
     windowed_rfft,
 )
 from .speed import estimate_speed, speed_from_keyphasor
-from .time_domain import time_statistics
-from .wavelet import RULES, packet_band_energies, wavelet_denoise
+from .time_domain import _moments
+from .wavelet import RULES, _packet_energies, wavelet_denoise
+
+_DB4_LO = np.array(pywt.Wavelet("db4").dec_lo)
+_DB4_HI = np.array(pywt.Wavelet("db4").dec_hi)
+_STAT_NAMES = ("rms", "peak_to_peak", "crest_factor", "kurtosis", "skewness", "clip_fraction")
+
+
+def _time_stats(x: np.ndarray) -> dict[str, np.ndarray]:
+    res = np.empty((x.shape[0], 6))
+    _moments(x, 1e-3, res)
+    return {name: res[:, k] for k, name in enumerate(_STAT_NAMES)}
+
 
 #: Samples (from the start) used for the wavelet-packet energy shares.
 PACKET_SAMPLES = 4096
@@ -220,6 +232,23 @@ def extract_features(signals, fs: float, speed=None, denoise=None, *, keyphasor=
     if np.any(sp * n / fs < 4):
         raise ValueError(f"records hold {np.min(sp * n / fs):.1f} revolutions; features "
                          "need at least 4")
+    blocks = [_features_block(sig[i: i + _BLOCK], fs, sp[i: i + _BLOCK],
+                              estimated[i: i + _BLOCK], denoise)
+              for i in range(0, n_rec, _BLOCK)]
+    names = feature_names()
+    return pd.DataFrame({name: np.concatenate([b[name] for b in blocks]) for name in names},
+                        columns=names)
+
+
+#: Records featurised together: large enough for the parallel kernels, small enough that the
+#: temporaries stay in cache.
+_BLOCK = 64
+
+
+def _features_block(sig: np.ndarray, fs: float, sp: np.ndarray, estimated: np.ndarray,
+                    denoise) -> dict[str, np.ndarray]:
+    """The feature table of a block of validated records (see :func:`extract_features`)."""
+    n = sig.shape[-1]
     if denoise is not None:
         sig = _denoise(sig, fs, sp, denoise)
     cols: dict[str, np.ndarray] = {"speed_hz": sp, "speed_estimated": estimated}
@@ -240,7 +269,7 @@ def extract_features(signals, fs: float, speed=None, denoise=None, *, keyphasor=
         for k in (2, 3):
             rel = ph[:, DEFAULT_ORDERS.index(float(k))] - k * ph[:, i1]
             cols[f"{c}_phase_{k}x_rel_deg"] = np.degrees(np.angle(np.exp(1j * rel)))
-        st = time_statistics(x)
+        st = _time_stats(x)
         cols[f"{c}_rms_um"] = st["rms"] * _UM
         cols[f"{c}_ptp_um"] = st["peak_to_peak"] * _UM
         cols[f"{c}_crest"] = st["crest_factor"]
@@ -254,7 +283,8 @@ def extract_features(signals, fs: float, speed=None, denoise=None, *, keyphasor=
         cols[f"{c}_harmonic_decay"] = harmonic_decay_exponent(harm, floor=1e-6)
         for b in BANDS:
             cols[f"{c}_band_{b}"] = spectral[f"band_{b}"]
-        wp = packet_band_energies(x[:, :PACKET_SAMPLES])
+        wp = np.empty((x.shape[0], 8))
+        _packet_energies(np.ascontiguousarray(x[:, :PACKET_SAMPLES]), _DB4_LO, _DB4_HI, 3, wp)
         for k in range(8):
             cols[f"{c}_wp{k}"] = wp[:, k]
     idx = [DEFAULT_ORDERS.index(1.0), DEFAULT_ORDERS.index(2.0)]
@@ -265,8 +295,8 @@ def extract_features(signals, fs: float, speed=None, denoise=None, *, keyphasor=
         cols[f"fullspec_bw_fw_{tag}"] = np.where(fw[:, j] > 0, bw[:, j] / np.where(
             fw[:, j] > 0, fw[:, j], 1.0), np.nan)
     harm_idx = [DEFAULT_ORDERS.index(float(k)) for k in range(1, 5)]
-    om = orbit_metrics(sig[:, 0], sig[:, 1], fs, sp,
-                       phasors=(phasors["x"][:, harm_idx], phasors["y"][:, harm_idx]))
+    om = orbit_shape_metrics(sig[:, 0], sig[:, 1], fs, sp, phasors["x"][:, harm_idx],
+                             phasors["y"][:, harm_idx])
     cols["orbit_major_um"] = om["major"] * _UM
     cols["orbit_minor_um"] = om["minor"] * _UM
     cols["orbit_ellipticity"] = om["ellipticity"]
@@ -301,5 +331,4 @@ def extract_features(signals, fs: float, speed=None, denoise=None, *, keyphasor=
             if name.startswith(("orbit_", "poincare_", "fullspec_bw_fw")) and not name.endswith(
                     "_um") and not name.endswith("_um2"):
                 cols[name] = np.where(both, np.nan, cols[name])
-    frame = pd.DataFrame(cols)
-    return frame[feature_names()]
+    return cols
