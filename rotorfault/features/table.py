@@ -255,7 +255,12 @@ def _features_block(sig: np.ndarray, fs: float, sp: np.ndarray, estimated: np.nd
     phasors = {}
     for ci, c in enumerate(("x", "y")):
         x = np.ascontiguousarray(sig[:, ci])
-        spec = windowed_rfft(x - x.mean(axis=1, keepdims=True))   # no DC leakage into bands
+        # spectrum of (x - mean) without another pass: the periodic Hann window puts the mean
+        # m into bin 0 as m n/2 and into bin 1 as -m n/4, nowhere else
+        spec = windowed_rfft(x)
+        mean = x.mean(axis=1)
+        spec[:, 0] -= mean * (n / 2)
+        spec[:, 1] -= mean * (-n / 4)
         amp, ph = _lines(x, spec, fs, sp)
         phasors[c] = amp * np.exp(1j * ph)
         i1 = DEFAULT_ORDERS.index(1.0)
