@@ -1,0 +1,276 @@
+"""A multi-label classifier on the feature table: one calibrated tree ensemble per fault."""
+
+from __future__ import annotations
+
+import numbers
+
+import numpy as np
+from sklearn.base import BaseEstimator, ClassifierMixin, MultiOutputMixin
+from sklearn.ensemble import HistGradientBoostingClassifier
+from sklearn.isotonic import IsotonicRegression
+from sklearn.linear_model import LogisticRegression
+from sklearn.model_selection import train_test_split
+from sklearn.utils.validation import check_is_fitted, validate_data
+
+from ..simulate.labels import FAULT_LABELS
+
+_CALIBRATIONS = ("isotonic", "sigmoid", None)
+
+
+class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
+    """Which faults coexist: one gradient-boosted tree ensemble per label, calibrated and
+    thresholded per label on a held-out validation split.
+
+    Parameters
+    ----------
+    max_iter : int, default 300
+        Boosting iterations per label (``HistGradientBoostingClassifier``).
+    learning_rate : float, default 0.1
+    max_leaf_nodes : int, default 31
+    l2_regularization : float, default 0.0
+    calibration : {"isotonic", "sigmoid", None}, default "sigmoid"
+        Per-label probability calibration fitted on the validation split.
+    tune_thresholds : bool, default True
+        Choose each label's decision threshold to maximise its F1 on the validation split
+        (else 0.5).
+    validation_fraction : float, default 0.2
+        Share of the training records held out for calibration and thresholds.
+    allow_nan : bool, default False
+        Accept missing feature values (the tree ensemble routes them); otherwise NaN in ``X``
+        raises ``ValueError``.
+    label_names : sequence of str, optional
+        Names of the columns of ``Y`` (default: ``unbalance, crack, rub, looseness`` when ``Y``
+        has four columns, else ``label0, label1, ...``).
+    random_state : int or None, default None
+        Seed of the split and the ensembles: the same seed and data give the same model.
+
+    Attributes
+    ----------
+    estimators_ : list of HistGradientBoostingClassifier
+    calibrators_ : list of (LogisticRegression on the log-odds | IsotonicRegression) or None
+    thresholds_ : ndarray of shape (n_labels,)
+    label_names_ : list of str
+    n_features_in_ : int
+    feature_names_in_ : ndarray of str
+        Present when ``X`` was a DataFrame.
+
+    Examples
+    --------
+    >>> rng = np.random.default_rng(0)
+    >>> X = rng.standard_normal((400, 5))
+    >>> Y = np.column_stack([X[:, 0] > 0, X[:, 1] + X[:, 2] > 0]).astype(int)
+    >>> clf = FeatureClassifier(max_iter=50, random_state=0).fit(X, Y)
+    >>> clf.predict_proba(X[:3]).shape, bool((clf.predict(X) == Y).mean() > 0.9)
+    ((3, 2), True)
+    """
+
+    def __init__(self, *, max_iter: int = 300, learning_rate: float = 0.1,
+                 max_leaf_nodes: int = 31, l2_regularization: float = 0.0,
+                 calibration: str | None = "sigmoid", tune_thresholds: bool = True,
+                 validation_fraction: float = 0.2, allow_nan: bool = False,
+                 label_names=None, random_state: int | None = None) -> None:
+        self.max_iter = max_iter
+        self.learning_rate = learning_rate
+        self.max_leaf_nodes = max_leaf_nodes
+        self.l2_regularization = l2_regularization
+        self.calibration = calibration
+        self.tune_thresholds = tune_thresholds
+        self.validation_fraction = validation_fraction
+        self.allow_nan = allow_nan
+        self.label_names = label_names
+        self.random_state = random_state
+
+    # -- parameter checks (declarative, one place) -------------------------------------------
+    def _check_params(self) -> None:
+        def number(name, low, high, integer=False, low_open=False):
+            v = getattr(self, name)
+            kind = numbers.Integral if integer else numbers.Real
+            if isinstance(v, bool) or not isinstance(v, kind) or not (
+                    (v > low if low_open else v >= low) and v <= high):
+                raise ValueError(f"{name}={v!r} must be {'an integer' if integer else 'a number'}"
+                                 f" in {'(' if low_open else '['}{low}, {high}]")
+
+        number("max_iter", 1, 100_000, integer=True)
+        number("learning_rate", 0.0, 10.0, low_open=True)
+        number("max_leaf_nodes", 2, 100_000, integer=True)
+        number("l2_regularization", 0.0, 1e6)
+        number("validation_fraction", 0.0, 0.9, low_open=True)
+        if self.calibration not in _CALIBRATIONS:
+            raise ValueError(f"calibration={self.calibration!r} is not one of "
+                             "'isotonic', 'sigmoid', None")
+        for name in ("tune_thresholds", "allow_nan"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"{name} must be True or False")
+
+    def _validate_y(self, Y) -> np.ndarray:
+        if Y is None:
+            raise ValueError(f"{type(self).__name__} requires y to be passed, but the target y "
+                             "is None")
+        y = np.asarray(Y)
+        if y.ndim == 1:
+            y = y[:, None]
+        if y.ndim != 2 or y.shape[1] < 1:
+            raise ValueError(f"Y must have shape (n_samples, n_labels), got {np.shape(Y)}")
+        try:
+            yf = y.astype(float)
+        except (TypeError, ValueError):
+            raise ValueError("Y must hold 0/1 labels") from None
+        if not np.all(np.isin(yf, (0.0, 1.0))):
+            bad = np.unique(yf[~np.isin(yf, (0.0, 1.0))])[:5]
+            raise ValueError(f"Unknown label type: Only binary classification is supported: Y "
+                             f"must hold 0/1 labels (one column per fault); found {bad.tolist()}")
+        return yf.astype(int)
+
+    def fit(self, X, y) -> FeatureClassifier:
+        """Fit one calibrated ensemble per label.
+
+        Parameters
+        ----------
+        X : array_like or DataFrame of shape (n_samples, n_features)
+            Feature table (e.g. :func:`~rotorfault.features.extract_features`).
+        y : array_like of shape (n_samples, n_labels)
+            0/1 labels, one column per fault (a 1-D array is one label).
+
+        Returns
+        -------
+        self
+        """
+        self._check_params()
+        X = validate_data(self, X, ensure_all_finite="allow-nan" if self.allow_nan else True,
+                          dtype=np.float64)
+        self._single_ = np.ndim(y) == 1
+        y = self._validate_y(y)
+        if y.shape[0] != X.shape[0]:
+            raise ValueError(f"X has {X.shape[0]} rows but Y has {y.shape[0]}")
+        if X.shape[0] < 10:
+            raise ValueError(f"need at least 10 training records, got n_samples = {X.shape[0]}")
+        n_labels = y.shape[1]
+        if self.label_names is not None:
+            names = [str(n) for n in self.label_names]
+            if len(names) != n_labels:
+                raise ValueError(f"label_names has {len(names)} names for {n_labels} labels")
+        elif n_labels == len(FAULT_LABELS):
+            names = list(FAULT_LABELS)
+        else:
+            names = [f"label{k}" for k in range(n_labels)]
+        self.label_names_ = names
+        self.classes_ = [np.array([0, 1]) for _ in range(n_labels)]
+        rng = np.random.RandomState(self.random_state)
+        idx_fit, idx_val = train_test_split(np.arange(X.shape[0]),
+                                            test_size=self.validation_fraction,
+                                            random_state=rng.randint(2**31 - 1))
+        self.estimators_, self.calibrators_ = [], []
+        thresholds = np.full(n_labels, 0.5)
+        for k in range(n_labels):
+            yk = y[:, k]
+            est = HistGradientBoostingClassifier(
+                max_iter=self.max_iter, learning_rate=self.learning_rate,
+                max_leaf_nodes=self.max_leaf_nodes, l2_regularization=self.l2_regularization,
+                early_stopping=False, random_state=rng.randint(2**31 - 1))
+            if np.unique(yk[idx_fit]).size < 2 or np.unique(yk[idx_val]).size < 2:
+                # one class only in a split: fit on everything, no calibration possible
+                est.fit(X, yk) if np.unique(yk).size > 1 else None
+                self.estimators_.append(est if np.unique(yk).size > 1 else float(yk[0]))
+                self.calibrators_.append(None)
+                continue
+            est.fit(X[idx_fit], yk[idx_fit])
+            self.estimators_.append(est)
+            cal = None
+            if self.calibration is not None:
+                raw = est.predict_proba(X[idx_val])[:, 1]
+                cal = _fit_calibrator(self.calibration, raw, yk[idx_val])
+            self.calibrators_.append(cal)
+            if self.tune_thresholds:
+                p = self._proba_one(k, X[idx_val])
+                thresholds[k] = _best_f1_threshold(p, yk[idx_val])
+        self.thresholds_ = thresholds
+        self.n_iter_ = np.array([e.n_iter_ if hasattr(e, "n_iter_") else 0
+                                 for e in self.estimators_])
+        return self
+
+    def _proba_one(self, k: int, X: np.ndarray) -> np.ndarray:
+        est = self.estimators_[k]
+        if isinstance(est, float):                      # constant label seen in training
+            return np.full(X.shape[0], est)
+        raw = est.predict_proba(X)[:, 1]
+        cal = self.calibrators_[k]
+        return raw if cal is None else _apply_calibrator(cal, raw)
+
+    def predict_proba(self, X) -> np.ndarray:
+        """Probability of each label (calibrated).
+
+        Parameters
+        ----------
+        X : array_like or DataFrame of shape (n_samples, n_features)
+
+        Returns
+        -------
+        proba : ndarray of shape (n_samples, n_labels)
+            ``P(label = 1)`` per column, in ``label_names_`` order (a model fitted on a 1-D
+            ``y`` returns ``(n_samples, 2)``: ``P(0), P(1)``, as a binary scikit-learn
+            classifier does).
+        """
+        p = self._proba(X)
+        return np.column_stack([1.0 - p[:, 0], p[:, 0]]) if self._single_ else p
+
+    def _proba(self, X) -> np.ndarray:
+        check_is_fitted(self, "thresholds_")
+        X = validate_data(self, X, reset=False, dtype=np.float64,
+                          ensure_all_finite="allow-nan" if self.allow_nan else True)
+        return np.column_stack([self._proba_one(k, X) for k in range(len(self.estimators_))])
+
+    def predict(self, X) -> np.ndarray:
+        """0/1 decision per label (probability at or above the label's tuned threshold).
+
+        Returns
+        -------
+        Y : ndarray of shape (n_samples, n_labels) of int
+        """
+        pred = (self._proba(X) >= self.thresholds_).astype(int)
+        return pred[:, 0] if self._single_ else pred
+
+    def score(self, X, y, sample_weight=None) -> float:
+        """Exact-match (subset) accuracy: the share of records whose labels are all right."""
+        pred = np.atleast_2d(self.predict(X).T).T          # checks X before y
+        y = self._validate_y(y)
+        hit = np.all(pred == y, axis=1)
+        return float(np.average(hit, weights=sample_weight))
+
+    def __sklearn_tags__(self):
+        tags = super().__sklearn_tags__()
+        tags.target_tags.multi_output = True
+        tags.target_tags.single_output = True       # a 1-D y is one label
+        tags.input_tags.allow_nan = self.allow_nan
+        if tags.classifier_tags is not None:
+            tags.classifier_tags.multi_class = False      # 0/1 per label, never multiclass
+        return tags
+
+
+def _best_f1_threshold(p: np.ndarray, y: np.ndarray) -> float:
+    """Threshold on ``p`` that maximises F1 on ``(p, y)`` (midpoint between scores)."""
+    candidates = np.unique(np.concatenate([p, [0.5]]))
+    best_t, best_f1 = 0.5, -1.0
+    for t in candidates:
+        pred = p >= t
+        tp = np.sum(pred & (y == 1))
+        fp = np.sum(pred & (y == 0))
+        fn = np.sum(~pred & (y == 1))
+        f1 = 2 * tp / max(2 * tp + fp + fn, 1)
+        if f1 > best_f1 + 1e-12:
+            best_t, best_f1 = float(t), f1
+    return best_t
+
+
+def _fit_calibrator(method: str, raw: np.ndarray, y: np.ndarray):
+    """Platt scaling on the log-odds, or isotonic regression, of validation scores."""
+    if method == "sigmoid":
+        z = np.log(np.clip(raw, 1e-12, 1 - 1e-12) / np.clip(1 - raw, 1e-12, 1))
+        return LogisticRegression(C=1e6).fit(z[:, None], y)
+    return IsotonicRegression(out_of_bounds="clip", y_min=0.0, y_max=1.0).fit(raw, y)
+
+
+def _apply_calibrator(cal, raw: np.ndarray) -> np.ndarray:
+    if isinstance(cal, LogisticRegression):
+        z = np.log(np.clip(raw, 1e-12, 1 - 1e-12) / np.clip(1 - raw, 1e-12, 1))
+        return cal.predict_proba(z[:, None])[:, 1]
+    return cal.predict(raw)

@@ -1,0 +1,82 @@
+"""Multi-label evaluation: exact match, Hamming loss, per-label scores, combination confusion,
+broken down by any grouping column (SNR bin, medium, speed band, preset)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+from sklearn.metrics import f1_score, precision_score, recall_score, roc_auc_score
+
+
+def _as_labels(name: str, y) -> np.ndarray:
+    arr = np.asarray(y)
+    if arr.ndim != 2 or not np.all(np.isin(arr, (0, 1))):
+        raise ValueError(f"{name} must be a 0/1 matrix of shape (n_samples, n_labels)")
+    return arr.astype(int)
+
+
+def multilabel_report(Y_true, Y_pred, proba=None, label_names=None, groups=None
+                      ) -> dict[str, object]:
+    """Scores of multi-label predictions.
+
+    Parameters
+    ----------
+    Y_true, Y_pred : array_like of shape (n_samples, n_labels)
+        0/1 labels.
+    proba : array_like of shape (n_samples, n_labels), optional
+        Predicted probabilities (for ROC-AUC).
+    label_names : sequence of str, optional
+    groups : dict of name -> array_like of shape (n_samples,), optional
+        Grouping columns (e.g. ``{"snr_db": ..., "fluid": ...}``); each gets a breakdown of
+        exact match and Hamming loss per group value.
+
+    Returns
+    -------
+    report : dict
+        ``exact_match``, ``hamming_loss``, ``n`` (floats/int), ``per_label`` (DataFrame:
+        precision, recall, f1, roc_auc, support), ``combinations`` (DataFrame: confusion of
+        true against predicted label combinations, as strings), and ``by_<group>`` DataFrames.
+
+    Examples
+    --------
+    >>> r = multilabel_report([[1, 0], [0, 1], [1, 1]], [[1, 0], [0, 0], [1, 1]])
+    >>> round(r["exact_match"], 3), round(r["hamming_loss"], 3)
+    (0.667, 0.167)
+    """
+    yt = _as_labels("Y_true", Y_true)
+    yp = _as_labels("Y_pred", Y_pred)
+    if yt.shape != yp.shape:
+        raise ValueError(f"Y_true {yt.shape} and Y_pred {yp.shape} differ in shape")
+    n, k = yt.shape
+    names = list(label_names) if label_names is not None else [f"label{i}" for i in range(k)]
+    if len(names) != k:
+        raise ValueError(f"label_names has {len(names)} names for {k} labels")
+    pr = None if proba is None else np.asarray(proba, dtype=float)
+    if pr is not None and pr.shape != yt.shape:
+        raise ValueError(f"proba must have shape {yt.shape}, got {pr.shape}")
+    hit = np.all(yt == yp, axis=1)
+    rows = []
+    for i, name in enumerate(names):
+        auc = (roc_auc_score(yt[:, i], pr[:, i]) if pr is not None
+               and np.unique(yt[:, i]).size == 2 else np.nan)
+        rows.append({"label": name,
+                     "precision": precision_score(yt[:, i], yp[:, i], zero_division=0),
+                     "recall": recall_score(yt[:, i], yp[:, i], zero_division=0),
+                     "f1": f1_score(yt[:, i], yp[:, i], zero_division=0),
+                     "roc_auc": auc, "support": int(yt[:, i].sum())})
+
+    def combo(y):
+        return ["+".join(nm for nm, v in zip(names, row) if v) or "none" for row in y]
+
+    combos = pd.crosstab(pd.Series(combo(yt), name="true"), pd.Series(combo(yp), name="pred"))
+    report: dict[str, object] = {"n": n, "exact_match": float(hit.mean()),
+                                 "hamming_loss": float(np.mean(yt != yp)),
+                                 "per_label": pd.DataFrame(rows), "combinations": combos}
+    for gname, values in (groups or {}).items():
+        g = np.asarray(values)
+        if g.shape != (n,):
+            raise ValueError(f"group {gname!r} must have shape ({n},), got {g.shape}")
+        frame = pd.DataFrame({"group": g, "hit": hit, "wrong": np.mean(yt != yp, axis=1)})
+        report[f"by_{gname}"] = frame.groupby("group").agg(
+            n=("hit", "size"), exact_match=("hit", "mean"), hamming_loss=("wrong", "mean"))
+    return report

@@ -1,0 +1,119 @@
+"""FeatureClassifier: scikit-learn conformance, learning coexisting faults, determinism,
+bad input."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from sklearn.exceptions import NotFittedError
+from sklearn.utils.estimator_checks import parametrize_with_checks
+
+from rotorfault.features.dataset import dataset_features
+from rotorfault.models import FeatureClassifier, multilabel_report
+from rotorfault.simulate.config import parse_config
+from rotorfault.simulate.dataset import generate_dataset
+from rotorfault.simulate.labels import FAULT_LABELS
+
+#: Generic checks that feed multiclass or string targets: this estimator is 0/1 per label.
+_NOT_APPLICABLE = {
+    "check_estimators_dtypes": "uses a 3-class target; labels are 0/1 per fault",
+    "check_classifier_data_not_an_array": "uses a 3-class target; labels are 0/1 per fault",
+    "check_classifiers_classes": "uses string class names; labels are 0/1 per fault",
+    "check_fit2d_1feature": "uses a 3-class target; labels are 0/1 per fault",
+}
+
+
+@parametrize_with_checks([FeatureClassifier(max_iter=20, random_state=0)],
+                         expected_failed_checks=lambda est: _NOT_APPLICABLE)
+def test_sklearn_conformance(estimator, check):
+    check(estimator)
+
+
+@pytest.fixture(scope="module")
+def fault_data(tmp_path_factory):
+    """Two independently seeded small datasets (train / held-out seed) and their features."""
+    base = {"name": "clf", "n_records": 160, "shard_size": 160, "presets": ["lab"],
+            "max_attempts": 3, "record": {"duration_s": 0.5, "fs_hz": 5000.0},
+            "speed": {"ratio": [0.4, 1.3]}, "overrides": {"transient_s": 0.6}}
+    out = {}
+    for split, seed in (("train", 1), ("test", 2)):
+        ds = generate_dataset(tmp_path_factory.mktemp(split), parse_config({**base,
+                                                                           "seed": seed}))
+        feats = dataset_features(ds, snr_db=30.0)
+        meta = ds.metadata.set_index("record_id").loc[feats["record_id"]]
+        X = feats.drop(columns=["record_id", "snr_db"]).assign(fluid=meta["fluid"].to_numpy())
+        out[split] = (X, meta[list(FAULT_LABELS)].to_numpy())
+    return out
+
+
+def test_learns_coexisting_faults_well_above_chance_on_a_held_out_seed(fault_data):
+    """Measured on this set (160 + 160 lab records, 30 dB): exact match 0.36 (chance 1/16);
+    F1 unbalance 0.86, rub 0.96, looseness 0.84; the crack is nearly invisible here (ROC-AUC
+    0.57) because fault-grade unbalance and speeds away from omega_c / 2 hide its 2X, as
+    physics.md 3.5 warns."""
+    X, Y = fault_data["train"]
+    Xt, Yt = fault_data["test"]
+    clf = FeatureClassifier(max_iter=200, allow_nan=True, random_state=0).fit(X, Y)
+    report = multilabel_report(Yt, clf.predict(Xt), clf.predict_proba(Xt),
+                               label_names=clf.label_names_)
+    assert report["exact_match"] > 0.25                 # chance: 1/16
+    per_label = report["per_label"].set_index("label")
+    for label in ("unbalance", "rub", "looseness"):
+        assert per_label.loc[label, "f1"] > 0.75
+        assert per_label.loc[label, "roc_auc"] > 0.85
+    assert clf.label_names_ == list(FAULT_LABELS)
+    assert list(clf.feature_names_in_) == list(X.columns)
+
+
+def test_predict_proba_shape_range_and_thresholds(fault_data):
+    X, Y = fault_data["train"]
+    clf = FeatureClassifier(max_iter=50, allow_nan=True, random_state=0).fit(X, Y)
+    p = clf.predict_proba(X.iloc[:7])
+    assert p.shape == (7, 4) and np.all((p >= 0) & (p <= 1))
+    assert clf.thresholds_.shape == (4,) and np.all((clf.thresholds_ > 0) &
+                                                     (clf.thresholds_ <= 1))
+    np.testing.assert_array_equal(clf.predict(X.iloc[:7]),
+                                  (p >= clf.thresholds_).astype(int))
+
+
+def test_same_seed_same_model_other_seed_other_split(fault_data):
+    X, Y = fault_data["train"]
+    a = FeatureClassifier(max_iter=30, allow_nan=True, random_state=3).fit(X, Y)
+    b = FeatureClassifier(max_iter=30, allow_nan=True, random_state=3).fit(X, Y)
+    c = FeatureClassifier(max_iter=30, allow_nan=True, random_state=4).fit(X, Y)
+    np.testing.assert_array_equal(a.predict_proba(X), b.predict_proba(X))
+    assert not np.array_equal(a.predict_proba(X), c.predict_proba(X))
+
+
+def test_bad_input_gives_clear_errors():
+    rng = np.random.default_rng(0)
+    X = rng.standard_normal((60, 5))
+    Y = np.column_stack([X[:, 0] > 0, X[:, 1] > 0]).astype(int)
+    with pytest.raises(NotFittedError):
+        FeatureClassifier().predict(X)
+    clf = FeatureClassifier(max_iter=10, random_state=0).fit(X, Y)
+    with pytest.raises(ValueError, match="X has 4 features, but FeatureClassifier is expecting 5"):
+        clf.predict(X[:, :4])
+    Xn = X.copy()
+    Xn[3, 2] = np.nan
+    with pytest.raises(ValueError, match="NaN"):
+        clf.predict(Xn)
+    with pytest.raises(ValueError, match="0/1 labels"):
+        FeatureClassifier(max_iter=10).fit(X, Y * 2)
+    with pytest.raises(ValueError, match="calibration='platt' is not one of"):
+        FeatureClassifier(calibration="platt").fit(X, Y)
+    with pytest.raises(ValueError, match="X has 60 rows but Y has 59"):
+        FeatureClassifier(max_iter=10).fit(X, Y[:-1])
+    assert FeatureClassifier(max_iter=10, allow_nan=True).fit(Xn, Y).predict(Xn).shape == (60, 2)
+
+
+def test_multilabel_report_breakdowns():
+    yt = np.array([[1, 0], [0, 1], [1, 1], [0, 0]])
+    yp = np.array([[1, 0], [0, 0], [1, 1], [0, 0]])
+    r = multilabel_report(yt, yp, groups={"fluid": np.array([0, 0, 1, 1])},
+                          label_names=["crack", "rub"])
+    assert r["exact_match"] == 0.75 and r["hamming_loss"] == pytest.approx(1 / 8)
+    assert r["by_fluid"].loc[0, "exact_match"] == 0.5 and r["by_fluid"].loc[1, "exact_match"] == 1
+    assert r["combinations"].loc["rub", "none"] == 1
+    with pytest.raises(ValueError, match="0/1 matrix"):
+        multilabel_report([[2, 0]], [[1, 0]])
