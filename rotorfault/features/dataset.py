@@ -18,7 +18,7 @@ SPEED_SOURCES = ("keyphasor", "estimate")
 
 
 def dataset_features(dataset: Dataset | str, *, probe: str = "disk",
-                     snr_db: float | None = None, denoise=None, speed: str = "keyphasor",
+                     snr_db=None, denoise=None, speed: str = "keyphasor",
                      batch_size: int = 256,
                      progress: Callable[[int, int], None] | None = None) -> pd.DataFrame:
     """Feature table of every good record of a dataset.
@@ -29,8 +29,9 @@ def dataset_features(dataset: Dataset | str, *, probe: str = "disk",
         From :func:`~rotorfault.simulate.load_dataset`.
     probe : {"disk", "journal"}
         Probe plane whose x/y signals are used.
-    snr_db : float, optional
-        Add measurement noise at this SNR first (reproducible per record).
+    snr_db : float or array_like of shape (n_good,), optional
+        Add measurement noise at this SNR first (reproducible per record); an array gives one
+        SNR per good record, in ``dataset.good`` order.
     denoise : str or dict, optional
         Wavelet denoising, as in :func:`~rotorfault.features.extract_features`.
     speed : {"keyphasor", "estimate"}
@@ -51,21 +52,28 @@ def dataset_features(dataset: Dataset | str, *, probe: str = "disk",
         raise ValueError(f"unknown probe {probe!r}; valid: {', '.join(PROBE_CHANNELS)}")
     if speed not in SPEED_SOURCES:
         raise ValueError(f"unknown speed source {speed!r}; valid: {', '.join(SPEED_SOURCES)}")
-    if snr_db is not None and not np.isfinite(snr_db):
-        raise ValueError(f"snr_db={snr_db} must be finite")
+    ids = ds.good
+    snrs = None
+    if snr_db is not None:
+        snrs = np.broadcast_to(np.asarray(snr_db, dtype=float), ids.shape) if np.ndim(
+            snr_db) == 0 else np.asarray(snr_db, dtype=float)
+        if snrs.shape != ids.shape or not np.all(np.isfinite(snrs)):
+            raise ValueError(f"snr_db must be finite, one value or one per good record "
+                             f"({ids.size})")
     if batch_size < 1:
         raise ValueError("batch_size must be >= 1")
-    ids = ds.good
     frames = []
     done = 0
-    for chunk, signals in ds.iter_batches(batch_size, ids=ids, channels=PROBE_CHANNELS[probe],
-                                          snr_db=snr_db):
+    for start in range(0, ids.size, batch_size):
+        chunk = ids[start: start + batch_size]
+        chunk_snr = None if snrs is None else snrs[start: start + batch_size]
+        signals = ds.signals(chunk, channels=PROBE_CHANNELS[probe], snr_db=chunk_snr)
         if speed == "keyphasor":
             sp = np.array([speed_from_keyphasor(ds.keyphasor(int(r)), ds.fs) for r in chunk])
         else:
             sp = None
         feats = extract_features(signals, ds.fs, speed=sp, denoise=denoise)
-        feats.insert(0, "snr_db", np.nan if snr_db is None else float(snr_db))
+        feats.insert(0, "snr_db", np.nan if chunk_snr is None else chunk_snr)
         feats.insert(0, "record_id", chunk)
         frames.append(feats)
         done += len(chunk)

@@ -2,5 +2,7 @@
 
 from .feature_classifier import FeatureClassifier
 from .metrics import multilabel_report
+from .persistence import ModelFileError, load, read_card, save
 
-__all__ = ["FeatureClassifier", "multilabel_report"]
+__all__ = ["FeatureClassifier", "ModelFileError", "load", "multilabel_report", "read_card",
+           "save"]

@@ -18,6 +18,7 @@ import numpy as np
 import pandas as pd
 
 from .. import __version__
+from ..models.persistence import ModelFileError
 from ..simulate.config import ConfigError, load_config
 from ..simulate.dataset import DatasetError, generate_dataset, load_dataset, summarize
 from ..simulate.fluid import FLUIDS
@@ -255,6 +256,57 @@ def cmd_features(args: argparse.Namespace) -> int:
     return 0
 
 
+def _snr_range(text: str) -> tuple[float, float] | None:
+    if text.lower() == "clean":
+        return None
+    try:
+        lo, hi = (float(v) for v in text.split(","))
+    except ValueError:
+        raise UsageError(f"--snr-range={text!r} must be LOW,HIGH in dB (or 'clean')") from None
+    return lo, hi
+
+
+def cmd_train(args: argparse.Namespace) -> int:
+    from ..models.persistence import save
+    from ..models.training import train_feature_model
+
+    out = Path(args.out)
+    if out.exists() and not (out / "card.json").exists():
+        raise UsageError(f"--out {out} exists and is not a rotorfault model")
+    ds = load_dataset(args.data)
+    bar = ProgressBar(len(ds.good), label="features")
+    model, info = train_feature_model(ds, snr_range=_snr_range(args.snr_range), seed=args.seed,
+                                      progress=lambda d, n: bar.update(d))
+    save(model, out, data_fingerprint=info["data_fingerprint"],
+         extra={"trained_on": info})
+    print(f"trained the feature model on {info['n_records']} records "
+          f"(SNR {args.snr_range} dB); saved to {out}")
+    return 0
+
+
+def cmd_evaluate(args: argparse.Namespace) -> int:
+    from ..models.training import evaluate_model, write_report
+
+    snrs = [None] if not args.snr else [float(s) for s in args.snr]
+    ds = load_dataset(args.data)
+    bar = ProgressBar(len(ds.good) * len(snrs), label="evaluate")
+    done = {"n": 0}
+
+    def tick(d: int, n: int) -> None:
+        bar.update(done["n"] + d)
+        if d == n:
+            done["n"] += n
+
+    report = evaluate_model(args.model, ds, snrs=snrs, progress=tick)
+    write_report(report, args.out)
+    print(report["per_label"].to_string(index=False))
+    print(f"\nexact match {report['exact_match']:.3f}, Hamming loss "
+          f"{report['hamming_loss']:.3f} over {report['n']} record-SNR pairs")
+    print(report["by_snr"].to_string())
+    print(f"report: {Path(args.out).resolve()}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="rotorfault", description=(
         "Simulate, featurise and classify coexisting rotor faults from shaft vibration."))
@@ -324,6 +376,23 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--speed", choices=("keyphasor", "estimate"), default="keyphasor",
                    help="speed from the keyphasor (default) or estimated from the signals")
     f.set_defaults(func=cmd_features)
+
+    t = sub.add_parser("train", help="train a fault classifier on a dataset")
+    t.add_argument("--data", required=True, help="dataset directory")
+    t.add_argument("--model", choices=("feature",), default="feature",
+                   help="model type (the waveform CNN comes with a later release)")
+    t.add_argument("--out", required=True, help="model directory")
+    t.add_argument("--snr-range", default="0,40",
+                   help="SNR range (dB) drawn per record, LOW,HIGH or 'clean' (default 0,40)")
+    t.add_argument("--seed", type=int, default=0)
+    t.set_defaults(func=cmd_train)
+
+    v = sub.add_parser("evaluate", help="evaluate a model on a dataset")
+    v.add_argument("--model", required=True, help="model directory")
+    v.add_argument("--data", required=True, help="dataset directory")
+    v.add_argument("--out", required=True, help="report directory (metrics.json and CSV)")
+    v.add_argument("--snr", nargs="*", help="SNRs (dB) to evaluate at (default: clean)")
+    v.set_defaults(func=cmd_evaluate)
     return parser
 
 
@@ -333,7 +402,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return args.func(args)
-    except (UsageError, ConfigError, DatasetError, ValueError) as exc:
+    except (UsageError, ConfigError, DatasetError, ModelFileError, ValueError) as exc:
         print(f"rotorfault {args.command}: error: {exc}", file=sys.stderr)
         return 2
     except OSError as exc:

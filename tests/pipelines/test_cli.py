@@ -190,3 +190,32 @@ def test_features_command_writes_a_parquet_table(tmp_path, capsys, tiny_table):
     np.testing.assert_allclose(table["speed_hz"], truth, rtol=1e-4)     # from the keyphasor
     assert main(["features", str(data), "--out", str(tmp_path / "f.csv")]) == 2
     assert "must end in .parquet" in capsys.readouterr().err
+
+
+def test_train_then_evaluate_writes_model_and_report(tmp_path, capsys, tiny_table):
+    tiny_table.update(n_records=40, shard_size=40)
+    tiny_table["record"]["duration_s"] = 0.5
+    cfg = _write_toml(tmp_path / "tiny.toml", tiny_table)
+    data = tmp_path / "data"
+    assert main(["generate", "--out", str(data), "--config", str(cfg)]) == 0
+    model = tmp_path / "model"
+    assert main(["train", "--data", str(data), "--out", str(model), "--snr-range", "20,40",
+                 "--seed", "1"]) == 0
+    card = json.loads((model / "card.json").read_text())
+    assert card["label_names"] == ["unbalance", "crack", "rub", "looseness"]
+    assert card["training_data_fingerprint"] == load_dataset(data).info["fingerprint"]
+    report = tmp_path / "report"
+    assert main(["evaluate", "--model", str(model), "--data", str(data), "--out", str(report),
+                 "--snr", "10", "30"]) == 0
+    metrics = json.loads((report / "metrics.json").read_text())
+    assert 0.0 <= metrics["exact_match"] <= 1.0 and metrics["n"] == 2 * len(
+        load_dataset(data).good)
+    for name in ("per_label", "combinations", "by_snr", "by_medium", "by_speed_band",
+                 "by_preset"):
+        assert (report / f"{name}.csv").exists()
+    capsys.readouterr()
+    assert main(["evaluate", "--model", str(data), "--data", str(data),
+                 "--out", str(tmp_path / "r2")]) == 2
+    assert "not a rotorfault model" in capsys.readouterr().err
+    assert main(["train", "--data", str(data), "--out", str(tmp_path / "m2"),
+                 "--snr-range", "40"]) == 2

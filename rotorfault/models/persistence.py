@@ -1,0 +1,144 @@
+"""Saving and loading models without arbitrary pickle, with a model card.
+
+A saved model is a directory::
+
+    model.skops   the estimator, serialised by skops (no pickle; types checked on load)
+    card.json     label names, feature columns, training-data fingerprint, metrics, package
+                  and format versions, and the SHA-256 of model.skops
+
+Loading refuses a model written by another rotorfault version or format, a file whose
+checksum does not match the card (tampered or truncated), and any serialised type outside
+:data:`TRUSTED_TYPES`.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+from pathlib import Path
+from typing import Any
+
+import skops.io as sio
+
+from .. import __version__
+
+FORMAT_VERSION = 1
+MODEL_FILE = "model.skops"
+CARD_FILE = "card.json"
+#: Types a rotorfault model file may contain beyond skops' own defaults.
+TRUSTED_TYPES = (
+    "rotorfault.models.feature_classifier.FeatureClassifier",
+    "sklearn.ensemble._hist_gradient_boosting.predictor.TreePredictor",
+)
+
+
+class ModelFileError(ValueError):
+    """A path is not a rotorfault model, or one this version cannot trust."""
+
+
+def _sha256(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def save(model: Any, path: str | Path, *, metrics: dict | None = None,
+         data_fingerprint: str | None = None, extra: dict | None = None) -> Path:
+    """Save a fitted model and its card to the directory ``path`` (replaced atomically).
+
+    Parameters
+    ----------
+    model : FeatureClassifier
+        A fitted estimator.
+    path : path
+        Target directory.
+    metrics : dict, optional
+        Evaluation figures to record on the card (JSON-serialisable).
+    data_fingerprint : str, optional
+        Fingerprint of the training data (e.g. the dataset config's).
+    extra : dict, optional
+        More card fields (JSON-serialisable).
+
+    Returns
+    -------
+    path : Path
+    """
+    if not hasattr(model, "thresholds_"):
+        raise ModelFileError("only fitted rotorfault models can be saved (call fit first)")
+    target = Path(path)
+    if target.exists() and not (target / CARD_FILE).exists():
+        raise ModelFileError(f"{target} exists and is not a rotorfault model; refusing to "
+                             "replace it")
+    tmp = target.with_name(f".{target.name}.tmp-{os.getpid()}")
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir(parents=True)
+    try:
+        sio.dump(model, tmp / MODEL_FILE)
+        card = {
+            "format_version": FORMAT_VERSION, "rotorfault_version": __version__,
+            "model_class": f"{type(model).__module__}.{type(model).__qualname__}",
+            "label_names": list(model.label_names_),
+            "feature_columns": [str(c) for c in getattr(model, "feature_names_in_", [])],
+            "n_features": int(model.n_features_in_),
+            "thresholds": [float(t) for t in model.thresholds_],
+            "params": {k: v for k, v in model.get_params().items()
+                       if isinstance(v, str | int | float | bool | type(None))},
+            "training_data_fingerprint": data_fingerprint,
+            "metrics": metrics or {},
+            "sha256": _sha256(tmp / MODEL_FILE),
+            **(extra or {}),
+        }
+        (tmp / CARD_FILE).write_text(json.dumps(card, indent=2, sort_keys=True, default=str))
+        if target.exists():
+            shutil.rmtree(target)
+        os.replace(tmp, target)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return target
+
+
+def read_card(path: str | Path) -> dict[str, Any]:
+    """The model card of a saved model (no model code is loaded)."""
+    card_path = Path(path) / CARD_FILE
+    if not card_path.exists():
+        raise ModelFileError(f"{path} is not a rotorfault model (no {CARD_FILE})")
+    try:
+        card = json.loads(card_path.read_text())
+    except json.JSONDecodeError:
+        raise ModelFileError(f"{card_path} is not valid JSON: the model is damaged") from None
+    if card.get("format_version") != FORMAT_VERSION:
+        raise ModelFileError(f"{path}: model format {card.get('format_version')} is not "
+                             f"supported (this rotorfault reads format {FORMAT_VERSION})")
+    if card.get("rotorfault_version") != __version__:
+        raise ModelFileError(f"{path} was saved by rotorfault {card.get('rotorfault_version')}"
+                             f"; this is {__version__}: retrain, or load it with that version")
+    return card
+
+
+def load(path: str | Path):
+    """Load a model saved by :func:`save`, after checking its card, checksum and types.
+
+    Returns
+    -------
+    model : FeatureClassifier
+    """
+    card = read_card(path)
+    model_path = Path(path) / MODEL_FILE
+    if not model_path.exists():
+        raise ModelFileError(f"{path}: {MODEL_FILE} is missing")
+    if _sha256(model_path) != card.get("sha256"):
+        raise ModelFileError(f"{path}: {MODEL_FILE} does not match its card's checksum "
+                             "(modified or truncated); refusing to load it")
+    try:
+        untrusted = sio.get_untrusted_types(file=model_path)
+    except Exception as exc:  # noqa: BLE001 - any parse failure means a damaged file
+        raise ModelFileError(f"{path}: {MODEL_FILE} cannot be read ({exc})") from None
+    unknown = [t for t in untrusted if t not in TRUSTED_TYPES]
+    if unknown:
+        raise ModelFileError(f"{path}: {MODEL_FILE} contains types this version does not "
+                             f"trust: {', '.join(unknown)}")
+    return sio.load(model_path, trusted=list(untrusted))

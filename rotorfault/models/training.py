@@ -1,0 +1,120 @@
+"""Train and evaluate the feature model on a generated dataset (the API behind
+``rotorfault train`` and ``rotorfault evaluate``)."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from ..features.dataset import dataset_features
+from ..simulate.dataset import Dataset, load_dataset
+from ..simulate.labels import FAULT_LABELS
+from .feature_classifier import FeatureClassifier
+from .metrics import multilabel_report
+from .persistence import load, save
+
+#: Speed bands of the evaluation breakdown, by speed / first critical speed.
+SPEED_BANDS = ((0.0, 0.8, "below"), (0.8, 1.2, "near"), (1.2, np.inf, "above"))
+#: SNR bins (dB) of the evaluation breakdown.
+SNR_BINS = (-np.inf, 5.0, 15.0, 25.0, np.inf)
+
+
+def _design(ds: Dataset, features: pd.DataFrame) -> tuple[pd.DataFrame, np.ndarray,
+                                                          pd.DataFrame]:
+    meta = ds.metadata.set_index("record_id").loc[features["record_id"]]
+    X = features.drop(columns=["record_id", "snr_db"]).assign(
+        fluid=meta["fluid"].to_numpy().astype(float))          # the medium is known context
+    return X, meta[list(FAULT_LABELS)].to_numpy().astype(int), meta
+
+
+def train_feature_model(data: str | Path | Dataset, *, snr_range=(0.0, 40.0),
+                        seed: int = 0, progress: Callable[[int, int], None] | None = None,
+                        **params) -> tuple[FeatureClassifier, dict]:
+    """Fit a :class:`FeatureClassifier` on every good record of a dataset, each record at an
+    SNR drawn uniformly from ``snr_range`` (dB; None: clean).
+
+    Returns
+    -------
+    model : FeatureClassifier
+    info : dict
+        ``n_records``, ``snr_range``, ``data_fingerprint``.
+    """
+    ds = data if isinstance(data, Dataset) else load_dataset(data)
+    snrs = None
+    if snr_range is not None:
+        lo, hi = (float(v) for v in snr_range)
+        if not (np.isfinite(lo) and np.isfinite(hi) and lo <= hi):
+            raise ValueError(f"snr_range={snr_range} must be two finite numbers, low <= high")
+        snrs = np.random.default_rng(seed).uniform(lo, hi, ds.good.size)
+    feats = dataset_features(ds, snr_db=snrs, progress=progress)
+    X, Y, _ = _design(ds, feats)
+    model = FeatureClassifier(allow_nan=True, random_state=seed, **params).fit(X, Y)
+    info = {"n_records": int(len(X)), "snr_range": list(snr_range) if snr_range else None,
+            "data_fingerprint": ds.info["fingerprint"]}
+    return model, info
+
+
+def evaluate_model(model: FeatureClassifier | str | Path, data: str | Path | Dataset, *,
+                   snrs=(None,), progress: Callable[[int, int], None] | None = None) -> dict:
+    """Scores of a model on a dataset at each SNR, broken down by SNR bin, medium, speed band
+    and preset.
+
+    Returns
+    -------
+    report : dict
+        As :func:`~rotorfault.models.metrics.multilabel_report`, over all SNRs together.
+    """
+    clf = load(model) if not isinstance(model, FeatureClassifier) else model
+    ds = data if isinstance(data, Dataset) else load_dataset(data)
+    Xs, Ys, metas, snr_col = [], [], [], []
+    for snr in snrs:
+        feats = dataset_features(ds, snr_db=snr, progress=progress)
+        X, Y, meta = _design(ds, feats)
+        Xs.append(X)
+        Ys.append(Y)
+        metas.append(meta)
+        snr_col.append(np.full(len(X), np.inf if snr is None else float(snr)))
+    X = pd.concat(Xs, ignore_index=True)
+    Y = np.concatenate(Ys)
+    meta = pd.concat(metas)
+    snr = np.concatenate(snr_col)
+    ratio = meta["speed_ratio"].to_numpy()
+    band = np.select([(ratio >= lo) & (ratio < hi) for lo, hi, _ in SPEED_BANDS],
+                     [name for _, _, name in SPEED_BANDS], default="?")
+    snr_bin = np.where(np.isinf(snr), "clean",
+                       pd.cut(np.where(np.isinf(snr), 0.0, snr), SNR_BINS).astype(str))
+    groups = {"snr": snr_bin, "medium": np.where(meta["fluid"].to_numpy() == 1, "fluid", "dry"),
+              "speed_band": band, "preset": meta["preset"].to_numpy()}
+    return multilabel_report(Y, clf.predict(X), clf.predict_proba(X),
+                             label_names=clf.label_names_, groups=groups)
+
+
+def write_report(report: dict, out: str | Path) -> Path:
+    """Write an evaluation report as ``metrics.json`` plus one CSV per table (atomically)."""
+    target = Path(out)
+    tmp = target.with_name(f".{target.name}.tmp-{os.getpid()}")
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir(parents=True)
+    try:
+        summary = {"n": report["n"], "exact_match": report["exact_match"],
+                   "hamming_loss": report["hamming_loss"]}
+        for key, value in report.items():
+            if isinstance(value, pd.DataFrame):
+                value.to_csv(tmp / f"{key}.csv")
+                summary[key] = json.loads(value.to_json(orient="index"))
+        (tmp / "metrics.json").write_text(json.dumps(summary, indent=2, default=str))
+        if target.exists():
+            shutil.rmtree(target)
+        os.replace(tmp, target)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return target
+
+
+__all__ = ["evaluate_model", "save", "train_feature_model", "write_report"]
