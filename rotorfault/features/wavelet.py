@@ -301,8 +301,6 @@ def _packet_energies(x, dec_lo, dec_hi, level, out):
     """Periodized wavelet-packet energies per row, bands in frequency order.  Matches
     ``pywt.dwt(..., mode="periodization")``: ``a[k] = sum_j h[j] x[(2k + L/2 - j) mod n]``."""
     n_rows, n = x.shape
-    taps = dec_lo.size
-    shift = taps // 2
     n_bands = 1 << level
     for r in prange(n_rows):
         mean = 0.0
@@ -320,24 +318,7 @@ def _packet_energies(x, dec_lo, dec_hi, level, out):
             for c in range(count):
                 # a high-pass parent mirrors the spectrum: its children swap (Gray code)
                 lo_slot, hi_slot = (2 * c, 2 * c + 1) if c % 2 == 0 else (2 * c + 1, 2 * c)
-                k_lo = (taps - 1 - shift + 1) // 2          # no wrap-around from here ...
-                k_hi = (length - 1 - shift) // 2            # ... to here
-                for k in range(half):
-                    acc_a = 0.0
-                    acc_d = 0.0
-                    base = 2 * k + shift
-                    if k_lo <= k <= k_hi:
-                        for j in range(taps):
-                            v = nodes[c, base - j]
-                            acc_a += dec_lo[j] * v
-                            acc_d += dec_hi[j] * v
-                    else:
-                        for j in range(taps):
-                            v = nodes[c, (base - j) % length]
-                            acc_a += dec_lo[j] * v
-                            acc_d += dec_hi[j] * v
-                    nxt[lo_slot, k] = acc_a
-                    nxt[hi_slot, k] = acc_d
+                _dwt_step(nodes[c], length, dec_lo, dec_hi, nxt[lo_slot], nxt[hi_slot])
             count *= 2
             length = half
             for c in range(count):

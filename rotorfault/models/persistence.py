@@ -15,14 +15,13 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
-import shutil
 from pathlib import Path
 from typing import Any
 
 import skops.io as sio
 
 from .. import __version__
+from .._files import replacing_directory
 
 FORMAT_VERSION = 1
 MODEL_FILE = "model.skops"
@@ -73,10 +72,7 @@ def save(model: Any, path: str | Path, *, metrics: dict | None = None,
     if target.exists() and not (target / CARD_FILE).exists():
         raise ModelFileError(f"{target} exists and is not a rotorfault model; refusing to "
                              "replace it")
-    tmp = target.with_name(f".{target.name}.tmp-{os.getpid()}")
-    shutil.rmtree(tmp, ignore_errors=True)
-    tmp.mkdir(parents=True)
-    try:
+    with replacing_directory(target) as tmp:
         sio.dump(model, tmp / MODEL_FILE)
         card = {
             "format_version": FORMAT_VERSION, "rotorfault_version": __version__,
@@ -93,11 +89,6 @@ def save(model: Any, path: str | Path, *, metrics: dict | None = None,
             **(extra or {}),
         }
         (tmp / CARD_FILE).write_text(json.dumps(card, indent=2, sort_keys=True, default=str))
-        if target.exists():
-            shutil.rmtree(target)
-        os.replace(tmp, target)
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
     return target
 
 

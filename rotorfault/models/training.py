@@ -4,14 +4,13 @@
 from __future__ import annotations
 
 import json
-import os
-import shutil
 from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
+from .._files import replacing_directory
 from ..features.dataset import dataset_features
 from ..simulate.dataset import Dataset, load_dataset
 from ..simulate.labels import FAULT_LABELS
@@ -98,10 +97,7 @@ def evaluate_model(model: FeatureClassifier | str | Path, data: str | Path | Dat
 def write_report(report: dict, out: str | Path) -> Path:
     """Write an evaluation report as ``metrics.json`` plus one CSV per table (atomically)."""
     target = Path(out)
-    tmp = target.with_name(f".{target.name}.tmp-{os.getpid()}")
-    shutil.rmtree(tmp, ignore_errors=True)
-    tmp.mkdir(parents=True)
-    try:
+    with replacing_directory(target) as tmp:
         summary = {"n": report["n"], "exact_match": report["exact_match"],
                    "hamming_loss": report["hamming_loss"]}
         for key, value in report.items():
@@ -109,11 +105,6 @@ def write_report(report: dict, out: str | Path) -> Path:
                 value.to_csv(tmp / f"{key}.csv")
                 summary[key] = json.loads(value.to_json(orient="index"))
         (tmp / "metrics.json").write_text(json.dumps(summary, indent=2, default=str))
-        if target.exists():
-            shutil.rmtree(target)
-        os.replace(tmp, target)
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
     return target
 
 

@@ -9,7 +9,6 @@ import argparse
 import json
 import math
 import os
-import shutil
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -18,6 +17,7 @@ import numpy as np
 import pandas as pd
 
 from .. import __version__
+from .._files import replacing_directory
 from ..models.persistence import ModelFileError
 from ..simulate.config import ConfigError, load_config
 from ..simulate.dataset import DatasetError, generate_dataset, load_dataset, summarize
@@ -198,31 +198,26 @@ def cmd_export_csv(args: argparse.Namespace) -> int:
         good = good[good["housing_free"]]
         print(f"--probe housing: exporting the {len(good)} records with a free (loose) "
               "housing; the others have a rigid housing", file=sys.stderr)
-    out = final.with_name(f".{final.name}.tmp-{os.getpid()}")
-    shutil.rmtree(out, ignore_errors=True)
-    out.mkdir()
     bar = ProgressBar(len(good), label="export-csv")
     rows = []
-    for k, (_, row) in enumerate(good.iterrows()):
-        rid = int(row["record_id"])
-        sig = ds.signals(rid, snr_db=args.snr)[0]
-        x, y = probe_xy(sig, args.probe, channels=ds.channels)
-        name = f"record-{rid:06d}.csv"
-        kp = ds.keyphasor(rid) if args.keyphasor else None
-        write_record_csv(out / name, ds.time, x, y, keyphasor=kp)
-        rows.append({"file": name, "record_id": rid,
-                     **{lab: int(row[lab]) for lab in LABELS},
-                     "class_name": row["class_name"], "speed_rpm": row["speed_rpm"],
-                     "preset": row["preset"], "probe": args.probe,
-                     "snr_db": "" if args.snr is None else args.snr})
-        if (k + 1) % 50 == 0 or k + 1 == len(good):
-            bar.update(k + 1)
-    columns = ["file", "record_id", *LABELS, "class_name", "speed_rpm", "preset", "probe",
-               "snr_db"]
-    pd.DataFrame(rows, columns=columns).to_csv(out / "labels.csv", index=False)
-    if final.exists():
-        shutil.rmtree(final) if final.is_dir() else final.unlink()
-    os.replace(out, final)
+    with replacing_directory(final) as out:
+        for k, (_, row) in enumerate(good.iterrows()):
+            rid = int(row["record_id"])
+            sig = ds.signals(rid, snr_db=args.snr)[0]
+            x, y = probe_xy(sig, args.probe, channels=ds.channels)
+            name = f"record-{rid:06d}.csv"
+            kp = ds.keyphasor(rid) if args.keyphasor else None
+            write_record_csv(out / name, ds.time, x, y, keyphasor=kp)
+            rows.append({"file": name, "record_id": rid,
+                         **{lab: int(row[lab]) for lab in LABELS},
+                         "class_name": row["class_name"], "speed_rpm": row["speed_rpm"],
+                         "preset": row["preset"], "probe": args.probe,
+                         "snr_db": "" if args.snr is None else args.snr})
+            if (k + 1) % 50 == 0 or k + 1 == len(good):
+                bar.update(k + 1)
+        columns = ["file", "record_id", *LABELS, "class_name", "speed_rpm", "preset", "probe",
+                   "snr_db"]
+        pd.DataFrame(rows, columns=columns).to_csv(out / "labels.csv", index=False)
     skipped = int((~meta["good"]).sum())
     print(f"wrote {len(good)} CSV files and labels.csv to {final}"
           + (f" ({skipped} flagged records skipped)" if skipped else ""))
