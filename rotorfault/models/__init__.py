@@ -3,6 +3,7 @@
 from .feature_classifier import FeatureClassifier
 from .metrics import multilabel_report
 from .persistence import ModelFileError, load, read_card, save
+from .waveform_cnn import WaveformCNN, resample_to_revolutions
 
-__all__ = ["FeatureClassifier", "ModelFileError", "load", "multilabel_report", "read_card",
-           "save"]
+__all__ = ["FeatureClassifier", "ModelFileError", "WaveformCNN", "load", "multilabel_report",
+           "read_card", "resample_to_revolutions", "save"]

@@ -2,9 +2,11 @@
 
 A saved model is a directory::
 
-    model.skops   the estimator, serialised by skops (no pickle; types checked on load)
-    card.json     label names, feature columns, training-data fingerprint, metrics, package
-                  and format versions, and the SHA-256 of model.skops
+    model.skops   a FeatureClassifier, serialised by skops (no pickle; types checked on load)
+    weights.pt    or a WaveformCNN's state_dict, loaded with ``torch.load(weights_only=True)``
+    card.json     label names, feature columns or input layout, training-data fingerprint,
+                  metrics, package and format versions, parameters, and the SHA-256 of the
+                  model file
 
 Loading refuses a model written by another rotorfault version or format, a file whose
 checksum does not match the card (tampered or truncated), and any serialised type outside
@@ -18,6 +20,7 @@ import json
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import skops.io as sio
 
 from .. import __version__
@@ -25,6 +28,7 @@ from .._files import replacing_directory
 
 FORMAT_VERSION = 1
 MODEL_FILE = "model.skops"
+WEIGHTS_FILE = "weights.pt"
 CARD_FILE = "card.json"
 #: Types a rotorfault model file may contain beyond skops' own defaults.
 TRUSTED_TYPES = (
@@ -72,20 +76,32 @@ def save(model: Any, path: str | Path, *, metrics: dict | None = None,
     if target.exists() and not (target / CARD_FILE).exists():
         raise ModelFileError(f"{target} exists and is not a rotorfault model; refusing to "
                              "replace it")
+    from .waveform_cnn import WaveformCNN
+
+    cnn = isinstance(model, WaveformCNN)
     with replacing_directory(target) as tmp:
-        sio.dump(model, tmp / MODEL_FILE)
+        if cnn:
+            import torch
+
+            torch.save(model.network_.state_dict(), tmp / WEIGHTS_FILE)
+            model_file = WEIGHTS_FILE
+        else:
+            sio.dump(model, tmp / MODEL_FILE)
+            model_file = MODEL_FILE
         card = {
             "format_version": FORMAT_VERSION, "rotorfault_version": __version__,
             "model_class": f"{type(model).__module__}.{type(model).__qualname__}",
             "label_names": list(model.label_names_),
+            "model_file": model_file,
             "feature_columns": [str(c) for c in getattr(model, "feature_names_in_", [])],
+            "input_layout": ([int(model.n_channels_), int(model.n_points_)] if cnn else None),
             "n_features": int(model.n_features_in_),
             "thresholds": [float(t) for t in model.thresholds_],
             "params": {k: v for k, v in model.get_params().items()
                        if isinstance(v, str | int | float | bool | type(None))},
             "training_data_fingerprint": data_fingerprint,
             "metrics": metrics or {},
-            "sha256": _sha256(tmp / MODEL_FILE),
+            "sha256": _sha256(tmp / model_file),
             **(extra or {}),
         }
         (tmp / CARD_FILE).write_text(json.dumps(card, indent=2, sort_keys=True, default=str))
@@ -118,12 +134,17 @@ def load(path: str | Path):
     model : FeatureClassifier
     """
     card = read_card(path)
-    model_path = Path(path) / MODEL_FILE
+    model_file = card.get("model_file", MODEL_FILE)
+    if model_file not in (MODEL_FILE, WEIGHTS_FILE):
+        raise ModelFileError(f"{path}: unknown model file {model_file!r} on the card")
+    model_path = Path(path) / model_file
     if not model_path.exists():
-        raise ModelFileError(f"{path}: {MODEL_FILE} is missing")
+        raise ModelFileError(f"{path}: {model_file} is missing")
     if _sha256(model_path) != card.get("sha256"):
-        raise ModelFileError(f"{path}: {MODEL_FILE} does not match its card's checksum "
+        raise ModelFileError(f"{path}: {model_file} does not match its card's checksum "
                              "(modified or truncated); refusing to load it")
+    if model_file == WEIGHTS_FILE:
+        return _load_cnn(card, model_path)
     try:
         untrusted = sio.get_untrusted_types(file=model_path)
     except Exception as exc:  # noqa: BLE001 - any parse failure means a damaged file
@@ -133,3 +154,27 @@ def load(path: str | Path):
         raise ModelFileError(f"{path}: {MODEL_FILE} contains types this version does not "
                              f"trust: {', '.join(unknown)}")
     return sio.load(model_path, trusted=list(untrusted))
+
+
+def _load_cnn(card: dict, weights: Path):
+    import torch
+
+    from .waveform_cnn import WaveformCNN, _network
+
+    params = {k: v for k, v in card["params"].items()
+              if k in WaveformCNN().get_params()}
+    model = WaveformCNN(**params)
+    n_channels, n_points = card["input_layout"]
+    net = _network(n_channels, len(card["label_names"]), model.width)
+    try:
+        state = torch.load(weights, weights_only=True, map_location="cpu")
+        net.load_state_dict(state)
+    except Exception as exc:  # noqa: BLE001 - any failure means a damaged or foreign file
+        raise ModelFileError(f"{weights} cannot be loaded as this network ({exc})") from None
+    net.eval()
+    model.network_ = net
+    model.label_names_ = list(card["label_names"])
+    model.n_channels_, model.n_points_ = n_channels, n_points
+    model.n_features_in_ = n_channels * n_points
+    model.thresholds_ = np.asarray(card["thresholds"], dtype=float)
+    return model

@@ -1,0 +1,268 @@
+"""A 1-D convolutional network on x/y waveforms resampled to a fixed number of samples per
+revolution, so that what it learns does not depend on the speed."""
+
+from __future__ import annotations
+
+import numbers
+
+import numpy as np
+from sklearn.base import BaseEstimator, ClassifierMixin, MultiOutputMixin
+from sklearn.utils.validation import check_is_fitted
+
+from ..features._checks import as_signal, check_fs
+from ..simulate.labels import FAULT_LABELS
+
+
+def resample_to_revolutions(signals, fs: float, speed_hz, *, samples_per_rev: int = 64,
+                            n_revs: int = 16) -> np.ndarray:
+    """Waveforms on a shaft-angle grid: ``samples_per_rev`` points per revolution over the
+    first ``n_revs`` revolutions, each channel centred and the record scaled by its RMS (the
+    network sees the shape; absolute size is a separate matter).
+
+    Parameters
+    ----------
+    signals : array_like, shape (n_records, n_channels, n_samples)
+    fs : float
+        Sample rate (Hz).
+    speed_hz : float or array_like of shape (n_records,)
+    samples_per_rev, n_revs : int
+
+    Returns
+    -------
+    waveforms : ndarray of shape (n_records, n_channels, samples_per_rev * n_revs), float32
+
+    Examples
+    --------
+    >>> t = np.arange(10_000) / 10_000.0
+    >>> w = resample_to_revolutions(np.cos(2 * np.pi * 25 * t)[None, None], 1e4, 25.0,
+    ...                             samples_per_rev=8, n_revs=2)
+    >>> w.shape, [round(float(v), 2) for v in w[0, 0, :3]]
+    ((1, 1, 16), [1.41, 1.0, 0.0])
+    """
+    fs = check_fs(fs)
+    sig = as_signal(signals, "signals")
+    if sig.ndim != 3:
+        raise ValueError(f"signals must have shape (n_records, n_channels, n_samples), got "
+                         f"{sig.shape}")
+    speed = np.broadcast_to(np.asarray(speed_hz, dtype=float), sig.shape[:1])
+    if np.any(~np.isfinite(speed)) or np.any(speed <= 0):
+        raise ValueError("speed_hz must be positive")
+    for name, v in (("samples_per_rev", samples_per_rev), ("n_revs", n_revs)):
+        if not isinstance(v, numbers.Integral) or v < 1:
+            raise ValueError(f"{name}={v!r} must be a positive integer")
+    n = sig.shape[-1]
+    revs_available = speed * n / fs
+    if np.any(revs_available < n_revs):
+        raise ValueError(f"records hold {revs_available.min():.1f} revolutions; the network "
+                         f"needs {n_revs}")
+    if np.any(speed * samples_per_rev > 0.5 * fs * 2.0):
+        raise ValueError(f"fs={fs:g} Hz is too low for {samples_per_rev} samples per "
+                         "revolution at this speed")
+    t = np.arange(n) / fs
+    out = np.empty((sig.shape[0], sig.shape[1], samples_per_rev * n_revs), dtype=np.float32)
+    grid = np.arange(samples_per_rev * n_revs) / samples_per_rev      # revolutions
+    for i in range(sig.shape[0]):
+        tk = grid / speed[i]
+        rec = sig[i] - sig[i].mean(axis=-1, keepdims=True)
+        scale = np.sqrt(np.mean(rec**2))
+        rec = rec / scale if scale > 0 else rec
+        for c in range(sig.shape[1]):
+            out[i, c] = np.interp(tk, t, rec[c])
+    return out
+
+
+def _network(n_in: int, n_out: int, width: int):
+    import torch.nn as nn
+
+    return nn.Sequential(
+        nn.Conv1d(n_in, width, 7, padding=3), nn.BatchNorm1d(width), nn.ReLU(),
+        nn.MaxPool1d(2),
+        nn.Conv1d(width, 2 * width, 5, padding=2), nn.BatchNorm1d(2 * width), nn.ReLU(),
+        nn.MaxPool1d(2),
+        nn.Conv1d(2 * width, 2 * width, 3, padding=1), nn.ReLU(),
+        nn.AdaptiveAvgPool1d(1), nn.Flatten(), nn.Linear(2 * width, n_out))
+
+
+class WaveformCNN(MultiOutputMixin, ClassifierMixin, BaseEstimator):
+    """Multi-label 1-D CNN on revolution-resampled waveforms (see
+    :func:`resample_to_revolutions`), trained with a binary cross-entropy per label, Adam,
+    early stopping on a validation split, deterministic for a given ``random_state``.
+
+    Parameters
+    ----------
+    width : int, default 16
+        Channels of the first convolution (the others are twice this).
+    epochs : int, default 80
+    batch_size : int, default 64
+    learning_rate : float, default 1e-3
+    patience : int, default 12
+        Epochs without validation improvement before stopping (the best weights are kept).
+    validation_fraction : float, default 0.2
+    device : {"auto", "cpu", "cuda"}, default "auto"
+    progress : bool, default False
+        Print one line per epoch (loss, validation loss).
+    random_state : int, default 0
+
+    Attributes
+    ----------
+    network_ : torch.nn.Module
+    n_channels_, n_points_ : int
+        Input layout seen in ``fit``.
+    label_names_ : list of str
+    thresholds_ : ndarray of shape (n_labels,)  (0.5)
+    history_ : list of (train_loss, val_loss)
+
+    Examples
+    --------
+    >>> rng = np.random.default_rng(0)
+    >>> X = rng.standard_normal((64, 2, 128)).astype(np.float32)
+    >>> y = (X[:, 0, :64].mean(axis=1) > 0).astype(int)
+    >>> X[y == 1, 1] += np.sin(np.arange(128) * 0.5)              # a learnable pattern
+    >>> m = WaveformCNN(epochs=5, random_state=0).fit(X, y[:, None])
+    >>> m.predict_proba(X[:2]).shape
+    (2, 1)
+    """
+
+    def __init__(self, *, width: int = 16, epochs: int = 80, batch_size: int = 64,
+                 learning_rate: float = 1e-3, patience: int = 12,
+                 validation_fraction: float = 0.2, device: str = "auto",
+                 progress: bool = False, random_state: int = 0) -> None:
+        self.width = width
+        self.epochs = epochs
+        self.batch_size = batch_size
+        self.learning_rate = learning_rate
+        self.patience = patience
+        self.validation_fraction = validation_fraction
+        self.device = device
+        self.progress = progress
+        self.random_state = random_state
+
+    def _check_params(self) -> None:
+        for name, low in (("width", 1), ("epochs", 1), ("batch_size", 1), ("patience", 1)):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, numbers.Integral) or v < low:
+                raise ValueError(f"{name}={v!r} must be an integer >= {low}")
+        if not (isinstance(self.learning_rate, numbers.Real) and self.learning_rate > 0):
+            raise ValueError(f"learning_rate={self.learning_rate!r} must be > 0")
+        if not (isinstance(self.validation_fraction, numbers.Real)
+                and 0 < self.validation_fraction < 1):
+            raise ValueError(f"validation_fraction={self.validation_fraction!r} must lie in "
+                             "(0, 1)")
+        if self.device not in ("auto", "cpu", "cuda"):
+            raise ValueError(f"device={self.device!r} is not one of 'auto', 'cpu', 'cuda'")
+        if not isinstance(self.random_state, numbers.Integral):
+            raise ValueError("random_state must be an integer (the CNN is always seeded)")
+
+    def _device(self):
+        import torch
+
+        if self.device == "auto":
+            return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+        if self.device == "cuda" and not torch.cuda.is_available():
+            raise ValueError("device='cuda' but no CUDA device is available")
+        return torch.device(self.device)
+
+    @staticmethod
+    def _check_X(X, n_channels=None, n_points=None) -> np.ndarray:
+        arr = np.asarray(X, dtype=np.float32)
+        if arr.ndim != 3:
+            raise ValueError(f"X must have shape (n_records, n_channels, n_points) (from "
+                             f"resample_to_revolutions), got {arr.shape}")
+        if not np.all(np.isfinite(arr)):
+            raise ValueError("X contains NaN or infinity")
+        if n_channels is not None and arr.shape[1:] != (n_channels, n_points):
+            raise ValueError(f"X has layout {arr.shape[1:]}, but the network was trained on "
+                             f"({n_channels}, {n_points})")
+        return arr
+
+    def fit(self, X, y) -> WaveformCNN:
+        """Train the network.
+
+        Parameters
+        ----------
+        X : array_like of shape (n_records, n_channels, n_points)
+            Waveforms from :func:`resample_to_revolutions` (extra constant channels, e.g. the
+            medium, are fine).
+        y : array_like of shape (n_records, n_labels)
+            0/1 labels.
+
+        Returns
+        -------
+        self
+        """
+        import torch
+
+        self._check_params()
+        X = self._check_X(X)
+        Y = np.asarray(y)
+        if Y.ndim == 1:
+            Y = Y[:, None]
+        if Y.ndim != 2 or Y.shape[0] != X.shape[0]:
+            raise ValueError(f"y must have shape ({X.shape[0]}, n_labels), got {np.shape(y)}")
+        if not np.all(np.isin(Y, (0, 1))):
+            raise ValueError("y must hold 0/1 labels only")
+        if X.shape[0] < 10:
+            raise ValueError(f"need at least 10 training records, got {X.shape[0]}")
+        n_labels = Y.shape[1]
+        self.label_names_ = (list(FAULT_LABELS) if n_labels == len(FAULT_LABELS)
+                             else [f"label{k}" for k in range(n_labels)])
+        self.n_channels_, self.n_points_ = X.shape[1], X.shape[2]
+        self.n_features_in_ = X.shape[1] * X.shape[2]
+        torch.manual_seed(self.random_state)
+        rng = np.random.default_rng(self.random_state)
+        order = rng.permutation(X.shape[0])
+        n_val = max(1, int(round(self.validation_fraction * X.shape[0])))
+        val, tr = order[:n_val], order[n_val:]
+        dev = self._device()
+        net = _network(X.shape[1], n_labels, self.width).to(dev)
+        opt = torch.optim.Adam(net.parameters(), lr=self.learning_rate)
+        loss_fn = torch.nn.BCEWithLogitsLoss()
+        xt = torch.from_numpy(X).to(dev)
+        yt = torch.from_numpy(Y.astype(np.float32)).to(dev)
+        best, best_state, waited = np.inf, None, 0
+        self.history_ = []
+        for epoch in range(self.epochs):
+            net.train()
+            perm = rng.permutation(tr)
+            total = 0.0
+            for start in range(0, perm.size, self.batch_size):
+                idx = torch.from_numpy(perm[start: start + self.batch_size]).to(dev)
+                opt.zero_grad()
+                loss = loss_fn(net(xt[idx]), yt[idx])
+                loss.backward()
+                opt.step()
+                total += float(loss.detach()) * idx.numel()
+            net.eval()
+            with torch.no_grad():
+                vidx = torch.from_numpy(val).to(dev)
+                vloss = float(loss_fn(net(xt[vidx]), yt[vidx]))
+            self.history_.append((total / max(tr.size, 1), vloss))
+            if self.progress:
+                print(f"epoch {epoch + 1:3d}/{self.epochs}  loss {self.history_[-1][0]:.4f}  "
+                      f"val {vloss:.4f}", flush=True)
+            if vloss < best - 1e-6:
+                best, waited = vloss, 0
+                best_state = {k: v.detach().clone() for k, v in net.state_dict().items()}
+            else:
+                waited += 1
+                if waited >= self.patience:
+                    break
+        net.load_state_dict(best_state)
+        net.eval()
+        self.network_ = net.cpu()
+        self.thresholds_ = np.full(n_labels, 0.5)
+        return self
+
+    def predict_proba(self, X) -> np.ndarray:
+        """Probability of each label, shape ``(n_records, n_labels)``."""
+        import torch
+
+        check_is_fitted(self, "network_")
+        X = self._check_X(X, self.n_channels_, self.n_points_)
+        with torch.no_grad():
+            logits = self.network_(torch.from_numpy(X))
+        return torch.sigmoid(logits).numpy().astype(np.float64)
+
+    def predict(self, X) -> np.ndarray:
+        """0/1 decision per label, shape ``(n_records, n_labels)``."""
+        return (self.predict_proba(X) >= self.thresholds_).astype(int)

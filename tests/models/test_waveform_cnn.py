@@ -1,0 +1,91 @@
+"""WaveformCNN: learns a small generated set, deterministic, persistence round trip, bad
+input."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from sklearn.exceptions import NotFittedError
+
+from rotorfault.models import (
+    ModelFileError,
+    WaveformCNN,
+    load,
+    multilabel_report,
+    resample_to_revolutions,
+    save,
+)
+from rotorfault.simulate.config import parse_config
+from rotorfault.simulate.dataset import generate_dataset
+from rotorfault.simulate.labels import FAULT_LABELS
+
+
+@pytest.fixture(scope="module")
+def waves(tmp_path_factory):
+    """Lab records of two independent seeds, resampled to 64 samples/rev x 16 revs (shape
+    only), with the medium and the log RMS (size) as constant context channels."""
+    base = {"name": "cnn", "n_records": 160, "shard_size": 160, "presets": ["lab"],
+            "max_attempts": 3, "record": {"duration_s": 0.5, "fs_hz": 5000.0},
+            "speed": {"ratio": [0.6, 1.3]}, "overrides": {"transient_s": 0.6}}
+    out = {}
+    for split, seed in (("train", 1), ("test", 2)):
+        ds = generate_dataset(tmp_path_factory.mktemp(split), parse_config({**base,
+                                                                           "seed": seed}))
+        ids = ds.good
+        meta = ds.metadata.iloc[ids]
+        sig = ds.signals(ids, channels=["disk_x", "disk_y", "journal_x", "journal_y"],
+                         snr_db=30.0)
+        w = resample_to_revolutions(sig, ds.fs, meta["speed_hz"].to_numpy())
+        size = np.log10(np.sqrt(np.mean((sig - sig.mean(-1, keepdims=True)) ** 2,
+                                        axis=(1, 2))) * 1e6)
+        ctx = np.stack([meta["fluid"].to_numpy(), size], axis=1).astype(np.float32)
+        ctx = np.broadcast_to(ctx[:, :, None], (len(ids), 2, w.shape[-1]))
+        out[split] = (np.concatenate([w, ctx], axis=1), meta[list(FAULT_LABELS)].to_numpy())
+    return out
+
+
+def test_cnn_learns_coexisting_faults_above_chance_on_a_held_out_seed(waves):
+    """Measured here (128 training records): exact match 0.35 (chance 1/16), ROC-AUC unbalance
+    0.97, rub 0.95, looseness 0.94, crack 0.54 (its 2X is hidden at these speeds and
+    unbalances, as for the feature model)."""
+    X, Y = waves["train"]
+    Xt, Yt = waves["test"]
+    model = WaveformCNN(random_state=0).fit(X, Y)
+    r = multilabel_report(Yt, model.predict(Xt), model.predict_proba(Xt),
+                          label_names=model.label_names_)
+    assert r["exact_match"] > 0.2                   # chance: 1/16
+    auc = r["per_label"].set_index("label")["roc_auc"]
+    assert auc["rub"] > 0.85 and auc["looseness"] > 0.8 and auc["unbalance"] > 0.85
+
+
+def test_cnn_is_deterministic_and_round_trips(waves, tmp_path):
+    X, Y = waves["train"]
+    a = WaveformCNN(epochs=3, random_state=5).fit(X, Y)
+    b = WaveformCNN(epochs=3, random_state=5).fit(X, Y)
+    np.testing.assert_array_equal(a.predict_proba(X), b.predict_proba(X))
+    path = save(a, tmp_path / "cnn")
+    back = load(path)
+    np.testing.assert_array_equal(back.predict_proba(X), a.predict_proba(X))
+    (path / "weights.pt").write_bytes(b"not a state dict")
+    with pytest.raises(ModelFileError, match="checksum"):
+        load(path)
+
+
+def test_cnn_bad_input():
+    with pytest.raises(NotFittedError):
+        WaveformCNN().predict(np.zeros((2, 2, 64), dtype=np.float32))
+    rng = np.random.default_rng(0)
+    X = rng.standard_normal((20, 2, 64)).astype(np.float32)
+    y = rng.integers(0, 2, (20, 4))
+    with pytest.raises(ValueError, match="0/1 labels"):
+        WaveformCNN(epochs=1).fit(X, y * 3)
+    m = WaveformCNN(epochs=1).fit(X, y)
+    with pytest.raises(ValueError, match="trained on \\(2, 64\\)"):
+        m.predict(X[:, :, :32])
+    X[0, 0, 0] = np.nan
+    with pytest.raises(ValueError, match="NaN"):
+        m.predict(X)
+    with pytest.raises(ValueError, match="revolutions"):
+        resample_to_revolutions(np.zeros((1, 2, 1000)), 1000.0, 5.0)
+    with pytest.raises(ValueError, match="epochs=0"):
+        WaveformCNN(epochs=0).fit(X, y)
