@@ -3,7 +3,8 @@
 from .feature_classifier import FeatureClassifier
 from .metrics import multilabel_report
 from .persistence import ModelFileError, load, read_card, save
+from .splits import holdout_split
 from .waveform_cnn import WaveformCNN, resample_to_revolutions
 
 __all__ = ["FeatureClassifier", "ModelFileError", "WaveformCNN", "load", "multilabel_report",
-           "read_card", "resample_to_revolutions", "save"]
+           "holdout_split", "read_card", "resample_to_revolutions", "save"]

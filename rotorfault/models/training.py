@@ -17,6 +17,10 @@ from ..simulate.labels import FAULT_LABELS
 from .feature_classifier import FeatureClassifier
 from .metrics import multilabel_report
 from .persistence import load, save
+from .waveform_cnn import WaveformCNN, cnn_inputs
+
+#: Probe channels the CNN reads.
+CNN_CHANNELS = ("disk_x", "disk_y", "journal_x", "journal_y")
 
 #: Speed bands of the evaluation breakdown, by speed / first critical speed.
 SPEED_BANDS = ((0.0, 0.8, "below"), (0.8, 1.2, "near"), (1.2, np.inf, "above"))
@@ -32,11 +36,45 @@ def _design(ds: Dataset, features: pd.DataFrame) -> tuple[pd.DataFrame, np.ndarr
     return X, meta[list(FAULT_LABELS)].to_numpy().astype(int), meta
 
 
+def _snrs(ds: Dataset, snr_range, seed: int) -> np.ndarray | None:
+    if snr_range is None:
+        return None
+    lo, hi = (float(v) for v in snr_range)
+    if not (np.isfinite(lo) and np.isfinite(hi) and lo <= hi):
+        raise ValueError(f"snr_range={snr_range} must be two finite numbers, low <= high")
+    return np.random.default_rng(seed).uniform(lo, hi, ds.good.size)
+
+
+def _cnn_design(ds: Dataset, ids: np.ndarray, snrs) -> tuple[np.ndarray, np.ndarray,
+                                                               pd.DataFrame]:
+    meta = ds.metadata.iloc[ids]
+    sig = ds.signals(ids, channels=CNN_CHANNELS, snr_db=snrs)
+    X = cnn_inputs(sig, ds.fs, meta["speed_hz"].to_numpy(), meta["fluid"].to_numpy())
+    return X, meta[list(FAULT_LABELS)].to_numpy().astype(int), meta
+
+
+def train_cnn_model(data: str | Path | Dataset, *, snr_range=(0.0, 40.0), seed: int = 0,
+                    **params) -> tuple[WaveformCNN, dict]:
+    """Fit a :class:`WaveformCNN` on every good record (inputs from
+    :func:`~rotorfault.models.waveform_cnn.cnn_inputs` over the disk and journal probes),
+    each at an SNR drawn from ``snr_range``.  The records must hold at least 16 revolutions.
+    """
+    ds = data if isinstance(data, Dataset) else load_dataset(data)
+    X, Y, _ = _cnn_design(ds, ds.good, _snrs(ds, snr_range, seed))
+    model = WaveformCNN(random_state=seed, **params).fit(X, Y)
+    return model, {"n_records": int(len(X)), "snr_range": list(snr_range) if snr_range
+                   else None, "data_fingerprint": ds.info["fingerprint"]}
+
+
 def train_feature_model(data: str | Path | Dataset, *, snr_range=(0.0, 40.0),
                         seed: int = 0, progress: Callable[[int, int], None] | None = None,
+                        features: pd.DataFrame | None = None,
                         **params) -> tuple[FeatureClassifier, dict]:
     """Fit a :class:`FeatureClassifier` on every good record of a dataset, each record at an
     SNR drawn uniformly from ``snr_range`` (dB; None: clean).
+
+    ``features``: a precomputed feature table of the dataset (``rotorfault features``), used
+    instead of computing one (``snr_range`` is then ignored).
 
     Returns
     -------
@@ -45,13 +83,14 @@ def train_feature_model(data: str | Path | Dataset, *, snr_range=(0.0, 40.0),
         ``n_records``, ``snr_range``, ``data_fingerprint``.
     """
     ds = data if isinstance(data, Dataset) else load_dataset(data)
-    snrs = None
-    if snr_range is not None:
-        lo, hi = (float(v) for v in snr_range)
-        if not (np.isfinite(lo) and np.isfinite(hi) and lo <= hi):
-            raise ValueError(f"snr_range={snr_range} must be two finite numbers, low <= high")
-        snrs = np.random.default_rng(seed).uniform(lo, hi, ds.good.size)
-    feats = dataset_features(ds, snr_db=snrs, progress=progress)
+    if features is not None:
+        if "record_id" not in features or not set(features["record_id"]) <= set(ds.good):
+            raise ValueError("the feature table does not belong to this dataset (record_id "
+                             "column missing or naming records it does not have)")
+        feats = features
+        snr_range = None
+    else:
+        feats = dataset_features(ds, snr_db=_snrs(ds, snr_range, seed), progress=progress)
     X, Y, _ = _design(ds, feats)
     model = FeatureClassifier(allow_nan=True, random_state=seed, **params).fit(X, Y)
     info = {"n_records": int(len(X)), "snr_range": list(snr_range) if snr_range else None,
@@ -69,17 +108,23 @@ def evaluate_model(model: FeatureClassifier | str | Path, data: str | Path | Dat
     report : dict
         As :func:`~rotorfault.models.metrics.multilabel_report`, over all SNRs together.
     """
-    clf = load(model) if not isinstance(model, FeatureClassifier) else model
+    clf = load(model) if isinstance(model, str | Path) else model
     ds = data if isinstance(data, Dataset) else load_dataset(data)
+    cnn = isinstance(clf, WaveformCNN)
     Xs, Ys, metas, snr_col = [], [], [], []
     for snr in snrs:
-        feats = dataset_features(ds, snr_db=snr, progress=progress)
-        X, Y, meta = _design(ds, feats)
+        if cnn:
+            X, Y, meta = _cnn_design(ds, ds.good, snr)
+            if progress is not None:
+                progress(len(X), len(X))
+        else:
+            feats = dataset_features(ds, snr_db=snr, progress=progress)
+            X, Y, meta = _design(ds, feats)
         Xs.append(X)
         Ys.append(Y)
         metas.append(meta)
         snr_col.append(np.full(len(X), np.inf if snr is None else float(snr)))
-    X = pd.concat(Xs, ignore_index=True)
+    X = np.concatenate(Xs) if cnn else pd.concat(Xs, ignore_index=True)
     Y = np.concatenate(Ys)
     meta = pd.concat(metas)
     snr = np.concatenate(snr_col)
@@ -108,4 +153,4 @@ def write_report(report: dict, out: str | Path) -> Path:
     return target
 
 
-__all__ = ["evaluate_model", "save", "train_feature_model", "write_report"]
+__all__ = ["evaluate_model", "save", "train_cnn_model", "train_feature_model", "write_report"]

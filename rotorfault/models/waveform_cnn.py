@@ -71,6 +71,39 @@ def resample_to_revolutions(signals, fs: float, speed_hz, *, samples_per_rev: in
     return out
 
 
+def cnn_inputs(signals, fs: float, speed_hz, fluid, *, samples_per_rev: int = 64,
+               n_revs: int = 16) -> np.ndarray:
+    """Network input of records: the revolution-resampled shapes of every probe channel
+    (:func:`resample_to_revolutions`) plus two constant context channels, the medium (0 dry,
+    1 immersed: known context) and ``log10`` of the record's RMS in micrometres (its size,
+    which the shape normalisation removes).
+
+    Parameters
+    ----------
+    signals : array_like, shape (n_records, n_channels, n_samples)
+        Displacements (m).
+    fs : float
+    speed_hz : float or array_like of shape (n_records,)
+    fluid : array_like of shape (n_records,)
+        0/1 medium.
+
+    Returns
+    -------
+    X : ndarray of shape (n_records, n_channels + 2, samples_per_rev * n_revs), float32
+    """
+    sig = as_signal(signals, "signals")
+    shapes = resample_to_revolutions(sig, fs, speed_hz, samples_per_rev=samples_per_rev,
+                                     n_revs=n_revs)
+    medium = np.asarray(fluid, dtype=float).reshape(-1)
+    if medium.shape != (sig.shape[0],) or not np.all(np.isin(medium, (0.0, 1.0))):
+        raise ValueError(f"fluid must be 0/1, one value per record ({sig.shape[0]})")
+    rms = np.sqrt(np.mean((sig - sig.mean(axis=-1, keepdims=True)) ** 2, axis=(1, 2)))
+    size = np.log10(np.maximum(rms * 1e6, 1e-6))
+    ctx = np.stack([medium, size], axis=1).astype(np.float32)[:, :, None]
+    return np.concatenate([shapes, np.broadcast_to(ctx, ctx.shape[:2] + shapes.shape[-1:])],
+                          axis=1)
+
+
 def _network(n_in: int, n_out: int, width: int):
     import torch.nn as nn
 

@@ -263,18 +263,26 @@ def _snr_range(text: str) -> tuple[float, float] | None:
 
 def cmd_train(args: argparse.Namespace) -> int:
     from ..models.persistence import save
-    from ..models.training import train_feature_model
+    from ..models.training import train_cnn_model, train_feature_model
 
     out = Path(args.out)
     if out.exists() and not (out / "card.json").exists():
         raise UsageError(f"--out {out} exists and is not a rotorfault model")
+    if args.features and args.model != "feature":
+        raise UsageError("--features needs --model feature")
     ds = load_dataset(args.data)
-    bar = ProgressBar(len(ds.good), label="features")
-    model, info = train_feature_model(ds, snr_range=_snr_range(args.snr_range), seed=args.seed,
-                                      progress=lambda d, n: bar.update(d))
+    if args.model == "cnn":
+        model, info = train_cnn_model(ds, snr_range=_snr_range(args.snr_range), seed=args.seed,
+                                      progress=True)
+    else:
+        table = pd.read_parquet(args.features) if args.features else None
+        bar = ProgressBar(len(ds.good), label="features")
+        model, info = train_feature_model(ds, snr_range=_snr_range(args.snr_range),
+                                          seed=args.seed, features=table,
+                                          progress=lambda d, n: bar.update(d))
     save(model, out, data_fingerprint=info["data_fingerprint"],
          extra={"trained_on": info})
-    print(f"trained the feature model on {info['n_records']} records "
+    print(f"trained the {args.model} model on {info['n_records']} records "
           f"(SNR {args.snr_range} dB); saved to {out}")
     return 0
 
@@ -374,8 +382,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     t = sub.add_parser("train", help="train a fault classifier on a dataset")
     t.add_argument("--data", required=True, help="dataset directory")
-    t.add_argument("--model", choices=("feature",), default="feature",
-                   help="model type (the waveform CNN comes with a later release)")
+    t.add_argument("--model", choices=("feature", "cnn"), default="feature",
+                   help="tree ensemble on the feature table, or 1-D CNN on the waveforms")
+    t.add_argument("--features", help="precomputed feature table (rotorfault features)")
     t.add_argument("--out", required=True, help="model directory")
     t.add_argument("--snr-range", default="0,40",
                    help="SNR range (dB) drawn per record, LOW,HIGH or 'clean' (default 0,40)")

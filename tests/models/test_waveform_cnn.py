@@ -15,6 +15,7 @@ from rotorfault.models import (
     resample_to_revolutions,
     save,
 )
+from rotorfault.models.waveform_cnn import cnn_inputs
 from rotorfault.simulate.config import parse_config
 from rotorfault.simulate.dataset import generate_dataset
 from rotorfault.simulate.labels import FAULT_LABELS
@@ -35,12 +36,8 @@ def waves(tmp_path_factory):
         meta = ds.metadata.iloc[ids]
         sig = ds.signals(ids, channels=["disk_x", "disk_y", "journal_x", "journal_y"],
                          snr_db=30.0)
-        w = resample_to_revolutions(sig, ds.fs, meta["speed_hz"].to_numpy())
-        size = np.log10(np.sqrt(np.mean((sig - sig.mean(-1, keepdims=True)) ** 2,
-                                        axis=(1, 2))) * 1e6)
-        ctx = np.stack([meta["fluid"].to_numpy(), size], axis=1).astype(np.float32)
-        ctx = np.broadcast_to(ctx[:, :, None], (len(ids), 2, w.shape[-1]))
-        out[split] = (np.concatenate([w, ctx], axis=1), meta[list(FAULT_LABELS)].to_numpy())
+        X = cnn_inputs(sig, ds.fs, meta["speed_hz"].to_numpy(), meta["fluid"].to_numpy())
+        out[split] = (X, meta[list(FAULT_LABELS)].to_numpy())
     return out
 
 

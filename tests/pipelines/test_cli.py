@@ -219,3 +219,28 @@ def test_train_then_evaluate_writes_model_and_report(tmp_path, capsys, tiny_tabl
     assert "not a rotorfault model" in capsys.readouterr().err
     assert main(["train", "--data", str(data), "--out", str(tmp_path / "m2"),
                  "--snr-range", "40"]) == 2
+
+
+def test_train_cnn_and_from_a_feature_table(tmp_path, capsys, tiny_table):
+    tiny_table.update(n_records=24, shard_size=24)
+    tiny_table["record"]["duration_s"] = 0.5
+    tiny_table["speed"] = {"ratio": [0.9, 1.2]}            # >= 16 revolutions in 0.5 s
+    cfg = _write_toml(tmp_path / "tiny.toml", tiny_table)
+    data = tmp_path / "data"
+    assert main(["generate", "--out", str(data), "--config", str(cfg)]) == 0
+    assert main(["train", "--data", str(data), "--model", "cnn", "--out",
+                 str(tmp_path / "cnn")]) == 0
+    card = json.loads((tmp_path / "cnn" / "card.json").read_text())
+    assert card["model_file"] == "weights.pt" and card["input_layout"] == [6, 1024]
+    assert main(["evaluate", "--model", str(tmp_path / "cnn"), "--data", str(data),
+                 "--out", str(tmp_path / "rep")]) == 0
+    assert json.loads((tmp_path / "rep" / "metrics.json").read_text())["n"] == len(
+        load_dataset(data).good)
+    feats = tmp_path / "f.parquet"
+    assert main(["features", str(data), "--out", str(feats)]) == 0
+    assert main(["train", "--data", str(data), "--features", str(feats),
+                 "--out", str(tmp_path / "fm")]) == 0
+    capsys.readouterr()
+    assert main(["train", "--data", str(data), "--model", "cnn", "--features", str(feats),
+                 "--out", str(tmp_path / "x")]) == 2
+    assert "--features needs --model feature" in capsys.readouterr().err
