@@ -117,3 +117,21 @@ def test_multilabel_report_breakdowns():
     assert r["combinations"].loc["rub", "none"] == 1
     with pytest.raises(ValueError, match="0/1 matrix"):
         multilabel_report([[2, 0]], [[1, 0]])
+
+
+def test_feature_ranking_names_the_physical_evidence(fault_data):
+    """Measured top features: crack -> fullspec_bw_fw_2x, x_amp_2x_um, x_harmonic_decay;
+    rub -> y_ratio_4x, x_band_2x3x; looseness -> y_ptp_um (vertical) and speed_hz (it only
+    lifts near the critical speed); unbalance -> orbit size and speed."""
+    from rotorfault.models import feature_ranking
+
+    X, Y = fault_data["train"]
+    Xt, Yt = fault_data["test"]
+    clf = FeatureClassifier(max_iter=100, allow_nan=True, random_state=0).fit(X, Y)
+    ranking = feature_ranking(clf, Xt, Yt, n_repeats=1, top=4)
+    assert set(ranking["label"]) == set(clf.label_names_)
+    assert (ranking.groupby("label")["importance"].max() > 0).all()
+    top = ranking.groupby("label")["feature"].apply(list)
+    assert any("_2x" in f for f in top["crack"])                       # the crack's 2X
+    assert any(k in f for f in top["rub"] for k in ("_3x", "_4x", "_5x", "2x3x", "_2x"))
+    assert any(f.startswith("y_") for f in top["looseness"])           # vertical
