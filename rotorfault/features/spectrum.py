@@ -25,32 +25,6 @@ MIN_LINE_SEPARATION_BINS = 2.0
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _dirichlet_ratio(sin_pi_delta, d, n):
-    """``sin(pi d) / sin(pi d / n)`` given ``sin(pi d)``; ``n`` at ``d = 0``."""
-    sd = np.sin(np.pi * d / n)
-    if abs(sd) < 1e-12:
-        return float(n)
-    return sin_pi_delta / sd
-
-
-@njit(cache=True, nogil=True, error_model="numpy")
-def _hann_kernel(delta, n):
-    """Spectrum of the periodic Hann window at real bin offset ``delta`` (``|delta| < n - 1``).
-
-    ``W = 0.5 D(delta) - 0.25 D(delta - 1) - 0.25 D(delta + 1)`` with the Dirichlet kernel
-    ``D(d) = exp(-i pi d (n - 1) / n) sin(pi d) / sin(pi d / n)``; the three share one
-    exponential and one ``sin(pi delta)`` (``sin(pi (delta +- 1)) = -sin(pi delta)``).
-    """
-    phase = np.exp(-1j * np.pi * delta * (n - 1) / n)
-    rot = np.exp(-1j * np.pi * (n - 1) / n)
-    s = np.sin(np.pi * delta)
-    r0 = _dirichlet_ratio(s, delta, n)
-    r_plus = _dirichlet_ratio(-s, delta + 1.0, n)
-    r_minus = _dirichlet_ratio(-s, delta - 1.0, n)
-    return phase * (0.5 * r0 - 0.25 * rot * r_plus - 0.25 * np.conj(rot) * r_minus)
-
-
-@njit(cache=True, nogil=True, error_model="numpy")
 def _kernel_pair(sign_j, e_j, sa, ca, e_b, s_pib, sb, cb, n, rot):
     """Hann kernels ``W(j - b)`` and ``W(j + b)`` for an integer bin ``j`` and a fractional
     line bin ``b`` from separable factors: ``e_j = exp(-i pi j (n-1)/n)``, ``sign_j = (-1)^j``,

@@ -120,13 +120,10 @@ def synchronous_level(fs: float, speed_hz: float, keep_order: float = DENOISE_KE
 
 
 def _denoise(sig: np.ndarray, fs: float, speed: np.ndarray, denoise) -> np.ndarray:
+    """Denoise validated records: ``denoise`` is a rule name (checked by the caller) or a
+    dict of :func:`wavelet_denoise` arguments."""
     if isinstance(denoise, dict):
         return wavelet_denoise(sig, **denoise)
-    if not isinstance(denoise, str):
-        raise ValueError("denoise must be None, a rule name or a dict of wavelet_denoise "
-                         "arguments")
-    if denoise not in RULES:
-        raise ValueError(f"unknown denoise rule {denoise!r}; valid: {', '.join(RULES)}")
     out = np.empty_like(sig)
     levels = np.array([synchronous_level(fs, s) for s in speed])
     for level in np.unique(levels):
