@@ -10,7 +10,7 @@ Pure functions on arrays (time on the last axis by default, explicit ``fs``), re
   :func:`inner_loops`
 - time domain: :func:`time_statistics`
 - wavelets: :func:`wavelet_denoise`, :func:`noise_sigma`, :func:`packet_band_energies`
-- the feature table: :func:`extract_features`, :func:`feature_names`
+- the feature table: :func:`extract_features`, :func:`feature_names`, :func:`relative_feature_names`
 """
 
 from .full_spectrum import forward_backward, full_spectrum, order_whirl
@@ -26,7 +26,7 @@ from .spectrum import (
     order_spectrum,
 )
 from .speed import estimate_speed, speed_from_keyphasor
-from .table import extract_features, feature_names
+from .table import extract_features, feature_names, relative_feature_names
 from .time_domain import time_statistics
 from .wavelet import noise_sigma, packet_band_energies, wavelet_denoise
 
@@ -38,6 +38,7 @@ __all__ = [
     "estimate_speed",
     "extract_features",
     "feature_names",
+    "relative_feature_names",
     "filtered_orbit",
     "forward_backward",
     "full_spectrum",

@@ -7,7 +7,7 @@ degrees and referenced to the record's first sample):
 - ``{c}_amp_{o}x_um`` for the orders of :data:`~rotorfault.features.spectrum.DEFAULT_ORDERS`
   (``o`` = ``0p25, 0p33, 0p5, 1, 1p5, 2, 3, ... 10``) and ``{c}_ratio_{o}x`` = amplitude / 1X;
   ``{c}_phase_{k}x_rel_deg`` = phase of kX minus k times the phase of 1X (k = 2, 3: independent
-  of where the record starts);
+  of where the record starts); ``{c}_vel_1x_mm_s`` = 1X velocity amplitude 2 pi f A_1 (mm/s);
 - ``{c}_rms_um``, ``{c}_ptp_um``, ``{c}_crest``, ``{c}_kurtosis``, ``{c}_skewness``,
   ``{c}_clip_fraction``;
 - ``{c}_nonsync_ratio`` (order of the largest non-synchronous peak), ``{c}_nonsync_rel``
@@ -86,7 +86,7 @@ def feature_names(channels=("x", "y")) -> list[str]:
     for c in channels:
         names += [f"{c}_amp_{order_tag(o)}x_um" for o in DEFAULT_ORDERS]
         names += [f"{c}_ratio_{order_tag(o)}x" for o in DEFAULT_ORDERS if o != 1.0]
-        names += [f"{c}_phase_2x_rel_deg", f"{c}_phase_3x_rel_deg"]
+        names += [f"{c}_phase_2x_rel_deg", f"{c}_phase_3x_rel_deg", f"{c}_vel_1x_mm_s"]
         names += [f"{c}_rms_um", f"{c}_ptp_um", f"{c}_crest", f"{c}_kurtosis", f"{c}_skewness",
                   f"{c}_clip_fraction", f"{c}_nonsync_ratio", f"{c}_nonsync_rel",
                   f"{c}_harmonic_decay"]
@@ -99,6 +99,22 @@ def feature_names(channels=("x", "y")) -> list[str]:
               "orbit_area_um2", "orbit_inner_loops", "orbit_flattening", "orbit_vh_ratio",
               "orbit_updown_asym", "poincare_dispersion", "poincare_p2"]
     return names
+
+
+def relative_feature_names(channels=("x", "y")) -> list[str]:
+    """The machine-independent subset of :func:`feature_names`: orders, ratios to 1X, shapes,
+    shares and 1X velocity (mm/s, the scale of ISO 20816 severity zones), without absolute
+    displacements (``*_um``, ``*_um2``) or the speed itself, whose typical values belong to the
+    rotors a model was trained on.
+
+    Examples
+    --------
+    >>> names = relative_feature_names()
+    >>> "x_ratio_2x" in names, "x_vel_1x_mm_s" in names, "x_amp_1x_um" in names
+    (True, True, False)
+    """
+    return [n for n in feature_names(channels) if not n.endswith(("_um", "_um2"))
+            and n not in ("speed_hz", "speed_estimated")]
 
 
 #: A rule-name ``denoise`` keeps the band below about this order in the approximation.
@@ -271,6 +287,7 @@ def _features_block(sig: np.ndarray, fs: float, sp: np.ndarray, estimated: np.nd
         for k in (2, 3):
             rel = ph[:, DEFAULT_ORDERS.index(float(k))] - k * ph[:, i1]
             cols[f"{c}_phase_{k}x_rel_deg"] = np.degrees(np.angle(np.exp(1j * rel)))
+        cols[f"{c}_vel_1x_mm_s"] = 2 * np.pi * sp * a1 * 1e3
         st = _time_stats(x)
         cols[f"{c}_rms_um"] = st["rms"] * _UM
         cols[f"{c}_ptp_um"] = st["peak_to_peak"] * _UM

@@ -53,6 +53,9 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
     n_features_in_ : int
     feature_names_in_ : ndarray of str
         Present when ``X`` was a DataFrame.
+    feature_reference_ : ndarray of shape (n_features,)
+        Median of each feature over the training records (NaN-aware): the "typical record"
+        that :func:`~rotorfault.models.explain.feature_evidence` compares against.
 
     Examples
     --------
@@ -145,6 +148,11 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
         if X.shape[0] < 10:
             raise ValueError(f"need at least 10 training records, got n_samples = {X.shape[0]}")
         n_labels = y.shape[1]
+        with np.errstate(all="ignore"):
+            finite = np.where(np.isfinite(X), X, np.nan)
+            ref = np.array([np.median(c[np.isfinite(c)]) if np.isfinite(c).any() else np.nan
+                            for c in finite.T])
+        self.feature_reference_ = ref
         if self.label_names is not None:
             names = [str(n) for n in self.label_names]
             if len(names) != n_labels:

@@ -16,7 +16,7 @@ from ..simulate.dataset import Dataset, load_dataset
 from ..simulate.labels import FAULT_LABELS
 from .feature_classifier import FeatureClassifier
 from .metrics import multilabel_report
-from .persistence import load, save
+from .persistence import load, read_card, save
 from .waveform_cnn import WaveformCNN, cnn_inputs
 
 #: Probe channels the CNN reads.
@@ -28,15 +28,18 @@ SPEED_BANDS = ((0.0, 0.8, "below"), (0.8, 1.2, "near"), (1.2, np.inf, "above"))
 SNR_BINS = (-np.inf, 5.0, 15.0, 25.0, np.inf)
 
 
-def _design(ds: Dataset, features: pd.DataFrame) -> tuple[pd.DataFrame, np.ndarray,
-                                                          pd.DataFrame]:
+def feature_design(ds: Dataset, features: pd.DataFrame) -> tuple[pd.DataFrame, np.ndarray,
+                                                                 pd.DataFrame]:
+    """Model inputs of a dataset's feature table: the features plus the known medium
+    (``fluid``), the 0/1 label matrix, and the records' metadata rows."""
     meta = ds.metadata.set_index("record_id").loc[features["record_id"]]
     X = features.drop(columns=["record_id", "snr_db"]).assign(
         fluid=meta["fluid"].to_numpy().astype(float))          # the medium is known context
     return X, meta[list(FAULT_LABELS)].to_numpy().astype(int), meta
 
 
-def _snrs(ds: Dataset, snr_range, seed: int) -> np.ndarray | None:
+def draw_snrs(ds: Dataset, snr_range, seed: int) -> np.ndarray | None:
+    """One SNR (dB) per good record, uniform in ``snr_range`` (None: clean)."""
     if snr_range is None:
         return None
     lo, hi = (float(v) for v in snr_range)
@@ -45,42 +48,51 @@ def _snrs(ds: Dataset, snr_range, seed: int) -> np.ndarray | None:
     return np.random.default_rng(seed).uniform(lo, hi, ds.good.size)
 
 
-def _cnn_design(ds: Dataset, ids: np.ndarray, snrs) -> tuple[np.ndarray, np.ndarray,
-                                                               pd.DataFrame]:
+#: Points per revolution of the CNN inputs.
+CNN_SAMPLES_PER_REV = 64
+
+
+def _cnn_design(ds: Dataset, ids: np.ndarray, snrs, n_revs: int = 16
+                ) -> tuple[np.ndarray, np.ndarray, pd.DataFrame]:
     meta = ds.metadata.iloc[ids]
     sig = ds.signals(ids, channels=CNN_CHANNELS, snr_db=snrs)
-    X = cnn_inputs(sig, ds.fs, meta["speed_hz"].to_numpy(), meta["fluid"].to_numpy())
+    X = cnn_inputs(sig, ds.fs, meta["speed_hz"].to_numpy(), meta["fluid"].to_numpy(),
+                   samples_per_rev=CNN_SAMPLES_PER_REV, n_revs=n_revs)
     return X, meta[list(FAULT_LABELS)].to_numpy().astype(int), meta
 
 
 def train_cnn_model(data: str | Path | Dataset, *, snr_range=(0.0, 40.0), seed: int = 0,
-                    **params) -> tuple[WaveformCNN, dict]:
+                    n_revs: int = 16, **params) -> tuple[WaveformCNN, dict]:
     """Fit a :class:`WaveformCNN` on every good record (inputs from
     :func:`~rotorfault.models.waveform_cnn.cnn_inputs` over the disk and journal probes),
-    each at an SNR drawn from ``snr_range``.  The records must hold at least 16 revolutions.
+    each at an SNR drawn from ``snr_range``.  The network reads the first ``n_revs``
+    revolutions, so every record must hold at least that many.
     """
     ds = data if isinstance(data, Dataset) else load_dataset(data)
-    X, Y, _ = _cnn_design(ds, ds.good, _snrs(ds, snr_range, seed))
+    X, Y, _ = _cnn_design(ds, ds.good, draw_snrs(ds, snr_range, seed), n_revs)
     model = WaveformCNN(random_state=seed, **params).fit(X, Y)
-    return model, {"n_records": int(len(X)), "snr_range": list(snr_range) if snr_range
-                   else None, "data_fingerprint": ds.info["fingerprint"]}
+    return model, _training_info(ds, ds.metadata.iloc[ds.good], snr_range, None, len(X))
 
 
 def train_feature_model(data: str | Path | Dataset, *, snr_range=(0.0, 40.0),
                         seed: int = 0, progress: Callable[[int, int], None] | None = None,
-                        features: pd.DataFrame | None = None,
-                        **params) -> tuple[FeatureClassifier, dict]:
+                        features: pd.DataFrame | None = None, denoise: str | None = None,
+                        columns=None, **params) -> tuple[FeatureClassifier, dict]:
     """Fit a :class:`FeatureClassifier` on every good record of a dataset, each record at an
     SNR drawn uniformly from ``snr_range`` (dB; None: clean).
 
     ``features``: a precomputed feature table of the dataset (``rotorfault features``), used
-    instead of computing one (``snr_range`` is then ignored).
+    instead of computing one (``snr_range`` and ``denoise`` are then ignored).
+    ``denoise``: wavelet threshold rule applied before featurising (as in
+    :func:`~rotorfault.features.extract_features`); a scorer applies the same.
+    ``columns``: the feature columns the model sees (default: all, plus ``fluid``).
 
     Returns
     -------
     model : FeatureClassifier
     info : dict
-        ``n_records``, ``snr_range``, ``data_fingerprint``.
+        ``n_records``, ``snr_range``, ``data_fingerprint``, ``record_duration_s``, ``fs_hz``,
+        ``min_revolutions`` (the fewest revolutions in a training record), ``denoise``.
     """
     ds = data if isinstance(data, Dataset) else load_dataset(data)
     if features is not None:
@@ -88,38 +100,66 @@ def train_feature_model(data: str | Path | Dataset, *, snr_range=(0.0, 40.0),
             raise ValueError("the feature table does not belong to this dataset (record_id "
                              "column missing or naming records it does not have)")
         feats = features
-        snr_range = None
+        snr_range = denoise = None
     else:
-        feats = dataset_features(ds, snr_db=_snrs(ds, snr_range, seed), progress=progress)
-    X, Y, _ = _design(ds, feats)
+        feats = dataset_features(ds, snr_db=draw_snrs(ds, snr_range, seed), denoise=denoise,
+                                 progress=progress)
+    X, Y, meta = feature_design(ds, feats)
+    if columns is not None:
+        unknown = [c for c in columns if c not in X.columns]
+        if unknown:
+            raise ValueError(f"unknown feature column(s): {', '.join(map(str, unknown[:5]))}")
+        X = X[list(columns)]
     model = FeatureClassifier(allow_nan=True, random_state=seed, **params).fit(X, Y)
-    info = {"n_records": int(len(X)), "snr_range": list(snr_range) if snr_range else None,
-            "data_fingerprint": ds.info["fingerprint"]}
-    return model, info
+    return model, _training_info(ds, meta, snr_range, denoise, len(X))
+
+
+def _training_info(ds: Dataset, meta: pd.DataFrame, snr_range, denoise, n: int) -> dict:
+    duration = ds.n_samples / ds.fs
+    return {"n_records": int(n), "snr_range": list(snr_range) if snr_range else None,
+            "data_fingerprint": ds.info["fingerprint"], "record_duration_s": duration,
+            "fs_hz": ds.fs, "denoise": denoise,
+            "min_revolutions": float(np.floor(meta["speed_hz"].min() * duration))}
 
 
 def evaluate_model(model: FeatureClassifier | str | Path, data: str | Path | Dataset, *,
-                   snrs=(None,), progress: Callable[[int, int], None] | None = None) -> dict:
+                   snrs=(None,), progress: Callable[[int, int], None] | None = None,
+                   denoise: str | None = None, ids=None) -> dict:
     """Scores of a model on a dataset at each SNR, broken down by SNR bin, medium, speed band
     and preset.
+
+    ``denoise``: wavelet rule applied before featurising (default: the one on a saved model's
+    card).  ``ids``: evaluate only these good records (e.g. a held-out split).
 
     Returns
     -------
     report : dict
         As :func:`~rotorfault.models.metrics.multilabel_report`, over all SNRs together.
     """
-    clf = load(model) if isinstance(model, str | Path) else model
+    if isinstance(model, str | Path):
+        clf = load(model)
+        if denoise is None:
+            denoise = (read_card(model).get("trained_on") or {}).get("denoise")
+    else:
+        clf = model
     ds = data if isinstance(data, Dataset) else load_dataset(data)
+    if ids is not None:
+        ids = np.asarray(ids, dtype=int)
+        if ids.size == 0 or not np.all(np.isin(ids, ds.good)):
+            raise ValueError("ids must be a non-empty selection of the dataset's good records")
+        ds = ds.subset(ids)
     cnn = isinstance(clf, WaveformCNN)
     Xs, Ys, metas, snr_col = [], [], [], []
     for snr in snrs:
         if cnn:
-            X, Y, meta = _cnn_design(ds, ds.good, snr)
+            X, Y, meta = _cnn_design(ds, ds.good, snr, clf.n_points_ // CNN_SAMPLES_PER_REV)
             if progress is not None:
                 progress(len(X), len(X))
         else:
-            feats = dataset_features(ds, snr_db=snr, progress=progress)
-            X, Y, meta = _design(ds, feats)
+            feats = dataset_features(ds, snr_db=snr, denoise=denoise, progress=progress)
+            X, Y, meta = feature_design(ds, feats)
+            if hasattr(clf, "feature_names_in_"):
+                X = X[list(clf.feature_names_in_)]
         Xs.append(X)
         Ys.append(Y)
         metas.append(meta)
@@ -133,7 +173,10 @@ def evaluate_model(model: FeatureClassifier | str | Path, data: str | Path | Dat
                      [name for _, _, name in SPEED_BANDS], default="?")
     snr_bin = np.where(np.isinf(snr), "clean",
                        pd.cut(np.where(np.isinf(snr), 0.0, snr), SNR_BINS).astype(str))
-    groups = {"snr": snr_bin, "medium": np.where(meta["fluid"].to_numpy() == 1, "fluid", "dry"),
+    snr_exact = np.where(np.isinf(snr), "clean", np.char.mod("%g", np.where(np.isinf(snr), 0,
+                                                                             snr)))
+    groups = {"snr": snr_bin, "snr_db": snr_exact,
+              "medium": np.where(meta["fluid"].to_numpy() == 1, "fluid", "dry"),
               "speed_band": band, "preset": meta["preset"].to_numpy()}
     return multilabel_report(Y, clf.predict(X), clf.predict_proba(X),
                              label_names=clf.label_names_, groups=groups)

@@ -53,8 +53,15 @@ def cmd_generate(args: argparse.Namespace) -> int:
         raise UsageError(f"--out {args.out} exists and is not a directory")
     cfg = load_config(args.config, n_records=args.n, seed=args.seed)
     bar = ProgressBar(cfg.n_records, label=f"generate {cfg.name}")
-    ds = generate_dataset(args.out, cfg, overwrite=args.overwrite,
-                          progress=lambda d, n, f: bar.update(d, f"{f} flagged"))
+    if args.scheduler:
+        from .dask_cluster import connect
+
+        with connect(args.scheduler) as client:
+            ds = generate_dataset(args.out, cfg, overwrite=args.overwrite, executor=client,
+                                  progress=lambda d, n, f: bar.update(d, f"{f} flagged"))
+    else:
+        ds = generate_dataset(args.out, cfg, overwrite=args.overwrite,
+                              progress=lambda d, n, f: bar.update(d, f"{f} flagged"))
     table = summarize(ds.metadata)
     print(table.to_string(index=False))
     meta = ds.metadata
@@ -211,12 +218,13 @@ def cmd_export_csv(args: argparse.Namespace) -> int:
             rows.append({"file": name, "record_id": rid,
                          **{lab: int(row[lab]) for lab in LABELS},
                          "class_name": row["class_name"], "speed_rpm": row["speed_rpm"],
-                         "preset": row["preset"], "probe": args.probe,
+                         "fluid": int(row["fluid"]), "preset": row["preset"],
+                         "probe": args.probe,
                          "snr_db": "" if args.snr is None else args.snr})
             if (k + 1) % 50 == 0 or k + 1 == len(good):
                 bar.update(k + 1)
-        columns = ["file", "record_id", *LABELS, "class_name", "speed_rpm", "preset", "probe",
-                   "snr_db"]
+        columns = ["file", "record_id", *LABELS, "class_name", "speed_rpm", "fluid", "preset",
+                   "probe", "snr_db"]
         pd.DataFrame(rows, columns=columns).to_csv(out / "labels.csv", index=False)
     skipped = int((~meta["good"]).sum())
     print(f"wrote {len(good)} CSV files and labels.csv to {final}"
@@ -310,11 +318,123 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _score_inputs(items: Sequence[str]) -> list[Path]:
+    """Files to score: each argument a CSV file, or a directory whose ``*.csv`` files are all
+    taken (except the ``labels.csv`` index that ``export-csv`` writes)."""
+    paths: list[Path] = []
+    for item in items:
+        p = Path(item)
+        if p.is_dir():
+            found = sorted(f for f in p.glob("*.csv") if f.name != "labels.csv")
+            if not found:
+                raise UsageError(f"{item}: directory holds no .csv files")
+            paths.extend(found)
+        else:
+            paths.append(p)                  # a missing file is reported with the others
+    return paths
+
+
+def cmd_score(args: argparse.Namespace) -> int:
+    from .score import results_frame, score_files
+    from .vibration_csv import parse_column_map
+
+    out = Path(args.out) if args.out else None
+    if out is not None:
+        if out.suffix not in (".csv", ".json"):
+            raise UsageError(f"--out {args.out} must end in .csv or .json")
+        _check_output_file(args.out)
+    if args.workers < 1:
+        raise UsageError(f"--workers={args.workers} must be >= 1")
+    if args.max_windows < 1:
+        raise UsageError(f"--max-windows={args.max_windows} must be >= 1")
+    if args.evidence < 0:
+        raise UsageError(f"--evidence={args.evidence} must be >= 0")
+    columns = parse_column_map(args.columns)
+    paths = _score_inputs(args.inputs)
+    bar = ProgressBar(len(paths), label="score", unit="files") if len(paths) > 1 else None
+    results = score_files(args.model, paths, workers=args.workers, scheduler=args.scheduler,
+                          progress=(lambda d, n: bar.update(d)) if bar else None,
+                          rpm=args.rpm, fs=args.fs, units=args.units, fluid=args.fluid,
+                          columns=columns, max_windows=args.max_windows,
+                          evidence=args.evidence)
+    failed = [r for r in results if not r.ok]
+    for r in failed:
+        print(f"rotorfault score: {r.error}", file=sys.stderr)
+    good = [r for r in results if r.ok]
+    if good:
+        labels = good[0].labels
+        table = pd.DataFrame([{
+            "file": Path(r.file).name, "speed_rpm": f"{r.speed_rpm:.0f} ({r.speed_source})",
+            "faults": r.faults(), **{f"p_{lab}": f"{r.proba[lab]:.2f}" for lab in labels},
+            "evidence": r.evidence_text()[:100]} for r in good])
+        print(table.to_string(index=False))
+    if out is not None:
+        tmp = out.with_name(f".{out.name}.tmp-{os.getpid()}")
+        try:
+            if out.suffix == ".csv":
+                results_frame(results).to_csv(tmp, index=False)
+            else:
+                tmp.write_text(json.dumps({"model": str(args.model),
+                                           "results": [r.to_dict() for r in results]},
+                                          indent=2))
+            os.replace(tmp, out)
+        finally:
+            tmp.unlink(missing_ok=True)
+    print(f"\nscored {len(good)} of {len(results)} file(s)"
+          + (f"; {len(failed)} failed (listed above)" if failed else "")
+          + (f"; results: {out}" if out is not None else ""))
+    return 1 if failed else 0
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from .run import resolve_run_config, run_pipeline, summary_table
+
+    _set_workers(args.workers)
+    cfg = resolve_run_config(args.config)
+    out = Path(args.out) if args.out else Path("runs") / cfg.name
+    print(f"rotorfault run: config {cfg.source} ({cfg.name}), output {out}", file=sys.stderr)
+
+    def log(line: str) -> None:
+        print(line, file=sys.stderr)
+
+    if args.scheduler:
+        from .dask_cluster import connect
+
+        with connect(args.scheduler) as client:
+            metrics = run_pipeline(cfg, out, executor=client, log=log)
+    else:
+        metrics = run_pipeline(cfg, out, log=log)
+    print(summary_table(metrics))
+    t = metrics["timings_s"]
+    ran = metrics["steps_run"]
+    print(f"\n{metrics['n_train']} training and {metrics['n_test']} held-out test records; "
+          f"first critical speeds {metrics['first_critical_rpm']['min']:.0f}-"
+          f"{metrics['first_critical_rpm']['max']:.0f} rpm; "
+          f"{'steps run: ' + ', '.join(ran) if ran else 'all steps cached'}"
+          f"; {t['total']:.0f} s")
+    print(f"model (for rotorfault score): {Path(metrics['run_dir']) / 'model'}")
+    print(f"metrics: {Path(metrics['run_dir']) / 'metrics.json'}")
+    print(f"report: {Path(metrics['report']).resolve()}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="rotorfault", description=(
         "Simulate, featurise and classify coexisting rotor faults from shaft vibration."))
     parser.add_argument("--version", action="version", version=f"rotorfault {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
+
+    r = sub.add_parser("run", help="generate, train and evaluate from one config, with a "
+                       "report", description="generate -> features -> train (feature model "
+                       "and CNN) -> evaluate -> report.html and metrics.json. Each step is "
+                       "cached by the hash of its inputs: a re-run redoes only what changed, "
+                       "and an interrupted run resumes.")
+    r.add_argument("--config", help="run config TOML, or a built-in name: default (the "
+                   "default), study")
+    r.add_argument("--out", help="output directory (default runs/<config name>)")
+    r.add_argument("--workers", type=int, help="integration threads (default: all cores)")
+    r.add_argument("--scheduler", help="simulate on this Dask scheduler (tcp://host:port)")
+    r.set_defaults(func=cmd_run)
 
     g = sub.add_parser("generate", help="generate a labelled dataset")
     g.add_argument("--out", required=True, help="dataset directory (resumes if present)")
@@ -324,6 +444,8 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--workers", type=int, help="integration threads (default: all cores)")
     g.add_argument("--overwrite", action="store_true",
                    help="replace a dataset made with a different config")
+    g.add_argument("--scheduler", help="simulate the shards on this Dask scheduler "
+                   "(tcp://host:port); the dataset is written here, identical to a local run")
     g.set_defaults(func=cmd_generate)
 
     s = sub.add_parser("simulate", help="simulate one steady-state record to CSV")
@@ -397,6 +519,31 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--out", required=True, help="report directory (metrics.json and CSV)")
     v.add_argument("--snr", nargs="*", help="SNRs (dB) to evaluate at (default: clean)")
     v.set_defaults(func=cmd_evaluate)
+
+    c = sub.add_parser("score", help="score vibration CSV files with a trained model",
+                       description="Fault probabilities, decisions, speed and evidence for "
+                       "measured vibration CSV files (header row; columns t,x,y and optional "
+                       "keyphasor). Bad files are reported one line each; the others are "
+                       "scored; the exit code is 1 when any failed.")
+    c.add_argument("model", help="model directory (rotorfault train --model feature)")
+    c.add_argument("inputs", nargs="+", metavar="FILE_OR_DIR",
+                   help="CSV files, or directories of them")
+    c.add_argument("--rpm", type=float, help="shaft speed (default: keyphasor column, else "
+                   "estimated from the signals)")
+    c.add_argument("--fs", type=float, help="sample rate, Hz (default: from the t column)")
+    c.add_argument("--units", choices=("m", "mm", "um"), default="m",
+                   help="displacement unit of x and y (default m)")
+    c.add_argument("--fluid", type=int, choices=(0, 1), default=0,
+                   help="1 if the rotor runs immersed in a liquid (default 0: dry)")
+    c.add_argument("--columns", help="column mapping, e.g. t=time,x=probe_x,y=probe_y")
+    c.add_argument("--out", help="write results to this .csv or .json file")
+    c.add_argument("--max-windows", type=int, default=8,
+                   help="score at most this many record-length windows per file (default 8)")
+    c.add_argument("--evidence", type=int, default=3,
+                   help="features of evidence shown per fault found (default 3; 0: none)")
+    c.add_argument("--workers", type=int, default=1, help="local worker processes")
+    c.add_argument("--scheduler", help="score on this Dask scheduler (tcp://host:port)")
+    c.set_defaults(func=cmd_score)
     return parser
 
 

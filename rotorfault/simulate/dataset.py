@@ -158,7 +158,7 @@ def _info(cfg: GenerationConfig) -> dict[str, Any]:
 
 def generate_dataset(out: str | Path, config: GenerationConfig, *,
                      progress: Callable[[int, int, int], None] | None = None,
-                     overwrite: bool = False) -> Dataset:
+                     overwrite: bool = False, executor: Any = None) -> Dataset:
     """Generate (or complete) a labelled dataset directory.
 
     Parameters
@@ -171,6 +171,12 @@ def generate_dataset(out: str | Path, config: GenerationConfig, *,
         ``progress(records_done, records_total, records_flagged)`` after each shard.
     overwrite : bool
         Replace a dataset made with a different config instead of refusing.
+    executor : optional
+        Anything with ``submit(fn, *args)`` returning a future with ``result()``: a
+        ``concurrent.futures`` pool or a Dask ``distributed.Client``.  The missing shards are
+        computed there (:func:`generate_shard`) and written here as they arrive, in shard
+        order; each record depends only on its own seed, so the data are bit-identical to a
+        local run.  Default: in this process (the integrator uses every core).
 
     Returns
     -------
@@ -203,16 +209,21 @@ def generate_dataset(out: str | Path, config: GenerationConfig, *,
     (root / "shards").mkdir(parents=True, exist_ok=True)
     _write_json(info_path, info)
     n_shards = info["n_shards"]
+    missing = [k for k in range(n_shards) if not all(p.exists() for p in _shard_paths(root, k))]
+    futures = ({k: executor.submit(generate_shard, cfg, k) for k in missing}
+               if executor is not None else {})
     done = flagged = 0
     frames = []
     for shard in range(n_shards):
         npy, meta = _shard_paths(root, shard)
-        if meta.exists() and npy.exists():
+        if shard not in missing:
             frame = pd.read_parquet(meta)
         else:
-            signals, frame = generate_shard(cfg, shard)
+            signals, frame = (futures[shard].result() if executor is not None
+                              else generate_shard(cfg, shard))
             _atomic_write(npy, lambda p, s=signals: _save_npy(p, s))
             _atomic_write(meta, lambda p, f=frame: f.to_parquet(p, index=False))
+            futures.pop(shard, None)
         frames.append(frame)
         done += len(frame)
         flagged += int((~frame["good"]).sum())
@@ -276,6 +287,24 @@ class Dataset:
     def good(self) -> np.ndarray:
         """Record ids of the records that are good data (not flagged)."""
         return self.metadata.loc[self.metadata["good"], "record_id"].to_numpy()
+
+    def subset(self, ids) -> Dataset:
+        """The same dataset with only the good records among ``ids`` counted as good (a view
+        for held-out splits: nothing is copied; record ids are unchanged).
+
+        Examples
+        --------
+        >>> import pandas as pd
+        >>> ds = Dataset(Path("."), {}, pd.DataFrame({"record_id": [0, 1, 2],
+        ...                                           "good": [True, False, True]}))
+        >>> ds.subset([1, 2]).good.tolist()
+        [2]
+        """
+        keep = np.isin(self.metadata["record_id"].to_numpy(), np.asarray(ids, dtype=int))
+        meta = self.metadata.assign(good=self.metadata["good"].to_numpy() & keep)
+        view = Dataset(self.path, self.info, meta)
+        view._shards = self._shards
+        return view
 
     @property
     def time(self) -> np.ndarray:

@@ -1,0 +1,412 @@
+"""``rotorfault run``: generate -> features -> train -> evaluate -> report, from one config.
+
+Each step is cached in the output directory by the hash of its inputs (its config section,
+the keys of the steps it reads, the package version) in ``steps.json``: a re-run redoes only
+the steps whose inputs changed, and an interrupted run resumes (generation shard by shard).
+
+Layout of ``runs/<name>/``::
+
+    data/train/  data/test/     generated datasets (rotorfault generate)
+    features/train.parquet      training features (each record at its own drawn SNR)
+    features/train_denoised.parquet
+    model/                      the feature model (what rotorfault score uses)
+    model_denoised/  model_cnn/
+    eval/<model>.json           evaluation of each model on the test set
+    metrics.json  report.html   the results
+    steps.json                  cache keys of the finished steps
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from .. import __version__
+from ..features.dataset import PROBE_CHANNELS, dataset_features
+from ..features.spectrum import order_spectrum
+from ..features.table import relative_feature_names
+from ..models.importance import feature_ranking
+from ..models.persistence import load, save
+from ..models.training import (
+    draw_snrs,
+    evaluate_model,
+    feature_design,
+    train_cnn_model,
+    train_feature_model,
+)
+from ..simulate.dataset import Dataset, generate_dataset, load_dataset
+from ..simulate.labels import FAULT_LABELS
+from .progress import ProgressBar
+from .run_config import RunConfig, load_run_config
+
+STEPS_FILE = "steps.json"
+#: Example classes of the report (single faults, dry) and how to pick them.
+EXAMPLE_CLASSES = ("healthy", *FAULT_LABELS)
+
+
+def _hash(obj: Any) -> str:
+    text = json.dumps(obj, sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def _atomic_json(path: Path, obj: Any) -> None:
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    try:
+        tmp.write_text(json.dumps(obj, indent=2, default=_json_default, allow_nan=False))
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def _json_default(obj: Any) -> Any:
+    if isinstance(obj, np.integer):
+        return int(obj)
+    if isinstance(obj, np.floating):
+        return _clean(float(obj))
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    return str(obj)
+
+
+def _clean(obj: Any) -> Any:
+    """NaN/inf -> None, numpy scalars -> Python (strict JSON)."""
+    if isinstance(obj, dict):
+        return {str(k): _clean(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_clean(v) for v in obj]
+    if isinstance(obj, np.integer):
+        return int(obj)
+    if isinstance(obj, float | np.floating):
+        return float(obj) if math.isfinite(obj) else None
+    return obj
+
+
+class StepCache:
+    """Cache keys of finished steps (``steps.json``), saved atomically after each step."""
+
+    def __init__(self, root: Path, log: Callable[[str], None]) -> None:
+        self.root = root
+        self.path = root / STEPS_FILE
+        self.log = log
+        try:
+            self.state = json.loads(self.path.read_text()) if self.path.exists() else {}
+        except json.JSONDecodeError:
+            self.state = {}
+        self.timings: dict[str, float] = {}
+        self.ran: list[str] = []
+
+    def run(self, name: str, inputs: Any, outputs: list[Path], fn: Callable[[], None]) -> str:
+        """Run ``fn`` unless ``name`` finished before with the same inputs and its outputs
+        still exist; returns the step's key (for the steps that read its outputs)."""
+        key = _hash({"step": name, "inputs": inputs, "version": __version__})
+        if self.state.get(name) == key and all(p.exists() for p in outputs):
+            self.log(f"[{name}] up to date (cached)")
+            self.timings[name] = 0.0
+            return key
+        self.log(f"[{name}] running")
+        t0 = time.monotonic()
+        self.state.pop(name, None)
+        self._save()
+        fn()
+        self.timings[name] = round(time.monotonic() - t0, 2)
+        self.state[name] = key
+        self._save()
+        self.ran.append(name)
+        return key
+
+    def _save(self) -> None:
+        _atomic_json(self.path, self.state)
+
+
+def _write_parquet(frame: pd.DataFrame, path: Path) -> None:
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    try:
+        frame.to_parquet(tmp, index=False)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def _model_columns(cfg: RunConfig) -> list[str] | None:
+    return relative_feature_names() + ["fluid"] if cfg.columns == "relative" else None
+
+
+def _report_tables(report: dict) -> dict[str, Any]:
+    """An evaluation report (DataFrames) as the plain structure of ``metrics.json``."""
+    per_label = {row["label"]: {k: row[k] for k in ("precision", "recall", "f1", "roc_auc",
+                                                    "support")}
+                 for row in report["per_label"].to_dict("records")}
+
+    def groups(key: str) -> dict[str, dict[str, float]]:
+        frame = report[key]
+        return {str(g): {"n": int(r["n"]), "exact_match": float(r["exact_match"]),
+                         "hamming_loss": float(r["hamming_loss"])}
+                for g, r in frame.iterrows()}
+
+    combos = report["combinations"]
+    names = sorted(set(combos.index) | set(combos.columns),
+                   key=lambda s: (s != "none", s.count("+"), s))
+    square = combos.reindex(index=names, columns=names, fill_value=0)
+    by_snr = {g: r["exact_match"] for g, r in groups("by_snr_db").items()}
+    return _clean({
+        "n": report["n"], "exact_match": report["exact_match"],
+        "hamming_loss": report["hamming_loss"], "per_label": per_label,
+        "by_snr": {"raw": by_snr}, "by_medium": groups("by_medium"),
+        "by_speed_band": groups("by_speed_band"), "by_preset": groups("by_preset"),
+        "combinations": {"labels": names, "counts": square.to_numpy().astype(int).tolist()}})
+
+
+def _examples(ds: Dataset, probe: str) -> dict[str, dict[str, Any]]:
+    """One clean, dry record per single-fault class (and a healthy one) of the test set."""
+    meta = ds.metadata[ds.metadata["good"]]
+    labels = meta[list(FAULT_LABELS)].to_numpy()
+    out = {}
+    for cls in EXAMPLE_CLASSES:
+        want = np.zeros(len(FAULT_LABELS), dtype=int)
+        if cls != "healthy":
+            want[FAULT_LABELS.index(cls)] = 1
+        match = meta[np.all(labels == want, axis=1)]
+        if match.empty:
+            continue
+        dry = match[match["fluid"] == 0]
+        row = (dry if not dry.empty else match).iloc[0]
+        rid = int(row["record_id"])
+        sig = ds.signals(rid, channels=PROBE_CHANNELS[probe])[0].astype(float)
+        speed = float(row["speed_hz"])
+        orders, amp = order_spectrum(sig[1], ds.fs, speed)
+        keep = orders <= 10.5
+        per_rev = ds.fs / speed
+        tail = int(min(sig.shape[1], round(4 * per_rev)))
+        x, y = sig[0, -tail:], sig[1, -tail:]
+        out[cls] = {"orders": orders[keep], "amplitude_um": amp[keep] * 1e6,
+                    "x_um": (x - x.mean()) * 1e6, "y_um": (y - y.mean()) * 1e6,
+                    "speed_rpm": speed * 60.0,
+                    "medium": "fluid" if int(row["fluid"]) else "dry",
+                    "record_id": rid, "preset": str(row["preset"])}
+    return out
+
+
+def resolve_run_config(config: str | Path | RunConfig | None) -> RunConfig:
+    """A RunConfig from an object, a file, a built-in name (``default``, ``study``) or None."""
+    if isinstance(config, RunConfig):
+        return config
+    if config is None:
+        return load_run_config(None)
+    if not Path(config).exists() and str(config) in ("default", "study"):
+        from .run_config import builtin_run_config_path
+
+        return load_run_config(builtin_run_config_path(str(config)))
+    return load_run_config(config)
+
+
+def run_pipeline(config: str | Path | RunConfig | None = None, out: str | Path | None = None,
+                 *, executor: Any = None, log: Callable[[str], None] = print,
+                 progress: bool = True) -> dict[str, Any]:
+    """Generate, featurise, train, evaluate and report, caching every step.
+
+    Parameters
+    ----------
+    config : RunConfig, path, built-in name or None
+        The run config (default: the built-in ``default``).
+    out : path, optional
+        Output directory (default ``runs/<config name>``).
+    executor : optional
+        Where to simulate the shards (a Dask ``Client`` or a ``concurrent.futures`` pool);
+        default this process.
+    log : callable
+        Receives one line per step.
+    progress : bool
+        Progress bars on stderr.
+
+    Returns
+    -------
+    metrics : dict
+        What ``metrics.json`` holds (plus ``report`` and ``run_dir`` paths).
+    """
+    cfg = resolve_run_config(config)
+    root = Path(out) if out is not None else Path("runs") / cfg.name
+    if root.exists() and not root.is_dir():
+        raise ValueError(f"{root} exists and is not a directory")
+    if root.exists() and any(root.iterdir()) and not (root / STEPS_FILE).exists():
+        raise ValueError(f"{root} is not empty and is not a rotorfault run directory; choose "
+                         "another --out")
+    for sub in ("data", "features", "eval"):
+        (root / sub).mkdir(parents=True, exist_ok=True)
+    cache = StepCache(root, log)
+    t_start = time.monotonic()
+
+    def bar(total: int, label: str):
+        if not progress:
+            return None
+        b = ProgressBar(total, label=label)
+        return lambda d, n, *rest: b.update(d)
+
+    # 1. generate -----------------------------------------------------------------------------
+    datasets: dict[str, Dataset] = {}
+    keys: dict[str, str] = {}
+    for split, gcfg in (("train", cfg.generation), ("test", cfg.test)):
+        path = root / "data" / split
+
+        def gen(gcfg=gcfg, path=path, split=split) -> None:
+            generate_dataset(path, gcfg, overwrite=True, executor=executor,
+                             progress=bar(gcfg.n_records, f"generate {split}"))
+
+        keys[f"generate_{split}"] = cache.run(f"generate_{split}", gcfg.fingerprint(),
+                                              [path / "metadata.parquet"], gen)
+        datasets[split] = load_dataset(path)
+    train, test = datasets["train"], datasets["test"]
+    if len(train.good) < 10 or len(test.good) < 1:
+        raise ValueError(f"too few good records (train {len(train.good)}, test "
+                         f"{len(test.good)}); enlarge generate.n_records / test.n_records")
+
+    # 2. training features (raw and denoised), each record at its own drawn SNR ---------------
+    variants = {"raw": None} | ({"denoised": cfg.denoise} if cfg.denoise else {})
+    feature_paths = {}
+    for variant, rule in variants.items():
+        path = root / "features" / ("train.parquet" if rule is None else
+                                    "train_denoised.parquet")
+        feature_paths[variant] = path
+
+        def feats(rule=rule, path=path, variant=variant) -> None:
+            table = dataset_features(train, probe=cfg.probe, denoise=rule,
+                                     snr_db=draw_snrs(train, cfg.train_snr_db, cfg.seed),
+                                     progress=bar(len(train.good), f"features {variant}"))
+            _write_parquet(table, path)
+
+        keys[f"features_{variant}"] = cache.run(
+            f"features_{variant}", [keys["generate_train"], cfg.section("features"), rule],
+            [path], feats)
+
+    # 3. train ------------------------------------------------------------------------------
+    model_dirs = {"feature": root / "model"}
+    if "denoised" in variants:
+        model_dirs["feature_denoised"] = root / "model_denoised"
+    if "cnn" in cfg.models:
+        model_dirs["cnn"] = root / "model_cnn"
+    columns = _model_columns(cfg)
+    for name, mdir in model_dirs.items():
+        if name == "cnn":
+            def fit(mdir=mdir) -> None:
+                params = dict(cfg.cnn_params)
+                n_revs = params.pop("n_revs", "auto")
+                if n_revs == "auto":       # as many as the slowest record of either set holds
+                    revs = min(float(d.metadata.loc[d.metadata["good"], "speed_hz"].min())
+                               * d.n_samples / d.fs for d in (train, test))
+                    n_revs = int(max(2, min(16, math.floor(revs))))
+                model, info = train_cnn_model(train, snr_range=cfg.train_snr_db,
+                                              seed=cfg.seed, progress=progress,
+                                              n_revs=n_revs, **params)
+                save(model, mdir, data_fingerprint=info["data_fingerprint"],
+                     extra={"trained_on": info})
+            inputs = [keys["generate_train"], cfg.section("cnn")]
+        else:
+            variant = "denoised" if name == "feature_denoised" else "raw"
+
+            def fit(mdir=mdir, variant=variant) -> None:
+                table = pd.read_parquet(feature_paths[variant])
+                model, info = train_feature_model(train, features=table, seed=cfg.seed,
+                                                  columns=columns, **cfg.feature_params)
+                info.update(snr_range=list(cfg.train_snr_db) if cfg.train_snr_db else None,
+                            denoise=variants[variant], probe=cfg.probe, columns=cfg.columns)
+                save(model, mdir, data_fingerprint=info["data_fingerprint"],
+                     extra={"trained_on": info})
+            inputs = [keys[f"features_{variant}"], cfg.section("feature"), columns]
+        keys[f"train_{name}"] = cache.run(f"train_{name}", inputs, [mdir / "card.json"], fit)
+
+    # 4. evaluate on the held-out test set ----------------------------------------------------
+    evals: dict[str, dict] = {}
+    for name, mdir in model_dirs.items():
+        path = root / "eval" / f"{name}.json"
+
+        def evaluate(name=name, mdir=mdir, path=path) -> None:
+            snrs = list(cfg.eval_snr_db)
+            report = evaluate_model(mdir, test, snrs=snrs,
+                                    progress=bar(len(test.good) * len(snrs), f"evaluate {name}")
+                                    if name != "cnn" else None)
+            tables = _report_tables(report)
+            if name == "feature":
+                tables["top_features"] = _top_features(load(mdir), test, cfg)
+            _atomic_json(path, tables)
+
+        cache.run(f"evaluate_{name}", [keys[f"train_{name}"], keys["generate_test"],
+                                       cfg.section("evaluate")], [path], evaluate)
+        evals[name] = json.loads(path.read_text())
+
+    # 5. metrics.json and report.html -------------------------------------------------------
+    models = {"feature": dict(evals["feature"])}
+    if "feature_denoised" in evals:
+        models["feature"]["by_snr"]["denoised"] = evals["feature_denoised"]["by_snr"]["raw"]
+    if "cnn" in evals:
+        models["cnn"] = evals["cnn"]
+    crit = train.metadata.loc[train.metadata["good"], "first_critical_rpm"]
+    speed = train.metadata.loc[train.metadata["good"], "speed_ratio"]
+    metrics = _clean({
+        "name": cfg.name, "config": cfg.source, "rotorfault_version": __version__,
+        "labels": list(FAULT_LABELS), "n_train": int(len(train.good)),
+        "n_test": int(len(test.good)), "test_seed": cfg.test.seed,
+        "train_seed": cfg.generation.seed,
+        "first_critical_rpm": {"min": float(crit.min()), "max": float(crit.max())},
+        "speed_ratio": {"min": float(speed.min()), "max": float(speed.max())},
+        "feature_columns": cfg.columns, "probe": cfg.probe, "denoise": cfg.denoise,
+        "models": models,
+        "denoised_model": ({"exact_match": evals["feature_denoised"]["exact_match"],
+                            "hamming_loss": evals["feature_denoised"]["hamming_loss"],
+                            "per_label": evals["feature_denoised"]["per_label"]}
+                           if "feature_denoised" in evals else None),
+        "timings_s": dict(cache.timings),
+    })
+    _atomic_json(root / "metrics.json", metrics)
+    from .report import render_report
+
+    t_rep = time.monotonic()
+    metrics["timings_s"]["report"] = 0.0
+    report_path = render_report(metrics, _examples(test, cfg.probe), root / "report.html",
+                                title=f"rotorfault run: {cfg.name}")
+    metrics["timings_s"]["report"] = round(time.monotonic() - t_rep, 2)
+    metrics["timings_s"]["total"] = round(time.monotonic() - t_start, 2)
+    _atomic_json(root / "metrics.json", metrics)
+    return {**metrics, "report": str(report_path), "run_dir": str(root),
+            "steps_run": list(cache.ran)}
+
+
+def _top_features(model, test: Dataset, cfg: RunConfig) -> dict[str, list]:
+    """Permutation ranking of the feature model's columns on the test set at 20 dB."""
+    feats = dataset_features(test, probe=cfg.probe, snr_db=20.0)
+    X, Y, _ = feature_design(test, feats)
+    X = X[list(model.feature_names_in_)]
+    ranking = feature_ranking(model, X, Y, n_repeats=cfg.importance_repeats, seed=cfg.seed,
+                              top=cfg.top_features)
+    return {lab: [[r["feature"], float(r["importance"])] for r in grp.to_dict("records")]
+            for lab, grp in ranking.groupby("label", sort=False)}
+
+
+def summary_table(metrics: dict[str, Any]) -> str:
+    """A short text summary of a run (printed by ``rotorfault run``)."""
+    labels = metrics["labels"]
+    rows = []
+    for name, m in metrics["models"].items():
+        snr = m["by_snr"]["raw"]
+        row = {"model": name, "exact_match": m["exact_match"],
+               "hamming": m["hamming_loss"]}
+        for key in ("0", "20", "clean"):
+            if key in snr:
+                row[f"exact@{key}" + ("dB" if key != "clean" else "")] = snr[key]
+        if "denoised" in m["by_snr"] and "0" in m["by_snr"]["denoised"]:
+            row["exact@0dB_denoised"] = m["by_snr"]["denoised"]["0"]
+        for lab in labels:
+            row[f"F1 {lab}"] = m["per_label"][lab]["f1"]
+        rows.append(row)
+    frame = pd.DataFrame(rows)
+    return frame.to_string(index=False, float_format=lambda v: f"{v:.3f}")
+
+
+__all__ = ["StepCache", "resolve_run_config", "run_pipeline", "summary_table"]

@@ -1,0 +1,221 @@
+"""The ``rotorfault run`` config (TOML): generation, features, training and evaluation in one
+file, validated before any work.  See ``configs/default.toml`` (the built-in default) and
+``configs/study.toml`` (a full study)."""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from ..features.dataset import PROBE_CHANNELS
+from ..features.wavelet import RULES
+from ..simulate.config import ConfigError, GenerationConfig, parse_config
+
+#: Models ``run`` can train.
+MODELS = ("feature", "cnn")
+#: Feature column sets: every column, or the machine-independent subset.
+COLUMN_SETS = ("relative", "all")
+
+_TOP = {"name", "seed", "generate", "test", "features", "train", "evaluate"}
+_SECTIONS = {
+    "test": {"seed", "n_records"},
+    "features": {"probe", "columns", "train_snr_db", "denoise"},
+    "train": {"models", "feature", "cnn"},
+    "evaluate": {"snr_db", "top_features", "importance_repeats"},
+}
+_FEATURE_PARAMS = {"max_iter", "learning_rate", "max_leaf_nodes", "l2_regularization",
+                   "calibration", "tune_thresholds", "validation_fraction"}
+_CNN_PARAMS = {"width", "epochs", "batch_size", "learning_rate", "patience",
+               "validation_fraction", "device", "n_revs"}
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """A validated ``run`` config."""
+
+    name: str
+    seed: int
+    generation: GenerationConfig          #: the training set
+    test: GenerationConfig                #: the held-out test set (same scenarios, own seed)
+    probe: str = "disk"
+    columns: str = "relative"
+    train_snr_db: tuple[float, float] | None = (0.0, 40.0)
+    denoise: str | None = "universal"
+    models: tuple[str, ...] = MODELS
+    feature_params: dict[str, Any] = field(default_factory=dict)
+    cnn_params: dict[str, Any] = field(default_factory=dict)
+    eval_snr_db: tuple[float | None, ...] = (0.0, 10.0, 20.0, 30.0, 40.0, None)
+    top_features: int = 8
+    importance_repeats: int = 1
+    source: str = "built-in default"
+
+    def section(self, name: str) -> dict[str, Any]:
+        """The JSON-able inputs of a pipeline step (what its cache key is made of)."""
+        if name == "features":
+            return {"probe": self.probe, "columns": self.columns,
+                    "train_snr_db": self.train_snr_db, "seed": self.seed}
+        if name == "feature":
+            return {"params": self.feature_params, "seed": self.seed}
+        if name == "cnn":
+            return {"params": self.cnn_params, "seed": self.seed,
+                    "train_snr_db": self.train_snr_db}
+        if name == "evaluate":
+            return {"snr_db": self.eval_snr_db, "top_features": self.top_features,
+                    "importance_repeats": self.importance_repeats}
+        raise KeyError(name)
+
+
+def _table(raw: dict, key: str) -> dict:
+    value = raw.get(key, {})
+    if not isinstance(value, dict):
+        raise ConfigError(f"[{key}] must be a table")
+    allowed = _SECTIONS.get(key)
+    if allowed is not None:
+        unknown = sorted(set(value) - allowed)
+        if unknown:
+            raise ConfigError(f"[{key}]: unknown key(s) {', '.join(unknown)}; valid: "
+                              f"{', '.join(sorted(allowed))}")
+    return value
+
+
+def _int(key: str, value: Any, low: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < low:
+        raise ConfigError(f"{key}={value!r} must be an integer >= {low}")
+    return value
+
+
+def _snr_pair(key: str, value: Any) -> tuple[float, float] | None:
+    if value == "clean":
+        return None
+    if (not isinstance(value, list) or len(value) != 2
+            or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in value)
+            or not all(math.isfinite(v) for v in value) or value[0] > value[1]):
+        raise ConfigError(f"{key}={value!r} must be [low, high] in dB (low <= high) or "
+                          "\"clean\"")
+    return float(value[0]), float(value[1])
+
+
+def _params(key: str, value: Any, allowed: set[str]) -> dict[str, Any]:
+    if not isinstance(value, dict):
+        raise ConfigError(f"[{key}] must be a table")
+    unknown = sorted(set(value) - allowed)
+    if unknown:
+        raise ConfigError(f"[{key}]: unknown parameter(s) {', '.join(unknown)}; valid: "
+                          f"{', '.join(sorted(allowed))}")
+    return dict(value)
+
+
+def parse_run_config(raw: dict[str, Any], *, source: str = "<table>") -> RunConfig:
+    """Validate a ``run`` config table (as read from TOML).
+
+    Raises
+    ------
+    ConfigError
+        One line naming the key and what is allowed.
+    """
+    if not isinstance(raw, dict):
+        raise ConfigError("the run config must be a table")
+    unknown = sorted(set(raw) - _TOP)
+    if unknown:
+        raise ConfigError(f"unknown top-level key(s) {', '.join(unknown)}; valid: "
+                          f"{', '.join(sorted(_TOP))}")
+    name = raw.get("name", "default")
+    if not isinstance(name, str) or not name or any(c in name for c in "/\\:") or name in (
+            ".", ".."):
+        raise ConfigError(f"name={name!r} must be a plain, non-empty directory name")
+    seed = _int("seed", raw.get("seed", 0), 0)
+    gen_table = dict(_table(raw, "generate"))
+    gen_table.setdefault("name", name)
+    gen_table.setdefault("seed", seed)
+    generation = parse_config(gen_table)
+    test_t = _table(raw, "test")
+    test_seed = _int("test.seed", test_t.get("seed", generation.seed + 1), 0)
+    if test_seed == generation.seed:
+        raise ConfigError(f"test.seed={test_seed} must differ from the training seed "
+                          "(a held-out seed)")
+    test_n = _int("test.n_records", test_t.get("n_records", max(generation.n_records // 3, 32)),
+                  1)
+    test = parse_config({**gen_table, "name": f"{name}-test", "seed": test_seed,
+                         "n_records": test_n})
+    feat = _table(raw, "features")
+    probe = feat.get("probe", "disk")
+    if probe not in PROBE_CHANNELS:
+        raise ConfigError(f"features.probe={probe!r}; valid: {', '.join(PROBE_CHANNELS)}")
+    columns = feat.get("columns", "relative")
+    if columns not in COLUMN_SETS:
+        raise ConfigError(f"features.columns={columns!r}; valid: {', '.join(COLUMN_SETS)}")
+    train_snr = _snr_pair("features.train_snr_db", feat.get("train_snr_db", [0.0, 40.0]))
+    denoise = feat.get("denoise", "universal")
+    if denoise in ("", "none"):
+        denoise = None
+    if denoise is not None and denoise not in RULES:
+        raise ConfigError(f"features.denoise={denoise!r}; valid: {', '.join(RULES)} or "
+                          "\"none\"")
+    train = _table(raw, "train")
+    models = train.get("models", list(MODELS))
+    if (not isinstance(models, list) or not models or any(m not in MODELS for m in models)
+            or len(set(models)) != len(models)):
+        raise ConfigError(f"train.models={models!r} must be a list of distinct names from "
+                          f"{', '.join(MODELS)}")
+    if "feature" not in models:
+        raise ConfigError("train.models must include \"feature\": score uses the feature model")
+    feature_params = _params("train.feature", train.get("feature", {}), _FEATURE_PARAMS)
+    cnn_params = _params("train.cnn", train.get("cnn", {}), _CNN_PARAMS)
+    n_revs = cnn_params.get("n_revs", "auto")
+    if n_revs != "auto" and (isinstance(n_revs, bool) or not isinstance(n_revs, int)
+                             or not 1 <= n_revs <= 64):
+        raise ConfigError(f"train.cnn.n_revs={n_revs!r} must be \"auto\" or an integer "
+                          "1..64 (revolutions the network reads)")
+    ev = _table(raw, "evaluate")
+    snrs = ev.get("snr_db", [0.0, 10.0, 20.0, 30.0, 40.0, "clean"])
+    if not isinstance(snrs, list) or not snrs:
+        raise ConfigError("evaluate.snr_db must be a non-empty list of dB values or \"clean\"")
+    eval_snrs: list[float | None] = []
+    for v in snrs:
+        if v == "clean":
+            eval_snrs.append(None)
+        elif isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v):
+            eval_snrs.append(float(v))
+        else:
+            raise ConfigError(f"evaluate.snr_db entry {v!r} must be a number of dB or "
+                              "\"clean\"")
+    if len(set(eval_snrs)) != len(eval_snrs):
+        raise ConfigError("evaluate.snr_db has repeated values")
+    return RunConfig(name=name, seed=seed, generation=generation, test=test, probe=probe,
+                     columns=columns, train_snr_db=train_snr, denoise=denoise,
+                     models=tuple(models), feature_params=feature_params,
+                     cnn_params=cnn_params, eval_snr_db=tuple(eval_snrs),
+                     top_features=_int("evaluate.top_features", ev.get("top_features", 8), 1),
+                     importance_repeats=_int("evaluate.importance_repeats",
+                                             ev.get("importance_repeats", 1), 1),
+                     source=source)
+
+
+def builtin_run_config_path(name: str = "default") -> Path:
+    """Path of a built-in run config (``default`` or ``study``)."""
+    path = Path(str(resources.files("rotorfault.pipelines") / "configs" / f"{name}.toml"))
+    if not path.exists():
+        raise ConfigError(f"no built-in run config {name!r}; valid: default, study")
+    return path
+
+
+def load_run_config(path: str | Path | None = None) -> RunConfig:
+    """Read and validate a ``run`` config file (``None``: the built-in default)."""
+    src = builtin_run_config_path() if path is None else Path(path)
+    if not src.is_file():
+        raise ConfigError(f"config {path} does not exist")
+    try:
+        raw = tomllib.loads(src.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{src}: not valid TOML ({exc})") from None
+    except UnicodeDecodeError:
+        raise ConfigError(f"{src}: not a text file") from None
+    return parse_run_config(raw, source="built-in default" if path is None else str(src))
+
+
+__all__ = ["COLUMN_SETS", "MODELS", "RunConfig", "builtin_run_config_path", "load_run_config",
+           "parse_run_config"]

@@ -1,0 +1,197 @@
+"""`rotorfault score`: good files, every kind of bad file, streaming, and the round trip
+generate -> export-csv -> score against evaluating the same records."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from rotorfault.features.dataset import dataset_features
+from rotorfault.models.persistence import load
+from rotorfault.models.training import feature_design
+from rotorfault.pipelines.cli import main
+from rotorfault.pipelines.score import load_scoring_model, score_file
+from rotorfault.pipelines.vibration_csv import read_windows
+from rotorfault.simulate.dataset import load_dataset
+
+LABELS = ["unbalance", "crack", "rub", "looseness"]
+
+
+@pytest.fixture(scope="module")
+def exported(tiny_run, tmp_path_factory):
+    """The tiny run's clean test records as CSV files with a keyphasor column."""
+    root, _, _ = tiny_run
+    out = tmp_path_factory.mktemp("csv") / "csv"
+    assert main(["export-csv", str(root / "data" / "test"), "--out", str(out),
+                 "--keyphasor"]) == 0
+    return root, out, pd.read_csv(out / "labels.csv")
+
+
+def _good_file(exported, k=0):
+    _, out, labels = exported
+    row = labels.iloc[k]
+    return out / row["file"], row
+
+
+def test_round_trip_export_then_score_matches_evaluating_the_dataset(exported, tmp_path):
+    root, out, labels = exported
+    model = load(root / "model")
+    ds = load_dataset(root / "data" / "test")
+    X, _, meta = feature_design(ds, dataset_features(ds))
+    expected = pd.DataFrame(model.predict(X[list(model.feature_names_in_)]), columns=LABELS,
+                            index=meta.index)
+    for fluid in (0, 1):
+        part = labels[labels["fluid"] == fluid]
+        files = [str(out / f) for f in part["file"]]
+        res = tmp_path / f"res{fluid}.csv"
+        assert main(["score", str(root / "model"), *files, "--fluid", str(fluid),
+                     "--out", str(res)]) == 0
+        got = pd.read_csv(res)
+        assert list(got.columns[:2 + 2 * len(LABELS)]) == (
+            ["file", "speed_rpm"] + LABELS + [f"p_{lab}" for lab in LABELS])
+        assert (got["speed_source"] == "keyphasor").all()
+        ids = part["record_id"].to_numpy()
+        np.testing.assert_array_equal(got[LABELS].to_numpy(), expected.loc[ids].to_numpy())
+        # speed from the sampled keyphasor edges, as dataset_features takes it
+        np.testing.assert_allclose(got["speed_rpm"], part["speed_rpm"], rtol=5e-4)
+        p = got[[f"p_{lab}" for lab in LABELS]].to_numpy()
+        assert np.all((p >= 0) & (p <= 1))
+
+
+def test_score_prints_a_table_with_speed_faults_and_evidence(exported, capsys):
+    root, _, _ = exported
+    path, row = _good_file(exported)
+    assert main(["score", str(root / "model"), str(path), "--rpm", str(row["speed_rpm"])]) == 0
+    out = capsys.readouterr().out
+    assert path.name in out and "(given)" in out and "scored 1 of 1" in out
+
+
+def test_units_columns_and_fs_options_give_the_same_result(exported, tmp_path):
+    root, _, _ = exported
+    path, _ = _good_file(exported)
+    sm = load_scoring_model(root / "model")
+    base = score_file(sm, path)
+    frame = pd.read_csv(path)
+    um = frame.rename(columns={"t": "time", "x": "probe_x", "y": "probe_y"})
+    um["probe_x"] *= 1e6
+    um["probe_y"] *= 1e6
+    um["probe_y"] += 250.0                                # a DC gap offset (um)
+    alt = tmp_path / "um.csv"
+    um.drop(columns=["time"]).to_csv(alt, index=False)
+    fs = 1.0 / np.median(np.diff(frame["t"]))
+    other = score_file(sm, alt, units="um", fs=fs,
+                       columns={"t": "time", "x": "probe_x", "y": "probe_y",
+                                "keyphasor": "keyphasor"})
+    assert other.ok, other.error
+    assert other.decision == base.decision
+    for lab in LABELS:
+        assert other.proba[lab] == pytest.approx(base.proba[lab], abs=0.02)
+    assert other.speed_rpm == pytest.approx(base.speed_rpm, rel=1e-6)
+
+
+def test_a_long_file_is_scored_in_windows_and_read_in_chunks(exported, tmp_path):
+    root, _, _ = exported
+    path, _ = _good_file(exported)
+    frame = pd.read_csv(path)
+    n = len(frame)
+    dt = frame["t"].iloc[1] - frame["t"].iloc[0]
+    long = pd.concat([frame] * 3, ignore_index=True)
+    long["t"] = np.arange(len(long)) * dt
+    lpath = tmp_path / "long.csv"
+    long.to_csv(lpath, index=False, float_format="%.9e")
+    sm = load_scoring_model(root / "model")
+    res = score_file(sm, lpath)
+    assert res.ok and res.n_windows == 3 and res.duration_s == pytest.approx(3 * n * dt)
+    assert score_file(sm, lpath, max_windows=2).n_windows == 2
+    whole = list(read_windows(lpath, window=n))
+    chunked = list(read_windows(lpath, window=n, chunk_rows=777))
+    assert len(whole) == len(chunked) == 3
+    for a, b in zip(whole, chunked):
+        np.testing.assert_array_equal(a.x, b.x)
+        np.testing.assert_array_equal(a.keyphasor, b.keyphasor)
+
+
+def _bad_files(tmp_path, good: pd.DataFrame) -> dict[str, tuple[object, str]]:
+    """name -> (file content or a DataFrame, expected message part)."""
+    n = len(good)
+    nonnum = good.astype(object)
+    nonnum.loc[n // 2, "x"] = "oops"
+    nan = good.copy()
+    nan.loc[100:140, "y"] = np.nan
+    back = good.copy()
+    back.loc[50, "t"] = back.loc[48, "t"]
+    jitter = good.copy()
+    jitter.loc[n // 3:, "t"] += 0.6 * (good["t"].iloc[1] - good["t"].iloc[0])
+    short = good.iloc[:200]
+    slow = good.iloc[::12].copy()                       # fs / 12: below 20x the speed
+    return {
+        "empty.csv": ("", "empty"),
+        "header_only.csv": ("t,x,y\n", "no data rows"),
+        "missing.csv": (good.drop(columns=["y"]), "missing column"),
+        "nonnumeric.csv": (nonnum, "is not a number"),
+        "nanrun.csv": (nan, "missing or non-finite"),
+        "backwards.csv": (back, "not increasing"),
+        "nonuniform.csv": (jitter, "not uniform"),
+        "short.csv": (short, "too short"),
+        "slow.csv": (slow, "too low"),
+    }
+
+
+def test_each_bad_file_gives_one_line_and_the_others_are_scored(exported, tmp_path, capsys):
+    root, _, _ = exported
+    path, _ = _good_file(exported)
+    good = pd.read_csv(path)
+    bad = _bad_files(tmp_path, good)
+    files = []
+    for name, (content, _) in bad.items():
+        p = tmp_path / name
+        if isinstance(content, str):
+            p.write_text(content)
+        else:
+            content.to_csv(p, index=False)
+        files.append(str(p))
+    res = tmp_path / "res.json"
+    code = main(["score", str(root / "model"), str(path), *files, "--out", str(res)])
+    assert code == 1
+    err = [e for e in capsys.readouterr().err.splitlines()
+           if e.startswith("rotorfault score:")]
+    assert len(err) == len(bad)
+    for name, (_, message) in bad.items():
+        line = next((e for e in err if name in e), None)
+        assert line is not None and message in line, (name, line)
+    results = json.loads(res.read_text())["results"]
+    assert [r["ok"] for r in results] == [True] + [False] * len(bad)
+    assert results[0]["decision"] and results[0]["speed_source"] == "keyphasor"
+
+
+@pytest.mark.parametrize("model_kind", ["not_a_model", "cnn"])
+def test_a_model_that_cannot_score_files_is_a_usage_error(exported, tmp_path, capsys,
+                                                           model_kind):
+    root, _, _ = exported
+    path, _ = _good_file(exported)
+    model = tmp_path / "fake"
+    if model_kind == "not_a_model":
+        model.mkdir()
+        (model / "model.skops").write_text("nope")
+        message = "not a rotorfault model"
+    else:
+        model = root / "model_cnn"
+        message = "needs a feature model"
+    assert main(["score", str(model), str(path)]) == 2
+    err = capsys.readouterr().err
+    assert message in err and len(err.strip().splitlines()) == 1
+
+
+def test_a_missing_file_and_bad_options(exported, tmp_path, capsys):
+    root, _, _ = exported
+    path, _ = _good_file(exported)
+    assert main(["score", str(root / "model"), str(path), str(tmp_path / "nope.csv")]) == 1
+    assert "no such file" in capsys.readouterr().err
+    assert main(["score", str(root / "model"), str(path), "--out", "x.txt"]) == 2
+    assert main(["score", str(root / "model"), str(path), "--rpm", "-5"]) == 2
+    assert "rpm" in capsys.readouterr().err
+    assert main(["score", str(root / "model"), str(path), "--columns", "q=time"]) == 2
+    assert "unknown column role" in capsys.readouterr().err
