@@ -16,7 +16,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/rotorfault generate --out runs/default/data --n 64 --seed 0
+	$(BIN)/rotorfault run
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q

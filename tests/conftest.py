@@ -2,6 +2,12 @@
 
 from __future__ import annotations
 
+import contextlib
+import copy as _copy
+import json
+import sys
+from pathlib import Path
+
 import pytest
 
 from rotorfault.simulate.config import parse_config
@@ -40,3 +46,53 @@ def tiny_table():
 @pytest.fixture
 def tiny_config(tiny_table):
     return parse_config(tiny_table)
+
+
+def _kernelspec(root: Path) -> None:
+    spec = root / "kernels" / "python3"
+    spec.mkdir(parents=True)
+    (spec / "kernel.json").write_text(json.dumps({
+        "argv": [sys.executable, "-m", "ipykernel_launcher", "-f", "{connection_file}"],
+        "display_name": "Python 3 (test interpreter)",
+        "language": "python",
+    }))
+
+
+@pytest.fixture(scope="session")
+def execute_notebook(tmp_path_factory):
+    """``execute_notebook(path, env=None, extra_cells=())`` -> the executed notebook.
+
+    Runs every cell with nbclient on this interpreter: the ``python3`` kernel is pinned to
+    ``sys.executable`` by a temporary kernelspec put first on ``JUPYTER_PATH``, so an installed
+    ``python3`` spec that resolves to another interpreter cannot be picked up.  A cell error
+    raises; no kernel at all skips.
+    """
+    nbformat = pytest.importorskip("nbformat", reason="nbformat is needed to read notebooks")
+    nbclient = pytest.importorskip("nbclient", reason="nbclient is needed to run notebooks")
+
+    def run(path: Path, env: dict[str, str] | None = None, extra_cells=()):
+        nb = _copy.deepcopy(nbformat.read(path, as_version=4))
+        nb.cells.extend(nbformat.v4.new_code_cell(src) for src in extra_cells)
+        root = tmp_path_factory.mktemp("jupyter")
+        _kernelspec(root)
+        with pytest.MonkeyPatch.context() as mp, contextlib.ExitStack() as stack:
+            mp.setenv("JUPYTER_PATH", str(root))
+            mp.setenv("JUPYTER_RUNTIME_DIR", str(root / "runtime"))
+            mp.setenv("IPYTHONDIR", str(root / "ipython"))
+            for key, value in (env or {}).items():
+                mp.setenv(key, value)
+            from jupyter_client.kernelspec import KernelSpecManager
+
+            argv = KernelSpecManager().get_kernel_spec("python3").argv
+            assert argv[0] == sys.executable, f"python3 kernelspec resolves to {argv}"
+            client = nbclient.NotebookClient(nb, kernel_name="python3", timeout=300,
+                                             resources={"metadata": {"path": str(path.parent)}})
+            try:
+                stack.enter_context(client.setup_kernel())
+            except Exception as exc:  # no kernel at all: nothing here can be checked
+                pytest.skip(f"nbclient could not start a python3 kernel: {exc!r}")
+            for index, cell in enumerate(nb.cells):
+                client.execute_cell(cell, index, store_history=True)   # raises on a cell error
+        return nb
+
+    return run

@@ -271,6 +271,7 @@ def _snr_range(text: str) -> tuple[float, float] | None:
 
 def cmd_train(args: argparse.Namespace) -> int:
     from ..models.persistence import save
+    from ..models.splits import holdout_split
     from ..models.training import train_cnn_model, train_feature_model
 
     out = Path(args.out)
@@ -278,29 +279,59 @@ def cmd_train(args: argparse.Namespace) -> int:
         raise UsageError(f"--out {out} exists and is not a rotorfault model")
     if args.features and args.model != "feature":
         raise UsageError("--features needs --model feature")
+    if not 0 < args.test_fraction < 1:
+        raise UsageError(f"--test-fraction={args.test_fraction} must lie in (0, 1)")
     ds = load_dataset(args.data)
+    holdout = None
+    if args.holdout:
+        train_ids, test_ids = holdout_split(ds.metadata, args.holdout,
+                                            test_fraction=args.test_fraction, seed=args.seed,
+                                            parameter=args.holdout_parameter)
+        ds = ds.subset(train_ids)
+        holdout = {"by": args.holdout, "test_fraction": args.test_fraction,
+                   "parameter": args.holdout_parameter if args.holdout == "rotor" else None,
+                   "test_ids": [int(i) for i in test_ids]}
+        print(f"holding out {len(test_ids)} records ({args.holdout} split); training on "
+              f"{len(train_ids)}", file=sys.stderr)
     if args.model == "cnn":
         model, info = train_cnn_model(ds, snr_range=_snr_range(args.snr_range), seed=args.seed,
                                       progress=True)
     else:
         table = pd.read_parquet(args.features) if args.features else None
+        if table is not None and "record_id" in table:
+            table = table[table["record_id"].isin(ds.good)]
         bar = ProgressBar(len(ds.good), label="features")
         model, info = train_feature_model(ds, snr_range=_snr_range(args.snr_range),
                                           seed=args.seed, features=table,
                                           progress=lambda d, n: bar.update(d))
     save(model, out, data_fingerprint=info["data_fingerprint"],
-         extra={"trained_on": info})
+         extra={"trained_on": info, "holdout": holdout})
     print(f"trained the {args.model} model on {info['n_records']} records "
-          f"(SNR {args.snr_range} dB); saved to {out}")
+          f"(SNR {args.snr_range} dB); saved to {out}"
+          + (f"; {len(holdout['test_ids'])} held-out records for evaluate" if holdout else ""))
     return 0
 
 
 def cmd_evaluate(args: argparse.Namespace) -> int:
+    from ..models.persistence import read_card
     from ..models.training import evaluate_model, write_report
 
     snrs = [None] if not args.snr else [float(s) for s in args.snr]
     ds = load_dataset(args.data)
-    bar = ProgressBar(len(ds.good) * len(snrs), label="evaluate")
+    card = read_card(args.model)
+    same_data = card.get("training_data_fingerprint") == ds.info.get("fingerprint")
+    holdout = card.get("holdout")
+    ids = None
+    if same_data and holdout and not args.all_records:
+        ids = holdout["test_ids"]
+        print(f"evaluating the {len(ids)} records held out in training ({holdout['by']} "
+              "split)", file=sys.stderr)
+    elif same_data:
+        print("warning: the model was trained on this dataset; these scores are optimistic "
+              "(train with --holdout, or evaluate on a dataset with another seed)",
+              file=sys.stderr)
+    n_eval = len(ids) if ids is not None else len(ds.good)
+    bar = ProgressBar(n_eval * len(snrs), label="evaluate")
     done = {"n": 0}
 
     def tick(d: int, n: int) -> None:
@@ -308,7 +339,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         if d == n:
             done["n"] += n
 
-    report = evaluate_model(args.model, ds, snrs=snrs, progress=tick)
+    report = evaluate_model(args.model, ds, snrs=snrs, progress=tick, ids=ids)
     write_report(report, args.out)
     print(report["per_label"].to_string(index=False))
     print(f"\nexact match {report['exact_match']:.3f}, Hamming loss "
@@ -511,6 +542,13 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--snr-range", default="0,40",
                    help="SNR range (dB) drawn per record, LOW,HIGH or 'clean' (default 0,40)")
     t.add_argument("--seed", type=int, default=0)
+    t.add_argument("--holdout", choices=("record", "speed", "rotor"),
+                   help="hold out part of the dataset for evaluate: random records, the "
+                   "fastest speed ratios, or the top of a rotor parameter's range")
+    t.add_argument("--test-fraction", type=float, default=0.3,
+                   help="share held out (default 0.3)")
+    t.add_argument("--holdout-parameter", default="factor_k0",
+                   help="metadata column of the rotor split (default factor_k0)")
     t.set_defaults(func=cmd_train)
 
     v = sub.add_parser("evaluate", help="evaluate a model on a dataset")
@@ -518,6 +556,8 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--data", required=True, help="dataset directory")
     v.add_argument("--out", required=True, help="report directory (metrics.json and CSV)")
     v.add_argument("--snr", nargs="*", help="SNRs (dB) to evaluate at (default: clean)")
+    v.add_argument("--all-records", action="store_true",
+                   help="evaluate every record even when the model holds some out")
     v.set_defaults(func=cmd_evaluate)
 
     c = sub.add_parser("score", help="score vibration CSV files with a trained model",

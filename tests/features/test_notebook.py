@@ -2,22 +2,17 @@
 this environment's interpreter and shows what it promises: one figure per record and the
 feature table with one column per record.
 
-The notebook is executed once per module with nbclient. Its ``python3`` kernel is pinned to
-``sys.executable`` by a temporary kernelspec put first on ``JUPYTER_PATH``, so an installed
-``python3`` spec that resolves to another interpreter cannot be picked up.
+The notebook is executed once per module with nbclient, on this interpreter (the
+``execute_notebook`` fixture of ``tests/conftest.py``).
 """
 
 import base64
-import contextlib
-import copy
-import json
 import sys
 from pathlib import Path
 
 import pytest
 
 nbformat = pytest.importorskip("nbformat", reason="nbformat is needed to read the notebook")
-nbclient = pytest.importorskip("nbclient", reason="nbclient is needed to run the notebook")
 
 NOTEBOOK = Path(__file__).resolve().parents[2] / "notebooks" / "inspect_features.ipynb"
 RECORDS = ("healthy", "unbalance", "crack", "rub", "looseness", "dry", "water")
@@ -27,41 +22,11 @@ TABLE_ROWS = ("x_amp_1x_um", "y_amp_1x_um", "x_ratio_2x", "y_ratio_2x", "x_band_
 MARKER = "interpreter of the kernel: "
 
 
-def _kernelspec(root: Path) -> None:
-    spec = root / "kernels" / "python3"
-    spec.mkdir(parents=True)
-    (spec / "kernel.json").write_text(json.dumps({
-        "argv": [sys.executable, "-m", "ipykernel_launcher", "-f", "{connection_file}"],
-        "display_name": "Python 3 (test interpreter)",
-        "language": "python",
-    }))
-
-
 @pytest.fixture(scope="module")
-def executed(tmp_path_factory):
+def executed(execute_notebook):
     """The notebook after execution, plus one extra cell reporting the kernel's interpreter."""
-    nb = nbformat.read(NOTEBOOK, as_version=4)
-    nb = copy.deepcopy(nb)
-    nb.cells.append(nbformat.v4.new_code_cell(f"import sys\nprint({MARKER!r} + sys.executable)"))
-    root = tmp_path_factory.mktemp("jupyter")
-    _kernelspec(root)
-    with pytest.MonkeyPatch.context() as mp, contextlib.ExitStack() as stack:
-        mp.setenv("JUPYTER_PATH", str(root))
-        mp.setenv("JUPYTER_RUNTIME_DIR", str(root / "runtime"))
-        mp.setenv("IPYTHONDIR", str(root / "ipython"))
-        from jupyter_client.kernelspec import KernelSpecManager
-
-        argv = KernelSpecManager().get_kernel_spec("python3").argv
-        assert argv[0] == sys.executable, f"python3 kernelspec resolves to {argv}"
-        client = nbclient.NotebookClient(nb, kernel_name="python3", timeout=180,
-                                         resources={"metadata": {"path": str(NOTEBOOK.parent)}})
-        try:
-            stack.enter_context(client.setup_kernel())
-        except Exception as exc:  # no kernel at all: nothing here can be checked
-            pytest.skip(f"nbclient could not start a python3 kernel: {exc!r}")
-        for index, cell in enumerate(nb.cells):
-            client.execute_cell(cell, index, store_history=True)   # raises on a cell error
-    return nb
+    return execute_notebook(NOTEBOOK, extra_cells=[f"import sys\nprint({MARKER!r} + "
+                                                   "sys.executable)"])
 
 
 def _outputs(nb):

@@ -244,3 +244,34 @@ def test_train_cnn_and_from_a_feature_table(tmp_path, capsys, tiny_table):
     assert main(["train", "--data", str(data), "--model", "cnn", "--features", str(feats),
                  "--out", str(tmp_path / "x")]) == 2
     assert "--features needs --model feature" in capsys.readouterr().err
+
+
+def test_train_holdout_is_what_evaluate_scores(tmp_path, capsys, tiny_table):
+    tiny_table.update(n_records=40, shard_size=40)
+    tiny_table["record"]["duration_s"] = 0.5
+    tiny_table["speed"] = {"ratio": [0.5, 1.5]}
+    cfg = _write_toml(tmp_path / "tiny.toml", tiny_table)
+    data = tmp_path / "data"
+    assert main(["generate", "--out", str(data), "--config", str(cfg)]) == 0
+    ds = load_dataset(data)
+    model = tmp_path / "model"
+    assert main(["train", "--data", str(data), "--out", str(model), "--snr-range", "clean",
+                 "--holdout", "speed", "--test-fraction", "0.25"]) == 0
+    card = json.loads((model / "card.json").read_text())
+    held = card["holdout"]["test_ids"]
+    ratio = ds.metadata.set_index("record_id")["speed_ratio"]
+    assert card["holdout"]["by"] == "speed"
+    assert card["trained_on"]["n_records"] == len(ds.good) - len(held)
+    assert ratio.loc[held].min() > ratio.loc[sorted(set(ds.good) - set(held))].max()
+    capsys.readouterr()
+    report = tmp_path / "report"
+    assert main(["evaluate", "--model", str(model), "--data", str(data), "--out",
+                 str(report)]) == 0
+    assert "held out in training" in capsys.readouterr().err
+    assert json.loads((report / "metrics.json").read_text())["n"] == len(held)
+    assert main(["evaluate", "--model", str(model), "--data", str(data), "--out",
+                 str(tmp_path / "all"), "--all-records"]) == 0
+    assert "optimistic" in capsys.readouterr().err
+    assert json.loads((tmp_path / "all" / "metrics.json").read_text())["n"] == len(ds.good)
+    assert main(["train", "--data", str(data), "--out", str(tmp_path / "m3"),
+                 "--holdout", "speed", "--test-fraction", "1.5"]) == 2
