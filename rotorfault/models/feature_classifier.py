@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numbers
+from contextlib import nullcontext
 
 import numpy as np
 from sklearn.base import BaseEstimator, ClassifierMixin, MultiOutputMixin
@@ -11,10 +12,14 @@ from sklearn.isotonic import IsotonicRegression
 from sklearn.linear_model import LogisticRegression
 from sklearn.model_selection import train_test_split
 from sklearn.utils.validation import check_is_fitted, validate_data
+from threadpoolctl import threadpool_limits
 
 from ..simulate.labels import FAULT_LABELS
 
 _CALIBRATIONS = ("isotonic", "sigmoid", None)
+#: Up to this many rows, predictions run on one thread: the trees' OpenMP start-up per tree
+#: costs more than it saves on a few rows (15x slower on a busy 2-core machine).
+SMALL_BATCH_ROWS = 512
 
 
 class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
@@ -225,7 +230,10 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
         check_is_fitted(self, "thresholds_")
         X = validate_data(self, X, reset=False, dtype=np.float64,
                           ensure_all_finite="allow-nan" if self.allow_nan else True)
-        return np.column_stack([self._proba_one(k, X) for k in range(len(self.estimators_))])
+        small = X.shape[0] <= SMALL_BATCH_ROWS
+        with threadpool_limits(1, user_api="openmp") if small else nullcontext():
+            return np.column_stack([self._proba_one(k, X)
+                                    for k in range(len(self.estimators_))])
 
     def predict(self, X) -> np.ndarray:
         """0/1 decision per label (probability at or above the label's tuned threshold).

@@ -124,12 +124,13 @@ def _training_info(ds: Dataset, meta: pd.DataFrame, snr_range, denoise, n: int) 
 
 def evaluate_model(model: FeatureClassifier | str | Path, data: str | Path | Dataset, *,
                    snrs=(None,), progress: Callable[[int, int], None] | None = None,
-                   denoise: str | None = None, ids=None) -> dict:
+                   denoise: str | None = None, ids=None, probe: str = "disk") -> dict:
     """Scores of a model on a dataset at each SNR, broken down by SNR bin, medium, speed band
     and preset.
 
     ``denoise``: wavelet rule applied before featurising (default: the one on a saved model's
-    card).  ``ids``: evaluate only these good records (e.g. a held-out split).
+    card).  ``ids``: evaluate only these good records (e.g. a held-out split).  ``probe``:
+    the probe plane whose x/y the feature model reads (``disk`` or ``journal``).
 
     Returns
     -------
@@ -156,7 +157,8 @@ def evaluate_model(model: FeatureClassifier | str | Path, data: str | Path | Dat
             if progress is not None:
                 progress(len(X), len(X))
         else:
-            feats = dataset_features(ds, snr_db=snr, denoise=denoise, progress=progress)
+            feats = dataset_features(ds, snr_db=snr, denoise=denoise, progress=progress,
+                                     probe=probe)
             X, Y, meta = feature_design(ds, feats)
             if hasattr(clf, "feature_names_in_"):
                 X = X[list(clf.feature_names_in_)]

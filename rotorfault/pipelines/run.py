@@ -335,6 +335,10 @@ def run_pipeline(config: str | Path | RunConfig | None = None, out: str | Path |
             tables = _report_tables(report)
             if name == "feature":
                 tables["top_features"] = _top_features(load(mdir), test, cfg)
+                other = "journal" if cfg.probe == "disk" else "disk"
+                moved = evaluate_model(mdir, test, snrs=[20.0, None], probe=other)
+                tables["other_probe"] = {"probe": other, **_report_tables(moved)["by_snr"][
+                    "raw"]}
             _atomic_json(path, tables)
 
         cache.run(f"evaluate_{name}", [keys[f"train_{name}"], keys["generate_test"],
@@ -358,6 +362,7 @@ def run_pipeline(config: str | Path | RunConfig | None = None, out: str | Path |
         "speed_ratio": {"min": float(speed.min()), "max": float(speed.max())},
         "feature_columns": cfg.columns, "probe": cfg.probe, "denoise": cfg.denoise,
         "models": models,
+        "other_probe": evals["feature"].get("other_probe"),
         "denoised_model": ({"exact_match": evals["feature_denoised"]["exact_match"],
                             "hamming_loss": evals["feature_denoised"]["hamming_loss"],
                             "per_label": evals["feature_denoised"]["per_label"]}
@@ -406,7 +411,13 @@ def summary_table(metrics: dict[str, Any]) -> str:
             row[f"F1 {lab}"] = m["per_label"][lab]["f1"]
         rows.append(row)
     frame = pd.DataFrame(rows)
-    return frame.to_string(index=False, float_format=lambda v: f"{v:.3f}")
+    text = frame.to_string(index=False, float_format=lambda v: f"{v:.3f}")
+    other = metrics.get("other_probe")
+    if other:
+        text += (f"\nfeature model read from the {other['probe']} probe instead: exact match "
+                 + ", ".join(f"{v:.3f} at {k}{' dB' if k != 'clean' else ''}"
+                             for k, v in other.items() if k != "probe"))
+    return text
 
 
 __all__ = ["StepCache", "resolve_run_config", "run_pipeline", "summary_table"]
