@@ -41,7 +41,7 @@ def _fmt(v: float) -> str:
 
 
 def feature_evidence(model: FeatureClassifier, X: pd.DataFrame, *, top: int = 3,
-                     labels=None) -> list[dict[str, list[Evidence]]]:
+                     labels=None, present=None, exclude=()) -> list[dict[str, list[Evidence]]]:
     """The features that raised (or, for a label judged absent, lowered) each label's
     probability the most, per record.
 
@@ -55,6 +55,11 @@ def feature_evidence(model: FeatureClassifier, X: pd.DataFrame, *, top: int = 3,
         Features kept per label.
     labels : sequence of str, optional
         Labels to explain (default: all).
+    present : sequence of bool, optional
+        The decision to explain per label of the model (default: each record's own
+        probability against the threshold), e.g. a decision averaged over several windows.
+    exclude : sequence of str
+        Features never given as evidence (e.g. ``fluid``, which the user states).
 
     Returns
     -------
@@ -91,6 +96,12 @@ def feature_evidence(model: FeatureClassifier, X: pd.DataFrame, *, top: int = 3,
     if unknown:
         raise ValueError(f"unknown label(s) {unknown}; valid: {', '.join(model.label_names_)}")
     cols = [model.label_names_.index(lab) for lab in wanted]
+    if present is not None:
+        present = np.asarray(present, dtype=bool)
+        if present.shape != (len(model.label_names_),):
+            raise ValueError(f"present must hold one bool per label "
+                             f"({len(model.label_names_)}), got shape {present.shape}")
+    excluded = np.isin(np.asarray(names, dtype=object), list(exclude))
     values = X[names].to_numpy(dtype=float)
     ref = np.asarray(model.feature_reference_, dtype=float)
     n_feat = len(names)
@@ -103,9 +114,9 @@ def feature_evidence(model: FeatureClassifier, X: pd.DataFrame, *, top: int = 3,
         base, moved = p[0], p[1:]
         rec: dict[str, list[Evidence]] = {}
         for lab, k in zip(wanted, cols):
-            present = base[k] >= model.thresholds_[k]
+            on = present[k] if present is not None else base[k] >= model.thresholds_[k]
             delta = base[k] - moved[:, k]                  # > 0: the value raised p
-            towards = np.where(np.isfinite(row), delta if present else -delta, 0.0)
+            towards = np.where(np.isfinite(row) & ~excluded, delta if on else -delta, 0.0)
             order = np.argsort(-towards, kind="stable")
             rec[lab] = [Evidence(lab, names[j], float(row[j]), float(ref[j]), float(delta[j]))
                         for j in order[:top] if towards[j] > 1e-6]

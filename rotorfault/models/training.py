@@ -124,13 +124,14 @@ def _training_info(ds: Dataset, meta: pd.DataFrame, snr_range, denoise, n: int) 
 
 def evaluate_model(model: FeatureClassifier | str | Path, data: str | Path | Dataset, *,
                    snrs=(None,), progress: Callable[[int, int], None] | None = None,
-                   denoise: str | None = None, ids=None, probe: str = "disk") -> dict:
+                   denoise: str | None = None, ids=None, probe: str | None = None) -> dict:
     """Scores of a model on a dataset at each SNR, broken down by SNR bin, medium, speed band
     and preset.
 
     ``denoise``: wavelet rule applied before featurising (default: the one on a saved model's
     card).  ``ids``: evaluate only these good records (e.g. a held-out split).  ``probe``:
-    the probe plane whose x/y the feature model reads (``disk`` or ``journal``).
+    the probe plane whose x/y the feature model reads (``disk`` or ``journal``; default: the
+    one on a saved model's card, else ``disk``).
 
     Returns
     -------
@@ -139,10 +140,14 @@ def evaluate_model(model: FeatureClassifier | str | Path, data: str | Path | Dat
     """
     if isinstance(model, str | Path):
         clf = load(model)
+        trained_on = read_card(model).get("trained_on") or {}
         if denoise is None:
-            denoise = (read_card(model).get("trained_on") or {}).get("denoise")
+            denoise = trained_on.get("denoise")
+        if probe is None:
+            probe = trained_on.get("probe")
     else:
         clf = model
+    probe = probe or "disk"
     ds = data if isinstance(data, Dataset) else load_dataset(data)
     if ids is not None:
         ids = np.asarray(ids, dtype=int)

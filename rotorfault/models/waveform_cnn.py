@@ -55,7 +55,9 @@ def resample_to_revolutions(signals, fs: float, speed_hz, *, samples_per_rev: in
     if np.any(revs_available < n_revs):
         raise ValueError(f"records hold {revs_available.min():.1f} revolutions; the network "
                          f"needs {n_revs}")
-    if np.any(speed * samples_per_rev > 0.5 * fs * 2.0):
+    # the grid may be up to twice as fine as the samples (linear interpolation between them);
+    # finer would invent waveform detail
+    if np.any(speed * samples_per_rev > 2.0 * fs):
         raise ValueError(f"fs={fs:g} Hz is too low for {samples_per_rev} samples per "
                          "revolution at this speed")
     t = np.arange(n) / fs

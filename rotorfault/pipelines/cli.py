@@ -218,13 +218,12 @@ def cmd_export_csv(args: argparse.Namespace) -> int:
             rows.append({"file": name, "record_id": rid,
                          **{lab: int(row[lab]) for lab in LABELS},
                          "class_name": row["class_name"], "speed_rpm": row["speed_rpm"],
-                         "fluid": int(row["fluid"]), "preset": row["preset"],
-                         "probe": args.probe,
+                         "preset": row["preset"], "probe": args.probe,
                          "snr_db": "" if args.snr is None else args.snr})
             if (k + 1) % 50 == 0 or k + 1 == len(good):
                 bar.update(k + 1)
-        columns = ["file", "record_id", *LABELS, "class_name", "speed_rpm", "fluid", "preset",
-                   "probe", "snr_db"]
+        columns = ["file", "record_id", *LABELS, "class_name", "speed_rpm", "preset", "probe",
+                   "snr_db"]
         pd.DataFrame(rows, columns=columns).to_csv(out / "labels.csv", index=False)
     skipped = int((~meta["good"]).sum())
     print(f"wrote {len(good)} CSV files and labels.csv to {final}"
@@ -349,23 +348,30 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     return 0
 
 
-def _score_inputs(items: Sequence[str]) -> list[Path]:
-    """Files to score: each argument a CSV file, or a directory whose ``*.csv`` files are all
-    taken (except the ``labels.csv`` index that ``export-csv`` writes)."""
+def _score_inputs(items: Sequence[str]) -> tuple[list[Path], list[str]]:
+    """Files to score and problems with the arguments: each argument a CSV file, or a
+    directory whose ``*.csv`` files (any case, not in subdirectories) are all taken, except the
+    ``labels.csv`` index that ``export-csv`` writes."""
     paths: list[Path] = []
+    problems: list[str] = []
     for item in items:
         p = Path(item)
         if p.is_dir():
-            found = sorted(f for f in p.glob("*.csv") if f.name != "labels.csv")
+            found = sorted(f for f in p.iterdir() if f.is_file()
+                           and f.suffix.lower() == ".csv" and f.name != "labels.csv")
+            subdirs = sum(1 for f in p.iterdir() if f.is_dir())
             if not found:
-                raise UsageError(f"{item}: directory holds no .csv files")
+                problems.append(f"{item}: directory holds no .csv files"
+                                + (f" (its {subdirs} subdirectories are not searched)"
+                                   if subdirs else ""))
             paths.extend(found)
         else:
             paths.append(p)                  # a missing file is reported with the others
-    return paths
+    return paths, problems
 
 
 def cmd_score(args: argparse.Namespace) -> int:
+    from ..models.persistence import read_card
     from .score import results_frame, score_files
     from .vibration_csv import parse_column_map
 
@@ -381,7 +387,11 @@ def cmd_score(args: argparse.Namespace) -> int:
     if args.evidence < 0:
         raise UsageError(f"--evidence={args.evidence} must be >= 0")
     columns = parse_column_map(args.columns)
-    paths = _score_inputs(args.inputs)
+    paths, problems = _score_inputs(args.inputs)
+    for line in problems:
+        print(f"rotorfault score: {line}", file=sys.stderr)
+    if not paths:
+        return 1
     bar = ProgressBar(len(paths), label="score", unit="files") if len(paths) > 1 else None
     results = score_files(args.model, paths, workers=args.workers, scheduler=args.scheduler,
                           progress=(lambda d, n: bar.update(d)) if bar else None,
@@ -403,7 +413,8 @@ def cmd_score(args: argparse.Namespace) -> int:
         tmp = out.with_name(f".{out.name}.tmp-{os.getpid()}")
         try:
             if out.suffix == ".csv":
-                results_frame(results).to_csv(tmp, index=False)
+                labels = read_card(args.model)["label_names"]
+                results_frame(results, labels=labels).to_csv(tmp, index=False)
             else:
                 tmp.write_text(json.dumps({"model": str(args.model),
                                            "results": [r.to_dict() for r in results]},
@@ -414,7 +425,7 @@ def cmd_score(args: argparse.Namespace) -> int:
     print(f"\nscored {len(good)} of {len(results)} file(s)"
           + (f"; {len(failed)} failed (listed above)" if failed else "")
           + (f"; results: {out}" if out is not None else ""))
-    return 1 if failed else 0
+    return 1 if failed or problems else 0
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -596,6 +607,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (UsageError, ConfigError, DatasetError, ModelFileError, ValueError) as exc:
         print(f"rotorfault {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # output piped into `head` and closed early
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
     except OSError as exc:
         print(f"rotorfault {args.command}: error: {exc.strerror or exc}: "
               f"{exc.filename or ''}".rstrip(": "), file=sys.stderr)
@@ -603,9 +617,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"rotorfault {args.command}: interrupted (re-run to resume)", file=sys.stderr)
         return 130
-    except BrokenPipeError:  # output piped into `head` and closed early
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        return 0
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -49,6 +49,9 @@ from .progress import ProgressBar
 from .run_config import RunConfig, load_run_config
 
 STEPS_FILE = "steps.json"
+#: Version of what each step writes; bump it when a step's code changes its output, so that
+#: existing run directories redo that step (the package version covers releases).
+STEP_SCHEMA = {"generate": 1, "features": 1, "train": 1, "evaluate": 2}
 #: Example classes of the report (single faults, dry) and how to pick them.
 EXAMPLE_CLASSES = ("healthy", *FAULT_LABELS)
 
@@ -107,7 +110,9 @@ class StepCache:
     def run(self, name: str, inputs: Any, outputs: list[Path], fn: Callable[[], None]) -> str:
         """Run ``fn`` unless ``name`` finished before with the same inputs and its outputs
         still exist; returns the step's key (for the steps that read its outputs)."""
-        key = _hash({"step": name, "inputs": inputs, "version": __version__})
+        schema = STEP_SCHEMA.get(name.split("_")[0], 0)
+        key = _hash({"step": name, "inputs": inputs, "version": __version__,
+                     "schema": schema})
         if self.state.get(name) == key and all(p.exists() for p in outputs):
             self.log(f"[{name}] up to date (cached)")
             self.timings[name] = 0.0
@@ -307,7 +312,7 @@ def run_pipeline(config: str | Path | RunConfig | None = None, out: str | Path |
                                               n_revs=n_revs, **params)
                 save(model, mdir, data_fingerprint=info["data_fingerprint"],
                      extra={"trained_on": info})
-            inputs = [keys["generate_train"], cfg.section("cnn")]
+            inputs = [keys["generate_train"], keys["generate_test"], cfg.section("cnn")]
         else:
             variant = "denoised" if name == "feature_denoised" else "raw"
 
@@ -329,12 +334,12 @@ def run_pipeline(config: str | Path | RunConfig | None = None, out: str | Path |
 
         def evaluate(name=name, mdir=mdir, path=path) -> None:
             snrs = list(cfg.eval_snr_db)
-            report = evaluate_model(mdir, test, snrs=snrs,
+            report = evaluate_model(mdir, test, snrs=snrs, probe=cfg.probe,
                                     progress=bar(len(test.good) * len(snrs), f"evaluate {name}")
                                     if name != "cnn" else None)
             tables = _report_tables(report)
             if name == "feature":
-                tables["top_features"] = _top_features(load(mdir), test, cfg)
+                tables["top_features"] = _clean(_top_features(load(mdir), test, cfg))
                 other = "journal" if cfg.probe == "disk" else "disk"
                 moved = evaluate_model(mdir, test, snrs=[20.0, None], probe=other)
                 tables["other_probe"] = {"probe": other, **_report_tables(moved)["by_snr"][

@@ -56,8 +56,7 @@ class RunConfig:
     def section(self, name: str) -> dict[str, Any]:
         """The JSON-able inputs of a pipeline step (what its cache key is made of)."""
         if name == "features":
-            return {"probe": self.probe, "columns": self.columns,
-                    "train_snr_db": self.train_snr_db, "seed": self.seed}
+            return {"probe": self.probe, "train_snr_db": self.train_snr_db, "seed": self.seed}
         if name == "feature":
             return {"params": self.feature_params, "seed": self.seed}
         if name == "cnn":

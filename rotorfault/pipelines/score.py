@@ -81,6 +81,8 @@ class ScoringModel:
     min_revolutions: float
     denoise: str | None
     path: str
+    fs_hz: float | None = None
+    sha256: str = ""
 
     @property
     def labels(self) -> list[str]:
@@ -108,7 +110,9 @@ def load_scoring_model(path: str | Path) -> ScoringModel:
                         record_s=float(info.get("record_duration_s") or DEFAULT_RECORD_S),
                         min_revolutions=float(info.get("min_revolutions")
                                               or DEFAULT_MIN_REVOLUTIONS),
-                        denoise=info.get("denoise"), path=str(path))
+                        denoise=info.get("denoise"), path=str(path),
+                        fs_hz=float(info["fs_hz"]) if info.get("fs_hz") else None,
+                        sha256=str(card.get("sha256", "")))
 
 
 def _check_options(rpm, fs, units, fluid, max_windows) -> None:
@@ -163,32 +167,52 @@ def score_file(model: ScoringModel, path: str | Path, *, rpm: float | None = Non
                     columns=columns, max_windows=max_windows, evidence=evidence)
     except (VibrationFileError, ValueError) as exc:
         msg = str(exc)
-        res.error = msg if msg.startswith(str(path)) else f"{path}: {msg}"
-        res.proba, res.decision, res.evidence = {}, {}, {}
+        return _failed(res, msg if msg.startswith(str(path)) else f"{path}: {msg}")
+    except OSError as exc:
+        return _failed(res, f"{path}: cannot read the file ({exc.strerror or exc})")
+    except MemoryError:
+        return _failed(res, f"{path}: not enough memory for a window (check the sample rate)")
+    except Exception as exc:  # noqa: BLE001 - one bad file must never stop the batch
+        return _failed(res, f"{path}: internal error {type(exc).__name__}: {exc}")
     return res
+
+
+def _failed(res: ScoreResult, message: str) -> ScoreResult:
+    return ScoreResult(file=res.file, labels=res.labels, error=message)
+
+
+def _window_speed(w, rpm):
+    """Speed (Hz) of a window and where it came from."""
+    if rpm is not None:
+        return rpm / 60.0, "given"
+    if w.keyphasor is not None:
+        try:
+            return speed_from_keyphasor(w.keyphasor, w.fs), "keyphasor"
+        except ValueError as exc:                      # dead or flat keyphasor: the signals
+            return estimate_speed(w.x, w.y, w.fs), f"estimated (keyphasor unusable: {exc})"
+    return estimate_speed(w.x, w.y, w.fs), "estimated"
 
 
 def _score_into(res: ScoreResult, sm: ScoringModel, path: Path, *, rpm, fs, units, fluid,
                 columns, max_windows, evidence) -> None:
     clf = sm.model
+    skip = ("keyphasor",) if rpm is not None else ()
     fs_probe = fs
     if fs_probe is None:             # the window length needs the rate: read it off first
-        first = next(read_windows(path, columns=columns, units=units, window=8,
-                                  max_windows=1), None)
-        fs_probe = first.fs
+        windows = read_windows(path, columns=columns, units=units, window=8, max_windows=1,
+                               skip_roles=skip)
+        fs_probe = next(windows).fs
+        windows.close()
+    if sm.fs_hz and not 0.25 <= fs_probe / sm.fs_hz <= 4.0:
+        raise ValueError(f"sample rate {fs_probe:.6g} Hz is too "
+                         f"{'low' if fs_probe < sm.fs_hz else 'high'} for this model, trained "
+                         f"at {sm.fs_hz:g} Hz (its wavelet-packet features depend on the "
+                         "rate): check the time unit, or resample to within 4x")
     window = max(8, int(round(sm.record_s * fs_probe)))
     rows, speeds, sources = [], [], []
     for w in read_windows(path, columns=columns, fs=fs, units=units, window=window,
-                          max_windows=max_windows):
-        if rpm is not None:
-            sp, src = rpm / 60.0, "given"
-        elif w.keyphasor is not None:
-            try:
-                sp, src = speed_from_keyphasor(w.keyphasor, w.fs), "keyphasor"
-            except ValueError as exc:
-                raise ValueError(f"keyphasor column: {exc}") from None
-        else:
-            sp, src = estimate_speed(w.x, w.y, w.fs), "estimated"
+                          max_windows=max_windows, skip_roles=skip):
+        sp, src = _window_speed(w, rpm)
         revs = sp * w.x.size / w.fs
         if revs < sm.min_revolutions:
             raise ValueError(f"too short: {w.x.size} samples hold {revs:.1f} revolutions at "
@@ -209,24 +233,34 @@ def _score_into(res: ScoreResult, sm: ScoringModel, path: Path, *, rpm, fs, unit
     mean = p.mean(axis=0)
     res.n_windows = len(rows)
     res.speed_rpm = float(np.median(speeds) * 60.0)
-    res.speed_source = sources[0]
+    res.speed_source = "; ".join(dict.fromkeys(sources))
     res.proba = {lab: float(v) for lab, v in zip(sm.labels, mean)}
     res.decision = {lab: int(v >= t) for lab, v, t in zip(sm.labels, mean, clf.thresholds_)}
     if evidence:
         typical = int(np.argmin(np.sum((p - mean) ** 2, axis=1)))   # window nearest the mean
-        ev = feature_evidence(clf, X.iloc[[typical]], top=evidence)[0]
+        present = [bool(res.decision[lab]) for lab in sm.labels]
+        ev = feature_evidence(clf, X.iloc[[typical]], top=evidence, present=present,
+                              exclude=("fluid",))[0]
         res.evidence = {lab: [str(e) for e in items] for lab, items in ev.items()
                         if res.decision[lab] and items}
 
 
 @functools.lru_cache(maxsize=4)
-def _cached_model(path: str) -> ScoringModel:
-    return load_scoring_model(path)
+def _cached_model(path: str, sha256: str) -> ScoringModel:
+    model = load_scoring_model(path)
+    if model.sha256 != sha256:
+        raise ModelFileError(f"{path} changed while scoring; run again")
+    return model
 
 
-def _score_path(path: str, model_path: str, options: dict) -> ScoreResult:
-    """Worker entry point (process pool or Dask): the model is loaded once per process."""
-    return score_file(_cached_model(model_path), path, **options)
+def _score_path(path: str, model_path: str, options: dict, sha256: str = "") -> ScoreResult:
+    """Worker entry point (process pool or Dask): the model is loaded once per process and
+    model version (its checksum is part of the cache key)."""
+    try:
+        model = _cached_model(model_path, sha256)
+    except (ModelFileError, OSError) as exc:
+        return ScoreResult(file=path, labels=[], error=f"{path}: model: {exc}")
+    return score_file(model, path, **options)
 
 
 def score_files(model_path: str | Path, paths: Sequence[str | Path], *,
@@ -261,9 +295,9 @@ def score_files(model_path: str | Path, paths: Sequence[str | Path], *,
         raise ValueError(f"workers={workers!r} must be a positive integer")
     _check_options(options.get("rpm"), options.get("fs"), options.get("units", "m"),
                    options.get("fluid", 0), options.get("max_windows", MAX_WINDOWS))
-    model_path = str(model_path)
-    load_scoring_model(model_path)              # fail fast, once, on a bad model
-    names = [str(p) for p in paths]
+    model_path = str(Path(model_path).resolve())
+    sha = load_scoring_model(model_path).sha256   # fail fast, once, on a bad model
+    names = [str(Path(p).resolve()) if scheduler is not None else str(p) for p in paths]
     total = len(names)
 
     def tick(done: int) -> None:
@@ -271,46 +305,61 @@ def score_files(model_path: str | Path, paths: Sequence[str | Path], *,
             progress(done, total)
 
     if scheduler is not None:
-        return _score_on_dask(scheduler, model_path, names, options, tick)
+        return _score_on_dask(scheduler, model_path, names, options, sha, tick)
     if workers == 1 or total <= 1:
         out = []
         for k, name in enumerate(names):
-            out.append(_score_path(name, model_path, options))
+            out.append(_score_path(name, model_path, options, sha))
             tick(k + 1)
         return out
     from concurrent.futures import ProcessPoolExecutor
 
     with ProcessPoolExecutor(max_workers=min(workers, total)) as pool:
+        futures = [pool.submit(_score_path, name, model_path, options, sha) for name in names]
         out = []
-        for k, res in enumerate(pool.map(_score_path, names, [model_path] * total,
-                                         [options] * total)):
-            out.append(res)
+        for k, (name, fut) in enumerate(zip(names, futures)):
+            out.append(_result_or_failure(fut, name))
             tick(k + 1)
         return out
 
 
+def _result_or_failure(fut, name: str) -> ScoreResult:
+    """A future's result, or a failed result naming the file (a crashed worker never loses
+    the batch)."""
+    try:
+        return fut.result()
+    except Exception as exc:  # noqa: BLE001
+        return ScoreResult(file=name, labels=[], error=f"{name}: worker failed: "
+                           f"{type(exc).__name__}: {exc}")
+
+
 def _score_on_dask(address: str, model_path: str, names: list[str], options: dict,
-                   tick: Callable[[int], None]) -> list[ScoreResult]:
+                   sha: str, tick: Callable[[int], None]) -> list[ScoreResult]:
     from .dask_cluster import connect
 
     with connect(address) as client:
         futures = client.map(_score_path, names, model_path=model_path, options=options,
-                             pure=False)
+                             sha256=sha, pure=False)
         index = {f.key: k for k, f in enumerate(futures)}
         out: list[ScoreResult | None] = [None] * len(names)
         from distributed import as_completed
 
         for done, fut in enumerate(as_completed(futures), start=1):
-            out[index[fut.key]] = fut.result()
+            k = index[fut.key]
+            out[k] = _result_or_failure(fut, names[k])
             tick(done)
     return [r for r in out if r is not None]
 
 
-def results_frame(results: Iterable[ScoreResult]) -> pd.DataFrame:
+def results_frame(results: Iterable[ScoreResult], labels: Sequence[str] | None = None
+                  ) -> pd.DataFrame:
     """Results as a table: ``file``, ``speed_rpm``, one 0/1 column per label, ``p_<label>``,
-    then ``speed_source``, ``n_windows``, ``evidence`` and ``error``."""
+    then ``speed_source``, ``n_windows``, ``evidence`` and ``error`` (the columns are the
+    same when every file failed)."""
     results = list(results)
-    labels = results[0].labels if results else []
+    if labels is None:
+        labels = next((r.labels for r in results if r.labels), [])
+    labels = list(labels)
     rows = []
     for r in results:
         row = {"file": r.file, "speed_rpm": round(r.speed_rpm, 2) if r.ok else np.nan}
@@ -319,7 +368,9 @@ def results_frame(results: Iterable[ScoreResult]) -> pd.DataFrame:
         row.update({"speed_source": r.speed_source, "n_windows": r.n_windows,
                     "evidence": r.evidence_text(), "error": r.error or ""})
         rows.append(row)
-    frame = pd.DataFrame(rows)
+    columns = (["file", "speed_rpm", *labels, *(f"p_{lab}" for lab in labels),
+                "speed_source", "n_windows", "evidence", "error"])
+    frame = pd.DataFrame(rows, columns=columns)
     for lab in labels:
         frame[lab] = frame[lab].astype("Int64")
     return frame

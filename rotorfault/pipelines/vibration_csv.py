@@ -24,6 +24,10 @@ ROLES = ("t", "x", "y", "keyphasor")
 TIME_JITTER = 0.25
 #: Rows read per chunk.
 CHUNK_ROWS = 100_000
+#: Largest relative disagreement between ``fs`` and the ``t`` column.
+FS_TOLERANCE = 0.01
+#: Largest window (samples): more means a wrong sample rate, not a longer record.
+MAX_WINDOW_SAMPLES = 20_000_000
 
 
 class VibrationFileError(ValueError):
@@ -93,8 +97,8 @@ def _numeric(chunk: pd.DataFrame, path: Path, first_row: int) -> pd.DataFrame:
 
 def read_windows(path: str | Path, *, columns: dict[str, str] | None = None,
                  fs: float | None = None, units: str = "m", window: int,
-                 max_windows: int | None = None,
-                 chunk_rows: int = CHUNK_ROWS) -> Iterator[Window]:
+                 max_windows: int | None = None, chunk_rows: int = CHUNK_ROWS,
+                 skip_roles: tuple[str, ...] = (), check_fs: bool = True) -> Iterator[Window]:
     """Consecutive windows of ``window`` samples of a vibration CSV file, read in chunks.
 
     Parameters
@@ -115,6 +119,10 @@ def read_windows(path: str | Path, *, columns: dict[str, str] | None = None,
         Stop reading after this many windows.
     chunk_rows : int
         Rows read at a time.
+    skip_roles : tuple of str
+        Optional columns not to read (e.g. ``("keyphasor",)`` when the speed is given).
+    check_fs : bool
+        With ``fs`` and a ``t`` column, check they agree to :data:`FS_TOLERANCE`.
 
     Yields
     ------
@@ -137,7 +145,8 @@ def read_windows(path: str | Path, *, columns: dict[str, str] | None = None,
     except (pd.errors.EmptyDataError, pd.errors.ParserError, UnicodeDecodeError) as exc:
         raise VibrationFileError(f"{path}: not a readable CSV file ({str(exc).splitlines()[0]})"
                                  ) from None
-    names = [str(c).strip() for c in header.columns]
+    raw_names = [str(c) for c in header.columns]
+    names = [c.strip() for c in raw_names]
     need = ["x", "y"] + ([] if fs is not None else ["t"])
     missing = [f"{cols[r]!r}" + (f" (as {r})" if cols[r] != r else "")
                for r in need if cols[r] not in names]
@@ -145,48 +154,73 @@ def read_windows(path: str | Path, *, columns: dict[str, str] | None = None,
         hint = "" if fs is not None or cols["t"] in names else "; or give --fs"
         raise VibrationFileError(f"{path}: missing column(s) {', '.join(missing)}; the file "
                                  f"has {', '.join(names) or 'no columns'}{hint}")
-    use = {r: cols[r] for r in ROLES if cols[r] in names and (r != "t" or fs is None)}
+    skip = set(skip_roles)
+    use = {r: cols[r] for r in ROLES if cols[r] in names and r not in skip
+           and (r != "t" or fs is None or check_fs)}
+    raw_of = {n: raw for n, raw in zip(names, raw_names)}
     scale = UNITS[units]
+    if window > MAX_WINDOW_SAMPLES:
+        raise VibrationFileError(f"{path}: a window of {window} samples is more than "
+                                 f"{MAX_WINDOW_SAMPLES}; check the sample rate")
     try:
-        reader = pd.read_csv(path, usecols=list(use.values()), chunksize=chunk_rows,
-                             skipinitialspace=True)
-        buf: dict[str, list[np.ndarray]] = {r: [] for r in use}
-        held = 0
-        row = 0
-        dt = None if fs is None else 1.0 / fs
-        t0 = None
-        emitted = 0
-        for chunk in reader:
-            if chunk.empty:
-                continue
-            chunk.columns = [str(c).strip() for c in chunk.columns]
-            data = _numeric(chunk, path, row)
-            arrays = {r: data[c].to_numpy() for r, c in use.items()}
-            if "t" in arrays:
-                t = arrays["t"]
-                if t0 is None:
-                    t0, dt = _time_grid(t, path)
-                _check_time(t, t0, dt, row, path)
-            row += len(data)
-            for r, a in arrays.items():
-                buf[r].append(a)
-            held += len(data)
-            while held >= window:
-                yield _cut(buf, window, scale, 1.0 / dt, (emitted * window) * dt
-                           + (t0 or 0.0))
-                held -= window
-                emitted += 1
-                if max_windows is not None and emitted >= max_windows:
-                    return
-        if row == 0:
-            raise VibrationFileError(f"{path}: the file has a header but no data rows")
-        if emitted == 0:
-            yield _cut(buf, held, scale, 1.0 / dt, t0 or 0.0)
+        with pd.read_csv(path, usecols=[raw_of[c] for c in use.values()],
+                         chunksize=chunk_rows, skipinitialspace=True) as reader:
+            yield from _windows(reader, path, use, fs, check_fs, scale, window, max_windows)
     except pd.errors.ParserError as exc:
         raise VibrationFileError(f"{path}: malformed CSV ({str(exc).splitlines()[0]})"
                                  ) from None
     except UnicodeDecodeError:
         raise VibrationFileError(f"{path}: not a text CSV file") from None
+
+
+def _windows(reader, path: Path, use: dict[str, str], fs, check_fs: bool, scale: float,
+             window: int, max_windows: int | None) -> Iterator[Window]:
+    buf: dict[str, list[np.ndarray]] = {r: [] for r in use if r != "t"}
+    held = row = emitted = 0
+    dt = None if fs is None else 1.0 / fs
+    t0 = last_t = None
+    for chunk in reader:
+        if chunk.empty:
+            continue
+        chunk.columns = [str(c).strip() for c in chunk.columns]
+        data = _numeric(chunk, path, row)
+        arrays = {r: data[c].to_numpy() for r, c in use.items()}
+        t = arrays.pop("t", None)
+        if t is not None and fs is not None:
+            # the rate is given: the t column only has to agree with it (first chunk)
+            if t0 is None and t.size > 1:
+                t0 = float(t[0])
+                step = float(np.median(np.diff(t)))
+                if not step > 0 or abs(step * fs - 1.0) > FS_TOLERANCE:
+                    raise VibrationFileError(
+                        f"{path}: --fs {fs:g} Hz disagrees with the t column ("
+                        + (f"{1 / step:.6g} Hz" if step > 0 else "not increasing")
+                        + "); drop --fs, or map t to another column")
+        elif t is not None:
+            if last_t is not None and t[0] <= last_t:
+                raise VibrationFileError(f"{path}: time is not increasing at row {row + 2} "
+                                         f"(t = {last_t:.9g} then {t[0]:.9g})")
+            if t0 is None:
+                t0, dt = _time_grid(t, path)
+            _check_time(t, t0, dt, row, path)
+            last_t = float(t[-1])
+        row += len(data)
+        for r, a in arrays.items():
+            buf[r].append(a)
+        held += len(data)
+        while held >= window:
+            yield _cut(buf, window, scale, 1.0 / dt, emitted * window * dt + (t0 or 0.0))
+            held -= window
+            emitted += 1
+            if max_windows is not None and emitted >= max_windows:
+                return
+    if row == 0:
+        raise VibrationFileError(f"{path}: the file has a header but no data rows")
+    if emitted == 0:
+        if dt is None:
+            raise VibrationFileError(f"{path}: need at least 2 time stamps for the sample "
+                                     "rate")
+        yield _cut(buf, held, scale, 1.0 / dt, t0 or 0.0)
 
 
 def _time_grid(t: np.ndarray, path: Path) -> tuple[float, float]:

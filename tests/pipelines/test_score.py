@@ -195,3 +195,67 @@ def test_a_missing_file_and_bad_options(exported, tmp_path, capsys):
     assert "rpm" in capsys.readouterr().err
     assert main(["score", str(root / "model"), str(path), "--columns", "q=time"]) == 2
     assert "unknown column role" in capsys.readouterr().err
+
+
+def _csv(path, text):
+    path.write_text(text)
+    return path
+
+
+def test_reader_tolerates_header_spaces_bom_and_crlf(tmp_path):
+    t = np.arange(50) / 1000.0
+    body = "".join(f"{a:.4f}, {np.sin(a * 60):.6e}, {np.cos(a * 60):.6e}\r\n" for a in t)
+    p = _csv(tmp_path / "a.csv", "\ufeff t , x , y \r\n" + body)
+    (w,) = read_windows(p, window=50)
+    assert w.fs == pytest.approx(1000.0) and w.x.size == 50
+    np.testing.assert_allclose(w.y, np.cos(t * 60), atol=1e-6)
+
+
+def test_reader_checks_fs_against_the_time_column_and_time_across_chunks(tmp_path):
+    t = np.arange(400) / 1000.0
+    frame = pd.DataFrame({"t": t, "x": np.sin(t), "y": np.cos(t)})
+    frame.to_csv(tmp_path / "ok.csv", index=False)
+    with pytest.raises(ValueError, match="disagrees with the t column"):
+        list(read_windows(tmp_path / "ok.csv", fs=2000.0, window=100))
+    assert len(list(read_windows(tmp_path / "ok.csv", fs=1000.0, window=100))) == 4
+    back = frame.copy()
+    back.loc[200:, "t"] -= 0.05                       # jumps back exactly at a chunk boundary
+    back.to_csv(tmp_path / "back.csv", index=False)
+    with pytest.raises(ValueError, match="not increasing at row 202"):
+        list(read_windows(tmp_path / "back.csv", window=100, chunk_rows=200))
+
+
+def test_a_dead_keyphasor_falls_back_to_the_estimate_and_rpm_ignores_it(exported, tmp_path):
+    root, _, _ = exported
+    path, row = _good_file(exported)
+    frame = pd.read_csv(path)
+    frame["keyphasor"] = 0.0
+    dead = tmp_path / "dead.csv"
+    frame.to_csv(dead, index=False)
+    sm = load_scoring_model(root / "model")
+    res = score_file(sm, dead)
+    assert res.ok and res.speed_source.startswith("estimated (keyphasor unusable")
+    frame["keyphasor"] = np.nan
+    frame.to_csv(dead, index=False)
+    assert score_file(sm, dead, rpm=float(row["speed_rpm"])).ok
+    assert "keyphasor" in score_file(sm, dead).error
+
+
+def test_a_wrong_time_unit_is_caught_before_scoring(exported, tmp_path):
+    root, _, _ = exported
+    path, _ = _good_file(exported)
+    frame = pd.read_csv(path)
+    frame["t"] *= 1000.0                               # milliseconds
+    ms = tmp_path / "ms.csv"
+    frame.to_csv(ms, index=False)
+    res = score_file(load_scoring_model(root / "model"), ms)
+    assert not res.ok and "too low for this model" in res.error and res.proba == {}
+
+
+def test_an_empty_directory_is_reported_and_the_rest_scored(exported, tmp_path, capsys):
+    root, _, _ = exported
+    path, _ = _good_file(exported)
+    (tmp_path / "empty").mkdir()
+    assert main(["score", str(root / "model"), str(tmp_path / "empty"), str(path)]) == 1
+    captured = capsys.readouterr()
+    assert "holds no .csv files" in captured.err and "scored 1 of 1" in captured.out
