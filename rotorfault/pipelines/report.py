@@ -456,7 +456,12 @@ def _example_figure(cls: str, rec: Mapping) -> str:
         stems.set_linewidth(1.2)
         ax.set_xticks(harmonics, [f"{h:g}X" for h in harmonics], fontsize=8)
     ax.set_xlim(0, top + 0.2)
-    ax.set_ylim(bottom=0)
+    peak = float(np.nanmax(amp[keep])) if keep.any() else 0.0
+    if peak > 0:               # log scale: harmonics 100x below 1X still show (crack 2X, rub)
+        ax.set_yscale("log")
+        ax.set_ylim(peak * 1e-4, peak * 2.0)
+    else:
+        ax.set_ylim(bottom=0)
     ax.set_xlabel("order of running speed", fontsize=9)
     ax.set_ylabel("amplitude (µm)", fontsize=9)
     ax.set_title(f"{cls}: spectrum", fontsize=10, loc="left")
@@ -582,7 +587,8 @@ def _examples(examples: Mapping, labels) -> str:
     order = _ordered(examples, ("healthy", "none", *labels))
     figs = "".join(_example_figure(cls, examples[cls]) for cls in order)
     note = _note("One typical record per class: amplitude spectrum against order of running "
-                 "speed, stems at 0.5X and the harmonics; orbit of the shaft centre over a few "
+                 "speed (log scale), stems at 0.5X and the harmonics; orbit of the shaft "
+                 "centre over a few "
                  "revolutions (dot: start).")
     return _section("examples", note + f'<div class="grid">{figs}</div>')
 
