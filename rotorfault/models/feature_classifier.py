@@ -17,6 +17,7 @@ from threadpoolctl import threadpool_limits
 from ..simulate.labels import FAULT_LABELS
 
 _CALIBRATIONS = ("isotonic", "sigmoid", None)
+_THRESHOLD_METRICS = ("accuracy", "f1")
 #: Up to this many rows, predictions run on one thread: the trees' OpenMP start-up per tree
 #: costs more than it saves on a few rows (15x slower on a busy 2-core machine).
 SMALL_BATCH_ROWS = 512
@@ -36,8 +37,11 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
     calibration : {"isotonic", "sigmoid", None}, default "sigmoid"
         Per-label probability calibration fitted on the validation split.
     tune_thresholds : bool, default True
-        Choose each label's decision threshold to maximise its F1 on the validation split
-        (else 0.5).
+        Choose each label's decision threshold on the validation split (else 0.5).
+    threshold_metric : {"accuracy", "f1"}, default "accuracy"
+        What the tuned threshold maximises per label: its accuracy (the per-label share of
+        the exact-match score) or its F1 (which, for a weakly separable label, calls most
+        records positive: measured on the default data, crack false positives 0.64).
     validation_fraction : float, default 0.2
         Share of the training records held out for calibration and thresholds.
     allow_nan : bool, default False
@@ -75,6 +79,7 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
     def __init__(self, *, max_iter: int = 300, learning_rate: float = 0.1,
                  max_leaf_nodes: int = 31, l2_regularization: float = 0.0,
                  calibration: str | None = "sigmoid", tune_thresholds: bool = True,
+                 threshold_metric: str = "accuracy",
                  validation_fraction: float = 0.2, allow_nan: bool = False,
                  label_names=None, random_state: int | None = None) -> None:
         self.max_iter = max_iter
@@ -83,6 +88,7 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
         self.l2_regularization = l2_regularization
         self.calibration = calibration
         self.tune_thresholds = tune_thresholds
+        self.threshold_metric = threshold_metric
         self.validation_fraction = validation_fraction
         self.allow_nan = allow_nan
         self.label_names = label_names
@@ -106,6 +112,9 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
         if self.calibration not in _CALIBRATIONS:
             raise ValueError(f"calibration={self.calibration!r} is not one of "
                              "'isotonic', 'sigmoid', None")
+        if self.threshold_metric not in _THRESHOLD_METRICS:
+            raise ValueError(f"threshold_metric={self.threshold_metric!r}; valid: "
+                             f"{', '.join(_THRESHOLD_METRICS)}")
         for name in ("tune_thresholds", "allow_nan"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"{name} must be True or False")
@@ -195,7 +204,7 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
             self.calibrators_.append(cal)
             if self.tune_thresholds:
                 p = self._proba_one(k, X[idx_val])
-                thresholds[k] = _best_f1_threshold(p, yk[idx_val])
+                thresholds[k] = _best_threshold(p, yk[idx_val], self.threshold_metric)
         self.thresholds_ = thresholds
         self.n_iter_ = np.array([e.n_iter_ if hasattr(e, "n_iter_") else 0
                                  for e in self.estimators_])
@@ -262,18 +271,20 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
         return tags
 
 
-def _best_f1_threshold(p: np.ndarray, y: np.ndarray) -> float:
-    """Threshold on ``p`` that maximises F1 on ``(p, y)`` (midpoint between scores)."""
+def _best_threshold(p: np.ndarray, y: np.ndarray, metric: str = "f1") -> float:
+    """Threshold on ``p`` that maximises ``metric`` (``f1`` or ``accuracy``) on ``(p, y)``;
+    ties go to the candidate nearest 0.5 (the calibrated probabilities' natural cut)."""
     candidates = np.unique(np.concatenate([p, [0.5]]))
-    best_t, best_f1 = 0.5, -1.0
-    for t in candidates:
+    best_t, best_score = 0.5, -1.0
+    for t in sorted(candidates, key=lambda c: abs(c - 0.5)):
         pred = p >= t
         tp = np.sum(pred & (y == 1))
         fp = np.sum(pred & (y == 0))
         fn = np.sum(~pred & (y == 1))
-        f1 = 2 * tp / max(2 * tp + fp + fn, 1)
-        if f1 > best_f1 + 1e-12:
-            best_t, best_f1 = float(t), f1
+        score = (2 * tp / max(2 * tp + fp + fn, 1) if metric == "f1"
+                 else 1.0 - (fp + fn) / max(y.size, 1))
+        if score > best_score + 1e-12:
+            best_t, best_score = float(t), score
     return best_t
 
 

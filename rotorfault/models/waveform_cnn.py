@@ -282,6 +282,9 @@ class WaveformCNN(MultiOutputMixin, ClassifierMixin, BaseEstimator):
                 waited += 1
                 if waited >= self.patience:
                     break
+        if best_state is None:
+            raise ValueError("the validation loss was never finite: training diverged "
+                             f"(last {self.history_[-1][1]}); lower learning_rate")
         net.load_state_dict(best_state)
         net.eval()
         self.network_ = net.cpu()

@@ -51,7 +51,7 @@ from .run_config import RunConfig, load_run_config
 STEPS_FILE = "steps.json"
 #: Version of what each step writes; bump it when a step's code changes its output, so that
 #: existing run directories redo that step (the package version covers releases).
-STEP_SCHEMA = {"generate": 1, "features": 1, "train": 1, "evaluate": 2}
+STEP_SCHEMA = {"generate": 1, "features": 1, "train": 2, "evaluate": 3}
 #: Example classes of the report (single faults, dry) and how to pick them.
 EXAMPLE_CLASSES = ("healthy", *FAULT_LABELS)
 

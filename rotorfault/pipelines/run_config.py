@@ -28,7 +28,8 @@ _SECTIONS = {
     "evaluate": {"snr_db", "top_features", "importance_repeats"},
 }
 _FEATURE_PARAMS = {"max_iter", "learning_rate", "max_leaf_nodes", "l2_regularization",
-                   "calibration", "tune_thresholds", "validation_fraction"}
+                   "calibration", "tune_thresholds", "threshold_metric",
+                   "validation_fraction"}
 _CNN_PARAMS = {"width", "epochs", "batch_size", "learning_rate", "patience",
                "validation_fraction", "device", "n_revs"}
 

@@ -135,3 +135,24 @@ def test_feature_ranking_names_the_physical_evidence(fault_data):
     assert any("_2x" in f for f in top["crack"])                       # the crack's 2X
     assert any(k in f for f in top["rub"] for k in ("_3x", "_4x", "_5x", "2x3x", "_2x"))
     assert any(f.startswith("y_") for f in top["looseness"])           # vertical
+
+
+def test_accuracy_thresholds_call_fewer_false_positives_on_a_weak_label():
+    """F1-tuned thresholds on a barely separable label call most records positive; the
+    default accuracy-tuned ones do not, and score better per label."""
+    rng = np.random.default_rng(3)
+    n = 1200
+    y_weak = rng.integers(0, 2, n)
+    X = np.column_stack([y_weak * 0.4 + rng.normal(size=n), rng.normal(size=(n, 3))])
+    Y = np.column_stack([y_weak, (X[:, 1] > 0).astype(int)])
+    Xtr, Xte, Ytr, Yte = X[:800], X[800:], Y[:800], Y[800:]
+    acc = FeatureClassifier(max_iter=40, random_state=0).fit(Xtr, Ytr)
+    f1 = FeatureClassifier(max_iter=40, random_state=0, threshold_metric="f1").fit(Xtr, Ytr)
+    fp = {name: np.mean(m.predict(Xte)[Yte[:, 0] == 0, 0]) for name, m in
+          (("accuracy", acc), ("f1", f1))}
+    assert fp["f1"] > fp["accuracy"] + 0.1
+    hit = {name: np.mean(m.predict(Xte)[:, 0] == Yte[:, 0]) for name, m in
+           (("accuracy", acc), ("f1", f1))}
+    assert hit["accuracy"] >= hit["f1"]
+    with pytest.raises(ValueError, match="threshold_metric"):
+        FeatureClassifier(threshold_metric="auc").fit(Xtr, Ytr)
