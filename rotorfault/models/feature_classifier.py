@@ -10,7 +10,7 @@ from sklearn.base import BaseEstimator, ClassifierMixin, MultiOutputMixin
 from sklearn.ensemble import HistGradientBoostingClassifier
 from sklearn.isotonic import IsotonicRegression
 from sklearn.linear_model import LogisticRegression
-from sklearn.model_selection import train_test_split
+from sklearn.model_selection import GroupShuffleSplit, train_test_split
 from sklearn.utils.validation import check_is_fitted, validate_data
 from threadpoolctl import threadpool_limits
 
@@ -138,7 +138,7 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
                              f"must hold 0/1 labels (one column per fault); found {bad.tolist()}")
         return yf.astype(int)
 
-    def fit(self, X, y) -> FeatureClassifier:
+    def fit(self, X, y, groups=None) -> FeatureClassifier:
         """Fit one calibrated ensemble per label.
 
         Parameters
@@ -147,6 +147,9 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
             Feature table (e.g. :func:`~rotorfault.features.extract_features`).
         y : array_like of shape (n_samples, n_labels)
             0/1 labels, one column per fault (a 1-D array is one label).
+        groups : array_like of shape (n_samples,), optional
+            Rows with the same group (e.g. one record seen from two probe planes) stay on
+            the same side of the calibration/threshold validation split.
 
         Returns
         -------
@@ -178,9 +181,18 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
         self.label_names_ = names
         self.classes_ = [np.array([0, 1]) for _ in range(n_labels)]
         rng = np.random.RandomState(self.random_state)
-        idx_fit, idx_val = train_test_split(np.arange(X.shape[0]),
-                                            test_size=self.validation_fraction,
-                                            random_state=rng.randint(2**31 - 1))
+        split_seed = rng.randint(2**31 - 1)
+        if groups is None:
+            idx_fit, idx_val = train_test_split(np.arange(X.shape[0]),
+                                                test_size=self.validation_fraction,
+                                                random_state=split_seed)
+        else:
+            g = np.asarray(groups)
+            if g.shape != (X.shape[0],):
+                raise ValueError(f"groups must have shape ({X.shape[0]},), got {g.shape}")
+            idx_fit, idx_val = next(GroupShuffleSplit(
+                n_splits=1, test_size=self.validation_fraction,
+                random_state=split_seed).split(X, groups=g))
         self.estimators_, self.calibrators_ = [], []
         thresholds = np.full(n_labels, 0.5)
         for k in range(n_labels):

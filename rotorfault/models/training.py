@@ -82,7 +82,9 @@ def train_feature_model(data: str | Path | Dataset, *, snr_range=(0.0, 40.0),
     SNR drawn uniformly from ``snr_range`` (dB; None: clean).
 
     ``features``: a precomputed feature table of the dataset (``rotorfault features``), used
-    instead of computing one (``snr_range`` and ``denoise`` are then ignored).
+    instead of computing one (``snr_range`` and ``denoise`` are then ignored); a record may
+    appear in several rows (e.g. both probe planes), which then stay together in the
+    validation split.
     ``denoise``: wavelet threshold rule applied before featurising (as in
     :func:`~rotorfault.features.extract_features`); a scorer applies the same.
     ``columns``: the feature columns the model sees (default: all, plus ``fluid``).
@@ -110,7 +112,9 @@ def train_feature_model(data: str | Path | Dataset, *, snr_range=(0.0, 40.0),
         if unknown:
             raise ValueError(f"unknown feature column(s): {', '.join(map(str, unknown[:5]))}")
         X = X[list(columns)]
-    model = FeatureClassifier(allow_nan=True, random_state=seed, **params).fit(X, Y)
+    groups = feats["record_id"].to_numpy()
+    model = FeatureClassifier(allow_nan=True, random_state=seed, **params).fit(
+        X, Y, groups=groups if groups.size != np.unique(groups).size else None)
     return model, _training_info(ds, meta, snr_range, denoise, len(X))
 
 
@@ -147,7 +151,7 @@ def evaluate_model(model: FeatureClassifier | str | Path, data: str | Path | Dat
             probe = trained_on.get("probe")
     else:
         clf = model
-    probe = probe or "disk"
+    probe = "disk" if probe in (None, "both") else probe     # "both": trained on each plane
     ds = data if isinstance(data, Dataset) else load_dataset(data)
     if ids is not None:
         ids = np.asarray(ids, dtype=int)

@@ -51,7 +51,7 @@ from .run_config import RunConfig, load_run_config
 STEPS_FILE = "steps.json"
 #: Version of what each step writes; bump it when a step's code changes its output, so that
 #: existing run directories redo that step (the package version covers releases).
-STEP_SCHEMA = {"generate": 1, "features": 1, "train": 2, "evaluate": 3}
+STEP_SCHEMA = {"generate": 1, "features": 2, "train": 3, "evaluate": 4}
 #: Example classes of the report (single faults, dry) and how to pick them.
 EXAMPLE_CLASSES = ("healthy", *FAULT_LABELS)
 
@@ -139,6 +139,15 @@ def _write_parquet(frame: pd.DataFrame, path: Path) -> None:
         os.replace(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)
+
+
+def _train_probes(cfg: RunConfig) -> list[str]:
+    return list(PROBE_CHANNELS) if cfg.probe == "both" else [cfg.probe]
+
+
+def _eval_probe(cfg: RunConfig) -> str:
+    """The probe plane the headline evaluation reads (the disk when training saw both)."""
+    return "disk" if cfg.probe == "both" else cfg.probe
 
 
 def _model_columns(cfg: RunConfig) -> list[str] | None:
@@ -282,10 +291,12 @@ def run_pipeline(config: str | Path | RunConfig | None = None, out: str | Path |
         feature_paths[variant] = path
 
         def feats(rule=rule, path=path, variant=variant) -> None:
-            table = dataset_features(train, probe=cfg.probe, denoise=rule,
-                                     snr_db=draw_snrs(train, cfg.train_snr_db, cfg.seed),
-                                     progress=bar(len(train.good), f"features {variant}"))
-            _write_parquet(table, path)
+            snrs = draw_snrs(train, cfg.train_snr_db, cfg.seed)
+            tables = [dataset_features(train, probe=probe, denoise=rule, snr_db=snrs,
+                                       progress=bar(len(train.good),
+                                                    f"features {variant} {probe}"))
+                      for probe in _train_probes(cfg)]
+            _write_parquet(pd.concat(tables, ignore_index=True), path)
 
         keys[f"features_{variant}"] = cache.run(
             f"features_{variant}", [keys["generate_train"], cfg.section("features"), rule],
@@ -334,13 +345,13 @@ def run_pipeline(config: str | Path | RunConfig | None = None, out: str | Path |
 
         def evaluate(name=name, mdir=mdir, path=path) -> None:
             snrs = list(cfg.eval_snr_db)
-            report = evaluate_model(mdir, test, snrs=snrs, probe=cfg.probe,
+            report = evaluate_model(mdir, test, snrs=snrs, probe=_eval_probe(cfg),
                                     progress=bar(len(test.good) * len(snrs), f"evaluate {name}")
                                     if name != "cnn" else None)
             tables = _report_tables(report)
             if name == "feature":
                 tables["top_features"] = _clean(_top_features(load(mdir), test, cfg))
-                other = "journal" if cfg.probe == "disk" else "disk"
+                other = "journal" if _eval_probe(cfg) == "disk" else "disk"
                 moved = evaluate_model(mdir, test, snrs=[20.0, None], probe=other)
                 tables["other_probe"] = {"probe": other, **_report_tables(moved)["by_snr"][
                     "raw"]}
@@ -379,7 +390,8 @@ def run_pipeline(config: str | Path | RunConfig | None = None, out: str | Path |
 
     t_rep = time.monotonic()
     metrics["timings_s"]["report"] = 0.0
-    report_path = render_report(metrics, _examples(test, cfg.probe), root / "report.html",
+    report_path = render_report(metrics, _examples(test, _eval_probe(cfg)),
+                                root / "report.html",
                                 title=f"rotorfault run: {cfg.name}")
     metrics["timings_s"]["report"] = round(time.monotonic() - t_rep, 2)
     metrics["timings_s"]["total"] = round(time.monotonic() - t_start, 2)
@@ -390,7 +402,7 @@ def run_pipeline(config: str | Path | RunConfig | None = None, out: str | Path |
 
 def _top_features(model, test: Dataset, cfg: RunConfig) -> dict[str, list]:
     """Permutation ranking of the feature model's columns on the test set at 20 dB."""
-    feats = dataset_features(test, probe=cfg.probe, snr_db=20.0)
+    feats = dataset_features(test, probe=_eval_probe(cfg), snr_db=20.0)
     X, Y, _ = feature_design(test, feats)
     X = X[list(model.feature_names_in_)]
     ranking = feature_ranking(model, X, Y, n_repeats=cfg.importance_repeats, seed=cfg.seed,

@@ -17,6 +17,8 @@ from ..simulate.config import ConfigError, GenerationConfig, parse_config
 
 #: Models ``run`` can train.
 MODELS = ("feature", "cnn")
+#: Probe planes the feature models learn from ("both": every record from each plane).
+PROBES = (*PROBE_CHANNELS, "both")
 #: Feature column sets: every column, or the machine-independent subset.
 COLUMN_SETS = ("relative", "all")
 
@@ -42,7 +44,7 @@ class RunConfig:
     seed: int
     generation: GenerationConfig          #: the training set
     test: GenerationConfig                #: the held-out test set (same scenarios, own seed)
-    probe: str = "disk"
+    probe: str = "both"
     columns: str = "relative"
     train_snr_db: tuple[float, float] | None = (0.0, 40.0)
     denoise: str | None = "universal"
@@ -142,9 +144,9 @@ def parse_run_config(raw: dict[str, Any], *, source: str = "<table>") -> RunConf
     test = parse_config({**gen_table, "name": f"{name}-test", "seed": test_seed,
                          "n_records": test_n})
     feat = _table(raw, "features")
-    probe = feat.get("probe", "disk")
-    if probe not in PROBE_CHANNELS:
-        raise ConfigError(f"features.probe={probe!r}; valid: {', '.join(PROBE_CHANNELS)}")
+    probe = feat.get("probe", "both")
+    if probe not in PROBES:
+        raise ConfigError(f"features.probe={probe!r}; valid: {', '.join(PROBES)}")
     columns = feat.get("columns", "relative")
     if columns not in COLUMN_SETS:
         raise ConfigError(f"features.columns={columns!r}; valid: {', '.join(COLUMN_SETS)}")

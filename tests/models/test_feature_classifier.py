@@ -156,3 +156,30 @@ def test_accuracy_thresholds_call_fewer_false_positives_on_a_weak_label():
     assert hit["accuracy"] >= hit["f1"]
     with pytest.raises(ValueError, match="threshold_metric"):
         FeatureClassifier(threshold_metric="auc").fit(Xtr, Ytr)
+
+
+def test_grouped_validation_split_keeps_a_records_rows_together(monkeypatch):
+    """Rows of one record (e.g. two probe planes) never straddle the fit / validation split:
+    the calibration then never sees a twin of a row it was fitted on."""
+    import sklearn.model_selection as ms
+
+    rng = np.random.default_rng(5)
+    X1 = rng.normal(size=(200, 3))
+    Y1 = (X1[:, 0] > 0).astype(int)
+    X = np.vstack([X1, X1 + 0.01 * rng.normal(size=X1.shape)])
+    Y = np.concatenate([Y1, Y1])
+    groups = np.concatenate([np.arange(200), np.arange(200)])
+    seen = {}
+    real = ms.GroupShuffleSplit.split
+
+    def spy(self, X, y=None, groups=None):
+        for fit_idx, val_idx in real(self, X, y, groups):
+            seen["split"] = (fit_idx, val_idx)
+            yield fit_idx, val_idx
+
+    monkeypatch.setattr(ms.GroupShuffleSplit, "split", spy)
+    FeatureClassifier(max_iter=20, random_state=0).fit(X, Y, groups=groups)
+    fit_idx, val_idx = seen["split"]
+    assert not set(groups[fit_idx]) & set(groups[val_idx])
+    with pytest.raises(ValueError, match="groups must have shape"):
+        FeatureClassifier(max_iter=5).fit(X, Y, groups=groups[:10])

@@ -44,6 +44,9 @@ def test_tiny_run_writes_report_metrics_and_the_scoring_model(tiny_run):
     # the tiny models learn something: unbalance (1X size) is the easiest label
     assert feat["per_label"]["unbalance"]["roc_auc"] > 0.7
     card = read_card(root / "model")
+    assert card["trained_on"]["probe"] == "both" and saved["other_probe"]["probe"] == "journal"
+    # trained on both planes: every record appears twice in the training features
+    assert card["trained_on"]["n_records"] == 2 * saved["n_train"]
     assert card["trained_on"]["columns"] == "relative"
     assert "x_amp_1x_um" not in card["feature_columns"]      # machine-independent columns
     assert "x_vel_1x_mm_s" in card["feature_columns"]
