@@ -17,7 +17,7 @@ import numpy as np
 import pandas as pd
 
 from .. import __version__
-from .._files import replacing_directory
+from .._files import atomic_write, replacing_directory
 from ..models.persistence import ModelFileError
 from ..simulate.config import ConfigError, load_config
 from ..simulate.dataset import DatasetError, generate_dataset, load_dataset, summarize
@@ -245,12 +245,7 @@ def cmd_features(args: argparse.Namespace) -> int:
     bar = ProgressBar(len(ds.good), label="features")
     table = dataset_features(ds, probe=args.probe, snr_db=args.snr, denoise=args.denoise,
                              speed=args.speed, progress=lambda d, n: bar.update(d))
-    tmp = out.with_name(f".{out.name}.tmp-{os.getpid()}")
-    try:
-        table.to_parquet(tmp, index=False)
-        os.replace(tmp, out)
-    finally:
-        tmp.unlink(missing_ok=True)
+    atomic_write(out, lambda tmp: table.to_parquet(tmp, index=False))
     print(f"wrote {out}: {len(table)} records x {table.shape[1] - 2} features "
           f"(probe {args.probe}, speed from {args.speed}"
           + (f", SNR {args.snr:g} dB" if args.snr is not None else "")
@@ -410,18 +405,13 @@ def cmd_score(args: argparse.Namespace) -> int:
             "evidence": r.evidence_text()[:100]} for r in good])
         print(table.to_string(index=False))
     if out is not None:
-        tmp = out.with_name(f".{out.name}.tmp-{os.getpid()}")
-        try:
-            if out.suffix == ".csv":
-                labels = read_card(args.model)["label_names"]
-                results_frame(results, labels=labels).to_csv(tmp, index=False)
-            else:
-                tmp.write_text(json.dumps({"model": str(args.model),
-                                           "results": [r.to_dict() for r in results]},
-                                          indent=2))
-            os.replace(tmp, out)
-        finally:
-            tmp.unlink(missing_ok=True)
+        if out.suffix == ".csv":
+            frame = results_frame(results, labels=read_card(args.model)["label_names"])
+            atomic_write(out, lambda tmp: frame.to_csv(tmp, index=False))
+        else:
+            text = json.dumps({"model": str(args.model),
+                               "results": [r.to_dict() for r in results]}, indent=2)
+            atomic_write(out, lambda tmp: tmp.write_text(text))
     print(f"\nscored {len(good)} of {len(results)} file(s)"
           + (f"; {len(failed)} failed (listed above)" if failed else "")
           + (f"; results: {out}" if out is not None else ""))

@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import numpy as np
 
+from .._files import atomic_write
 from ..simulate.records import CHANNELS
 
 #: Probe planes a CSV can be taken from.
@@ -40,11 +40,6 @@ def write_record_csv(path: str | Path, t: np.ndarray, x: np.ndarray, y: np.ndarr
     cols = [t, x, y] + ([keyphasor] if keyphasor is not None else [])
     header = "t,x,y" + (",keyphasor" if keyphasor is not None else "")
     data = np.column_stack(cols)
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    try:
-        np.savetxt(tmp, data, delimiter=",", header=header, comments="",
-                   fmt=["%.7f", "%.9e", "%.9e"] + (["%g"] if keyphasor is not None else []))
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+    fmt = ["%.7f", "%.9e", "%.9e"] + (["%g"] if keyphasor is not None else [])
+    atomic_write(path, lambda tmp: np.savetxt(tmp, data, delimiter=",", header=header,
+                                              comments="", fmt=fmt))

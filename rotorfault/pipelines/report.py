@@ -12,13 +12,14 @@ import base64
 import html
 import io
 import math
-import os
 from collections.abc import Mapping
 from datetime import UTC, datetime
 from numbers import Real
 from pathlib import Path
 
 import numpy as np
+
+from .._files import atomic_write
 
 #: The ``id`` of each section heading, in page order (the footer is ``<footer id="footer">``).
 SECTION_IDS = ("summary", "per-label", "exact-match-vs-snr", "combinations", "medium",
@@ -739,13 +740,7 @@ def render_report(metrics: dict, examples: dict, out: str | Path, *,
     target = Path(out)
     text = _document(metrics, examples, title)
     target.parent.mkdir(parents=True, exist_ok=True)
-    tmp = target.with_name(f".{target.name}.tmp-{os.getpid()}")
-    try:
-        tmp.write_text(text, encoding="utf-8")
-        os.replace(tmp, target)
-    finally:
-        tmp.unlink(missing_ok=True)
-    return target
+    return atomic_write(target, lambda tmp: tmp.write_text(text, encoding="utf-8"))
 
 
 __all__ = ["SECTION_IDS", "render_report"]

@@ -21,7 +21,6 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import os
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -31,6 +30,7 @@ import numpy as np
 import pandas as pd
 
 from .. import __version__
+from .._files import atomic_write
 from ..features.dataset import PROBE_CHANNELS, dataset_features
 from ..features.spectrum import order_spectrum
 from ..features.table import relative_feature_names
@@ -62,12 +62,8 @@ def _hash(obj: Any) -> str:
 
 
 def _atomic_json(path: Path, obj: Any) -> None:
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    try:
-        tmp.write_text(json.dumps(obj, indent=2, default=_json_default, allow_nan=False))
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
+    text = json.dumps(obj, indent=2, default=_json_default, allow_nan=False)
+    atomic_write(path, lambda tmp: tmp.write_text(text))
 
 
 def _json_default(obj: Any) -> Any:
@@ -133,12 +129,7 @@ class StepCache:
 
 
 def _write_parquet(frame: pd.DataFrame, path: Path) -> None:
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    try:
-        frame.to_parquet(tmp, index=False)
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
+    atomic_write(path, lambda tmp: frame.to_parquet(tmp, index=False))
 
 
 def _train_probes(cfg: RunConfig) -> list[str]:

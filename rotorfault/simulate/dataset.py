@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import shutil
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
@@ -28,6 +27,7 @@ import numpy as np
 import pandas as pd
 
 from .. import __version__
+from .._files import atomic_write
 from . import model as m
 from .build import parameter_row
 from .config import GenerationConfig
@@ -47,15 +47,7 @@ class DatasetError(ValueError):
 
 def _atomic_write(path: Path, write: Callable[[Path], None]) -> None:
     """Write through ``write(tmp)`` to a temporary sibling, flush it to disk, then rename."""
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    try:
-        write(tmp)
-        with open(tmp, "rb") as fh:
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+    atomic_write(path, write, fsync=True)
 
 
 def _write_json(path: Path, obj: Any) -> None:
