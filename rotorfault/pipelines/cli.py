@@ -404,6 +404,11 @@ def cmd_score(args: argparse.Namespace) -> int:
             "faults": r.faults(), **{f"p_{lab}": f"{r.proba[lab]:.2f}" for lab in labels},
             "evidence": r.evidence_text()[:100]} for r in good])
         print(table.to_string(index=False))
+        cut = [Path(r.file).name for r in good if r.truncated]
+        if cut:
+            print(f"note: only the first {args.max_windows} window(s) of {', '.join(cut[:5])}"
+                  + (f" and {len(cut) - 5} more" if len(cut) > 5 else "")
+                  + " were read and scored (--max-windows)")
     if out is not None:
         if out.suffix == ".csv":
             frame = results_frame(results, labels=read_card(args.model)["label_names"])

@@ -44,6 +44,7 @@ class ScoreResult:
     speed_source: str = ""
     fs_hz: float = math.nan
     n_windows: int = 0
+    truncated: bool = False     #: the file holds more than the windows scored
     duration_s: float = 0.0
     proba: dict[str, float] = field(default_factory=dict)
     decision: dict[str, int] = field(default_factory=dict)
@@ -67,7 +68,8 @@ class ScoreResult:
                 "speed_rpm": None if math.isnan(self.speed_rpm) else self.speed_rpm,
                 "speed_source": self.speed_source,
                 "fs_hz": None if math.isnan(self.fs_hz) else self.fs_hz,
-                "n_windows": self.n_windows, "duration_s": self.duration_s,
+                "n_windows": self.n_windows, "truncated": self.truncated,
+                "duration_s": self.duration_s,
                 "faults": self.faults() if self.ok else None,
                 "decision": self.decision, "proba": self.proba, "evidence": self.evidence}
 
@@ -210,8 +212,12 @@ def _score_into(res: ScoreResult, sm: ScoringModel, path: Path, *, rpm, fs, unit
                          "rate): check the time unit, or resample to within 4x")
     window = max(8, int(round(sm.record_s * fs_probe)))
     rows, speeds, sources = [], [], []
-    for w in read_windows(path, columns=columns, fs=fs, units=units, window=window,
-                          max_windows=max_windows, skip_roles=skip):
+    for k, w in enumerate(read_windows(path, columns=columns, fs=fs, units=units,
+                                       window=window, max_windows=max_windows + 1,
+                                       skip_roles=skip)):
+        if k == max_windows:         # one more window exists: the file was cut
+            res.truncated = True
+            break
         sp, src = _window_speed(w, rpm)
         revs = sp * w.x.size / w.fs
         if revs < sm.min_revolutions:

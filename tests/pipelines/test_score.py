@@ -105,7 +105,9 @@ def test_a_long_file_is_scored_in_windows_and_read_in_chunks(exported, tmp_path)
     sm = load_scoring_model(root / "model")
     res = score_file(sm, lpath)
     assert res.ok and res.n_windows == 3 and res.duration_s == pytest.approx(3 * n * dt)
-    assert score_file(sm, lpath, max_windows=2).n_windows == 2
+    assert not res.truncated
+    cut = score_file(sm, lpath, max_windows=2)
+    assert cut.n_windows == 2 and cut.truncated and cut.to_dict()["truncated"]
     whole = list(read_windows(lpath, window=n))
     chunked = list(read_windows(lpath, window=n, chunk_rows=777))
     assert len(whole) == len(chunked) == 3
