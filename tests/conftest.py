@@ -43,6 +43,26 @@ def tiny_table():
     return copy.deepcopy(TINY)
 
 
+def _write_toml(path: Path, table: dict) -> Path:
+    """Write a config mapping (scalars, then one level of tables) as a TOML file."""
+    import tomllib
+
+    lines = [f"{k} = {json.dumps(v)}" for k, v in table.items() if not isinstance(v, dict)]
+    for sec, sub in table.items():
+        if isinstance(sub, dict):
+            lines.append(f"[{sec}]")
+            lines += [f"{k} = {json.dumps(v)}" for k, v in sub.items()]
+    path.write_text("\n".join(lines) + "\n")
+    tomllib.loads(path.read_text())  # the file is valid TOML
+    return path
+
+
+@pytest.fixture
+def write_toml():
+    """``write_toml(path, table) -> path``: a config mapping as a TOML file."""
+    return _write_toml
+
+
 @pytest.fixture
 def tiny_config(tiny_table):
     return parse_config(tiny_table)

@@ -27,6 +27,7 @@ from ..simulate.noise import add_measurement_noise, noise_rng
 from ..simulate.presets import get_preset, preset_names
 from ..simulate.records import make_record, simulate_records
 from .csv_io import PROBES, probe_xy, write_record_csv
+from .dask_cluster import executor
 from .progress import ProgressBar
 
 #: Residual unbalance of a rotor without ``--unbalance-um``: balance grade G1 (mm/s).
@@ -53,14 +54,8 @@ def cmd_generate(args: argparse.Namespace) -> int:
         raise UsageError(f"--out {args.out} exists and is not a directory")
     cfg = load_config(args.config, n_records=args.n, seed=args.seed)
     bar = ProgressBar(cfg.n_records, label=f"generate {cfg.name}")
-    if args.scheduler:
-        from .dask_cluster import connect
-
-        with connect(args.scheduler) as client:
-            ds = generate_dataset(args.out, cfg, overwrite=args.overwrite, executor=client,
-                                  progress=lambda d, n, f: bar.update(d, f"{f} flagged"))
-    else:
-        ds = generate_dataset(args.out, cfg, overwrite=args.overwrite,
+    with executor(args.scheduler) as client:
+        ds = generate_dataset(args.out, cfg, overwrite=args.overwrite, executor=client,
                               progress=lambda d, n, f: bar.update(d, f"{f} flagged"))
     table = summarize(ds.metadata)
     print(table.to_string(index=False))
@@ -434,13 +429,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     def log(line: str) -> None:
         print(line, file=sys.stderr)
 
-    if args.scheduler:
-        from .dask_cluster import connect
-
-        with connect(args.scheduler) as client:
-            metrics = run_pipeline(cfg, out, executor=client, log=log)
-    else:
-        metrics = run_pipeline(cfg, out, log=log)
+    with executor(args.scheduler) as client:
+        metrics = run_pipeline(cfg, out, executor=client, log=log)
     print(summary_table(metrics))
     t = metrics["timings_s"]
     ran = metrics["steps_run"]

@@ -37,4 +37,15 @@ def connect(address: str) -> Iterator:
         client.close()
 
 
-__all__ = ["connect"]
+@contextmanager
+def executor(address: str | None) -> Iterator:
+    """The Dask client at ``address``, or ``None`` (work in this process) when no address is
+    given: what ``generate_dataset`` and ``run_pipeline`` take as ``executor``."""
+    if address is None:
+        yield None
+        return
+    with connect(address) as client:
+        yield client
+
+
+__all__ = ["connect", "executor"]

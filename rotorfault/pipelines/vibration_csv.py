@@ -197,12 +197,9 @@ def _windows(reader, path: Path, use: dict[str, str], fs, check_fs: bool, scale:
                         + (f"{1 / step:.6g} Hz" if step > 0 else "not increasing")
                         + "); drop --fs, or map t to another column")
         elif t is not None:
-            if last_t is not None and t[0] <= last_t:
-                raise VibrationFileError(f"{path}: time is not increasing at row {row + 2} "
-                                         f"(t = {last_t:.9g} then {t[0]:.9g})")
             if t0 is None:
                 t0, dt = _time_grid(t, path)
-            _check_time(t, t0, dt, row, path)
+            _check_time(t, t0, dt, row, path, prev=last_t)
             last_t = float(t[-1])
         row += len(data)
         for r, a in arrays.items():
@@ -226,22 +223,21 @@ def _windows(reader, path: Path, use: dict[str, str], fs, check_fs: bool, scale:
 def _time_grid(t: np.ndarray, path: Path) -> tuple[float, float]:
     if t.size < 2:
         raise VibrationFileError(f"{path}: need at least 2 time stamps for the sample rate")
-    d = np.diff(t)
-    if np.any(d <= 0):
-        i = int(np.flatnonzero(d <= 0)[0])
-        raise VibrationFileError(f"{path}: time is not increasing at row {i + 3} "
-                                 f"(t = {t[i]:.9g} then {t[i + 1]:.9g})")
-    idx = np.arange(t.size, dtype=float)
+    idx = np.arange(t.size, dtype=float)       # (increasing is checked by _check_time)
     dt, t0 = np.polyfit(idx, t, 1)
     return float(t0), float(dt)
 
 
-def _check_time(t: np.ndarray, t0: float, dt: float, first: int, path: Path) -> None:
-    d = np.diff(t)
+def _check_time(t: np.ndarray, t0: float, dt: float, first: int, path: Path,
+                prev: float | None = None) -> None:
+    """Time increasing (from ``prev``, the last stamp of the chunk before) and on the grid."""
+    ext = t if prev is None else np.r_[prev, t]
+    d = np.diff(ext)
     if np.any(d <= 0):
-        i = int(np.flatnonzero(d <= 0)[0])
-        raise VibrationFileError(f"{path}: time is not increasing at row {first + i + 3} "
-                                 f"(t = {t[i]:.9g} then {t[i + 1]:.9g})")
+        i = int(np.flatnonzero(d <= 0)[0])         # ext[i + 1] is the offending stamp
+        row = first + i + (2 if prev is None else 1) + 1
+        raise VibrationFileError(f"{path}: time is not increasing at row {row} "
+                                 f"(t = {ext[i]:.9g} then {ext[i + 1]:.9g})")
     grid = t0 + (first + np.arange(t.size)) * dt
     off = np.abs(t - grid) / dt
     if np.any(off > TIME_JITTER):

@@ -45,13 +45,9 @@ class DatasetError(ValueError):
     """A dataset directory is missing, incomplete, or was made with another config."""
 
 
-def _atomic_write(path: Path, write: Callable[[Path], None]) -> None:
-    """Write through ``write(tmp)`` to a temporary sibling, flush it to disk, then rename."""
-    atomic_write(path, write, fsync=True)
-
-
 def _write_json(path: Path, obj: Any) -> None:
-    _atomic_write(path, lambda p: p.write_text(json.dumps(obj, indent=2, sort_keys=True) + "\n"))
+    atomic_write(path, lambda p: p.write_text(json.dumps(obj, indent=2, sort_keys=True) + "\n"),
+                 fsync=True)
 
 
 def _shard_paths(root: Path, shard: int) -> tuple[Path, Path]:
@@ -213,8 +209,8 @@ def generate_dataset(out: str | Path, config: GenerationConfig, *,
         else:
             signals, frame = (futures[shard].result() if executor is not None
                               else generate_shard(cfg, shard))
-            _atomic_write(npy, lambda p, s=signals: _save_npy(p, s))
-            _atomic_write(meta, lambda p, f=frame: f.to_parquet(p, index=False))
+            atomic_write(npy, lambda p, s=signals: _save_npy(p, s), fsync=True)
+            atomic_write(meta, lambda p, f=frame: f.to_parquet(p, index=False), fsync=True)
             futures.pop(shard, None)
         frames.append(frame)
         done += len(frame)
@@ -222,7 +218,8 @@ def generate_dataset(out: str | Path, config: GenerationConfig, *,
         if progress is not None:
             progress(done, cfg.n_records, flagged)
     metadata = pd.concat(frames, ignore_index=True)
-    _atomic_write(root / METADATA_FILE, lambda p: metadata.to_parquet(p, index=False))
+    atomic_write(root / METADATA_FILE, lambda p: metadata.to_parquet(p, index=False),
+                 fsync=True)
     return load_dataset(root)
 
 

@@ -5,7 +5,6 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
-import tomllib
 
 import numpy as np
 import pandas as pd
@@ -13,20 +12,6 @@ import pytest
 
 from rotorfault.pipelines.cli import main
 from rotorfault.simulate.dataset import load_dataset
-
-
-def _write_toml(path, table):
-    lines = []
-    scalars = {k: v for k, v in table.items() if not isinstance(v, dict)}
-    for k, v in scalars.items():
-        lines.append(f"{k} = {json.dumps(v)}")
-    for sec, sub in table.items():
-        if isinstance(sub, dict):
-            lines.append(f"[{sec}]")
-            lines += [f"{k} = {json.dumps(v)}" for k, v in sub.items()]
-    path.write_text("\n".join(lines) + "\n")
-    tomllib.loads(path.read_text())  # the file is valid TOML
-    return path
 
 
 def test_presets_json_lists_both_presets_with_first_critical(capsys):
@@ -82,8 +67,8 @@ def test_simulate_bad_values_exit_2_with_one_line(tmp_path, capsys, args, messag
     assert not (tmp_path / "x.csv").exists()
 
 
-def test_generate_then_export_csv_round_trip(tmp_path, capsys, tiny_table):
-    cfg = _write_toml(tmp_path / "tiny.toml", tiny_table)
+def test_generate_then_export_csv_round_trip(tmp_path, capsys, tiny_table, write_toml):
+    cfg = write_toml(tmp_path / "tiny.toml", tiny_table)
     data = tmp_path / "data"
     assert main(["generate", "--out", str(data), "--config", str(cfg), "--n", "6"]) == 0
     out = capsys.readouterr().out
@@ -104,9 +89,9 @@ def test_generate_then_export_csv_round_trip(tmp_path, capsys, tiny_table):
         assert first[lab] == row[lab]
 
 
-def test_generate_bad_config_fails_before_work(tmp_path, capsys, tiny_table):
+def test_generate_bad_config_fails_before_work(tmp_path, capsys, tiny_table, write_toml):
     tiny_table["overrides"]["m1"] = -4.0
-    cfg = _write_toml(tmp_path / "bad.toml", tiny_table)
+    cfg = write_toml(tmp_path / "bad.toml", tiny_table)
     rc = main(["generate", "--out", str(tmp_path / "d"), "--config", str(cfg)])
     err = capsys.readouterr().err
     assert rc == 2 and "overrides.m1=-4" in err and "allowed range" in err
@@ -146,8 +131,8 @@ def test_simulate_bad_output_path_fails_before_work(tmp_path, capsys):
     assert rc == 2 and "is a directory" in capsys.readouterr().err
 
 
-def test_export_csv_refuses_to_overwrite_without_flag(tmp_path, capsys, tiny_table):
-    cfg = _write_toml(tmp_path / "tiny.toml", tiny_table)
+def test_export_csv_refuses_to_overwrite_without_flag(tmp_path, capsys, tiny_table, write_toml):
+    cfg = write_toml(tmp_path / "tiny.toml", tiny_table)
     data = tmp_path / "data"
     assert main(["generate", "--out", str(data), "--config", str(cfg), "--n", "3"]) == 0
     out = tmp_path / "csv"
@@ -161,8 +146,9 @@ def test_export_csv_refuses_to_overwrite_without_flag(tmp_path, capsys, tiny_tab
     assert not (out / "keep.txt").exists() and (out / "labels.csv").exists()
 
 
-def test_generate_on_a_damaged_dataset_reports_the_missing_shard(tmp_path, capsys, tiny_table):
-    cfg = _write_toml(tmp_path / "tiny.toml", tiny_table)
+def test_generate_on_a_damaged_dataset_reports_the_missing_shard(tmp_path, capsys, tiny_table,
+                                                                 write_toml):
+    cfg = write_toml(tmp_path / "tiny.toml", tiny_table)
     data = tmp_path / "data"
     assert main(["generate", "--out", str(data), "--config", str(cfg), "--n", "6"]) == 0
     (data / "shards" / "shard-00001.npy").unlink()
@@ -174,9 +160,9 @@ def test_generate_on_a_damaged_dataset_reports_the_missing_shard(tmp_path, capsy
     assert main(["generate", "--out", str(data), "--config", str(cfg), "--n", "6"]) == 0
 
 
-def test_features_command_writes_a_parquet_table(tmp_path, capsys, tiny_table):
+def test_features_command_writes_a_parquet_table(tmp_path, capsys, tiny_table, write_toml):
     tiny_table["record"]["duration_s"] = 0.5
-    cfg = _write_toml(tmp_path / "tiny.toml", tiny_table)
+    cfg = write_toml(tmp_path / "tiny.toml", tiny_table)
     data = tmp_path / "data"
     assert main(["generate", "--out", str(data), "--config", str(cfg), "--n", "4"]) == 0
     out = tmp_path / "feat.parquet"
@@ -192,10 +178,10 @@ def test_features_command_writes_a_parquet_table(tmp_path, capsys, tiny_table):
     assert "must end in .parquet" in capsys.readouterr().err
 
 
-def test_train_then_evaluate_writes_model_and_report(tmp_path, capsys, tiny_table):
+def test_train_then_evaluate_writes_model_and_report(tmp_path, capsys, tiny_table, write_toml):
     tiny_table.update(n_records=40, shard_size=40)
     tiny_table["record"]["duration_s"] = 0.5
-    cfg = _write_toml(tmp_path / "tiny.toml", tiny_table)
+    cfg = write_toml(tmp_path / "tiny.toml", tiny_table)
     data = tmp_path / "data"
     assert main(["generate", "--out", str(data), "--config", str(cfg)]) == 0
     model = tmp_path / "model"
@@ -221,11 +207,11 @@ def test_train_then_evaluate_writes_model_and_report(tmp_path, capsys, tiny_tabl
                  "--snr-range", "40"]) == 2
 
 
-def test_train_cnn_and_from_a_feature_table(tmp_path, capsys, tiny_table):
+def test_train_cnn_and_from_a_feature_table(tmp_path, capsys, tiny_table, write_toml):
     tiny_table.update(n_records=24, shard_size=24)
     tiny_table["record"]["duration_s"] = 0.5
     tiny_table["speed"] = {"ratio": [0.9, 1.2]}            # >= 16 revolutions in 0.5 s
-    cfg = _write_toml(tmp_path / "tiny.toml", tiny_table)
+    cfg = write_toml(tmp_path / "tiny.toml", tiny_table)
     data = tmp_path / "data"
     assert main(["generate", "--out", str(data), "--config", str(cfg)]) == 0
     assert main(["train", "--data", str(data), "--model", "cnn", "--out",
@@ -246,11 +232,11 @@ def test_train_cnn_and_from_a_feature_table(tmp_path, capsys, tiny_table):
     assert "--features needs --model feature" in capsys.readouterr().err
 
 
-def test_train_holdout_is_what_evaluate_scores(tmp_path, capsys, tiny_table):
+def test_train_holdout_is_what_evaluate_scores(tmp_path, capsys, tiny_table, write_toml):
     tiny_table.update(n_records=40, shard_size=40)
     tiny_table["record"]["duration_s"] = 0.5
     tiny_table["speed"] = {"ratio": [0.5, 1.5]}
-    cfg = _write_toml(tmp_path / "tiny.toml", tiny_table)
+    cfg = write_toml(tmp_path / "tiny.toml", tiny_table)
     data = tmp_path / "data"
     assert main(["generate", "--out", str(data), "--config", str(cfg)]) == 0
     ds = load_dataset(data)

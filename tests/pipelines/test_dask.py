@@ -3,8 +3,6 @@ bit for bit, and scoring gives the same results as in-process."""
 
 from __future__ import annotations
 
-import json
-
 import numpy as np
 import pandas as pd
 import pytest
@@ -24,19 +22,12 @@ def cluster():
         yield lc.scheduler_address
 
 
-def _write_toml(path, table):
-    lines = [f"{k} = {json.dumps(v)}" for k, v in table.items() if not isinstance(v, dict)]
-    for sec, sub in table.items():
-        if isinstance(sub, dict):
-            lines.append(f"[{sec}]")
-            lines += [f"{k} = {json.dumps(v)}" for k, v in sub.items()]
-    path.write_text("\n".join(lines) + "\n")
-    return path
 
 
-def test_generate_on_dask_writes_the_same_dataset(cluster, tmp_path, tiny_table, capsys):
+def test_generate_on_dask_writes_the_same_dataset(cluster, tmp_path, tiny_table, capsys,
+                                                  write_toml):
     local = generate_dataset(tmp_path / "local", parse_config(tiny_table))
-    cfg = _write_toml(tmp_path / "tiny.toml", tiny_table)
+    cfg = write_toml(tmp_path / "tiny.toml", tiny_table)
     assert main(["generate", "--out", str(tmp_path / "dask"), "--config", str(cfg),
                  "--scheduler", cluster]) == 0
     remote = load_dataset(tmp_path / "dask")
@@ -57,8 +48,8 @@ def test_score_on_dask_matches_scoring_here(cluster, tiny_run, tmp_path):
     assert all(r.ok and r.speed_source == "estimated" for r in there)
 
 
-def test_an_unreachable_scheduler_is_a_clear_error(tmp_path, tiny_table, capsys):
-    cfg = _write_toml(tmp_path / "tiny.toml", tiny_table)
+def test_an_unreachable_scheduler_is_a_clear_error(tmp_path, tiny_table, capsys, write_toml):
+    cfg = write_toml(tmp_path / "tiny.toml", tiny_table)
     assert main(["generate", "--out", str(tmp_path / "d"), "--config", str(cfg),
                  "--scheduler", "tcp://127.0.0.1:9"]) == 2
     assert "cannot reach the Dask scheduler" in capsys.readouterr().err
