@@ -53,6 +53,7 @@ from rotorfault.models.training import (
     train_feature_model,
 )
 from rotorfault.models.waveform_cnn import cnn_inputs, resample_to_revolutions
+from rotorfault.simulate.breathing import crack_breathing_statistics
 from rotorfault.simulate.config import load_config
 from rotorfault.simulate.dataset import Dataset, generate_dataset
 from rotorfault.simulate.labels import FAULT_LABELS
@@ -175,7 +176,8 @@ def good_meta(ds: Dataset) -> pd.DataFrame:
                                    [name for _, _, name in SPEED_BANDS], default="?")
     meta["medium"] = np.where(meta["fluid"] == 1, "immersed", "dry")
     meta["loose_gap_um"] = meta["loose_gap"] * 1e6
-    return meta
+    # how much each crack actually opened and breathed, rebuilt from the stored positions
+    return meta.join(crack_breathing_statistics(ds, ds.good))
 
 
 def data_summary(ds: Dataset, role: str) -> dict:
@@ -312,6 +314,9 @@ def severity_bins(meta: pd.DataFrame) -> list[tuple[str, str, str, np.ndarray]]:
             m = crack & (unb == bool(u)) & (depth >= lo) & (depth < hi)
             if m.any():
                 rows.append(("crack", f"depth, {uname}", f"[{lo:g}, {hi:g})", m))
+    binned("crack", "crack_breathing", [0, 0.05, 0.1, 0.2, 0.3, 0.5],
+           "breathing (std of opening f)")
+    binned("crack", "crack_open_mean", [0, 0.1, 0.3, 0.7, 0.9, 1.01], "mean opening f")
     binned("crack", "crack_dk_xi_rel", [0, 0.03, 0.05, 0.1, 0.2, 0.5],
            "stiffness drop dk_xi/k0")
     binned("crack", "unbalance_grade_mm_s", [0, 2, 6.4, 25, 40, 64], "unbalance grade mm/s")
@@ -563,8 +568,9 @@ def main() -> int:
             row[f"exact {snr_name(snr)} tuned"] = exact(Y, P)
             row[f"exact {snr_name(snr)} at 0.5"] = exact(Y, (p >= 0.5).astype(int))
         rows.append(row)
-    rep.table(pd.DataFrame(rows), "decision thresholds: tuned (max F1 on the validation split) "
-              "against 0.5 on the calibrated probability (diagnostic)")
+    rep.table(pd.DataFrame(rows), "decision thresholds: tuned on the validation split "
+              f"(threshold_metric={models['feature'].threshold_metric!r}) against 0.5 on the "
+              "calibrated probability (diagnostic)")
 
     # -- held-out rotor parameter range --
     def rotor_splits():
@@ -618,6 +624,36 @@ def main() -> int:
         "the other side. Columns: exact match at each test SNR; `ctrl`: a control model trained "
         f"on a random half of the whole range (same size, fit {t_ctrl:.0f} s), scored on the "
         "same test records."))
+
+    # -- learning curve --
+    def learning_curve():
+        out = []
+        ids_all = tr_meta["record_id"].to_numpy()
+        sizes = [n for n in (len(ids_all) // 8, len(ids_all) // 4, len(ids_all) // 2)
+                 if n >= 64] + [len(ids_all)]
+        for n in sizes:
+            if n == len(ids_all):
+                clf, t_fit = fm_raw, t_raw
+            else:
+                # the first n records: whole balanced blocks of the generator
+                ids = ids_all[:n]
+                clf, t_fit, _, _ = cached_model(
+                    work, f"feature-raw-first{n}-n{args.train_n}", fkey + f"|first{n}",
+                    lambda ids=ids: train_feature_model(
+                        train, seed=args.train_seed,
+                        features=f_raw[f_raw["record_id"].isin(ids)]))
+            row = {"train records": n, "fit s": t_fit}
+            for snr in (None, 20.0, 10.0, 0.0):
+                X, Y = design(te_meta, test_raw[snr], clf.feature_names_in_)
+                row[snr_name(snr)] = exact(Y, clf.predict(X))
+            out.append(row)
+        return pd.DataFrame(out)
+
+    curve = st.run("learning curve (feature model)", learning_curve)
+    rep.heading("Learning curve (feature model, raw features)")
+    rep.table(curve, note="exact match on the whole test set of a model trained on the first n "
+                          "training records (whole balanced blocks); the last row is the main "
+                          "model.")
 
     # -- goals --
     rep.heading("Goals")
@@ -678,7 +714,8 @@ def main() -> int:
 
     # -- separability in sub-groups --
     X_clean, Y_clean = design(te_meta, test_raw[None], fm_raw.feature_names_in_)
-    p_clean = results["feature", None][2]
+    X_10, _ = design(te_meta, test_raw[10.0], fm_raw.feature_names_in_)
+    p_clean, p_10 = results["feature", None][2], results["feature", 10.0][2]
     unb = te_meta["unbalance"].to_numpy() == 1
     crack = te_meta["crack"].to_numpy() == 1
     depth = te_meta["crack_depth"].to_numpy(dtype=float)
@@ -688,15 +725,17 @@ def main() -> int:
         k = FAULT_LABELS.index(label)
         m = mask_pos | mask_neg
         y = Y_clean[m, k]
-        if np.unique(y).size < 2:
+        if np.unique(y).size < 2 or min(mask_pos.sum(), mask_neg.sum()) < 10:
             return
-        auc_m = roc_auc_score(y, p_clean[m, k])
         auc_f, feat = best_single_feature(X_clean[m], y)
         null, _ = best_single_feature(X_clean[m], np.random.default_rng(0).permutation(y))
         rows.append({"label": label, "group": group, "n pos": int(mask_pos.sum()),
-                     "n neg": int(mask_neg.sum()), "model AUC (clean)": auc_m,
+                     "n neg": int(mask_neg.sum()),
+                     "model AUC (clean)": roc_auc_score(y, p_clean[m, k]),
                      "best single-feature AUC": auc_f, "feature": feat,
-                     "same, shuffled labels": null})
+                     "same, shuffled labels": null,
+                     "model AUC (10 dB)": roc_auc_score(y, p_10[m, k]),
+                     "best single-feature AUC (10 dB)": best_single_feature(X_10[m], y)[0]})
 
     for label in FAULT_LABELS:
         y = te_meta[label].to_numpy() == 1
@@ -711,13 +750,39 @@ def main() -> int:
         for lo, hi in ((0.3, 0.45), (0.45, 0.6), (0.6, 0.81)):
             pos = crack & (unb == u) & (depth >= lo) & (depth < hi)
             sep("crack", f"depth [{lo:g}, {hi:g}), {uname}", pos, ~crack & (unb == u))
+    # the crack next to each combination of the other faults: masked or not
+    rub, loose = (te_meta[lab].to_numpy() == 1 for lab in ("rub", "looseness"))
+    for preset in sorted(te_meta["preset"].unique()):
+        pm = te_meta["preset"].to_numpy() == preset
+        for u, uname in ((False, "healthy-grade unbalance"), (True, "fault-grade unbalance")):
+            for r, lo_, oname in ((0, 0, "no rub, no looseness"), (1, 0, "with rub"),
+                                  (0, 1, "with looseness"), (1, 1, "with rub + looseness")):
+                ctx = pm & (unb == u) & (rub == bool(r)) & (loose == bool(lo_))
+                sep("crack", f"{preset}, {uname}, {oname}", crack & ctx, ~crack & ctx)
     rep.heading("Separability inside sub-groups (clean test records)")
     rep.table(pd.DataFrame(rows), note=(
         "model AUC: ROC-AUC of the raw feature model's calibrated probability inside the group;"
         " best single-feature AUC: the best one feature alone does (max of AUC, 1 - AUC over "
         "all features). Near 0.5 for both = the fault leaves no trace in these features for "
         "those records; 'same, shuffled labels' is that maximum over features when the labels "
-        "are shuffled: the level reached by chance at this group size."))
+        "are shuffled: the level reached by chance at this group size. The 10 dB columns are "
+        "the same on the 10 dB test features. Groups with fewer than 10 records on a side are "
+        "left out."))
+
+    # -- what each label costs the exact match --
+    rows = []
+    for name, snr in conds:
+        Y, P, _ = results[name, snr]
+        row = {"model": name, "SNR": snr_name(snr), "all labels": exact(Y, P)}
+        for k, lab in enumerate(FAULT_LABELS):
+            keep = [j for j in range(len(FAULT_LABELS)) if j != k]
+            row[f"without {lab}"] = exact(Y[:, keep], P[:, keep])
+        keep = [FAULT_LABELS.index(lab) for lab in ("unbalance", "looseness")]
+        row["unbalance + looseness only"] = exact(Y[:, keep], P[:, keep])
+        rows.append(row)
+    rep.table(pd.DataFrame(rows), "exact match with one label left out (diagnostic)", note=(
+        "the share of test records whose remaining labels are all right: how much of the "
+        "exact-match shortfall each label carries."))
 
     # -- breakdown by preset, medium, speed band --
     rep.heading("Exact match by preset, medium and speed band")

@@ -1,5 +1,6 @@
 """Simulation stage: nonlinear rotor models integrated in batches into labelled records."""
 
+from .breathing import crack_breathing_statistics, crack_opening
 from .config import GenerationConfig, load_config
 from .crack import crack_stiffness_change
 from .dataset import Dataset, generate_dataset, load_dataset
@@ -23,6 +24,8 @@ __all__ = [
     "Preset",
     "SimulationResult",
     "added_mass_damping",
+    "crack_breathing_statistics",
+    "crack_opening",
     "crack_stiffness_change",
     "force_scale",
     "generate_dataset",
