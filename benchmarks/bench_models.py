@@ -551,6 +551,22 @@ def main() -> int:
     rows = []
     for name in names:
         for snr in (None, 10.0, 0.0):
+            Y, P, p = results[name, snr]
+            r = multilabel_report(Y, P, p, label_names=FAULT_LABELS)["per_label"]
+            row = {"model": name, "SNR": snr_name(snr)}
+            for _, lr in r.iterrows():
+                row[f"ECE {lr['label']}"] = lr["ece"]
+            for _, lr in r.iterrows():
+                row[f"Brier {lr['label']}"] = lr["brier"]
+            rows.append(row)
+    rep.table(pd.DataFrame(rows), "calibration of the probabilities", note=(
+        "ECE: expected calibration error (10 equal-width bins; 0 = the probabilities are the "
+        "observed frequencies); Brier: mean squared error of the probability (0.25 = a constant "
+        "0.5). The training SNR is drawn from 0-40 dB, so a fixed test SNR is a shifted "
+        "condition for the calibration."))
+    rows = []
+    for name in names:
+        for snr in (None, 10.0, 0.0):
             Y, P, _ = results[name, snr]
             row = {"model": name, "SNR": snr_name(snr)}
             for k, lab in enumerate(FAULT_LABELS):

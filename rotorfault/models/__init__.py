@@ -2,11 +2,11 @@
 
 from .feature_classifier import FeatureClassifier
 from .importance import feature_ranking
-from .metrics import multilabel_report
+from .metrics import expected_calibration_error, multilabel_report
 from .persistence import ModelFileError, load, read_card, save
 from .splits import holdout_split
 from .waveform_cnn import WaveformCNN, resample_to_revolutions
 
-__all__ = ["FeatureClassifier", "ModelFileError", "WaveformCNN", "feature_ranking", "load",
-           "multilabel_report",
+__all__ = ["FeatureClassifier", "ModelFileError", "WaveformCNN", "expected_calibration_error",
+           "feature_ranking", "load", "multilabel_report",
            "holdout_split", "read_card", "resample_to_revolutions", "save"]

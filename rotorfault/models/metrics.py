@@ -1,11 +1,12 @@
-"""Multi-label evaluation: exact match, Hamming loss, per-label scores, combination confusion,
-broken down by any grouping column (SNR bin, medium, speed band, preset)."""
+"""Multi-label evaluation: exact match, Hamming loss, per-label scores and calibration,
+combination confusion, broken down by any grouping column (SNR bin, medium, speed band,
+preset)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pandas as pd
-from sklearn.metrics import f1_score, precision_score, recall_score, roc_auc_score
+from sklearn.metrics import brier_score_loss, f1_score, precision_score, recall_score, roc_auc_score
 
 
 def _as_labels(name: str, y) -> np.ndarray:
@@ -13,6 +14,52 @@ def _as_labels(name: str, y) -> np.ndarray:
     if arr.ndim != 2 or not np.all(np.isin(arr, (0, 1))):
         raise ValueError(f"{name} must be a 0/1 matrix of shape (n_samples, n_labels)")
     return arr.astype(int)
+
+
+def expected_calibration_error(y_true, proba, *, n_bins: int = 10) -> float:
+    """Expected calibration error of one label's probabilities.
+
+    The probabilities are cut into ``n_bins`` equal-width bins on [0, 1]; the error is the
+    record-weighted mean, over the bins, of ``|share of positives - mean probability|``.
+    0 for a perfectly calibrated model; a model that says 0.9 where 60 % are positive adds 0.3
+    for those records.
+
+    Parameters
+    ----------
+    y_true : array_like of shape (n_samples,)
+        0/1 labels.
+    proba : array_like of shape (n_samples,)
+        Predicted probabilities of the label, in [0, 1].
+    n_bins : int, default 10
+        Number of equal-width probability bins.
+
+    Returns
+    -------
+    ece : float
+        In [0, 1].
+
+    Examples
+    --------
+    >>> expected_calibration_error([0, 1, 1, 0], [0.05, 0.95, 0.95, 0.05])
+    0.05
+    >>> expected_calibration_error([0, 1, 0, 1], [0.9, 0.9, 0.9, 0.9])   # 50 % positive at 0.9
+    0.4
+    """
+    y = np.asarray(y_true)
+    p = np.asarray(proba, dtype=float)
+    if y.ndim != 1 or p.shape != y.shape or y.size == 0:
+        raise ValueError("y_true and proba must be non-empty 1-D arrays of the same length")
+    if not np.all(np.isin(y, (0, 1))):
+        raise ValueError("y_true must hold 0/1 labels")
+    if not (np.all(np.isfinite(p)) and p.min() >= 0.0 and p.max() <= 1.0):
+        raise ValueError("proba must be finite probabilities in [0, 1]")
+    if int(n_bins) != n_bins or n_bins < 1:
+        raise ValueError(f"n_bins={n_bins} must be a positive integer")
+    bins = np.minimum((p * n_bins).astype(int), int(n_bins) - 1)
+    count = np.bincount(bins, minlength=int(n_bins))
+    gap = np.abs(np.bincount(bins, weights=y, minlength=int(n_bins))
+                 - np.bincount(bins, weights=p, minlength=int(n_bins)))
+    return float(round(gap.sum() / y.size, 12)) if count.sum() else 0.0
 
 
 def multilabel_report(Y_true, Y_pred, proba=None, label_names=None, groups=None
@@ -24,7 +71,8 @@ def multilabel_report(Y_true, Y_pred, proba=None, label_names=None, groups=None
     Y_true, Y_pred : array_like of shape (n_samples, n_labels)
         0/1 labels.
     proba : array_like of shape (n_samples, n_labels), optional
-        Predicted probabilities (for ROC-AUC).
+        Predicted probabilities (for ROC-AUC, the Brier score and the expected calibration
+        error).
     label_names : sequence of str, optional
     groups : dict of name -> array_like of shape (n_samples,), optional
         Grouping columns (e.g. ``{"snr_db": ..., "fluid": ...}``); each gets a breakdown of
@@ -34,8 +82,10 @@ def multilabel_report(Y_true, Y_pred, proba=None, label_names=None, groups=None
     -------
     report : dict
         ``exact_match``, ``hamming_loss``, ``n`` (floats/int), ``per_label`` (DataFrame:
-        precision, recall, f1, roc_auc, support), ``combinations`` (DataFrame: confusion of
-        true against predicted label combinations, as strings), and ``by_<group>`` DataFrames.
+        precision, recall, f1, roc_auc, brier (mean squared error of the probability), ece
+        (:func:`expected_calibration_error`), support; NaN without ``proba``),
+        ``combinations`` (DataFrame: confusion of true against predicted label combinations,
+        as strings), and ``by_<group>`` DataFrames.
 
     Examples
     --------
@@ -63,7 +113,11 @@ def multilabel_report(Y_true, Y_pred, proba=None, label_names=None, groups=None
                      "precision": precision_score(yt[:, i], yp[:, i], zero_division=0),
                      "recall": recall_score(yt[:, i], yp[:, i], zero_division=0),
                      "f1": f1_score(yt[:, i], yp[:, i], zero_division=0),
-                     "roc_auc": auc, "support": int(yt[:, i].sum())})
+                     "roc_auc": auc,
+                     "brier": np.nan if pr is None else brier_score_loss(yt[:, i], pr[:, i]),
+                     "ece": (np.nan if pr is None
+                             else expected_calibration_error(yt[:, i], pr[:, i])),
+                     "support": int(yt[:, i].sum())})
 
     def combo(y):
         return ["+".join(nm for nm, v in zip(names, row) if v) or "none" for row in y]
