@@ -176,6 +176,9 @@ def good_meta(ds: Dataset) -> pd.DataFrame:
                                    [name for _, _, name in SPEED_BANDS], default="?")
     meta["medium"] = np.where(meta["fluid"] == 1, "immersed", "dry")
     meta["loose_gap_um"] = meta["loose_gap"] * 1e6
+    # peak stator contact force (stiffness x peak penetration) over the unbalance force
+    meta["rub_force_ratio"] = (meta["rub_stiffness"] * meta["max_penetration_m"]
+                               / (meta["m2"] * meta["unbalance_e"] * meta["omega"] ** 2))
     # how much each crack actually opened and breathed, rebuilt from the stored positions
     return meta.join(crack_breathing_statistics(ds, ds.good))
 
@@ -328,6 +331,10 @@ def severity_bins(meta: pd.DataFrame) -> list[tuple[str, str, str, np.ndarray]]:
     for preset in sorted(meta["preset"].unique()):
         binned("rub", "contact_fraction", [0, 0.1, 0.3, 0.6, 1.01],
                f"contact fraction, {preset}",
+               where=(meta["rub"].to_numpy() == 1) & (meta["preset"].to_numpy() == preset))
+    for preset in sorted(meta["preset"].unique()):
+        binned("rub", "rub_force_ratio", [0, 0.1, 0.3, 1, 3, 1e9],
+               f"contact force / unbalance force, {preset}",
                where=(meta["rub"].to_numpy() == 1) & (meta["preset"].to_numpy() == preset))
     binned("looseness", "liftoff_fraction", [0, 0.02, 0.1, 0.3, 0.6, 1.01], "lift-off fraction")
     binned("looseness", "loose_gap_um", [0, 20, 35, 51], "gap um")
@@ -726,7 +733,10 @@ def main() -> int:
         "cells: share of the bin's records predicted positive for the label: the recall for "
         "records that carry the fault; the false-positive rate in rows 'label absent' and "
         "'label 0'. Bins [lo, hi). Unbalance grade G = e*omega (fault >= 16 mm/s, healthy "
-        "0.4-6.3 mm/s). speed ratio = speed / first critical."))
+        "0.4-6.3 mm/s). speed ratio = speed / first critical. Crack breathing and mean "
+        "opening: the opening f(t) of the crack rebuilt from the stored positions "
+        "(crack_breathing_statistics; std 0.354 = full cosine breathing, mean 0 = closed all "
+        "the time). Contact force: stator stiffness x peak penetration over m2 e omega^2."))
 
     # -- separability in sub-groups --
     X_clean, Y_clean = design(te_meta, test_raw[None], fm_raw.feature_names_in_)

@@ -528,13 +528,13 @@ def _summary(metrics: Mapping) -> str:
 
 def _per_label(metrics: Mapping) -> str:
     models, labels = metrics["models"], list(metrics["labels"])
-    cols = ("precision", "recall", "f1", "roc_auc")
+    cols = ("precision", "recall", "f1", "roc_auc", "ece")
     head = ["label", "support"]
     groups: list[tuple[str, int]] = [("", 2)]
     seps = set()
     for mname in models:
         seps.add(len(head))
-        head += ["precision", "recall", "F1", "ROC AUC"]
+        head += ["precision", "recall", "F1", "ROC AUC", "ECE"]
         groups.append((_esc(mname), len(cols)))
     rows = []
     for lab in labels:
@@ -543,7 +543,9 @@ def _per_label(metrics: Mapping) -> str:
         for model in models.values():
             row += [_num(model["per_label"][lab].get(c)) for c in cols]
         rows.append(row)
-    return _section("per-label", _table(head, rows, groups, seps))
+    note = _note("ECE: expected calibration error of the label's probability (10 bins; 0 = "
+                 "the probabilities match the observed frequencies).")
+    return _section("per-label", _table(head, rows, groups, seps) + note)
 
 
 def _group_table(models: Mapping, key: str, first=(), rename=None) -> str:

@@ -51,7 +51,7 @@ from .run_config import RunConfig, load_run_config
 STEPS_FILE = "steps.json"
 #: Version of what each step writes; bump it when a step's code changes its output, so that
 #: existing run directories redo that step (the package version covers releases).
-STEP_SCHEMA = {"generate": 1, "features": 2, "train": 3, "evaluate": 4}
+STEP_SCHEMA = {"generate": 1, "features": 2, "train": 3, "evaluate": 5}
 #: Example classes of the report (single faults, dry) and how to pick them.
 EXAMPLE_CLASSES = ("healthy", *FAULT_LABELS)
 
@@ -148,7 +148,7 @@ def _model_columns(cfg: RunConfig) -> list[str] | None:
 def _report_tables(report: dict) -> dict[str, Any]:
     """An evaluation report (DataFrames) as the plain structure of ``metrics.json``."""
     per_label = {row["label"]: {k: row[k] for k in ("precision", "recall", "f1", "roc_auc",
-                                                    "support")}
+                                                    "brier", "ece", "support")}
                  for row in report["per_label"].to_dict("records")}
 
     def groups(key: str) -> dict[str, dict[str, float]]:

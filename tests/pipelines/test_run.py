@@ -25,6 +25,7 @@ def test_tiny_run_writes_report_metrics_and_the_scoring_model(tiny_run):
     html = (root / "report.html").read_text()
     for sid in SECTION_IDS:
         assert f'id="{sid}"' in html
+    assert "ECE" in html          # the per-label table shows the calibration
     saved = json.loads((root / "metrics.json").read_text())
     for key in ("name", "labels", "n_train", "n_test", "models", "timings_s",
                 "first_critical_rpm"):
@@ -35,6 +36,8 @@ def test_tiny_run_writes_report_metrics_and_the_scoring_model(tiny_run):
         assert 0.0 <= m["exact_match"] <= 1.0 and 0.0 <= m["hamming_loss"] <= 1.0
         assert set(m["by_snr"]["raw"]) == {"0", "20", "clean"}
         assert set(m["per_label"]) == set(saved["labels"])
+        for scores in m["per_label"].values():   # calibration of the probabilities
+            assert 0.0 <= scores["ece"] <= 1.0 and 0.0 <= scores["brier"] <= 1.0
         assert {"dry", "fluid"} <= set(m["by_medium"])
         counts = m["combinations"]["counts"]
         assert sum(map(sum, counts)) == m["n"]
