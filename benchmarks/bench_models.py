@@ -35,6 +35,7 @@ import pandas as pd
 from sklearn.metrics import roc_auc_score
 
 from rotorfault.features.dataset import dataset_features
+from rotorfault.features.wavelet import denoise_records
 from rotorfault.models import (
     FeatureClassifier,
     ModelFileError,
@@ -250,9 +251,11 @@ def cnn_via_library(layout: tuple[int, int]) -> bool:
     return layout[0] == CNN_LIB_LAYOUT[0] and (takes_revs or layout[1] == CNN_LIB_LAYOUT[1])
 
 
-def cnn_design(ds: Dataset, ids: np.ndarray, snr, layout, batch: int = 256) -> np.ndarray:
-    """CNN inputs as ``train_cnn_model`` builds them (disk and journal probes, medium and size
-    channels), in batches, with the given (samples_per_rev, n_revs)."""
+def cnn_design(ds: Dataset, ids: np.ndarray, snr, layout, denoise=None, batch: int = 256
+               ) -> np.ndarray:
+    """CNN inputs as ``train_cnn_model`` builds them (disk and journal probes, optionally
+    wavelet-denoised, medium and size channels), in batches, with the given
+    (samples_per_rev, n_revs)."""
     meta = ds.metadata.iloc[ids]
     out = []
     for k in range(0, ids.size, batch):
@@ -260,6 +263,8 @@ def cnn_design(ds: Dataset, ids: np.ndarray, snr, layout, batch: int = 256) -> n
         s = None if snr is None else (snr if np.ndim(snr) == 0 else snr[k: k + batch])
         sig = ds.signals(chunk, channels=CNN_CHANNELS, snr_db=s)
         mm = meta.iloc[k: k + batch]
+        if denoise is not None:
+            sig = denoise_records(sig, ds.fs, mm["speed_hz"].to_numpy(), denoise)
         out.append(cnn_inputs(sig, ds.fs, mm["speed_hz"].to_numpy(), mm["fluid"].to_numpy(),
                               samples_per_rev=layout[0], n_revs=layout[1]))
     return np.concatenate(out)
@@ -382,14 +387,14 @@ def main() -> int:
                              "(default: %(default)s)")
     parser.add_argument("--quick", action="store_true", help="small sizes (320 / 160)")
     parser.add_argument("--skip-cnn", action="store_true")
-    # WaveformCNN defaults are width 16 and 80 epochs; on the shared 2-core benchmark machine
-    # (5120 records) that fit took 23.5 min on 448-point inputs, width 8 / 80 epochs 9.5 min;
-    # inputs of 64 samples/rev x 14 revs (896 points) double that, hence 8 / 60 here
+    # WaveformCNN defaults are width 16 and 80 epochs.  On this 2-core machine (5120 records,
+    # 64 samples/rev x 14 revs) width 8 took 5.2 min for 60 epochs (best validation loss
+    # 0.375, still falling) and 7.9 min for 150 (0.356; exact match at 10 dB 0.317 -> 0.355)
     parser.add_argument("--cnn-epochs", type=int, default=None,
-                        help="default 60 (WaveformCNN: 80; quick: 6)")
+                        help="default 150 (WaveformCNN: 80; quick: 6)")
     parser.add_argument("--cnn-width", type=int, default=8,
                         help="first-layer channels (default 8; WaveformCNN: 16)")
-    parser.add_argument("--cnn-patience", type=int, default=12)
+    parser.add_argument("--cnn-patience", type=int, default=15)
     parser.add_argument("--rotor-params", default="k0,m2,c2",
                         help="randomised factors for held-out range splits (comma separated;"
                              " the goal is scored on the first)")
@@ -397,7 +402,7 @@ def main() -> int:
     args = parser.parse_args()
     if args.quick:
         args.train_n, args.test_n = min(args.train_n, 320), min(args.test_n, 160)
-    epochs = args.cnn_epochs or (6 if args.quick else 60)
+    epochs = args.cnn_epochs or (6 if args.quick else 150)
     if args.train_seed == args.test_seed:
         parser.error("--train-seed and --test-seed must differ (held-out seed)")
     work = Path(args.work)
@@ -463,6 +468,7 @@ def main() -> int:
             work, f"feature-{DENOISE}-n{args.train_n}", fkey + f"|{DENOISE}",
             lambda: train_feature_model(train, features=f_den, seed=args.train_seed)))
     models = {"feature": fm_raw, "feature+denoise": fm_den}
+    cnn_denoise: dict[str, str | None] = {}       # CNN models and the denoising of their inputs
     train_times = [("feature model (raw)", t_raw, c_raw, len(f_raw), ""),
                    ("feature model (denoised)", t_den, c_den, len(f_den), "")]
     if not args.skip_cnn:
@@ -484,31 +490,37 @@ def main() -> int:
                 f"samples/rev x {layout[1]} revolutions")
         rep.text(f"CNN inputs: {cnn_how}")
 
-        def fit_cnn():
+        def fit_cnn(denoise):
             if cnn_via_library(layout):
                 revs = {} if layout[1] == CNN_LIB_LAYOUT[1] else {"n_revs": layout[1]}
-                model, info = train_cnn_model(train, snr_range=TRAIN_SNR,
+                model, info = train_cnn_model(train, snr_range=TRAIN_SNR, denoise=denoise,
                                               seed=args.train_seed, **revs, **cparams)
             else:
-                X = cnn_design(train, train.good, train_snr, layout)
+                X = cnn_design(train, train.good, train_snr, layout, denoise)
                 Y = tr_meta[list(FAULT_LABELS)].to_numpy().astype(int)
                 model = WaveformCNN(random_state=args.train_seed, **cparams).fit(X, Y)
                 info = {"n_records": len(X), "snr_range": list(TRAIN_SNR),
-                        "data_fingerprint": train.info["fingerprint"]}
+                        "data_fingerprint": train.info["fingerprint"], "denoise": denoise}
             info = {**info, "layout": list(layout), "epochs_run": len(model.history_),
                     "best_val_loss": float(min(v for _, v in model.history_)),
                     "last_train_loss": float(model.history_[-1][0])}
             return model, info
 
-        ckey = fkey + f"|cnn|{sorted(cparams.items())}|{layout}"
-        cnn, t_cnn, c_cnn, card = st.run("train CNN", lambda: cached_model(
-            work, f"cnn-n{args.train_n}", ckey, fit_cnn))
-        models["cnn"] = cnn
-        train_times.append(("CNN", t_cnn, c_cnn, train.good.size,
-                            f"width {args.cnn_width}, max {epochs} epochs, patience "
-                            f"{args.cnn_patience}, {layout[0]} samples/rev x {layout[1]} revs: ran "
-                            f"{card.get('epochs_run')} epochs, best "
-                            f"val loss {card.get('best_val_loss', np.nan):.4f}"))
+        for name, denoise in (("cnn", None), ("cnn+denoise", DENOISE)):
+            ckey = fkey + f"|cnn|{sorted(cparams.items())}|{layout}"
+            tag = "cnn"
+            if denoise is not None:
+                ckey, tag = ckey + f"|{denoise}", f"cnn-{denoise}"
+            cnn, t_cnn, c_cnn, card = st.run(f"train {name}", lambda ckey=ckey, tag=tag,
+                                             denoise=denoise: cached_model(
+                work, f"{tag}-n{args.train_n}", ckey, lambda: fit_cnn(denoise)))
+            models[name] = cnn
+            cnn_denoise[name] = denoise
+            train_times.append((name, t_cnn, c_cnn, train.good.size,
+                                f"width {args.cnn_width}, max {epochs} epochs, patience "
+                                f"{args.cnn_patience}, {layout[0]} samples/rev x {layout[1]} "
+                                f"revs: ran {card.get('epochs_run')} epochs, best val loss "
+                                f"{card.get('best_val_loss', np.nan):.4f}"))
 
     # -- evaluation at each SNR --
     results: dict[tuple[str, object], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
@@ -519,11 +531,10 @@ def main() -> int:
                 clf = models[name]
                 X, Y = design(te_meta, table[snr], clf.feature_names_in_)
                 results[name, snr] = (Y, clf.predict(X), clf.predict_proba(X))
-            if "cnn" in models:
-                Xc = cnn_design(test, test.good, snr, layout)
+            for name, denoise in cnn_denoise.items():
+                Xc = cnn_design(test, test.good, snr, layout, denoise)
                 Y = te_meta[list(FAULT_LABELS)].to_numpy().astype(int)
-                results["cnn", snr] = (Y, models["cnn"].predict(Xc),
-                                       models["cnn"].predict_proba(Xc))
+                results[name, snr] = (Y, models[name].predict(Xc), models[name].predict_proba(Xc))
 
     st.run("evaluate test set (all models, all SNRs)", evaluate)
     names = list(models)
@@ -694,16 +705,19 @@ def main() -> int:
         rows.append({"goal": f"exact match >= {GOAL_LOW_SNR} at 0 dB", "model": name,
                      "value": e0, "detail": "",
                      "result": "PASS" if e0 >= GOAL_LOW_SNR else "MISS"})
-    Y, P_raw, _ = results["feature", 0.0]
-    _, P_den, _ = results["feature+denoise", 0.0]
-    hit_raw, hit_den = np.all(Y == P_raw, axis=1), np.all(Y == P_den, axis=1)
-    gain = hit_den.mean() - hit_raw.mean()
-    b, c = int(np.sum(hit_den & ~hit_raw)), int(np.sum(hit_raw & ~hit_den))
-    rows.append({"goal": "wavelet denoising improves the 0 dB exact match",
-                 "model": "feature+denoise vs feature", "value": float(gain),
-                 "detail": f"{hit_raw.mean():.3f} -> {hit_den.mean():.3f}; right only with "
-                           f"denoising {b}, only without {c}",
-                 "result": "PASS" if gain > 0 else "MISS"})
+    for raw, den in (("feature", "feature+denoise"), ("cnn", "cnn+denoise")):
+        if (den, 0.0) not in results:
+            continue
+        Y, P_raw, _ = results[raw, 0.0]
+        _, P_den, _ = results[den, 0.0]
+        hit_raw, hit_den = np.all(Y == P_raw, axis=1), np.all(Y == P_den, axis=1)
+        gain = hit_den.mean() - hit_raw.mean()
+        b, c = int(np.sum(hit_den & ~hit_raw)), int(np.sum(hit_raw & ~hit_den))
+        rows.append({"goal": "wavelet denoising improves the 0 dB exact match",
+                     "model": f"{den} vs {raw}", "value": float(gain),
+                     "detail": f"{hit_raw.mean():.3f} -> {hit_den.mean():.3f}; right only with "
+                               f"denoising {b}, only without {c}",
+                     "result": "PASS" if gain > 0 else "MISS"})
     for _, r in rotor_table.iterrows():
         if r["factor"] != rotor_table["factor"].iloc[0]:
             continue
@@ -719,7 +733,7 @@ def main() -> int:
     # -- accuracy by severity --
     conds = [("feature", None), ("feature", 10.0), ("feature", 0.0), ("feature+denoise", 0.0)]
     if "cnn" in models:
-        conds += [("cnn", None), ("cnn", 0.0)]
+        conds += [("cnn", None), ("cnn", 0.0), ("cnn+denoise", 0.0)]
     rep.heading("Accuracy by fault severity (test set)")
     rows = []
     for label, sev, bin_, mask in severity_bins(te_meta):

@@ -9,7 +9,8 @@ Pure functions on arrays (time on the last axis by default, explicit ``fs``), re
 - orbits: :func:`orbit_metrics`, :func:`filtered_orbit`, :func:`ellipse_from_phasors`,
   :func:`inner_loops`
 - time domain: :func:`time_statistics`
-- wavelets: :func:`wavelet_denoise`, :func:`noise_sigma`, :func:`packet_band_energies`
+- wavelets: :func:`wavelet_denoise`, :func:`denoise_records`, :func:`noise_sigma`,
+  :func:`packet_band_energies`
 - the feature table: :func:`extract_features`, :func:`feature_names`, :func:`relative_feature_names`
 """
 
@@ -28,7 +29,7 @@ from .spectrum import (
 from .speed import estimate_speed, speed_from_keyphasor
 from .table import extract_features, feature_names, relative_feature_names
 from .time_domain import time_statistics
-from .wavelet import noise_sigma, packet_band_energies, wavelet_denoise
+from .wavelet import denoise_records, noise_sigma, packet_band_energies, wavelet_denoise
 
 __all__ = [
     "DEFAULT_ORDERS",
@@ -55,4 +56,5 @@ __all__ = [
     "speed_from_keyphasor",
     "time_statistics",
     "wavelet_denoise",
+    "denoise_records",
 ]

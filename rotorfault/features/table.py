@@ -46,7 +46,7 @@ from .spectrum import (
 )
 from .speed import estimate_speed, speed_from_keyphasor
 from .time_domain import _moments
-from .wavelet import RULES, _packet_energies, wavelet_denoise
+from .wavelet import RULES, _packet_energies, denoise_records, wavelet_denoise
 
 _DB4_LO = np.array(pywt.Wavelet("db4").dec_lo)
 _DB4_HI = np.array(pywt.Wavelet("db4").dec_hi)
@@ -117,35 +117,12 @@ def relative_feature_names(channels=("x", "y")) -> list[str]:
             and n not in ("speed_hz", "speed_estimated")]
 
 
-#: A rule-name ``denoise`` keeps the band below about this order in the approximation.
-DENOISE_KEEP_ORDER = 12.0
-
-
-def synchronous_level(fs: float, speed_hz: float, keep_order: float = DENOISE_KEEP_ORDER
-                      ) -> int:
-    """Wavelet depth whose approximation band (up to ``fs / 2**(level + 1)``) still holds
-    ``keep_order`` x the speed, so thresholding touches only the details above the rotor's
-    harmonics (at least 1).
-
-    Examples
-    --------
-    >>> synchronous_level(10_000.0, 28.8)      # approximation up to 625 Hz = 21.7X
-    3
-    """
-    return max(int(np.floor(np.log2(fs / (2.0 * keep_order * speed_hz)))), 1)
-
-
 def _denoise(sig: np.ndarray, fs: float, speed: np.ndarray, denoise) -> np.ndarray:
     """Denoise validated records: ``denoise`` is a rule name (checked by the caller) or a
     dict of :func:`wavelet_denoise` arguments."""
     if isinstance(denoise, dict):
         return wavelet_denoise(sig, **denoise)
-    out = np.empty_like(sig)
-    levels = np.array([synchronous_level(fs, s) for s in speed])
-    for level in np.unique(levels):
-        rows = levels == level
-        out[rows] = wavelet_denoise(sig[rows], rule=denoise, level=int(level))
-    return out
+    return denoise_records(sig, fs, speed, denoise)
 
 
 def _lines(x: np.ndarray, spec: np.ndarray, fs: float, speed: np.ndarray
@@ -186,11 +163,11 @@ def extract_features(signals, fs: float, speed=None, denoise=None, *, keyphasor=
         Rotation frequency (Hz); estimated from the signals (or the keyphasor) when omitted.
     denoise : str or dict, optional
         Wavelet-denoise each channel first.  A rule (``"universal"``, ``"sure"``,
-        ``"bayes"``) thresholds only the detail levels above the rotor's harmonics (depth from
-        :func:`synchronous_level`: a narrow line such as a weak 1X beside a strong 2X would
-        otherwise be shrunk with the noise); a dict gives the keyword arguments of
-        :func:`~rotorfault.features.wavelet.wavelet_denoise` directly.  When the speed is
-        estimated, it is estimated from the raw signals.
+        ``"bayes"``) thresholds only the detail levels above the rotor's harmonics
+        (:func:`~rotorfault.features.wavelet.denoise_records`: a narrow line such as a weak 1X
+        beside a strong 2X would otherwise be shrunk with the noise); a dict gives the keyword
+        arguments of :func:`~rotorfault.features.wavelet.wavelet_denoise` directly.  When the
+        speed is estimated, it is estimated from the raw signals.
     keyphasor : array_like, shape (n_samples,) or (n_records, n_samples), optional
         Once-per-revolution pulses, used for the speed when ``speed`` is omitted.
 

@@ -272,6 +272,75 @@ def wavelet_denoise(x, wavelet: str = "sym8", level: int | None = None,
     return np.moveaxis(out.reshape(xm.shape), -1, axis)
 
 
+#: :func:`denoise_records` keeps the band below about this order in the approximation.
+DENOISE_KEEP_ORDER = 12.0
+
+
+def synchronous_level(fs: float, speed_hz: float, keep_order: float = DENOISE_KEEP_ORDER
+                      ) -> int:
+    """Wavelet depth whose approximation band (up to ``fs / 2**(level + 1)``) still holds
+    ``keep_order`` x the speed, so thresholding touches only the details above the rotor's
+    harmonics (at least 1).
+
+    Examples
+    --------
+    >>> synchronous_level(10_000.0, 28.8)      # approximation up to 625 Hz = 21.7X
+    3
+    """
+    return max(int(np.floor(np.log2(fs / (2.0 * keep_order * speed_hz)))), 1)
+
+
+def denoise_records(signals, fs: float, speed_hz, rule: str = "universal") -> np.ndarray:
+    """Wavelet-denoise records of rotor vibration, each at the depth its speed allows
+    (:func:`synchronous_level`): the rotor's lines up to about 12X stay in the untouched
+    approximation, only the detail bands above them are thresholded.
+
+    Parameters
+    ----------
+    signals : array_like, shape (n_records, n_channels, n_samples)
+        Displacements of each record (any unit).
+    fs : float
+        Sample rate (Hz).
+    speed_hz : float or array_like of shape (n_records,)
+        Spin speed of each record (Hz).
+    rule : {"universal", "sure", "bayes"}
+        Threshold rule of :func:`wavelet_denoise`.
+
+    Returns
+    -------
+    denoised : ndarray, same shape as ``signals``
+
+    Examples
+    --------
+    >>> rng = np.random.default_rng(0)
+    >>> t = np.arange(10_000) / 10_000.0
+    >>> clean = np.sin(2 * np.pi * 25.0 * t)[None, None]
+    >>> noisy = clean + 0.3 * rng.standard_normal(clean.shape)
+    >>> out = denoise_records(noisy, 10_000.0, 25.0)
+    >>> bool(np.std(out - clean) < 0.5 * np.std(noisy - clean))
+    True
+    """
+    sig = np.asarray(signals, dtype=np.float64)
+    if sig.ndim != 3 or sig.shape[-1] < 16:
+        raise ValueError("signals must have shape (n_records, n_channels, n_samples >= 16), "
+                         f"got {sig.shape}")
+    if not np.all(np.isfinite(sig)):
+        raise ValueError("signals must be finite")
+    if not (np.isfinite(fs) and fs > 0):
+        raise ValueError(f"fs={fs} must be a positive number of Hz")
+    speed = np.broadcast_to(np.asarray(speed_hz, dtype=float), sig.shape[:1])
+    if not (np.all(np.isfinite(speed)) and np.all(speed > 0)):
+        raise ValueError("speed_hz must be positive, one value per record")
+    if rule not in RULES:
+        raise ValueError(f"unknown rule {rule!r}; valid: {', '.join(RULES)}")
+    out = np.empty_like(sig)
+    levels = np.array([synchronous_level(fs, s) for s in speed])
+    for level in np.unique(levels):
+        rows = levels == level
+        out[rows] = wavelet_denoise(sig[rows], rule=rule, level=int(level))
+    return out
+
+
 #: Rows denoised together.
 _CHUNK_ROWS = 32
 

@@ -12,6 +12,7 @@ import pandas as pd
 
 from .._files import replacing_directory
 from ..features.dataset import dataset_features
+from ..features.wavelet import RULES, denoise_records
 from ..simulate.dataset import Dataset, load_dataset
 from ..simulate.labels import FAULT_LABELS
 from .feature_classifier import FeatureClassifier
@@ -52,26 +53,38 @@ def draw_snrs(ds: Dataset, snr_range, seed: int) -> np.ndarray | None:
 CNN_SAMPLES_PER_REV = 64
 
 
-def _cnn_design(ds: Dataset, ids: np.ndarray, snrs, n_revs: int = 16
-                ) -> tuple[np.ndarray, np.ndarray, pd.DataFrame]:
+def _check_denoise(denoise: str | None) -> None:
+    if denoise is not None and denoise not in RULES:
+        raise ValueError(f"denoise={denoise!r} is not one of {', '.join(RULES)} (or None)")
+
+
+def _cnn_design(ds: Dataset, ids: np.ndarray, snrs, n_revs: int = 16,
+                denoise: str | None = None) -> tuple[np.ndarray, np.ndarray, pd.DataFrame]:
     meta = ds.metadata.iloc[ids]
     sig = ds.signals(ids, channels=CNN_CHANNELS, snr_db=snrs)
+    if denoise is not None:
+        sig = denoise_records(sig, ds.fs, meta["speed_hz"].to_numpy(), denoise)
     X = cnn_inputs(sig, ds.fs, meta["speed_hz"].to_numpy(), meta["fluid"].to_numpy(),
                    samples_per_rev=CNN_SAMPLES_PER_REV, n_revs=n_revs)
     return X, meta[list(FAULT_LABELS)].to_numpy().astype(int), meta
 
 
 def train_cnn_model(data: str | Path | Dataset, *, snr_range=(0.0, 40.0), seed: int = 0,
-                    n_revs: int = 16, **params) -> tuple[WaveformCNN, dict]:
+                    n_revs: int = 16, denoise: str | None = None, **params
+                    ) -> tuple[WaveformCNN, dict]:
     """Fit a :class:`WaveformCNN` on every good record (inputs from
     :func:`~rotorfault.models.waveform_cnn.cnn_inputs` over the disk and journal probes),
     each at an SNR drawn from ``snr_range``.  The network reads the first ``n_revs``
-    revolutions, so every record must hold at least that many.
+    revolutions, so every record must hold at least that many.  ``denoise``: wavelet
+    threshold rule (``"universal"``, ``"sure"``, ``"bayes"``) applied to the noisy waveforms
+    first (:func:`~rotorfault.features.wavelet.denoise_records`); it is stored with the
+    training information and :func:`evaluate_model` applies it again.
     """
+    _check_denoise(denoise)
     ds = data if isinstance(data, Dataset) else load_dataset(data)
-    X, Y, _ = _cnn_design(ds, ds.good, draw_snrs(ds, snr_range, seed), n_revs)
+    X, Y, _ = _cnn_design(ds, ds.good, draw_snrs(ds, snr_range, seed), n_revs, denoise)
     model = WaveformCNN(random_state=seed, **params).fit(X, Y)
-    return model, _training_info(ds, ds.metadata.iloc[ds.good], snr_range, None, len(X))
+    return model, _training_info(ds, ds.metadata.iloc[ds.good], snr_range, denoise, len(X))
 
 
 def train_feature_model(data: str | Path | Dataset, *, snr_range=(0.0, 40.0),
@@ -162,7 +175,8 @@ def evaluate_model(model: FeatureClassifier | str | Path, data: str | Path | Dat
     Xs, Ys, metas, snr_col = [], [], [], []
     for snr in snrs:
         if cnn:
-            X, Y, meta = _cnn_design(ds, ds.good, snr, clf.n_points_ // CNN_SAMPLES_PER_REV)
+            X, Y, meta = _cnn_design(ds, ds.good, snr, clf.n_points_ // CNN_SAMPLES_PER_REV,
+                                     denoise)
             if progress is not None:
                 progress(len(X), len(X))
         else:

@@ -268,6 +268,9 @@ def cmd_train(args: argparse.Namespace) -> int:
         raise UsageError(f"--out {out} exists and is not a rotorfault model")
     if args.features and args.model != "feature":
         raise UsageError("--features needs --model feature")
+    if args.features and args.denoise:
+        raise UsageError("--denoise applies when features are computed; a --features table "
+                         "was made with its own denoising (rotorfault features --denoise)")
     if not 0 < args.test_fraction < 1:
         raise UsageError(f"--test-fraction={args.test_fraction} must lie in (0, 1)")
     ds = load_dataset(args.data)
@@ -284,19 +287,20 @@ def cmd_train(args: argparse.Namespace) -> int:
               f"{len(train_ids)}", file=sys.stderr)
     if args.model == "cnn":
         model, info = train_cnn_model(ds, snr_range=_snr_range(args.snr_range), seed=args.seed,
-                                      progress=True)
+                                      denoise=args.denoise, progress=True)
     else:
         table = pd.read_parquet(args.features) if args.features else None
         if table is not None and "record_id" in table:
             table = table[table["record_id"].isin(ds.good)]
         bar = ProgressBar(len(ds.good), label="features")
         model, info = train_feature_model(ds, snr_range=_snr_range(args.snr_range),
-                                          seed=args.seed, features=table,
+                                          seed=args.seed, features=table, denoise=args.denoise,
                                           progress=lambda d, n: bar.update(d))
     save(model, out, data_fingerprint=info["data_fingerprint"],
          extra={"trained_on": info, "holdout": holdout})
     print(f"trained the {args.model} model on {info['n_records']} records "
-          f"(SNR {args.snr_range} dB); saved to {out}"
+          f"(SNR {args.snr_range} dB" + (f", denoised ({args.denoise})" if args.denoise else "")
+          + f"); saved to {out}"
           + (f"; {len(holdout['test_ids'])} held-out records for evaluate" if holdout else ""))
     return 0
 
@@ -538,6 +542,9 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--snr-range", default="0,40",
                    help="SNR range (dB) drawn per record, LOW,HIGH or 'clean' (default 0,40)")
     t.add_argument("--seed", type=int, default=0)
+    t.add_argument("--denoise", choices=("universal", "sure", "bayes"),
+                   help="wavelet-denoise the noisy training signals first with this threshold "
+                        "rule (stored on the model; evaluate and score apply it again)")
     t.add_argument("--holdout", choices=("record", "speed", "rotor"),
                    help="hold out part of the dataset for evaluate: random records, the "
                    "fastest speed ratios, or the top of a rotor parameter's range")

@@ -7,7 +7,14 @@ import warnings
 import numpy as np
 import pytest
 
-from rotorfault.features import noise_sigma, packet_band_energies, wavelet_denoise
+from rotorfault.features import (
+    denoise_records,
+    extract_features,
+    noise_sigma,
+    packet_band_energies,
+    wavelet_denoise,
+)
+from rotorfault.features.wavelet import synchronous_level
 
 FS = 10_000.0
 T = np.arange(10_000) / FS
@@ -90,3 +97,34 @@ def test_packet_energies_equal_pywavelets_wavelet_packet(wavelet):
     wp = pywt.WaveletPacket(x - x.mean(), wavelet, mode="periodization", maxlevel=3)
     ref = np.array([np.sum(node.data**2) for node in wp.get_level(3, "freq")])
     np.testing.assert_allclose(ours, ref / ref.sum(), rtol=0, atol=1e-12)
+
+
+def test_denoise_records_keeps_each_records_harmonics_and_is_what_the_table_uses():
+    rng = np.random.default_rng(3)
+    slow = np.stack([CLEAN, np.roll(CLEAN, 40)])                      # 30 Hz rotor
+    fast = np.stack([np.cos(2 * np.pi * 150 * T), np.sin(2 * np.pi * 150 * T)])   # 150 Hz
+    clean = np.stack([slow, fast])
+    noisy = clean + 0.5 * rng.standard_normal(clean.shape)
+    out = denoise_records(noisy, FS, [30.0, 150.0])
+    # each record at its own depth: the approximation keeps 12X of its own speed
+    assert synchronous_level(FS, 30.0) == 3 and synchronous_level(FS, 150.0) == 1
+    for k in range(2):
+        np.testing.assert_allclose(out[k], wavelet_denoise(
+            noisy[k], level=synchronous_level(FS, [30.0, 150.0][k])))
+        assert np.var(out[k] - clean[k]) < 0.6 * np.var(noisy[k] - clean[k])
+    table = extract_features(noisy, FS, speed=[30.0, 150.0], denoise="universal")
+    np.testing.assert_allclose(table.to_numpy(), extract_features(
+        out, FS, speed=[30.0, 150.0]).to_numpy(), equal_nan=True)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"signals": np.zeros((2, 100))}, "shape"),
+    ({"signals": np.full((1, 2, 100), np.nan)}, "finite"),
+    ({"fs": 0.0}, "fs"),
+    ({"speed_hz": [10.0, -1.0]}, "speed_hz"),
+    ({"rule": "median"}, "unknown rule"),
+])
+def test_denoise_records_bad_input(kwargs, match):
+    args = {"signals": np.ones((2, 2, 100)), "fs": 1000.0, "speed_hz": 10.0, **kwargs}
+    with pytest.raises(ValueError, match=match):
+        denoise_records(**args)

@@ -4,6 +4,7 @@ input."""
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
 import pytest
 from sklearn.exceptions import NotFittedError
 
@@ -86,3 +87,33 @@ def test_cnn_bad_input():
         resample_to_revolutions(np.zeros((1, 2, 1000)), 1000.0, 5.0)
     with pytest.raises(ValueError, match="epochs=0"):
         WaveformCNN(epochs=0).fit(X, y)
+
+
+def test_train_cnn_model_on_denoised_waveforms(tmp_path, tiny_table):
+    """``denoise`` cleans the noisy waveforms before the network; the rule is stored on the
+    card and ``evaluate_model`` applies it again."""
+    from rotorfault.models.training import _cnn_design, evaluate_model, train_cnn_model
+
+    tiny_table.update(n_records=24, shard_size=24)
+    tiny_table["record"]["duration_s"] = 0.5
+    tiny_table["speed"] = {"ratio": [0.9, 1.2]}            # >= 16 revolutions in 0.5 s
+    ds = generate_dataset(tmp_path / "d", parse_config(tiny_table))
+    model, info = train_cnn_model(ds, denoise="universal", epochs=2, snr_range=(0, 10))
+    assert info["denoise"] == "universal"
+    raw, Y, _ = _cnn_design(ds, ds.good, 5.0)
+    clean, _, _ = _cnn_design(ds, ds.good, None)
+    den, _, _ = _cnn_design(ds, ds.good, 5.0, denoise="universal")
+    # the shape channels of the denoised inputs sit closer to the noise-free ones (measured:
+    # mean error 0.21 against 0.25; the 64-point revolution grid already drops the noise above
+    # 32X, and the denoising keeps the band below about 12X untouched)
+    shapes = slice(0, 4)
+    assert (np.abs(den[:, shapes] - clean[:, shapes]).mean()
+            < 0.9 * np.abs(raw[:, shapes] - clean[:, shapes]).mean())
+    path = save(model, tmp_path / "cnn", extra={"trained_on": info})
+    report = evaluate_model(path, ds, snrs=(5.0,))
+    expected = multilabel_report(Y, model.predict(den), model.predict_proba(den),
+                                 label_names=model.label_names_)
+    assert report["exact_match"] == expected["exact_match"]
+    pd.testing.assert_frame_equal(report["per_label"], expected["per_label"])
+    with pytest.raises(ValueError, match="denoise='median' is not one of"):
+        train_cnn_model(ds, denoise="median")

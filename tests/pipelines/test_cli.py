@@ -215,9 +215,10 @@ def test_train_cnn_and_from_a_feature_table(tmp_path, capsys, tiny_table, write_
     data = tmp_path / "data"
     assert main(["generate", "--out", str(data), "--config", str(cfg)]) == 0
     assert main(["train", "--data", str(data), "--model", "cnn", "--out",
-                 str(tmp_path / "cnn")]) == 0
+                 str(tmp_path / "cnn"), "--denoise", "universal"]) == 0
     card = json.loads((tmp_path / "cnn" / "card.json").read_text())
     assert card["model_file"] == "weights.pt" and card["input_layout"] == [6, 1024]
+    assert card["trained_on"]["denoise"] == "universal"
     assert main(["evaluate", "--model", str(tmp_path / "cnn"), "--data", str(data),
                  "--out", str(tmp_path / "rep")]) == 0
     assert json.loads((tmp_path / "rep" / "metrics.json").read_text())["n"] == len(
@@ -230,6 +231,9 @@ def test_train_cnn_and_from_a_feature_table(tmp_path, capsys, tiny_table, write_
     assert main(["train", "--data", str(data), "--model", "cnn", "--features", str(feats),
                  "--out", str(tmp_path / "x")]) == 2
     assert "--features needs --model feature" in capsys.readouterr().err
+    assert main(["train", "--data", str(data), "--features", str(feats), "--denoise", "sure",
+                 "--out", str(tmp_path / "x")]) == 2
+    assert "--denoise applies when features are computed" in capsys.readouterr().err
 
 
 def test_train_holdout_is_what_evaluate_scores(tmp_path, capsys, tiny_table, write_toml):
