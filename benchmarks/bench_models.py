@@ -1,5 +1,6 @@
 """Benchmark of the model stage: train and evaluate the feature classifier (on raw and on
-wavelet-denoised features) and the waveform CNN on generated data; print every table.
+wavelet-denoised features) and the waveform CNN (on raw and on wavelet-denoised waveforms) on
+generated data; print every table.
 
 Data: two datasets from the built-in default generation config (both presets, dry and
 immersed, every fault combination, rotor parameters randomised), one to train on and one with
@@ -7,9 +8,12 @@ another seed to test on.  Training records carry measurement noise at an SNR dra
 from 0-40 dB; the test set is scored at 0, 5, 10, 20, 30, 40 dB and clean.  On top of that:
 a held-out rotor parameter range (train on one half of a randomised factor's range, test on
 the other half, against a control trained on as many records from the whole range), accuracy
-by fault severity (recall per severity bin), by preset, medium and speed band, and the
-separability of each fault inside sub-groups, so that a fault that is physically hard to see
-in some records shows as evidence rather than being hidden by narrower generated ranges.
+by fault severity (recall per severity bin, including how much each crack really breathed and
+how hard the stator pushed), by preset, medium and speed band, the separability of each fault
+inside sub-groups (the crack next to each combination of the other faults), the exact match
+with one label left out, a learning curve and the calibration of the probabilities, so that a
+fault that is physically hard to see in some records shows as evidence rather than being
+hidden by narrower generated ranges.
 
     python benchmarks/bench_models.py                       # full run (5120 / 1280 records)
     python benchmarks/bench_models.py --quick --skip-cnn    # smoke run
@@ -32,6 +36,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from scipy.stats import binomtest
 from sklearn.metrics import roc_auc_score
 
 from rotorfault.features.dataset import dataset_features
@@ -713,11 +718,14 @@ def main() -> int:
         hit_raw, hit_den = np.all(Y == P_raw, axis=1), np.all(Y == P_den, axis=1)
         gain = hit_den.mean() - hit_raw.mean()
         b, c = int(np.sum(hit_den & ~hit_raw)), int(np.sum(hit_raw & ~hit_den))
+        p_value = binomtest(b, b + c).pvalue if b + c else 1.0    # McNemar, exact
         rows.append({"goal": "wavelet denoising improves the 0 dB exact match",
                      "model": f"{den} vs {raw}", "value": float(gain),
                      "detail": f"{hit_raw.mean():.3f} -> {hit_den.mean():.3f}; right only with "
-                               f"denoising {b}, only without {c}",
-                     "result": "PASS" if gain > 0 else "MISS"})
+                               f"denoising {b}, only without {c} (McNemar exact p = "
+                               f"{p_value:.2f})",
+                     "result": "MISS" if gain <= 0 else (
+                         "PASS" if p_value < 0.05 else "higher, not significant (p >= 0.05)")})
     for _, r in rotor_table.iterrows():
         if r["factor"] != rotor_table["factor"].iloc[0]:
             continue
