@@ -559,34 +559,29 @@ def main() -> int:
             row[f"{name} hamming"] = float(np.mean(Y != P))
         rows.append(row)
     rep.table(pd.DataFrame(rows), "exact match and Hamming loss")
-    rows = []
-    for name in names:
-        for snr in SNRS:
-            Y, P, p = results[name, snr]
-            r = multilabel_report(Y, P, p, label_names=FAULT_LABELS)["per_label"]
-            row = {"model": name, "SNR": snr_name(snr)}
-            for _, lr in r.iterrows():
-                row[f"F1 {lr['label']}"] = lr["f1"]
-            for _, lr in r.iterrows():
-                row[f"AUC {lr['label']}"] = lr["roc_auc"]
-            rows.append(row)
-    rep.table(pd.DataFrame(rows), "per-label F1 and ROC-AUC")
-    rows = []
-    for name in names:
-        for snr in (None, 10.0, 0.0):
-            Y, P, p = results[name, snr]
-            r = multilabel_report(Y, P, p, label_names=FAULT_LABELS)["per_label"]
-            row = {"model": name, "SNR": snr_name(snr)}
-            for _, lr in r.iterrows():
-                row[f"ECE {lr['label']}"] = lr["ece"]
-            for _, lr in r.iterrows():
-                row[f"Brier {lr['label']}"] = lr["brier"]
-            rows.append(row)
-    rep.table(pd.DataFrame(rows), "calibration of the probabilities", note=(
-        "ECE: expected calibration error (10 equal-width bins; 0 = the probabilities are the "
-        "observed frequencies); Brier: mean squared error of the probability (0.25 = a constant "
-        "0.5). The training SNR is drawn from 0-40 dB, so a fixed test SNR is a shifted "
-        "condition for the calibration."))
+
+    def per_label_table(snrs, scores: dict[str, str]) -> pd.DataFrame:
+        """One row per model and SNR; for each (column prefix, multilabel_report per-label
+        score) in ``scores``, one column per label."""
+        rows = []
+        for name in names:
+            for snr in snrs:
+                Y, P, p = results[name, snr]
+                r = multilabel_report(Y, P, p, label_names=FAULT_LABELS)["per_label"]
+                row = {"model": name, "SNR": snr_name(snr)}
+                for prefix, score in scores.items():
+                    row.update({f"{prefix} {lab}": v for lab, v in zip(r["label"], r[score])})
+                rows.append(row)
+        return pd.DataFrame(rows)
+
+    rep.table(per_label_table(SNRS, {"F1": "f1", "AUC": "roc_auc"}),
+              "per-label F1 and ROC-AUC")
+    rep.table(per_label_table((None, 10.0, 0.0), {"ECE": "ece", "Brier": "brier"}),
+              "calibration of the probabilities", note=(
+                  "ECE: expected calibration error (10 equal-width bins; 0 = the probabilities "
+                  "are the observed frequencies); Brier: mean squared error of the probability "
+                  "(0.25 = a constant 0.5). The training SNR is drawn from 0-40 dB, so a fixed "
+                  "test SNR is a shifted condition for the calibration."))
     rows = []
     for name in names:
         for snr in (None, 10.0, 0.0):
