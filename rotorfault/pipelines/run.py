@@ -305,13 +305,15 @@ def run_pipeline(config: str | Path | RunConfig | None = None, out: str | Path |
             def fit(mdir=mdir) -> None:
                 params = dict(cfg.cnn_params)
                 n_revs = params.pop("n_revs", "auto")
+                denoise = params.pop("denoise", "none")
                 if n_revs == "auto":       # as many as the slowest record of either set holds
                     revs = min(float(d.metadata.loc[d.metadata["good"], "speed_hz"].min())
                                * d.n_samples / d.fs for d in (train, test))
                     n_revs = int(max(2, min(16, math.floor(revs))))
                 model, info = train_cnn_model(train, snr_range=cfg.train_snr_db,
-                                              seed=cfg.seed, progress=progress,
-                                              n_revs=n_revs, **params)
+                                              seed=cfg.seed, progress=progress, n_revs=n_revs,
+                                              denoise=None if denoise == "none" else denoise,
+                                              **params)
                 save(model, mdir, data_fingerprint=info["data_fingerprint"],
                      extra={"trained_on": info})
             inputs = [keys["generate_train"], keys["generate_test"], cfg.section("cnn")]

@@ -33,7 +33,7 @@ _FEATURE_PARAMS = {"max_iter", "learning_rate", "max_leaf_nodes", "l2_regulariza
                    "calibration", "tune_thresholds", "threshold_metric",
                    "validation_fraction"}
 _CNN_PARAMS = {"width", "epochs", "batch_size", "learning_rate", "patience",
-               "validation_fraction", "device", "n_revs"}
+               "validation_fraction", "device", "n_revs", "denoise"}
 
 
 @dataclass(frozen=True)
@@ -172,6 +172,10 @@ def parse_run_config(raw: dict[str, Any], *, source: str = "<table>") -> RunConf
                              or not 1 <= n_revs <= 64):
         raise ConfigError(f"train.cnn.n_revs={n_revs!r} must be \"auto\" or an integer "
                           "1..64 (revolutions the network reads)")
+    cnn_denoise = cnn_params.get("denoise", "none")
+    if cnn_denoise != "none" and cnn_denoise not in RULES:
+        raise ConfigError(f"train.cnn.denoise={cnn_denoise!r} must be \"none\" or one of "
+                          f"{', '.join(RULES)} (wavelet-denoise the CNN's waveforms first)")
     ev = _table(raw, "evaluate")
     snrs = ev.get("snr_db", [0.0, 10.0, 20.0, 30.0, 40.0, "clean"])
     if not isinstance(snrs, list) or not snrs:

@@ -10,7 +10,8 @@ from rotorfault.pipelines.run import run_pipeline
 from rotorfault.pipelines.run_config import parse_run_config
 
 #: A run config that finishes in well under a minute: one preset, short records, few trees,
-#: a CNN of two epochs.  Its figures only show the mechanics, not model quality.
+#: a CNN of two epochs (on denoised waveforms).  Its figures only show the mechanics, not
+#: model quality.
 TINY_RUN = {
     "name": "tinyrun",
     "seed": 0,
@@ -21,7 +22,8 @@ TINY_RUN = {
         "overrides": {"transient_s": 0.4},
     },
     "test": {"seed": 1, "n_records": 32},
-    "train": {"feature": {"max_iter": 40}, "cnn": {"epochs": 2, "width": 8}},
+    "train": {"feature": {"max_iter": 40},
+              "cnn": {"epochs": 2, "width": 8, "denoise": "universal"}},
     "evaluate": {"snr_db": [0, 20, "clean"], "top_features": 3},
 }
 

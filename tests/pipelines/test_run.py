@@ -51,6 +51,7 @@ def test_tiny_run_writes_report_metrics_and_the_scoring_model(tiny_run):
     # trained on both planes: every record appears twice in the training features
     assert card["trained_on"]["n_records"] == 2 * saved["n_train"]
     assert card["trained_on"]["columns"] == "relative"
+    assert read_card(root / "model_cnn")["trained_on"]["denoise"] == "universal"
     assert "x_amp_1x_um" not in card["feature_columns"]      # machine-independent columns
     assert "x_vel_1x_mm_s" in card["feature_columns"]
 
@@ -91,6 +92,7 @@ def test_builtin_configs_are_valid_and_vary_the_rotor_widely():
     ({"features": {"denoise": "magic"}}, "features.denoise"),
     ({"train": {"models": ["cnn"]}}, "must include \"feature\""),
     ({"train": {"feature": {"trees": 3}}}, "unknown parameter"),
+    ({"train": {"cnn": {"denoise": "median"}}}, "train.cnn.denoise"),
     ({"test": {"seed": 0}}, "must differ"),
     ({"evaluate": {"snr_db": [0, "loud"]}}, "evaluate.snr_db"),
     ({"generate": {"n_records": -1}}, "n_records"),
