@@ -408,6 +408,11 @@ def cmd_score(args: argparse.Namespace) -> int:
             print(f"note: only the first {args.max_windows} window(s) of {', '.join(cut[:5])}"
                   + (f" and {len(cut) - 5} more" if len(cut) > 5 else "")
                   + " were read and scored (--max-windows)")
+        moved = [f"{Path(r.file).name} ({r.fs_hz:.6g} -> {r.features_fs_hz:.6g} Hz)"
+                 for r in good if r.features_fs_hz != r.fs_hz]
+        if moved:
+            print("note: resampled to the model's sample rate: " + ", ".join(moved[:5])
+                  + (f" and {len(moved) - 5} more" if len(moved) > 5 else ""))
     if out is not None:
         if out.suffix == ".csv":
             frame = results_frame(results, labels=read_card(args.model)["label_names"])

@@ -1,9 +1,11 @@
 """Scoring measured vibration files with a trained model (the API behind ``rotorfault score``).
 
 Each file is read in windows as long as the model's training records
-(:func:`~rotorfault.pipelines.vibration_csv.read_windows`), each window is featurised at its
-own speed (given, from the keyphasor, or estimated), the fault probabilities are averaged over
-the windows, and the decision is the average against the model's per-label threshold.  A bad
+(:func:`~rotorfault.pipelines.vibration_csv.read_windows`), each window is resampled to the
+model's sample rate when the file's differs by more than 1 % (the wavelet-packet bands are in
+Hz), featurised at its own speed (given, from the keyphasor, or estimated), the fault
+probabilities are averaged over the windows, and the decision is the average against the
+model's per-label threshold.  A bad
 file gives a :class:`ScoreResult` with ``error`` set; it never stops the batch.
 """
 
@@ -13,10 +15,12 @@ import functools
 import math
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
+from fractions import Fraction
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from scipy.signal import resample_poly
 
 from ..features.speed import estimate_speed, speed_from_keyphasor
 from ..features.table import extract_features
@@ -31,6 +35,12 @@ MAX_WINDOWS = 8
 DEFAULT_MIN_REVOLUTIONS = 8.0
 #: Record length (s) assumed when the model's card does not say.
 DEFAULT_RECORD_S = 1.0
+#: A file's rate may lie this far below the model's (the bands above its Nyquist are empty)...
+MIN_RATE_RATIO = 0.25
+#: ... and this far above it (it is resampled down to the model's rate).
+MAX_RATE_RATIO = 64.0
+#: Rates closer than this (relative) to the model's are used as they are.
+RATE_TOLERANCE = 0.01
 
 
 @dataclass
@@ -43,6 +53,7 @@ class ScoreResult:
     speed_rpm: float = math.nan
     speed_source: str = ""
     fs_hz: float = math.nan
+    features_fs_hz: float = math.nan    #: rate the features were computed at
     n_windows: int = 0
     truncated: bool = False     #: the file holds more than the windows scored
     duration_s: float = 0.0
@@ -68,6 +79,8 @@ class ScoreResult:
                 "speed_rpm": None if math.isnan(self.speed_rpm) else self.speed_rpm,
                 "speed_source": self.speed_source,
                 "fs_hz": None if math.isnan(self.fs_hz) else self.fs_hz,
+                "features_fs_hz": (None if math.isnan(self.features_fs_hz)
+                                   else self.features_fs_hz),
                 "n_windows": self.n_windows, "truncated": self.truncated,
                 "duration_s": self.duration_s,
                 "faults": self.faults() if self.ok else None,
@@ -195,6 +208,49 @@ def _window_speed(w, rpm):
     return estimate_speed(w.x, w.y, w.fs), "estimated"
 
 
+def model_rate_signals(signals: np.ndarray, fs: float, model_fs: float | None
+                       ) -> tuple[np.ndarray, float]:
+    """Signals resampled to a model's sample rate, when they differ by more than 1 %.
+
+    Polyphase resampling (``scipy.signal.resample_poly``, its Kaiser anti-alias filter) by the
+    ratio ``model_fs / fs`` approximated to a fraction with a denominator of at most 256.
+
+    Parameters
+    ----------
+    signals : ndarray of shape (n_channels, n_samples)
+    fs : float
+        Their sample rate (Hz).
+    model_fs : float or None
+        The model's rate (Hz); None or 0 leaves the signals as they are.
+
+    Returns
+    -------
+    signals : ndarray of shape (n_channels, n_resampled)
+    fs : float
+        The rate reached (within 0.1 % of ``model_fs``, exact for rational ratios such as
+        25.6 kHz -> 12.8 kHz).
+
+    Examples
+    --------
+    >>> x = np.sin(2 * np.pi * 50.0 * np.arange(2560) / 25_600.0)[None]
+    >>> y, fs = model_rate_signals(x, 25_600.0, 12_800.0)
+    >>> y.shape, fs
+    ((1, 1280), 12800.0)
+    >>> model_rate_signals(x, 25_600.0, 25_500.0)[1]        # within 1 %: untouched
+    25600.0
+    """
+    sig = np.asarray(signals, dtype=float)
+    if sig.ndim != 2 or sig.shape[1] < 2:
+        raise ValueError(f"signals must have shape (n_channels, n_samples), got {sig.shape}")
+    if not (math.isfinite(fs) and fs > 0):
+        raise ValueError(f"fs={fs} must be a positive number of Hz")
+    if not model_fs or abs(fs / model_fs - 1.0) <= RATE_TOLERANCE:
+        return sig, float(fs)
+    ratio = Fraction(model_fs / fs).limit_denominator(256)
+    up, down = ratio.numerator, ratio.denominator
+    return resample_poly(sig, up, down, axis=-1), float(fs) * up / down
+
+
 def _score_into(res: ScoreResult, sm: ScoringModel, path: Path, *, rpm, fs, units, fluid,
                 columns, max_windows, evidence) -> None:
     clf = sm.model
@@ -205,11 +261,13 @@ def _score_into(res: ScoreResult, sm: ScoringModel, path: Path, *, rpm, fs, unit
                                skip_roles=skip)
         fs_probe = next(windows).fs
         windows.close()
-    if sm.fs_hz and not 0.25 <= fs_probe / sm.fs_hz <= 4.0:
-        raise ValueError(f"sample rate {fs_probe:.6g} Hz is too "
-                         f"{'low' if fs_probe < sm.fs_hz else 'high'} for this model, trained "
-                         f"at {sm.fs_hz:g} Hz (its wavelet-packet features depend on the "
-                         "rate): check the time unit, or resample to within 4x")
+    if sm.fs_hz and not MIN_RATE_RATIO <= fs_probe / sm.fs_hz <= MAX_RATE_RATIO:
+        low = fs_probe < sm.fs_hz
+        raise ValueError(f"sample rate {fs_probe:.6g} Hz is too {'low' if low else 'high'} for "
+                         f"this model, trained at {sm.fs_hz:g} Hz (it takes "
+                         f"{MIN_RATE_RATIO * sm.fs_hz:g}-{MAX_RATE_RATIO * sm.fs_hz:g} Hz and "
+                         "resamples to its own rate): check the time unit"
+                         + (", or record at a higher rate" if low else ""))
     window = max(8, int(round(sm.record_s * fs_probe)))
     rows, speeds, sources = [], [], []
     for k, w in enumerate(read_windows(path, columns=columns, fs=fs, units=units,
@@ -227,11 +285,16 @@ def _score_into(res: ScoreResult, sm: ScoringModel, path: Path, *, rpm, fs, unit
         if 20.0 * sp >= w.fs:
             raise ValueError(f"sample rate {w.fs:g} Hz is too low for {sp * 60:.0f} rpm: the "
                              f"10X line needs more than {20 * sp:g} Hz")
-        feats = extract_features(np.stack([w.x, w.y]), w.fs, speed=sp, denoise=sm.denoise)
+        xy, fs_feat = model_rate_signals(np.stack([w.x, w.y]), w.fs, sm.fs_hz)
+        if 20.0 * sp >= fs_feat:
+            raise ValueError(f"{sp * 60:.0f} rpm is too fast for this model's sample rate "
+                             f"({fs_feat:g} Hz): its 10X line needs more than {20 * sp:g} Hz")
+        feats = extract_features(xy, fs_feat, speed=sp, denoise=sm.denoise)
         rows.append(feats)
         speeds.append(sp)
         sources.append(src)
         res.fs_hz = w.fs
+        res.features_fs_hz = fs_feat
         res.duration_s += w.x.size / w.fs
     X = pd.concat(rows, ignore_index=True).assign(fluid=float(fluid))
     X = X[list(clf.feature_names_in_)]
