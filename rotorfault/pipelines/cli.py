@@ -18,6 +18,7 @@ import pandas as pd
 
 from .. import __version__
 from .._files import atomic_write, replacing_directory
+from ..features.wavelet import RULES
 from ..models.persistence import ModelFileError
 from ..simulate.config import ConfigError, load_config
 from ..simulate.dataset import DatasetError, generate_dataset, load_dataset, summarize
@@ -32,6 +33,9 @@ from .progress import ProgressBar
 
 #: Residual unbalance of a rotor without ``--unbalance-um``: balance grade G1 (mm/s).
 RESIDUAL_GRADE_MM_S = 1.0
+#: Key of the ``DataFrame.attrs`` (kept in the parquet metadata) that says how a
+#: ``rotorfault features`` table was made.
+FEATURE_TABLE_ATTR = "rotorfault_features"
 
 
 class UsageError(ValueError):
@@ -240,6 +244,9 @@ def cmd_features(args: argparse.Namespace) -> int:
     bar = ProgressBar(len(ds.good), label="features")
     table = dataset_features(ds, probe=args.probe, snr_db=args.snr, denoise=args.denoise,
                              speed=args.speed, progress=lambda d, n: bar.update(d))
+    # how the table was made travels with it (parquet metadata), for `train --features`
+    table.attrs[FEATURE_TABLE_ATTR] = {"probe": args.probe, "denoise": args.denoise,
+                                       "snr_db": args.snr, "speed": args.speed}
     atomic_write(out, lambda tmp: table.to_parquet(tmp, index=False))
     print(f"wrote {out}: {len(table)} records x {table.shape[1] - 2} features "
           f"(probe {args.probe}, speed from {args.speed}"
@@ -270,7 +277,7 @@ def cmd_train(args: argparse.Namespace) -> int:
         raise UsageError("--features needs --model feature")
     if args.features and args.denoise:
         raise UsageError("--denoise applies when features are computed; a --features table "
-                         "was made with its own denoising (rotorfault features --denoise)")
+                         "keeps the denoising it was made with (rotorfault features --denoise)")
     if not 0 < args.test_fraction < 1:
         raise UsageError(f"--test-fraction={args.test_fraction} must lie in (0, 1)")
     ds = load_dataset(args.data)
@@ -290,12 +297,15 @@ def cmd_train(args: argparse.Namespace) -> int:
                                       denoise=args.denoise, progress=True)
     else:
         table = pd.read_parquet(args.features) if args.features else None
+        made = dict(table.attrs.get(FEATURE_TABLE_ATTR, {})) if table is not None else {}
         if table is not None and "record_id" in table:
             table = table[table["record_id"].isin(ds.good)]
         bar = ProgressBar(len(ds.good), label="features")
         model, info = train_feature_model(ds, snr_range=_snr_range(args.snr_range),
                                           seed=args.seed, features=table, denoise=args.denoise,
                                           progress=lambda d, n: bar.update(d))
+        if table is not None:     # evaluate and score featurise as the table was made
+            info.update(denoise=made.get("denoise"), probe=made.get("probe", "disk"))
     save(model, out, data_fingerprint=info["data_fingerprint"],
          extra={"trained_on": info, "holdout": holdout})
     print(f"trained the {args.model} model on {info['n_records']} records "
@@ -531,7 +541,7 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("dir", help="dataset directory")
     f.add_argument("--out", required=True, help="output .parquet file")
     f.add_argument("--snr", type=float, help="add white noise at this SNR (dB) first")
-    f.add_argument("--denoise", choices=("universal", "sure", "bayes"),
+    f.add_argument("--denoise", choices=tuple(RULES),
                    help="wavelet-denoise the signals first with this threshold rule")
     f.add_argument("--probe", choices=("disk", "journal"), default="disk")
     f.add_argument("--speed", choices=("keyphasor", "estimate"), default="keyphasor",
@@ -547,7 +557,7 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--snr-range", default="0,40",
                    help="SNR range (dB) drawn per record, LOW,HIGH or 'clean' (default 0,40)")
     t.add_argument("--seed", type=int, default=0)
-    t.add_argument("--denoise", choices=("universal", "sure", "bayes"),
+    t.add_argument("--denoise", choices=tuple(RULES),
                    help="wavelet-denoise the noisy training signals first with this threshold "
                         "rule (stored on the model; evaluate and score apply it again)")
     t.add_argument("--holdout", choices=("record", "speed", "rotor"),

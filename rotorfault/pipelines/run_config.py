@@ -154,7 +154,7 @@ def parse_run_config(raw: dict[str, Any], *, source: str = "<table>") -> RunConf
     denoise = feat.get("denoise", "universal")
     if denoise in ("", "none"):
         denoise = None
-    if denoise is not None and denoise not in RULES:
+    if denoise is not None and (not isinstance(denoise, str) or denoise not in RULES):
         raise ConfigError(f"features.denoise={denoise!r}; valid: {', '.join(RULES)} or "
                           "\"none\"")
     train = _table(raw, "train")
@@ -173,7 +173,7 @@ def parse_run_config(raw: dict[str, Any], *, source: str = "<table>") -> RunConf
         raise ConfigError(f"train.cnn.n_revs={n_revs!r} must be \"auto\" or an integer "
                           "1..64 (revolutions the network reads)")
     cnn_denoise = cnn_params.get("denoise", "none")
-    if cnn_denoise != "none" and cnn_denoise not in RULES:
+    if cnn_denoise != "none" and (not isinstance(cnn_denoise, str) or cnn_denoise not in RULES):
         raise ConfigError(f"train.cnn.denoise={cnn_denoise!r} must be \"none\" or one of "
                           f"{', '.join(RULES)} (wavelet-denoise the CNN's waveforms first)")
     ev = _table(raw, "evaluate")

@@ -227,6 +227,16 @@ def test_train_cnn_and_from_a_feature_table(tmp_path, capsys, tiny_table, write_
     assert main(["features", str(data), "--out", str(feats)]) == 0
     assert main(["train", "--data", str(data), "--features", str(feats),
                  "--out", str(tmp_path / "fm")]) == 0
+    # a table keeps how it was made: the model is then featurised the same way everywhere
+    jfeats = tmp_path / "j.parquet"
+    assert main(["features", str(data), "--out", str(jfeats), "--probe", "journal",
+                 "--denoise", "sure"]) == 0
+    assert main(["train", "--data", str(data), "--features", str(jfeats),
+                 "--out", str(tmp_path / "jm")]) == 0
+    made = json.loads((tmp_path / "jm" / "card.json").read_text())["trained_on"]
+    assert made["denoise"] == "sure" and made["probe"] == "journal"
+    assert json.loads((tmp_path / "fm" / "card.json").read_text())["trained_on"][
+        "denoise"] is None
     capsys.readouterr()
     assert main(["train", "--data", str(data), "--model", "cnn", "--features", str(feats),
                  "--out", str(tmp_path / "x")]) == 2

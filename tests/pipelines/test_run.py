@@ -93,6 +93,8 @@ def test_builtin_configs_are_valid_and_vary_the_rotor_widely():
     ({"train": {"models": ["cnn"]}}, "must include \"feature\""),
     ({"train": {"feature": {"trees": 3}}}, "unknown parameter"),
     ({"train": {"cnn": {"denoise": "median"}}}, "train.cnn.denoise"),
+    ({"train": {"cnn": {"denoise": ["universal"]}}}, "train.cnn.denoise"),
+    ({"features": {"denoise": {"rule": "sure"}}}, "features.denoise"),
     ({"test": {"seed": 0}}, "must differ"),
     ({"evaluate": {"snr_db": [0, "loud"]}}, "evaluate.snr_db"),
     ({"generate": {"n_records": -1}}, "n_records"),
