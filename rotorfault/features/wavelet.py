@@ -15,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 import pywt
 from numba import njit, prange
+from numpy.typing import ArrayLike
 
 from ._checks import as_signal
 
@@ -280,17 +281,35 @@ def synchronous_level(fs: float, speed_hz: float, keep_order: float = DENOISE_KE
                       ) -> int:
     """Wavelet depth whose approximation band (up to ``fs / 2**(level + 1)``) still holds
     ``keep_order`` x the speed, so thresholding touches only the details above the rotor's
-    harmonics (at least 1).
+    harmonics.
+
+    Parameters
+    ----------
+    fs : float
+        Sample rate (Hz).
+    speed_hz : float
+        Spin speed (Hz).
+    keep_order : float, default 12
+        Highest order the approximation must keep.
+
+    Returns
+    -------
+    level : int
+        At least 1.
 
     Examples
     --------
     >>> synchronous_level(10_000.0, 28.8)      # approximation up to 625 Hz = 21.7X
     3
     """
+    for name, value in (("fs", fs), ("speed_hz", speed_hz), ("keep_order", keep_order)):
+        if not (np.isfinite(value) and value > 0):
+            raise ValueError(f"{name}={value} must be a positive number")
     return max(int(np.floor(np.log2(fs / (2.0 * keep_order * speed_hz)))), 1)
 
 
-def denoise_records(signals, fs: float, speed_hz, rule: str = "universal") -> np.ndarray:
+def denoise_records(signals: ArrayLike, fs: float, speed_hz: ArrayLike,
+                    rule: str = "universal") -> np.ndarray:
     """Wavelet-denoise records of rotor vibration, each at the depth its speed allows
     (:func:`synchronous_level`): the rotor's lines up to about 12X stay in the untouched
     approximation, only the detail bands above them are thresholded.
@@ -328,7 +347,11 @@ def denoise_records(signals, fs: float, speed_hz, rule: str = "universal") -> np
         raise ValueError("signals must be finite")
     if not (np.isfinite(fs) and fs > 0):
         raise ValueError(f"fs={fs} must be a positive number of Hz")
-    speed = np.broadcast_to(np.asarray(speed_hz, dtype=float), sig.shape[:1])
+    speed = np.asarray(speed_hz, dtype=float)
+    if speed.ndim > 1 or speed.size not in (1, sig.shape[0]):
+        raise ValueError(f"speed_hz must be one value or one per record ({sig.shape[0]}), "
+                         f"got shape {speed.shape}")
+    speed = np.broadcast_to(speed.reshape(-1), sig.shape[:1])
     if not (np.all(np.isfinite(speed)) and np.all(speed > 0)):
         raise ValueError("speed_hz must be positive, one value per record")
     if rule not in RULES:

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 import pandas as pd
+from numpy.typing import ArrayLike
 from sklearn.metrics import brier_score_loss, f1_score, precision_score, recall_score, roc_auc_score
 
 
@@ -16,7 +17,8 @@ def _as_labels(name: str, y) -> np.ndarray:
     return arr.astype(int)
 
 
-def expected_calibration_error(y_true, proba, *, n_bins: int = 10) -> float:
+def expected_calibration_error(y_true: ArrayLike, proba: ArrayLike, *, n_bins: int = 10
+                               ) -> float:
     """Expected calibration error of one label's probabilities.
 
     The probabilities are cut into ``n_bins`` equal-width bins on [0, 1]; the error is the
@@ -53,13 +55,13 @@ def expected_calibration_error(y_true, proba, *, n_bins: int = 10) -> float:
         raise ValueError("y_true must hold 0/1 labels")
     if not (np.all(np.isfinite(p)) and p.min() >= 0.0 and p.max() <= 1.0):
         raise ValueError("proba must be finite probabilities in [0, 1]")
-    if int(n_bins) != n_bins or n_bins < 1:
-        raise ValueError(f"n_bins={n_bins} must be a positive integer")
-    bins = np.minimum((p * n_bins).astype(int), int(n_bins) - 1)
-    count = np.bincount(bins, minlength=int(n_bins))
+    if isinstance(n_bins, bool) or not isinstance(n_bins, int | np.integer) or n_bins < 1:
+        raise ValueError(f"n_bins={n_bins!r} must be a positive integer")
+    bins = np.minimum((p * n_bins).astype(int), int(n_bins) - 1)     # p = 1 in the last bin
+    # per bin: |positives - sum of probabilities| = count x |share - mean probability|
     gap = np.abs(np.bincount(bins, weights=y, minlength=int(n_bins))
                  - np.bincount(bins, weights=p, minlength=int(n_bins)))
-    return float(round(gap.sum() / y.size, 12)) if count.sum() else 0.0
+    return float(round(gap.sum() / y.size, 12))     # rounded: no 0.04999999 from the sums
 
 
 def multilabel_report(Y_true, Y_pred, proba=None, label_names=None, groups=None

@@ -74,11 +74,34 @@ def train_cnn_model(data: str | Path | Dataset, *, snr_range=(0.0, 40.0), seed: 
                     ) -> tuple[WaveformCNN, dict]:
     """Fit a :class:`WaveformCNN` on every good record (inputs from
     :func:`~rotorfault.models.waveform_cnn.cnn_inputs` over the disk and journal probes),
-    each at an SNR drawn from ``snr_range``.  The network reads the first ``n_revs``
-    revolutions, so every record must hold at least that many.  ``denoise``: wavelet
-    threshold rule (``"universal"``, ``"sure"``, ``"bayes"``) applied to the noisy waveforms
-    first (:func:`~rotorfault.features.wavelet.denoise_records`); it is stored with the
-    training information and :func:`evaluate_model` applies it again.
+    each at an SNR drawn from ``snr_range``.
+
+    Parameters
+    ----------
+    data : str, Path or Dataset
+        A generated dataset.
+    snr_range : (float, float) or None, default (0, 40)
+        Measurement-noise SNR range (dB), one draw per record; None: clean.
+    seed : int, default 0
+        Seeds the SNR draws and the network.
+    n_revs : int, default 16
+        Revolutions the network reads; every record must hold at least that many.
+    denoise : {"universal", "sure", "bayes"}, optional
+        Wavelet threshold rule applied to the noisy waveforms first
+        (:func:`~rotorfault.features.wavelet.denoise_records`); it is stored with the
+        training information and :func:`evaluate_model` applies it again.
+    **params
+        :class:`WaveformCNN` parameters (``width``, ``epochs``, ``patience``, ...).
+
+    Returns
+    -------
+    model : WaveformCNN
+    info : dict
+        As :func:`train_feature_model`'s, with ``denoise``.
+
+    Examples
+    --------
+    >>> model, info = train_cnn_model("data/train", epochs=40)      # doctest: +SKIP
     """
     _check_denoise(denoise)
     ds = data if isinstance(data, Dataset) else load_dataset(data)

@@ -11,12 +11,17 @@ can show which cracked records could be diagnosed at all.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 import pandas as pd
 from numpy.typing import ArrayLike
 
 from ._jit import jit
 from .crack import BREATHING_MODELS, BREATHING_REFERENCES, breathing_function, opening_cosine
+
+if TYPE_CHECKING:
+    from .dataset import Dataset
 
 
 @jit
@@ -78,8 +83,8 @@ def crack_opening(deflection: ArrayLike, crack_angle: ArrayLike, *, reference: s
         raise ValueError(f"reference={reference!r} is not one of {sorted(BREATHING_REFERENCES)}")
     if model not in BREATHING_MODELS:
         raise ValueError(f"model={model!r} is not one of {sorted(BREATHING_MODELS)}")
-    if int(n_terms) != n_terms or n_terms < 1:
-        raise ValueError(f"n_terms={n_terms} must be a positive integer")
+    if isinstance(n_terms, bool) or not isinstance(n_terms, int | np.integer) or n_terms < 1:
+        raise ValueError(f"n_terms={n_terms!r} must be a positive integer")
     if not (np.isfinite(exponent) and exponent > 0):
         raise ValueError(f"exponent={exponent} must be a positive number")
     out = np.empty(theta.size)
@@ -93,7 +98,8 @@ def crack_opening(deflection: ArrayLike, crack_angle: ArrayLike, *, reference: s
 BREATHING_COLUMNS = ("crack_open_mean", "crack_breathing")
 
 
-def crack_breathing_statistics(dataset, ids: ArrayLike | None = None) -> pd.DataFrame:
+def crack_breathing_statistics(dataset: Dataset, ids: ArrayLike | None = None
+                               ) -> pd.DataFrame:
     """Mean opening and breathing of the crack of each record of a dataset.
 
     Parameters
@@ -115,6 +121,12 @@ def crack_breathing_statistics(dataset, ids: ArrayLike | None = None) -> pd.Data
     -----
     A crack that stays open still softens the shaft asymmetrically, so gravity sag makes 2X;
     one that stays closed (``crack_open_mean`` near 0) leaves no trace in the vibration.
+
+    Examples
+    --------
+    >>> from rotorfault.simulate import load_dataset
+    >>> stats = crack_breathing_statistics(load_dataset("data/train"))  # doctest: +SKIP
+    >>> (stats["crack_open_mean"] < 0.1).sum()      # cracks closed all the time  # doctest: +SKIP
     """
     meta = dataset.metadata
     if ids is None:
@@ -122,6 +134,11 @@ def crack_breathing_statistics(dataset, ids: ArrayLike | None = None) -> pd.Data
     ids = np.atleast_1d(np.asarray(ids))
     if ids.dtype.kind not in "iu":
         raise ValueError("ids must be integer record ids")
+    if ids.size and (ids.min() < 0 or ids.max() >= len(meta)):
+        raise ValueError(f"record ids must lie in 0..{len(meta) - 1}")
+    flagged = ids[~meta["good"].to_numpy()[ids]]
+    if flagged.size:
+        raise ValueError(f"flagged records carry no data: {flagged[:3].tolist()}")
     channels = ["disk_x", "disk_y", "journal_x", "journal_y"]
     t = dataset.time
     rows = []

@@ -14,7 +14,8 @@ def test_ece_of_calibrated_and_overconfident_probabilities():
     y = (rng.random(p.size) < p).astype(int)          # calibrated by construction
     assert expected_calibration_error(y, p) < 0.02
     sure = np.where(p > 0.5, 1.0, 0.0)                # right side, all confidence
-    # where p is 0.5-0.6 the truth is ~55 % positive but the model says 1: mean error 1/4
+    # the records said 1 are positive at the mean true p above 0.5, 3/4 (those said 0: 1/4),
+    # so each bin is off by 1/4
     assert expected_calibration_error(y, sure) == pytest.approx(0.25, abs=0.01)
 
 
@@ -28,8 +29,12 @@ def test_ece_of_calibrated_and_overconfident_probabilities():
 def test_ece_bad_input(args, match):
     with pytest.raises(ValueError, match=match):
         expected_calibration_error(*args)
+
+
+@pytest.mark.parametrize("n_bins", [0, 2.5, np.inf, "a", True])
+def test_ece_bad_bins(n_bins):
     with pytest.raises(ValueError, match="n_bins"):
-        expected_calibration_error([0, 1], [0.2, 0.8], n_bins=0)
+        expected_calibration_error([0, 1], [0.2, 0.8], n_bins=n_bins)
 
 
 def test_calibration_fixes_an_overconfident_ensemble():

@@ -81,13 +81,14 @@ class TestBreathingUnderWhirl:
         recs, res = whirl_records
         f = _opening(recs, res, range(4))
         # cosine breathing over whole revolutions: mean 1/2, std 1/(2 sqrt 2) = 0.354
+        # (measured: means 0.496-0.518, std 0.352-0.353)
         np.testing.assert_allclose(f.mean(axis=1), 0.5, atol=0.03)
         assert np.all(f.std(axis=1) > 0.33)
 
     def test_large_whirl_holds_the_crack_open_or_closed(self, whirl_records):
         recs, res = whirl_records
         f = _opening(recs, res, range(4, 8))
-        assert np.all(f.std(axis=1) < 0.1)
+        assert np.all(f.std(axis=1) < 0.1)     # measured 0.008-0.061; mean 0.992 / 0.008
         # below the critical the heavy spot leads the whirl by a small lag: the crack on the
         # unbalance side (beta = 0) stays open, the opposite one (beta = pi) stays closed
         assert f[0].mean() > 0.9 and f[2].mean() < 0.1
@@ -100,7 +101,8 @@ class TestBreathingUnderWhirl:
         def deviation(k):
             return np.max(np.abs(res.signals[k, :2] - sound)) / scale
 
-        assert deviation(6) < 0.01            # beta = pi, closed: the sound rotor's orbit
+        # measured: 0.0007 closed (beta = pi: the sound rotor's orbit), 0.12 open (beta = 0)
+        assert deviation(6) < 0.01
         assert deviation(4) > 10 * deviation(6)   # beta = 0, open: a softer shaft
 
 
@@ -118,3 +120,6 @@ def test_dataset_statistics(tmp_path, tiny_table):
     assert st.equals(crack_breathing_statistics(ds, st.index.to_numpy()))
     with pytest.raises(ValueError, match="integer"):
         crack_breathing_statistics(ds, [0.5])
+    for bad in (-1, len(ds)):
+        with pytest.raises(ValueError, match="must lie in"):
+            crack_breathing_statistics(ds, [bad])
