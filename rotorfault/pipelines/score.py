@@ -5,8 +5,8 @@ Each file is read in windows as long as the model's training records
 model's sample rate when the file's differs by more than 1 % (the wavelet-packet bands are in
 Hz), featurised at its own speed (given, from the keyphasor, or estimated), the fault
 probabilities are averaged over the windows, and the decision is the average against the
-model's per-label threshold.  A bad
-file gives a :class:`ScoreResult` with ``error`` set; it never stops the batch.
+model's per-label threshold.  A bad file gives a :class:`ScoreResult` with ``error`` set; it
+never stops the batch.
 """
 
 from __future__ import annotations
