@@ -17,14 +17,68 @@ def _as_labels(name: str, y) -> np.ndarray:
     return arr.astype(int)
 
 
+def _check_calibration_args(y_true, proba, n_bins) -> tuple[np.ndarray, np.ndarray]:
+    y = np.asarray(y_true)
+    p = np.asarray(proba, dtype=float)
+    if y.ndim != 1 or p.shape != y.shape or y.size == 0:
+        raise ValueError("y_true and proba must be non-empty 1-D arrays of the same length")
+    if not np.all(np.isin(y, (0, 1))):
+        raise ValueError("y_true must hold 0/1 labels")
+    if not (np.all(np.isfinite(p)) and p.min() >= 0.0 and p.max() <= 1.0):
+        raise ValueError("proba must be finite probabilities in [0, 1]")
+    if isinstance(n_bins, bool) or not isinstance(n_bins, int | np.integer) or n_bins < 1:
+        raise ValueError(f"n_bins={n_bins!r} must be a positive integer")
+    return y.astype(float), p
+
+
+def reliability_curve(y_true: ArrayLike, proba: ArrayLike, *, n_bins: int = 10
+                      ) -> pd.DataFrame:
+    """Observed frequency of a label against its predicted probability, in equal-width bins.
+
+    Parameters
+    ----------
+    y_true : array_like of shape (n_samples,)
+        0/1 labels.
+    proba : array_like of shape (n_samples,)
+        Predicted probabilities of the label, in [0, 1].
+    n_bins : int, default 10
+        Number of equal-width probability bins on [0, 1] (p = 1 falls in the last).
+
+    Returns
+    -------
+    curve : DataFrame
+        One row per non-empty bin: ``bin_low``, ``bin_high``, ``n`` (records),
+        ``mean_proba`` (their mean probability) and ``observed`` (their share of positives).
+        A calibrated model has ``observed`` close to ``mean_proba``.
+
+    Examples
+    --------
+    >>> reliability_curve([0, 0, 1, 1], [0.1, 0.1, 0.9, 0.7], n_bins=2)
+       bin_low  bin_high  n  mean_proba  observed
+    0      0.0       0.5  2         0.1       0.0
+    1      0.5       1.0  2         0.8       1.0
+    """
+    y, p = _check_calibration_args(y_true, proba, n_bins)
+    bins = np.minimum((p * n_bins).astype(int), int(n_bins) - 1)
+    count = np.bincount(bins, minlength=int(n_bins))
+    keep = count > 0
+    edges = np.linspace(0.0, 1.0, int(n_bins) + 1)
+    sum_p = np.bincount(bins, weights=p, minlength=int(n_bins))[keep]
+    sum_y = np.bincount(bins, weights=y, minlength=int(n_bins))[keep]
+    n = count[keep]
+    # rounded: the bin means are sums divided by counts (no 0.7999999 from the arithmetic)
+    return pd.DataFrame({"bin_low": edges[:-1][keep], "bin_high": edges[1:][keep], "n": n,
+                         "mean_proba": np.round(sum_p / n, 12),
+                         "observed": np.round(sum_y / n, 12)})
+
+
 def expected_calibration_error(y_true: ArrayLike, proba: ArrayLike, *, n_bins: int = 10
                                ) -> float:
     """Expected calibration error of one label's probabilities.
 
-    The probabilities are cut into ``n_bins`` equal-width bins on [0, 1]; the error is the
-    record-weighted mean, over the bins, of ``|share of positives - mean probability|``.
-    0 for a perfectly calibrated model; a model that says 0.9 where 60 % are positive adds 0.3
-    for those records.
+    The record-weighted mean, over the bins of :func:`reliability_curve`, of
+    ``|observed - mean_proba|``.  0 for a perfectly calibrated model; a model that says 0.9
+    where 60 % are positive adds 0.3 for those records.
 
     Parameters
     ----------
@@ -47,21 +101,9 @@ def expected_calibration_error(y_true: ArrayLike, proba: ArrayLike, *, n_bins: i
     >>> expected_calibration_error([0, 1, 0, 1], [0.9, 0.9, 0.9, 0.9])   # 50 % positive at 0.9
     0.4
     """
-    y = np.asarray(y_true)
-    p = np.asarray(proba, dtype=float)
-    if y.ndim != 1 or p.shape != y.shape or y.size == 0:
-        raise ValueError("y_true and proba must be non-empty 1-D arrays of the same length")
-    if not np.all(np.isin(y, (0, 1))):
-        raise ValueError("y_true must hold 0/1 labels")
-    if not (np.all(np.isfinite(p)) and p.min() >= 0.0 and p.max() <= 1.0):
-        raise ValueError("proba must be finite probabilities in [0, 1]")
-    if isinstance(n_bins, bool) or not isinstance(n_bins, int | np.integer) or n_bins < 1:
-        raise ValueError(f"n_bins={n_bins!r} must be a positive integer")
-    bins = np.minimum((p * n_bins).astype(int), int(n_bins) - 1)     # p = 1 in the last bin
-    # per bin: |positives - sum of probabilities| = count x |share - mean probability|
-    gap = np.abs(np.bincount(bins, weights=y, minlength=int(n_bins))
-                 - np.bincount(bins, weights=p, minlength=int(n_bins)))
-    return float(round(gap.sum() / y.size, 12))     # rounded: no 0.04999999 from the sums
+    curve = reliability_curve(y_true, proba, n_bins=n_bins)
+    gap = curve["n"] * np.abs(curve["observed"] - curve["mean_proba"])
+    return float(round(gap.sum() / curve["n"].sum(), 12))
 
 
 def multilabel_report(Y_true, Y_pred, proba=None, label_names=None, groups=None
@@ -87,7 +129,8 @@ def multilabel_report(Y_true, Y_pred, proba=None, label_names=None, groups=None
         precision, recall, f1, roc_auc, brier (mean squared error of the probability), ece
         (:func:`expected_calibration_error`), support; NaN without ``proba``),
         ``combinations`` (DataFrame: confusion of true against predicted label combinations,
-        as strings), and ``by_<group>`` DataFrames.
+        as strings), ``reliability`` (label -> :func:`reliability_curve`, with ``proba``) and
+        ``by_<group>`` DataFrames.
 
     Examples
     --------
@@ -128,6 +171,9 @@ def multilabel_report(Y_true, Y_pred, proba=None, label_names=None, groups=None
     report: dict[str, object] = {"n": n, "exact_match": float(hit.mean()),
                                  "hamming_loss": float(np.mean(yt != yp)),
                                  "per_label": pd.DataFrame(rows), "combinations": combos}
+    if pr is not None:
+        report["reliability"] = {name: reliability_curve(yt[:, i], pr[:, i])
+                                 for i, name in enumerate(names)}
     for gname, values in (groups or {}).items():
         g = np.asarray(values)
         if g.shape != (n,):

@@ -231,12 +231,19 @@ def evaluate_model(model: FeatureClassifier | str | Path, data: str | Path | Dat
 
 
 def write_report(report: dict, out: str | Path) -> Path:
-    """Write an evaluation report as ``metrics.json`` plus one CSV per table (atomically)."""
+    """Write an evaluation report as ``metrics.json`` plus one CSV per table (atomically;
+    the per-label reliability curves as one ``reliability.csv``)."""
     target = Path(out)
     with replacing_directory(target) as tmp:
         summary = {"n": report["n"], "exact_match": report["exact_match"],
                    "hamming_loss": report["hamming_loss"]}
-        for key, value in report.items():
+        tables = dict(report)
+        if "reliability" in tables:          # label -> curve, as one long table
+            tables["reliability"] = pd.concat(
+                [c.assign(label=lab) for lab, c in tables["reliability"].items()],
+                ignore_index=True)[["label", "bin_low", "bin_high", "n", "mean_proba",
+                                    "observed"]]
+        for key, value in tables.items():
             if isinstance(value, pd.DataFrame):
                 value.to_csv(tmp / f"{key}.csv")
                 summary[key] = json.loads(value.to_json(orient="index"))

@@ -187,6 +187,14 @@ def _validate(metrics, examples) -> None:
         if counts.shape != (k, k):
             raise ValueError(f"{at}['combinations']['counts'] must have shape ({k}, {k}) to "
                              f"match its {k} labels, got {counts.shape}")
+        if "reliability" in model:
+            _check_kind(f"{at}['reliability']", model["reliability"], dict)
+            for label, curve in model["reliability"].items():
+                _require(f"{at}['reliability'][{label!r}]", curve,
+                         {"mean_proba": list, "observed": list, "n": list})
+                if not len(curve["mean_proba"]) == len(curve["observed"]) == len(curve["n"]):
+                    raise ValueError(f"{at}['reliability'][{label!r}]: mean_proba, observed "
+                                     "and n must have the same length")
         if "top_features" in model:
             _check_kind(f"{at}['top_features']", model["top_features"], dict)
             for label, rows in model["top_features"].items():
@@ -545,7 +553,33 @@ def _per_label(metrics: Mapping) -> str:
         rows.append(row)
     note = _note("ECE: expected calibration error of the label's probability (10 bins; 0 = "
                  "the probabilities match the observed frequencies).")
-    return _section("per-label", _table(head, rows, groups, seps) + note)
+    figure = (_reliability_figure(models, labels)
+              if any("reliability" in m for m in models.values()) else "")
+    return _section("per-label", _table(head, rows, groups, seps) + note + figure)
+
+
+def _reliability_figure(models: Mapping, labels) -> str:
+    """Observed share of positives against the predicted probability, one panel per label."""
+    colors = _model_colors(models)
+    fig = _new_figure(2.3 * len(labels) + 0.4, 2.6)
+    axes = fig.subplots(1, len(labels), sharey=True, squeeze=False)[0]
+    for ax, lab in zip(axes, labels):
+        ax.plot([0, 1], [0, 1], color="#b0b7bf", lw=1.0, ls=":")
+        for mname, model in models.items():
+            curve = model.get("reliability", {}).get(lab)
+            if curve:
+                ax.plot(curve["mean_proba"], curve["observed"], marker="o", ms=3.5, lw=1.5,
+                        color=colors[mname], label=mname)
+        ax.set_title(lab, fontsize=10)
+        ax.set_xlim(0, 1)
+        ax.set_ylim(-0.02, 1.02)
+        ax.set_xlabel("predicted probability", fontsize=9)
+        _style_axes(ax)
+    axes[0].set_ylabel("observed share", fontsize=9)
+    axes[-1].legend(fontsize=8, frameon=False, loc="upper left")
+    caption = ("Reliability of the probabilities (all test SNRs together, 10 bins): on the "
+               "dotted diagonal the probability is the observed frequency.")
+    return _img(fig, "reliability of the probabilities", caption)
 
 
 def _group_table(models: Mapping, key: str, first=(), rename=None) -> str:
@@ -689,13 +723,16 @@ def render_report(metrics: dict, examples: dict, out: str | Path, *,
         The run's metrics (as written to ``metrics.json``). Required: ``name`` (str),
         ``labels`` (list of str), ``n_train``, ``n_test`` (int) and ``models``, a mapping of
         model name -> scores with ``exact_match``, ``hamming_loss`` (float), ``per_label``
-        (label -> ``precision``, ``recall``, ``f1``, optional ``roc_auc``, ``support``),
+        (label -> ``precision``, ``recall``, ``f1``, optional ``roc_auc``, ``ece``,
+        ``support``),
         ``by_snr`` (``"raw"`` and optional ``"denoised"``: SNR in dB as a string, or
         ``"clean"`` -> exact match), ``by_medium``, ``by_speed_band``, ``by_preset`` (group ->
         ``exact_match``, ``hamming_loss``, optional ``n``) and ``combinations`` (``labels``:
         the k combination names; ``counts``: k x k counts, true rows, predicted columns).
         Optional: ``first_critical_rpm`` (``min``, ``max``), ``timings_s`` (stage -> seconds)
-        and, per model, ``top_features`` (label -> list of ``[feature, importance]``).
+        and, per model, ``top_features`` (label -> list of ``[feature, importance]``) and
+        ``reliability`` (label -> ``mean_proba``, ``observed``, ``n``: lists of the non-empty
+        probability bins, as :func:`~rotorfault.models.metrics.reliability_curve`).
         Missing scores (``None`` or NaN) show as a dash.
     examples : dict
         Class name -> one typical record: ``orders`` and ``amplitude_um`` (1-D arrays of the

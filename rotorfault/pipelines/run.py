@@ -162,9 +162,13 @@ def _report_tables(report: dict) -> dict[str, Any]:
                    key=lambda s: (s != "none", s.count("+"), s))
     square = combos.reindex(index=names, columns=names, fill_value=0)
     by_snr = {g: r["exact_match"] for g, r in groups("by_snr_db").items()}
+    reliability = {label: {"mean_proba": curve["mean_proba"].tolist(),
+                           "observed": curve["observed"].tolist(), "n": curve["n"].tolist()}
+                   for label, curve in report.get("reliability", {}).items()}
     return _clean({
         "n": report["n"], "exact_match": report["exact_match"],
         "hamming_loss": report["hamming_loss"], "per_label": per_label,
+        "reliability": reliability,
         "by_snr": {"raw": by_snr}, "by_medium": groups("by_medium"),
         "by_speed_band": groups("by_speed_band"), "by_preset": groups("by_preset"),
         "combinations": {"labels": names, "counts": square.to_numpy().astype(int).tolist()}})

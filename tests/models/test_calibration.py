@@ -3,9 +3,15 @@
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
 import pytest
 
-from rotorfault.models import FeatureClassifier, expected_calibration_error, multilabel_report
+from rotorfault.models import (
+    FeatureClassifier,
+    expected_calibration_error,
+    multilabel_report,
+    reliability_curve,
+)
 
 
 def test_ece_of_calibrated_and_overconfident_probabilities():
@@ -60,3 +66,22 @@ def test_calibration_fixes_an_overconfident_ensemble():
 def test_report_without_probabilities_has_no_calibration_scores():
     r = multilabel_report([[1, 0], [0, 1]], [[1, 0], [0, 0]])
     assert r["per_label"][["brier", "ece", "roc_auc"]].isna().all().all()
+
+
+def test_reliability_curve_bins_and_agrees_with_the_ece():
+    rng = np.random.default_rng(1)
+    p = rng.random(5000) ** 2                       # most probabilities low
+    y = (rng.random(p.size) < p).astype(int)
+    curve = reliability_curve(y, p, n_bins=5)
+    assert curve["n"].sum() == p.size
+    np.testing.assert_allclose(curve["bin_low"], [0.0, 0.2, 0.4, 0.6, 0.8])
+    assert np.all((curve["mean_proba"] >= curve["bin_low"])
+                  & (curve["mean_proba"] <= curve["bin_high"]))
+    np.testing.assert_allclose(curve["observed"], curve["mean_proba"], atol=0.05)  # calibrated
+    gap = np.average(np.abs(curve["observed"] - curve["mean_proba"]), weights=curve["n"])
+    assert expected_calibration_error(y, p, n_bins=5) == pytest.approx(gap)
+    # empty bins are left out; p = 1 counts in the last bin
+    one = reliability_curve([1, 1], [1.0, 0.95])
+    assert len(one) == 1 and one["bin_high"].iloc[0] == 1.0 and one["n"].iloc[0] == 2
+    report = multilabel_report(np.c_[y, 1 - y], np.c_[y, 1 - y], np.c_[p, 1 - p])
+    pd.testing.assert_frame_equal(report["reliability"]["label0"], reliability_curve(y, p))

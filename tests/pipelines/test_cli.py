@@ -197,8 +197,11 @@ def test_train_then_evaluate_writes_model_and_report(tmp_path, capsys, tiny_tabl
     assert 0.0 <= metrics["exact_match"] <= 1.0 and metrics["n"] == 2 * len(
         load_dataset(data).good)
     for name in ("per_label", "combinations", "by_snr", "by_medium", "by_speed_band",
-                 "by_preset"):
+                 "by_preset", "reliability"):
         assert (report / f"{name}.csv").exists()
+    curves = pd.read_csv(report / "reliability.csv")
+    assert set(curves["label"]) == set(card["label_names"])
+    assert (curves.groupby("label")["n"].sum() == metrics["n"]).all()
     capsys.readouterr()
     assert main(["evaluate", "--model", str(data), "--data", str(data),
                  "--out", str(tmp_path / "r2")]) == 2

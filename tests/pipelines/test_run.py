@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
 from rotorfault.models.persistence import read_card
@@ -26,6 +27,7 @@ def test_tiny_run_writes_report_metrics_and_the_scoring_model(tiny_run):
     for sid in SECTION_IDS:
         assert f'id="{sid}"' in html
     assert "ECE" in html          # the per-label table shows the calibration
+    assert 'alt="reliability of the probabilities"' in html
     saved = json.loads((root / "metrics.json").read_text())
     for key in ("name", "labels", "n_train", "n_test", "models", "timings_s",
                 "first_critical_rpm"):
@@ -38,6 +40,12 @@ def test_tiny_run_writes_report_metrics_and_the_scoring_model(tiny_run):
         assert set(m["per_label"]) == set(saved["labels"])
         for scores in m["per_label"].values():   # calibration of the probabilities
             assert 0.0 <= scores["ece"] <= 1.0 and 0.0 <= scores["brier"] <= 1.0
+        for lab, curve in m["reliability"].items():
+            assert sum(curve["n"]) == m["n"]            # every record in one bin
+            # the ECE is the record-weighted gap of the curve
+            gap = np.average(np.abs(np.subtract(curve["observed"], curve["mean_proba"])),
+                             weights=curve["n"])
+            assert gap == pytest.approx(m["per_label"][lab]["ece"])
         assert {"dry", "fluid"} <= set(m["by_medium"])
         counts = m["combinations"]["counts"]
         assert sum(map(sum, counts)) == m["n"]
