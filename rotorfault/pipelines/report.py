@@ -568,8 +568,11 @@ def _reliability_figure(models: Mapping, labels) -> str:
         for mname, model in models.items():
             curve = model.get("reliability", {}).get(lab)
             if curve:
-                ax.plot(curve["mean_proba"], curve["observed"], marker="o", ms=3.5, lw=1.5,
-                        color=colors[mname], label=mname)
+                n = np.asarray(curve["n"], dtype=float)
+                ax.plot(curve["mean_proba"], curve["observed"], lw=1.5, color=colors[mname],
+                        label=mname)
+                ax.scatter(curve["mean_proba"], curve["observed"], s=4 + 60 * n / n.max(),
+                           color=colors[mname], zorder=3)     # marker area: records in bin
         ax.set_title(lab, fontsize=10)
         ax.set_xlim(0, 1)
         ax.set_ylim(-0.02, 1.02)
@@ -577,8 +580,9 @@ def _reliability_figure(models: Mapping, labels) -> str:
         _style_axes(ax)
     axes[0].set_ylabel("observed share", fontsize=9)
     axes[-1].legend(fontsize=8, frameon=False, loc="upper left")
-    caption = ("Reliability of the probabilities (all test SNRs together, 10 bins): on the "
-               "dotted diagonal the probability is the observed frequency.")
+    caption = ("Reliability of the probabilities (all test SNRs together, 10 bins; marker "
+               "area: records in the bin): on the dotted diagonal the probability is the "
+               "observed frequency.")
     return _img(fig, "reliability of the probabilities", caption)
 
 
