@@ -17,20 +17,6 @@ def _as_labels(name: str, y) -> np.ndarray:
     return arr.astype(int)
 
 
-def _check_calibration_args(y_true, proba, n_bins) -> tuple[np.ndarray, np.ndarray]:
-    y = np.asarray(y_true)
-    p = np.asarray(proba, dtype=float)
-    if y.ndim != 1 or p.shape != y.shape or y.size == 0:
-        raise ValueError("y_true and proba must be non-empty 1-D arrays of the same length")
-    if not np.all(np.isin(y, (0, 1))):
-        raise ValueError("y_true must hold 0/1 labels")
-    if not (np.all(np.isfinite(p)) and p.min() >= 0.0 and p.max() <= 1.0):
-        raise ValueError("proba must be finite probabilities in [0, 1]")
-    if isinstance(n_bins, bool) or not isinstance(n_bins, int | np.integer) or n_bins < 1:
-        raise ValueError(f"n_bins={n_bins!r} must be a positive integer")
-    return y.astype(float), p
-
-
 def reliability_curve(y_true: ArrayLike, proba: ArrayLike, *, n_bins: int = 10
                       ) -> pd.DataFrame:
     """Observed frequency of a label against its predicted probability, in equal-width bins.
@@ -58,13 +44,22 @@ def reliability_curve(y_true: ArrayLike, proba: ArrayLike, *, n_bins: int = 10
     0      0.0       0.5  2         0.1       0.0
     1      0.5       1.0  2         0.8       1.0
     """
-    y, p = _check_calibration_args(y_true, proba, n_bins)
+    y = np.asarray(y_true)
+    p = np.asarray(proba, dtype=float)
+    if y.ndim != 1 or p.shape != y.shape or y.size == 0:
+        raise ValueError("y_true and proba must be non-empty 1-D arrays of the same length")
+    if not np.all(np.isin(y, (0, 1))):
+        raise ValueError("y_true must hold 0/1 labels")
+    if not (np.all(np.isfinite(p)) and p.min() >= 0.0 and p.max() <= 1.0):
+        raise ValueError("proba must be finite probabilities in [0, 1]")
+    if isinstance(n_bins, bool) or not isinstance(n_bins, int | np.integer) or n_bins < 1:
+        raise ValueError(f"n_bins={n_bins!r} must be a positive integer")
     bins = np.minimum((p * n_bins).astype(int), int(n_bins) - 1)
     count = np.bincount(bins, minlength=int(n_bins))
     keep = count > 0
     edges = np.linspace(0.0, 1.0, int(n_bins) + 1)
     sum_p = np.bincount(bins, weights=p, minlength=int(n_bins))[keep]
-    sum_y = np.bincount(bins, weights=y, minlength=int(n_bins))[keep]
+    sum_y = np.bincount(bins, weights=y.astype(float), minlength=int(n_bins))[keep]
     n = count[keep]
     # rounded: the bin means are sums divided by counts (no 0.7999999 from the arithmetic)
     return pd.DataFrame({"bin_low": edges[:-1][keep], "bin_high": edges[1:][keep], "n": n,
