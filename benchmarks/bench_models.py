@@ -185,8 +185,7 @@ def good_meta(ds: Dataset) -> pd.DataFrame:
     # peak stator contact force (stiffness x peak penetration) over the unbalance force
     meta["rub_force_ratio"] = (meta["rub_stiffness"] * meta["max_penetration_m"]
                                / (meta["m2"] * meta["unbalance_e"] * meta["omega"] ** 2))
-    # how much each crack actually opened and breathed, rebuilt from the stored positions
-    return meta.join(crack_breathing_statistics(ds, ds.good))
+    return meta
 
 
 def data_summary(ds: Dataset, role: str) -> dict:
@@ -424,6 +423,9 @@ def main() -> int:
     test = st.run("generate test set", lambda: make_dataset(work, "test", args.test_n,
                                                             args.test_seed))
     tr_meta, te_meta = good_meta(train), good_meta(test)
+    # how much each test crack actually opened and breathed (severity table), rebuilt from the
+    # stored positions
+    te_meta = te_meta.join(crack_breathing_statistics(test, test.good))
     rep.heading("Data")
     rep.table(pd.DataFrame([data_summary(train, "train"), data_summary(test, "test")]),
               note="share: among good records; cleared: labelled fault never became "
