@@ -35,6 +35,7 @@ from .labels import LABELS, class_id, class_name
 from .noise import add_measurement_noise, noise_rng
 from .records import CHANNELS, keyphasor_signal, simulate_records
 from .sampling import inactive_faults, sample_scenario
+from .visibility import fault_effects
 
 FORMAT_VERSION = 1
 INFO_FILE = "dataset.json"
@@ -88,9 +89,14 @@ def _metadata_row(cfg: GenerationConfig, scen, facts, inactive, shard, row) -> d
     return row_out
 
 
-def generate_shard(cfg: GenerationConfig, shard: int) -> tuple[np.ndarray, pd.DataFrame]:
+def generate_shard(cfg: GenerationConfig, shard: int, visibility: bool = False
+                   ) -> tuple[np.ndarray, pd.DataFrame]:
     """Simulate one shard: signals of shape ``(n, n_channels, n_samples)`` (float32; NaN for
     flagged records) and its metadata rows.
+
+    ``visibility``: also simulate each record's twins with one present fault removed and add
+    the fault-effect columns of :func:`~rotorfault.simulate.visibility.fault_effects` to the
+    metadata (test sets: it costs one more simulation per present crack, rub or looseness).
 
     Each record is redrawn up to ``cfg.max_attempts`` times while it is flagged or one of its
     labelled faults is not physically active (no rub contact, no housing lift-off); the best
@@ -129,10 +135,19 @@ def generate_shard(cfg: GenerationConfig, shard: int) -> tuple[np.ndarray, pd.Da
         _, scen, facts, inactive, sig = best[rid]
         signals[row] = sig
         rows.append(_metadata_row(cfg, scen, facts, inactive, shard, row))
-    return signals, pd.DataFrame(rows)
+    frame = pd.DataFrame(rows)
+    if visibility:
+        kept = [best[rid] for rid in ids]
+        effects = fault_effects(
+            [b[1].record for b in kept],
+            [{k: 0 if k in b[3] else int(v) for k, v in b[1].labels.items()} for b in kept],
+            [b[2] for b in kept], np.stack([b[4] for b in kept]), fs=cfg.fs_hz,
+            duration_s=cfg.duration_s)
+        frame = pd.concat([frame, effects.set_axis(frame.index)], axis=1)
+    return signals, frame
 
 
-def _info(cfg: GenerationConfig) -> dict[str, Any]:
+def _info(cfg: GenerationConfig, visibility: bool = False) -> dict[str, Any]:
     return {
         "format_version": FORMAT_VERSION, "rotorfault_version": __version__,
         "name": cfg.name, "fingerprint": cfg.fingerprint(), "config": cfg.to_dict(),
@@ -141,12 +156,14 @@ def _info(cfg: GenerationConfig) -> dict[str, Any]:
         "n_records": cfg.n_records, "shard_size": cfg.shard_size,
         "n_shards": math.ceil(cfg.n_records / cfg.shard_size),
         "frame": "bearing centre line, X horizontal, Y up; static sag included",
+        "visibility": bool(visibility),
     }
 
 
 def generate_dataset(out: str | Path, config: GenerationConfig, *,
                      progress: Callable[[int, int, int], None] | None = None,
-                     overwrite: bool = False, executor: Any = None) -> Dataset:
+                     overwrite: bool = False, executor: Any = None,
+                     visibility: bool = False) -> Dataset:
     """Generate (or complete) a labelled dataset directory.
 
     Parameters
@@ -165,6 +182,12 @@ def generate_dataset(out: str | Path, config: GenerationConfig, *,
         computed there (:func:`generate_shard`) and written here as they arrive, in shard
         order; each record depends only on its own seed, so the data are bit-identical to a
         local run.  Default: in this process (the integrator uses every core).
+    visibility : bool
+        Also measure each present fault's effect from its one-fault-removed twin (metadata
+        columns of :func:`~rotorfault.simulate.visibility.fault_effects`, from which
+        :func:`~rotorfault.simulate.visibility.fault_dprime` gives d' at any SNR).  For
+        test sets: it adds a simulation per present crack, rub or looseness.  A dataset
+        made without it counts as another dataset (``overwrite`` to remake it).
 
     Returns
     -------
@@ -172,7 +195,7 @@ def generate_dataset(out: str | Path, config: GenerationConfig, *,
     """
     root = Path(out)
     cfg = config
-    info = _info(cfg)
+    info = _info(cfg, visibility)
     info_path = root / INFO_FILE
     if info_path.exists():
         try:
@@ -180,11 +203,14 @@ def generate_dataset(out: str | Path, config: GenerationConfig, *,
         except json.JSONDecodeError:
             raise DatasetError(f"{info_path} is corrupt; pass --overwrite to start again") from None
         same = (old.get("fingerprint") == info["fingerprint"]
-                and old.get("rotorfault_version") == info["rotorfault_version"])
+                and old.get("rotorfault_version") == info["rotorfault_version"]
+                and bool(old.get("visibility", False)) == info["visibility"])
         if not same:
             if not overwrite:
                 what = ("a different config" if old.get("fingerprint") != info["fingerprint"]
-                        else f"rotorfault {old.get('rotorfault_version')}")
+                        else f"rotorfault {old.get('rotorfault_version')}"
+                        if old.get("rotorfault_version") != info["rotorfault_version"]
+                        else "fault visibility " + ("on" if old.get("visibility") else "off"))
                 raise DatasetError(f"{root} holds a dataset made with {what}; choose another "
                                    "--out or pass --overwrite")
             shutil.rmtree(root / "shards", ignore_errors=True)
@@ -198,7 +224,8 @@ def generate_dataset(out: str | Path, config: GenerationConfig, *,
     _write_json(info_path, info)
     n_shards = info["n_shards"]
     missing = [k for k in range(n_shards) if not all(p.exists() for p in _shard_paths(root, k))]
-    futures = ({k: executor.submit(generate_shard, cfg, k) for k in missing}
+    extra = {"visibility": True} if visibility else {}
+    futures = ({k: executor.submit(generate_shard, cfg, k, **extra) for k in missing}
                if executor is not None else {})
     done = flagged = 0
     frames = []
@@ -208,7 +235,7 @@ def generate_dataset(out: str | Path, config: GenerationConfig, *,
             frame = pd.read_parquet(meta)
         else:
             signals, frame = (futures[shard].result() if executor is not None
-                              else generate_shard(cfg, shard))
+                              else generate_shard(cfg, shard, **extra))
             atomic_write(npy, lambda p, s=signals: _save_npy(p, s), fsync=True)
             atomic_write(meta, lambda p, f=frame: f.to_parquet(p, index=False), fsync=True)
             futures.pop(shard, None)

@@ -1,0 +1,340 @@
+"""Fault visibility: twin records with one fault removed, the fault's clean effect energy, and
+the ideal observer's detectability d' of that fault in measurement noise.
+
+For a record and a fault present in it (crack, rub, looseness), the *twin* is the same record
+(parameters, speed, unbalance, initial state, rub clearance as used, integration step) with only
+that fault removed.  The fault's *effect* on a probe channel is the difference twin - record of
+the two noise-free signals, less its least-squares mean and 1X line (an unknown unbalance or
+static sag could produce any DC and 1X, so no detector can attribute those to the fault).  With
+white measurement noise of standard deviation ``sigma_c`` on channel ``c``
+(:func:`~rotorfault.simulate.noise.add_measurement_noise`), an ideal detector that knew both
+waveforms separates the two hypotheses with
+
+.. math::
+
+    d'^2 = \\sum_{c \\in \\text{read}} \\frac{\\lVert r_c \\rVert^2}{\\sigma_c^2},\\qquad
+    \\sigma_c^2 = \\frac{P_c}{10^{\\mathrm{SNR}/10}},
+
+with ``r_c`` the residual effect and ``P_c`` the variance of the record's stored clean channel
+(what the noise model scales its noise by).  So ``d'^2 = 10^(SNR/10) sum_c E_c / P_c``: storing
+the effect energies ``E_c = ||r_c||^2`` and the powers ``P_c`` makes d' at any SNR a division
+(:func:`fault_dprime`).  Its recall at false-alarm rate ``alpha`` is ``Phi(d' - z_alpha)``
+(recall 0.9 at alpha = 0.05 needs d' = 2.93).
+
+"The channels the model reads": the feature models read one probe plane (the disk probes
+``disk_x``, ``disk_y`` by default: ``features.dataset.PROBE_CHANNELS``), the CNN both planes;
+the energies are therefore stored per probe channel and summed over the channels asked for.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from .records import CHANNELS, simulate_records
+
+#: Faults whose visibility is measured (unbalance is a 1X fault: its effect is removed by
+#: construction; the medium is not a fault).
+VISIBILITY_FAULTS = ("crack", "rub", "looseness")
+#: Probe channels whose effect energies and powers are stored.
+EFFECT_CHANNELS = ("disk_x", "disk_y", "journal_x", "journal_y")
+#: The channels the feature model reads by default (the disk probe plane).
+DEFAULT_READ_CHANNELS = ("disk_x", "disk_y")
+
+
+def effect_column(fault: str, channel: str | None = None) -> str:
+    """Metadata column of a fault's effect energy (m^2): on one channel, or (``channel``
+    None) summed over :data:`DEFAULT_READ_CHANNELS`.
+
+    Examples
+    --------
+    >>> effect_column("crack"), effect_column("rub", "journal_x")
+    ('effect_energy_crack', 'effect_energy_rub_journal_x')
+    """
+    _check_fault(fault)
+    if channel is None:
+        return f"effect_energy_{fault}"
+    _check_channels([channel])
+    return f"effect_energy_{fault}_{channel}"
+
+
+def power_column(channel: str) -> str:
+    """Metadata column of a channel's clean signal power (variance about its mean, m^2)."""
+    _check_channels([channel])
+    return f"signal_power_{channel}"
+
+
+#: Metadata column naming the faults whose twin was flagged (comma-joined; their d' is NaN).
+TWIN_FLAGGED_COLUMN = "twin_flagged"
+
+
+def visibility_columns() -> list[str]:
+    """Every metadata column :func:`fault_effects` adds, in order."""
+    cols = [effect_column(f, c) for f in VISIBILITY_FAULTS for c in EFFECT_CHANNELS]
+    cols += [effect_column(f) for f in VISIBILITY_FAULTS]
+    cols += [power_column(c) for c in EFFECT_CHANNELS]
+    return [*cols, TWIN_FLAGGED_COLUMN]
+
+
+def has_visibility(metadata: pd.DataFrame) -> bool:
+    """Whether a dataset's metadata carries the fault-visibility columns (test sets made with
+    ``generate_dataset(..., visibility=True)``)."""
+    return all(c in metadata.columns for c in visibility_columns())
+
+
+def _check_fault(fault: str) -> None:
+    if fault not in VISIBILITY_FAULTS:
+        raise ValueError(f"fault={fault!r}; valid: {', '.join(VISIBILITY_FAULTS)}")
+
+
+def _check_channels(channels: Sequence[str]) -> None:
+    if isinstance(channels, str) or len(channels) == 0:
+        raise ValueError(f"channels={channels!r} must be a non-empty sequence of channel names")
+    bad = [c for c in channels if c not in EFFECT_CHANNELS]
+    if bad:
+        raise ValueError(f"unknown channel(s) {', '.join(map(repr, bad))}; valid: "
+                         f"{', '.join(EFFECT_CHANNELS)}")
+
+
+def twin_record(record: dict[str, Any], fault: str) -> dict[str, Any]:
+    """The record with only ``fault`` removed (a new dict; everything else unchanged).
+
+    crack: ``crack_depth = 0`` (sound shaft); rub: no stator (``rub = False``); looseness:
+    the housing bolted (``looseness = False``: the same total vertical support stiffness,
+    physics.md 11).
+
+    Examples
+    --------
+    >>> from rotorfault.simulate import make_record
+    >>> rec = make_record("lab", speed_rpm=3000, crack=True, rub=True)
+    >>> twin = twin_record(rec, "crack")
+    >>> twin["crack_depth"], twin["rub"], rec["crack_depth"] > 0
+    (0.0, True, True)
+    """
+    _check_fault(fault)
+    twin = dict(record)
+    if fault == "crack":
+        twin["crack_depth"] = 0.0
+    elif fault == "rub":
+        twin["rub"] = False
+    else:
+        twin["looseness"] = False
+    return twin
+
+
+def effect_energy(difference: np.ndarray, fs: float, speed_hz: float) -> np.ndarray:
+    """Energy of a signal difference after least-squares removal of its mean and 1X line,
+    per channel.
+
+    Parameters
+    ----------
+    difference : ndarray of shape (..., n_samples)
+        Noise-free difference of two records (m), e.g. ``(n_channels, n_samples)``.
+    fs : float
+        Sample rate (Hz).
+    speed_hz : float
+        Rotation frequency (Hz) of the 1X line.
+
+    Returns
+    -------
+    energy : ndarray of shape (...)
+        ``sum_t r(t)^2`` (m^2) with ``r`` the residual of the least-squares fit of
+        ``a + b cos(2 pi f t) + c sin(2 pi f t)``.
+
+    Examples
+    --------
+    >>> t = np.arange(1000) / 1000.0
+    >>> dc_1x = 3.0 + 2.0 * np.cos(2 * np.pi * 10 * t + 0.4)
+    >>> float(effect_energy(dc_1x, 1000.0, 10.0)) < 1e-20
+    True
+    >>> round(float(effect_energy(dc_1x + np.sin(2 * np.pi * 20 * t), 1000.0, 10.0)), 6)
+    500.0
+    """
+    d = np.asarray(difference, dtype=np.float64)
+    if d.ndim < 1 or d.shape[-1] < 4:
+        raise ValueError("difference must have at least 4 samples along its last axis")
+    if not np.all(np.isfinite(d)):
+        raise ValueError("difference must be finite")
+    if not (math.isfinite(fs) and fs > 0 and math.isfinite(speed_hz) and speed_hz > 0):
+        raise ValueError(f"fs={fs} and speed_hz={speed_hz} must be positive (Hz)")
+    n = d.shape[-1]
+    if speed_hz * n / fs < 1.0:
+        raise ValueError(f"a record of {n} samples at fs={fs:g} Hz holds less than one "
+                         f"revolution at {speed_hz:g} Hz: its 1X line cannot be separated")
+    t = np.arange(n) / fs
+    basis = np.stack([np.ones(n), np.cos(2 * np.pi * speed_hz * t),
+                      np.sin(2 * np.pi * speed_hz * t)], axis=1)
+    q, _ = np.linalg.qr(basis)
+    resid = d - (d @ q) @ q.T
+    return np.einsum("...i,...i->...", resid, resid)
+
+
+def noise_sigma(signal_power, snr_db) -> np.ndarray:
+    """Standard deviation (m) of the white noise that
+    :func:`~rotorfault.simulate.noise.add_measurement_noise` adds to a channel of clean
+    variance ``signal_power`` (m^2) at ``snr_db``: ``sqrt(P / 10^(SNR/10))``.
+
+    Examples
+    --------
+    >>> float(noise_sigma(4.0, 20.0))
+    0.2
+    """
+    p = np.asarray(signal_power, dtype=float)
+    snr = np.asarray(snr_db, dtype=float)
+    if np.any(~np.isfinite(p) | (p < 0)):
+        raise ValueError("signal_power must be finite and >= 0 (m^2)")
+    if not np.all(np.isfinite(snr)):
+        raise ValueError("snr_db must be finite (clean records have no noise)")
+    return np.sqrt(p / 10.0 ** (snr / 10.0))
+
+
+def fault_effects(records: Sequence[dict[str, Any]], labels: Sequence[dict[str, int]],
+                  facts: Sequence[dict[str, Any]], signals: np.ndarray, *, fs: float,
+                  duration_s: float) -> pd.DataFrame:
+    """Simulate the one-fault-removed twins of records and measure each fault's effect.
+
+    Parameters
+    ----------
+    records : sequence of dict, length B
+        The records as simulated (:func:`~rotorfault.simulate.records.make_record` form).
+    labels : sequence of dict, length B
+        Final labels of each record (a fault is *present* where its label is 1; a labelled
+        fault that was not physically active has label 0 and gets no twin).
+    facts : sequence of dict, length B
+        ``SimulationResult.facts`` of the records (``status``, ``dt_s``).
+    signals : ndarray of shape (B, len(CHANNELS), n_samples)
+        The records' clean signals (m), float64 as simulated.
+    fs : float
+        Sample rate (Hz).
+    duration_s : float
+        Kept record length (s), as the records were simulated with.
+
+    Returns
+    -------
+    effects : DataFrame of B rows, columns :func:`visibility_columns`
+        ``effect_energy_<fault>_<channel>`` (m^2; NaN where the fault is absent, the record
+        flagged or the twin flagged), ``effect_energy_<fault>`` (the sum over the disk
+        probes), ``signal_power_<channel>`` (m^2: variance of the channel as stored, float32,
+        about its mean; NaN for a flagged record) and ``twin_flagged`` (faults whose twin
+        was flagged, comma-joined).
+
+    Notes
+    -----
+    Each twin is integrated with the same step as its record (``max_dt`` set to the record's
+    step; static initial state, transient and sampling as the record).  Where a twin needs a
+    smaller stable step, the record is integrated again together with its twins at that
+    step, and the effects are the differences of those runs.
+    """
+    n_rec = len(records)
+    if not (len(labels) == len(facts) == n_rec):
+        raise ValueError(f"records ({n_rec}), labels ({len(labels)}) and facts "
+                         f"({len(facts)}) must have the same length")
+    sig = np.asarray(signals, dtype=np.float64)
+    if sig.ndim != 3 or sig.shape[:2] != (n_rec, len(CHANNELS)):
+        raise ValueError(f"signals must have shape ({n_rec}, {len(CHANNELS)}, n_samples), "
+                         f"got {sig.shape}")
+    cidx = [CHANNELS.index(c) for c in EFFECT_CHANNELS]
+    out = pd.DataFrame(np.nan, index=range(n_rec), columns=visibility_columns()[:-1])
+    out[TWIN_FLAGGED_COLUMN] = ""
+    ok = [b for b in range(n_rec) if facts[b]["status"] == "ok"]
+    for b in ok:
+        stored = sig[b, cidx].astype(np.float32).astype(np.float64)
+        for c, p in zip(EFFECT_CHANNELS, stored.var(axis=-1)):
+            out.loc[b, power_column(c)] = p
+    jobs = [(b, f) for b in ok for f in VISIBILITY_FAULTS if int(labels[b][f])]
+    if not jobs:
+        return out
+    twins = [{**twin_record(records[b], f), "max_dt": facts[b]["dt_s"]} for b, f in jobs]
+    sim = simulate_records(twins, fs=fs, duration_s=duration_s)
+    twin_sig = {job: sim.signals[j] for j, job in enumerate(jobs)}
+    twin_facts = {job: sim.facts[j] for j, job in enumerate(jobs)}
+    reference = {b: sig[b] for b in ok}
+    redo = sorted({b for b, f in jobs if twin_facts[(b, f)]["dt_s"] != facts[b]["dt_s"]})
+    if redo:               # a twin needs a smaller step: rerun its record and twins at it
+        group = {b: [job for job in jobs if job[0] == b] for b in redo}
+        step = {b: min(twin_facts[job]["dt_s"] for job in group[b]) for b in redo}
+        again = [{**records[b], "max_dt": step[b]} for b in redo]
+        again += [{**twin_record(records[b], f), "max_dt": step[b]} for b in redo
+                  for _, f in group[b]]
+        sim2 = simulate_records(again, fs=fs, duration_s=duration_s)
+        for k, b in enumerate(redo):
+            reference[b] = sim2.signals[k]
+        k = len(redo)
+        for b in redo:
+            for job in group[b]:
+                twin_sig[job], twin_facts[job] = sim2.signals[k], sim2.facts[k]
+                k += 1
+    for b, f in jobs:
+        if twin_facts[(b, f)]["status"] != "ok" or not np.all(np.isfinite(reference[b])):
+            flagged = out.loc[b, TWIN_FLAGGED_COLUMN]
+            out.loc[b, TWIN_FLAGGED_COLUMN] = f if not flagged else f"{flagged},{f}"
+            continue
+        diff = twin_sig[(b, f)][cidx] - reference[b][cidx]
+        energy = effect_energy(diff, fs, records[b]["omega"] / (2 * math.pi))
+        for c, e in zip(EFFECT_CHANNELS, energy):
+            out.loc[b, effect_column(f, c)] = e
+        out.loc[b, effect_column(f)] = sum(energy[EFFECT_CHANNELS.index(c)]
+                                           for c in DEFAULT_READ_CHANNELS)
+    return out
+
+
+def fault_dprime(metadata: pd.DataFrame, fault: str, snr_db=None, *,
+                 channels: Sequence[str] = DEFAULT_READ_CHANNELS) -> np.ndarray:
+    """Ideal-observer detectability d' of a fault in each record at an SNR.
+
+    Parameters
+    ----------
+    metadata : DataFrame of n rows
+        Rows of a dataset's metadata with the :func:`visibility_columns`.
+    fault : {"crack", "rub", "looseness"}
+    snr_db : float, array_like of shape (n,), or None
+        SNR in dB per row (one value for all); None or ``inf``: clean (no noise).
+    channels : sequence of str
+        The channels the model reads (default the disk probes); d'^2 is summed over them.
+
+    Returns
+    -------
+    dprime : ndarray of shape (n,)
+        ``sqrt(sum_c E_c / sigma_c^2)``; NaN where the fault is absent or its twin was
+        flagged; at clean rows ``inf`` where the effect is non-zero (0 where it is exactly 0).
+        A channel without variation gets no noise: its non-zero effect gives ``inf``.
+
+    Examples
+    --------
+    >>> meta = pd.DataFrame({"effect_energy_crack_disk_x": [4.0, np.nan],
+    ...                      "effect_energy_crack_disk_y": [0.0, np.nan],
+    ...                      "signal_power_disk_x": [1.0, 1.0],
+    ...                      "signal_power_disk_y": [1.0, 1.0]})
+    >>> fault_dprime(meta, "crack", 20.0).tolist()       # sqrt(4 / 0.01)
+    [20.0, nan]
+    """
+    _check_fault(fault)
+    _check_channels(channels)
+    need = [effect_column(fault, c) for c in channels] + [power_column(c) for c in channels]
+    missing = [c for c in need if c not in metadata.columns]
+    if missing:
+        raise ValueError(f"metadata lacks {', '.join(missing[:3])}: generate the dataset with "
+                         "visibility=True (test sets of `rotorfault run`)")
+    n = len(metadata)
+    energy = metadata[[effect_column(fault, c) for c in channels]].to_numpy(dtype=float)
+    power = metadata[[power_column(c) for c in channels]].to_numpy(dtype=float)
+    raw = np.full(n, np.inf) if snr_db is None else np.asarray(snr_db, dtype=float)
+    snr = np.broadcast_to(raw, (n,)) if raw.ndim == 0 else raw
+    if snr.shape != (n,) or np.any(np.isnan(snr)) or np.any(snr == -np.inf):
+        raise ValueError(f"snr_db must be one value or one per row ({n}), not NaN or -inf")
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(power > 0, energy / power, np.where(energy > 0, np.inf, 0.0))
+        ratio = np.where(np.isnan(energy), np.nan, ratio)
+        gain = 10.0 ** (snr / 10.0)
+        d2 = np.where(ratio == 0.0, 0.0, gain[:, None] * ratio)
+    return np.sqrt(d2.sum(axis=1))
+
+
+__all__ = ["DEFAULT_READ_CHANNELS", "EFFECT_CHANNELS", "TWIN_FLAGGED_COLUMN",
+           "VISIBILITY_FAULTS", "effect_column", "effect_energy", "fault_dprime",
+           "fault_effects", "has_visibility", "noise_sigma", "power_column", "twin_record",
+           "visibility_columns"]
