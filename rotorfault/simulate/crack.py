@@ -45,6 +45,22 @@ BREATHING_MODELS = {"cosine": 0, "switching": 1}
 BREATHING_REFERENCES = {"weight": 0, "response": 1}
 
 
+def crack_compliances(depth_ratio: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+    """Dimensionless local bending compliances ``c55`` (opening, ``xi``) and ``c44`` (``eta``)
+    of a straight-front crack of depth ``a / R`` (Papadopoulos table, PCHIP; physics.md 3.4).
+
+    The compliance is ``c_ii (1 - nu^2) / (E R_s^3)`` in rad per N m.
+
+    Examples
+    --------
+    >>> c55, c44 = crack_compliances(0.5)
+    >>> round(float(c55), 4), round(float(c44), 4)
+    (1.2215, 0.1232)
+    """
+    a = check_range("depth_ratio", depth_ratio, 0.0, 1.0)
+    return np.clip(_C55(a), 0.0, None), np.clip(_C44(a), 0.0, None)
+
+
 def crack_stiffness_change(depth_ratio: ArrayLike, shaft_radius: ArrayLike, span: ArrayLike,
                            poisson: ArrayLike = 0.3) -> tuple[np.ndarray, np.ndarray]:
     """Relative stiffness changes of an open mid-span crack, physics.md 3.4.
@@ -79,8 +95,9 @@ def crack_stiffness_change(depth_ratio: ArrayLike, shaft_radius: ArrayLike, span
     ell = check_range("span", span, 0.0, low_open=True)
     nu = check_range("poisson", poisson, 0.0, 0.5, high_open=True)
     factor = 3.0 * np.pi * rs * (1.0 - nu**2) / (4.0 * ell)
-    b_xi = factor * np.clip(_C55(a), 0.0, None)
-    b_eta = factor * np.clip(_C44(a), 0.0, None)
+    c55, c44 = crack_compliances(a)
+    b_xi = factor * c55
+    b_eta = factor * c44
     return b_xi / (1.0 + b_xi), b_eta / (1.0 + b_eta)
 
 

@@ -88,12 +88,26 @@ def _rk4_step(t, s, p, h, k1, k2, k3, k4, tmp, trig, cb, sb):
 
 
 @jit
-def _hermite(y0, v0, y1, v1, h, u):
+def hermite(y0, v0, y1, v1, h, u):
     """Cubic Hermite interpolation at fraction ``u`` of a step ``h``."""
     u2 = u * u
     u3 = u2 * u
     return ((2 * u3 - 3 * u2 + 1) * y0 + (u3 - 2 * u2 + u) * h * v0
             + (-2 * u3 + 3 * u2) * y1 + (u3 - u2) * h * v1)
+
+
+@jit
+def fir_decimate(raw, taps, q, out):
+    """``out[k] = sum_i taps[i] raw[k q + i]`` for every output sample ``k`` (the zero-phase
+    anti-alias filter of a kept window and its margins, sampled at every ``q``-th step).
+    Taps outside, samples inside: independent accumulators, no serial add chain."""
+    n_out = out.shape[0]
+    for k in range(n_out):
+        out[k] = taps[0] * raw[k * q]
+    for i in range(1, taps.shape[0]):
+        ti = taps[i]
+        for k in range(n_out):
+            out[k] += ti * raw[k * q + i]
 
 
 @jit
@@ -197,7 +211,7 @@ def _integrate_kernel(state0, params, dt, n_transient, q, taps_bank, n_out, sign
                     if rev_b > rev_a and n_p < max_poincare:
                         u = (rev_b * two_pi / omega - t) / h
                         for c in range(4):
-                            poincare[b, n_p, c] = _hermite(prev[c], prev[c + N_DOF], s[c],
+                            poincare[b, n_p, c] = hermite(prev[c], prev[c + N_DOF], s[c],
                                                            s[c + N_DOF], h, u)
                         n_p += 1
         if status == STATUS_OK:
@@ -226,13 +240,7 @@ def _integrate_kernel(state0, params, dt, n_transient, q, taps_bank, n_out, sign
                 for k in range(n_out):
                     signals[b, c, k] = 0.0
                 continue
-            # taps outside, samples inside: independent accumulators, no serial add chain
-            for k in range(n_out):
-                signals[b, c, k] = taps[0] * raw[c, k * qb]
-            for i in range(1, n_taps):
-                ti = taps[i]
-                for k in range(n_out):
-                    signals[b, c, k] += ti * raw[c, k * qb + i]
+            fir_decimate(raw[c], taps, qb, signals[b, c])
 
 
 def anti_alias_taps(q: int) -> np.ndarray:
