@@ -28,7 +28,7 @@ import numpy as np
 from scipy.linalg import eigh
 
 from .crack import BREATHING_MODELS, BREATHING_REFERENCES, crack_compliances
-from .fe_linear import _film_jacobians, _scatter, static_deflection, unbalance_response
+from .fe_linear import _film_jacobians, _relative, _scatter, static_deflection
 from .fe_rotor import FERotor, build_fe_rotor
 from .fluid import added_mass_damping, fluid_force, get_fluid
 from .machine_description import MachineDescription
@@ -152,7 +152,6 @@ def _basis_stiffness(rotor: FERotor, omega: float) -> np.ndarray:
     films = rotor.oil_film_bearings()
     if films:
         q = static_deflection(rotor, omega)
-        from .fe_linear import _relative
         for j in films:
             kf, _ = _film_jacobians(rotor, j, omega, _relative(rotor, j, q))
             _scatter(rotor, j, 0.5 * (kf + kf.T), k)
@@ -289,7 +288,19 @@ def reduce_record(machine: MachineDescription, rec: MachineRecord, n_modes: int
         ped = rotor.pedestal_dofs[j]
         loose_row = ped + 1
         k_lin[loose_row, loose_row] -= mach.bearings[j].pedestal.ky
-    k_basis = _basis_stiffness(rotor_w, w)
+    films = rotor.oil_film_bearings()
+    q_static = np.linalg.solve(rotor_warm.stiffness, rotor.gravity_force + buoyancy)
+    film_k = np.zeros_like(mass)
+    film_c = np.zeros_like(mass)
+    if films:
+        q_static = static_deflection(replace(rotor_warm, gravity_force=rotor.gravity_force
+                                             + buoyancy), w)
+        for j in films:
+            kf, cf = _film_jacobians(rotor, j, w, _relative(rotor, j, q_static))
+            _scatter(rotor, j, kf, film_k)
+            _scatter(rotor, j, cf, film_c)
+    # modes of the rotor on its bearings (the film's symmetric stiffness) with any added mass
+    k_basis = rotor.stiffness + 0.5 * (film_k + film_k.T)
     lam, phi = eigh(k_basis, mass)
     phi = phi[:, :n_modes]
     nat = np.sqrt(np.abs(lam[:n_modes]))
@@ -315,7 +326,6 @@ def reduce_record(machine: MachineDescription, rec: MachineRecord, n_modes: int
         px, py = phi[4 * n], phi[4 * n + 1]
         red.unbalance_cos += me * (math.cos(ph) * px + math.sin(ph) * py)
         red.unbalance_sin += me * (-math.sin(ph) * px + math.cos(ph) * py)
-    films = rotor.oil_film_bearings()
     if films:
         rf, fp = [], []
         for j in films:
@@ -347,10 +357,6 @@ def reduce_record(machine: MachineDescription, rec: MachineRecord, n_modes: int
         red.rows_loose = phi[loose_row]
         p.update(loose_on=1.0, loose_kb=mach.bearings[j].pedestal.ky,
                  loose_kappa=rec.loose_kappa, loose_gap=rec.loose_gap, loose_w=1e-6)
-    q_static = np.linalg.solve(rotor_warm.stiffness, rotor.gravity_force + buoyancy)
-    if films:
-        q_static = static_deflection(replace(rotor_warm, gravity_force=rotor.gravity_force
-                                             + buoyancy), w)
     if rec.crack_depth > 0:
         e = _element_of(rotor, rec.crack_position)
         i, jn = 4 * e, 4 * (e + 1)
@@ -374,20 +380,25 @@ def reduce_record(machine: MachineDescription, rec: MachineRecord, n_modes: int
                  crack_model=float(BREATHING_MODELS[rec.crack_model]),
                  crack_reference=float(BREATHING_REFERENCES[rec.crack_reference]),
                  crack_length=le, crack_tx=-kx, crack_ty=-ky)
-    # warm start: static equilibrium plus the linear 1X unbalance response
-    q0 = q_static.copy()
-    v0 = np.zeros_like(q0)
+    # warm start: static equilibrium plus the 1X response of the reduced linear model (films
+    # linearised, fluid included), i.e. the steady state the integration would settle to
+    # without the nonlinear faults
+    eta0 = phi.T @ mass @ q_static
+    deta0 = np.zeros(n_modes)
     if any(rec.unbalance):
-        z = unbalance_response(rotor_warm, w, np.array(rec.unbalance),
-                               np.array(rec.unbalance_phase))
-        q0 += z.real
-        v0 += (1j * w * z).real
-    red.state0 = np.concatenate([phi.T @ mass @ q0, phi.T @ mass @ v0])
-    # fastest linear rate, for the RK4 step: films linearised, rub contact engaged
-    k_rate = phi.T @ k_basis @ phi
+        k_w = phi.T @ (rotor.stiffness + k_fluid + film_k) @ phi
+        c_w = phi.T @ (rotor.damping + w * rotor.gyroscopic + c_fluid + film_c) @ phi
+        force = w * w * (red.unbalance_cos - 1j * red.unbalance_sin)
+        z = np.linalg.solve(k_w - w * w * np.eye(n_modes) + 1j * w * c_w, force)
+        eta0 = eta0 + z.real
+        deta0 = (1j * w * z).real
+    red.state0 = np.concatenate([eta0, deta0])
+    # fastest linear rate, for the RK4 step: films linearised (stiffness and damping), fluid,
+    # rub contact engaged
+    k_rate = phi.T @ (rotor.stiffness + k_fluid + film_k) @ phi
     if rec.rub_clearance is not None:
         k_rate = k_rate + rec.rub_stiffness * (red.rows_rub.T @ red.rows_rub)
-    c_rate = red.damping + w * red.gyroscopic
+    c_rate = phi.T @ (rotor.damping + w * rotor.gyroscopic + c_fluid + film_c) @ phi
     a = np.block([[np.zeros((n_modes, n_modes)), np.eye(n_modes)], [-k_rate, -c_rate]])
     red.max_rate = float(np.abs(np.linalg.eigvals(a)).max())
     red.params = p

@@ -141,3 +141,29 @@ def test_bad_records_are_refused_naming_the_field():
     with pytest.raises(ValueError, match="fs_hz"):
         simulate_machine_records(LAB, [_record(2.4)], fs=2000.0)
     assert math.isfinite(CRITICAL)
+
+
+def test_oil_film_machine_runs_on_its_film_and_whirls_past_the_threshold():
+    import sys
+    sys.path.insert(0, str(Path(__file__).parent))
+    from test_fe_rotor import _oil_rig
+
+    from rotorfault.simulate.fe_linear import RPM, first_instability
+
+    rig = _oil_rig()
+    rotor = build_fe_rotor(rig)
+    threshold = first_instability(rotor, np.linspace(1000, 30000, 30) / RPM, 4).speed
+    below = MachineRecord(omega=0.4 * threshold, unbalance=(1e-5,), unbalance_phase=(0.0,))
+    above = dataclasses.replace(below, omega=1.15 * threshold)
+    res = simulate_machine_records(rig, [below, above], duration_s=0.5, transient_s=0.5)
+    f0, f1 = res.facts
+    assert f0["status"] == f1["status"] == "ok" and f0["motion"] == "P1"
+    assert 0.5 < f0["max_eccentricity"] < 0.95                 # floating on the film
+    node = rotor.probe_nodes[0]
+    z = unbalance_response(rotor, below.omega, np.array([1e-5]))
+    np.testing.assert_allclose(_orders(res, 0, below.omega, (1,))[:, 0],
+                               np.abs(z[[4 * node, 4 * node + 1]]), rtol=0.1)
+    # past the threshold the film whirls below 1X (oil whip): sub-synchronous motion appears
+    assert f1["motion"] != "P1"
+    assert _orders(res, 1, above.omega, (0.5,))[:, 0].max() > 0.05 * _orders(
+        res, 1, above.omega, (1,))[:, 0].max()
