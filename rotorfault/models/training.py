@@ -11,13 +11,15 @@ import numpy as np
 import pandas as pd
 
 from .._files import replacing_directory
-from ..features.dataset import dataset_features
+from ..features.dataset import PROBE_CHANNELS, dataset_features
 from ..features.wavelet import RULES, denoise_records
 from ..simulate.dataset import Dataset, load_dataset
 from ..simulate.labels import FAULT_LABELS
+from ..simulate.visibility import VISIBILITY_FAULTS, fault_dprime, has_visibility
 from .feature_classifier import FeatureClassifier
 from .metrics import multilabel_report
 from .persistence import load, read_card, save
+from .visibility import pod_table, visibility_report
 from .waveform_cnn import WaveformCNN, cnn_inputs
 
 #: Probe channels the CNN reads.
@@ -176,7 +178,12 @@ def evaluate_model(model: FeatureClassifier | str | Path, data: str | Path | Dat
     Returns
     -------
     report : dict
-        As :func:`~rotorfault.models.metrics.multilabel_report`, over all SNRs together.
+        As :func:`~rotorfault.models.metrics.multilabel_report`, over all SNRs together;
+        where the dataset carries fault visibilities (test sets of ``rotorfault run``,
+        ``generate_dataset(..., visibility=True)``) also ``visibility``:
+        :func:`~rotorfault.models.visibility.visibility_report` with d' over the channels
+        the model reads (the feature model's probe plane, the CNN's four probes) and
+        ``channels`` naming them.
     """
     if isinstance(model, str | Path):
         clf = load(model)
@@ -226,18 +233,47 @@ def evaluate_model(model: FeatureClassifier | str | Path, data: str | Path | Dat
     groups = {"snr": snr_bin, "snr_db": snr_exact,
               "medium": np.where(meta["fluid"].to_numpy() == 1, "fluid", "dry"),
               "speed_band": band, "preset": meta["preset"].to_numpy()}
-    return multilabel_report(Y, clf.predict(X), clf.predict_proba(X),
-                             label_names=clf.label_names_, groups=groups)
+    pred = clf.predict(X)
+    report = multilabel_report(Y, pred, clf.predict_proba(X), label_names=clf.label_names_,
+                               groups=groups)
+    if has_visibility(meta):
+        channels = CNN_CHANNELS if cnn else PROBE_CHANNELS[probe]
+        names = list(clf.label_names_)
+        dprime = {f: fault_dprime(meta, f, snr, channels=channels)
+                  for f in VISIBILITY_FAULTS if f in names}
+        report["visibility"] = {**visibility_report(Y, pred, names, dprime, snr),
+                                "channels": list(channels)}
+    return report
+
+
+def _json_safe(obj):
+    """NaN and inf -> None, numpy scalars -> Python, recursively (strict JSON)."""
+    if isinstance(obj, dict):
+        return {str(k): _json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_json_safe(v) for v in obj]
+    if isinstance(obj, bool | np.bool_):
+        return bool(obj)
+    if isinstance(obj, int | np.integer):
+        return int(obj)
+    if isinstance(obj, float | np.floating):
+        return float(obj) if np.isfinite(obj) else None
+    return obj
 
 
 def write_report(report: dict, out: str | Path) -> Path:
     """Write an evaluation report as ``metrics.json`` plus one CSV per table (atomically;
-    the per-label reliability curves as one ``reliability.csv``)."""
+    the per-label reliability curves as one ``reliability.csv``, the PoD curves of a report
+    with ``visibility`` as ``pod.csv`` and the visibility itself in ``metrics.json``, its
+    undefined values as null)."""
     target = Path(out)
     with replacing_directory(target) as tmp:
         summary = {"n": report["n"], "exact_match": report["exact_match"],
                    "hamming_loss": report["hamming_loss"]}
         tables = dict(report)
+        if "visibility" in tables:
+            summary["visibility"] = _json_safe(tables["visibility"])
+            tables["pod"] = pod_table(tables.pop("visibility"))
         if "reliability" in tables:          # label -> curve, as one long table
             tables["reliability"] = pd.concat(
                 [c.assign(label=lab) for lab, c in tables["reliability"].items()],

@@ -6,7 +6,8 @@ the steps whose inputs changed, and an interrupted run resumes (generation shard
 
 Layout of ``runs/<name>/``::
 
-    data/train/  data/test/     generated datasets (rotorfault generate)
+    data/train/  data/test/     generated datasets (rotorfault generate); the test set also
+                                holds each present fault's effect energy (its twin without it)
     features/train.parquet      training features (each record at its own drawn SNR)
     features/train_denoised.parquet
     model/                      the feature model (what rotorfault score uses)
@@ -51,7 +52,10 @@ from .run_config import RunConfig, load_run_config
 STEPS_FILE = "steps.json"
 #: Version of what each step writes; bump it when a step's code changes its output, so that
 #: existing run directories redo that step (the package version covers releases).
-STEP_SCHEMA = {"generate": 1, "features": 2, "train": 3, "evaluate": 5}
+STEP_SCHEMA = {"generate": 1, "features": 2, "train": 3, "evaluate": 6}
+#: Version of the fault-visibility measurement of the test set (twins, effect energies): part
+#: of the test set's cache key only, so that the training set is not made again.
+TEST_VISIBILITY = 1
 #: Example classes of the report (single faults, dry) and how to pick them.
 EXAMPLE_CLASSES = ("healthy", *FAULT_LABELS)
 
@@ -165,7 +169,8 @@ def _report_tables(report: dict) -> dict[str, Any]:
     reliability = {label: {"mean_proba": curve["mean_proba"].tolist(),
                            "observed": curve["observed"].tolist(), "n": curve["n"].tolist()}
                    for label, curve in report.get("reliability", {}).items()}
-    return _clean({
+    extra = {"visibility": report["visibility"]} if "visibility" in report else {}
+    return _clean({**extra,
         "n": report["n"], "exact_match": report["exact_match"],
         "hamming_loss": report["hamming_loss"], "per_label": per_label,
         "reliability": reliability,
@@ -267,9 +272,12 @@ def run_pipeline(config: str | Path | RunConfig | None = None, out: str | Path |
 
         def gen(gcfg=gcfg, path=path, split=split) -> None:
             generate_dataset(path, gcfg, overwrite=True, executor=executor,
-                             progress=bar(gcfg.n_records, f"generate {split}"))
+                             progress=bar(gcfg.n_records, f"generate {split}"),
+                             visibility=split == "test")   # twins for the test set only
 
-        keys[f"generate_{split}"] = cache.run(f"generate_{split}", gcfg.fingerprint(),
+        inputs = (gcfg.fingerprint() if split == "train"
+                  else [gcfg.fingerprint(), {"visibility": TEST_VISIBILITY}])
+        keys[f"generate_{split}"] = cache.run(f"generate_{split}", inputs,
                                               [path / "metadata.parquet"], gen)
         datasets[split] = load_dataset(path)
     train, test = datasets["train"], datasets["test"]
@@ -375,6 +383,8 @@ def run_pipeline(config: str | Path | RunConfig | None = None, out: str | Path |
         "speed_ratio": {"min": float(speed.min()), "max": float(speed.max())},
         "feature_columns": cfg.columns, "probe": cfg.probe, "denoise": cfg.denoise,
         "models": models,
+        "visibility": ({"model": "feature", **evals["feature"]["visibility"]}
+                       if "visibility" in evals["feature"] else None),
         "other_probe": evals["feature"].get("other_probe"),
         "denoised_model": ({"exact_match": evals["feature_denoised"]["exact_match"],
                             "hamming_loss": evals["feature_denoised"]["hamming_loss"],
@@ -431,6 +441,16 @@ def summary_table(metrics: dict[str, Any]) -> str:
         text += (f"\nfeature model read from the {other['probe']} probe instead: exact match "
                  + ", ".join(f"{v:.3f} at {k}{' dB' if k != 'clean' else ''}"
                              for k, v in other.items() if k != "probe"))
+    vis = metrics.get("visibility")
+    if vis:
+        text += ("\nexact match over the records whose faults are all visible (d' >= "
+                 f"{vis['visible_dprime']:g}): " + ", ".join(
+                     f"{'–' if r['exact_match'] is None else format(r['exact_match'], '.3f')}"
+                     f" at {k}{' dB' if k != 'clean' else ''} ({vis['share_visible'][k]:.0%} "
+                     "of records)" for k, r in vis["exact_match_visible"].items()))
+        text += "\na90 (d' at 90 % recall; ideal observer ~2.9): " + ", ".join(
+            f"{lab} {'never' if r['a90'] is None else format(r['a90'], '.1f')}"
+            f" (false alarms {r['false_alarm_rate']:.3f})" for lab, r in vis["labels"].items())
     return text
 
 

@@ -211,3 +211,60 @@ def test_inputs_are_not_modified(tmp_path):
     before = copy.deepcopy(m)
     render_report(m, ex, tmp_path / "report.html")
     assert m == before
+
+
+def _visibility(shift=0.0):
+    """A visibility block as models.visibility.visibility_report writes it (JSON: the open
+    last bin's upper edge is null)."""
+    edges = [0.0, 1.0, 3.0, 10.0, None]
+
+    def curve(recalls):
+        return [{"dprime_lo": lo, "dprime_hi": hi, "n": 20, "recall": r}
+                for lo, hi, r in zip(edges[:-1], edges[1:], recalls)]
+
+    labels = {lab: {"a90": a, "false_alarm_rate": 0.061 + shift, "ideal_alpha": 0.061,
+                    "ideal_a90": 2.9, "n_present": 80,
+                    "pod_curve": curve([0.07, 0.4, 0.93, 1.0] if a else [0.05, 0.1, 0.3, 0.6]),
+                    "ideal_curve": curve([0.12, 0.6, 0.99, 1.0]),
+                    "blind": {"n": 20, "recall": 0.07, "ideal_recall": 0.12}}
+              for lab, a in (("crack", 7.71), ("rub", 4.2), ("looseness", None))}
+    return {"labels": labels, "visible_dprime": 10.0,
+            "exact_match_visible": {"0": {"exact_match": 0.587, "n": 30},
+                                    "10": {"exact_match": 0.7, "n": 60},
+                                    "clean": {"exact_match": 0.9, "n": 160}},
+            "share_visible": {"0": 0.19, "10": 0.38, "clean": 1.0}}
+
+
+def test_visibility_section_draws_the_pod_figure_and_its_tables(tmp_path):
+    m = _metrics()
+    m["models"]["feature"]["visibility"] = _visibility()
+    m["models"]["cnn"]["visibility"] = _visibility(0.1)
+    m["visibility"] = {"model": "feature", **_visibility()}
+    text = render_report(m, _examples(), tmp_path / "r.html").read_text(encoding="utf-8")
+    assert len(re.findall(r"<img ", text)) == 1 + 1 + 2 + 1 + 5      # plus the PoD figure
+    assert 'alt="probability of detection against d&#x27;"' in text
+    section = text.split('<h2 id="visibility">')[1].split("<h2 ")[0]
+    assert "7.7" in section and "never" in section            # a90 per label, or never
+    assert "0.587" in section and "0.190" in section          # visible-only exact match, share
+    assert "0.161" in section                                 # the CNN's false-alarm rate
+
+
+def test_report_without_visibility_says_why(report):
+    _, text = report
+    section = text.split('<h2 id="visibility">')[1].split("<h2 ")[0]
+    assert "No fault visibilities" in section and "<img" not in section
+
+
+@pytest.mark.parametrize("drop, key", [(("labels", "crack"), "pod_curve"),
+                                       ((), "exact_match_visible"),
+                                       (("exact_match_visible", "0"), "n")])
+def test_bad_visibility_raises_value_error_naming_the_key(tmp_path, drop, key):
+    m = _metrics()
+    vis = _visibility()
+    node = vis
+    for p in drop:
+        node = node[p]
+    del node[key]
+    m["models"]["feature"]["visibility"] = vis
+    with pytest.raises(ValueError, match=repr(key)):
+        render_report(m, _examples(), tmp_path / "r.html")

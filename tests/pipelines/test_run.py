@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from rotorfault.models.persistence import read_card
+from rotorfault.models.visibility import blind_bin_check
 from rotorfault.pipelines.cli import main
 from rotorfault.pipelines.report import SECTION_IDS
 from rotorfault.pipelines.run import run_pipeline
@@ -17,6 +18,15 @@ from rotorfault.pipelines.run_config import (
     parse_run_config,
 )
 from rotorfault.simulate.config import ConfigError
+from rotorfault.simulate.dataset import load_dataset
+from rotorfault.simulate.records import CHANNELS, make_record, simulate_records
+from rotorfault.simulate.visibility import (
+    effect_column,
+    effect_energy,
+    fault_dprime,
+    has_visibility,
+    twin_record,
+)
 
 
 def test_tiny_run_writes_report_metrics_and_the_scoring_model(tiny_run):
@@ -62,6 +72,84 @@ def test_tiny_run_writes_report_metrics_and_the_scoring_model(tiny_run):
     assert read_card(root / "model_cnn")["trained_on"]["denoise"] == "universal"
     assert "x_amp_1x_um" not in card["feature_columns"]      # machine-independent columns
     assert "x_vel_1x_mm_s" in card["feature_columns"]
+
+
+def test_metrics_json_keeps_the_visibility_contract(tiny_run):
+    root, _, _ = tiny_run
+    saved = json.loads((root / "metrics.json").read_text())
+    vis = saved["visibility"]
+    assert vis["model"] == "feature"
+    assert set(vis["labels"]) == {"crack", "rub", "looseness"}
+    for res in vis["labels"].values():
+        assert res["a90"] is None or isinstance(res["a90"], float)
+        assert 0.0 <= res["false_alarm_rate"] <= 1.0
+        assert res["pod_curve"] and all(set(b) == {"dprime_lo", "dprime_hi", "n", "recall"}
+                                        for b in res["pod_curve"])
+        assert res["pod_curve"][0]["dprime_lo"] == 0.0
+        assert res["pod_curve"][-1]["dprime_hi"] is None          # the open bin, inf
+        # every noisy record with the fault is in one bin (the test SNRs 0 and 20 together)
+        assert sum(b["n"] for b in res["pod_curve"]) == res["n_present"] - res["n_unknown"]
+    test = load_dataset(root / "data" / "test")
+    assert set(vis["exact_match_visible"]) == {"0", "20", "clean"}
+    for key, row in vis["exact_match_visible"].items():
+        assert set(row) == {"exact_match", "n"} and 0 < row["n"] <= len(test.good)
+        assert row["n"] == round(vis["share_visible"][key] * len(test.good))
+    # noise-free, every fault with an effect is visible; at 0 dB fewer than at 20 dB
+    assert vis["share_visible"]["0"] <= vis["share_visible"]["20"] <= 1.0
+    assert vis["channels"] == ["disk_x", "disk_y"]               # what the feature model reads
+    assert saved["models"]["cnn"]["visibility"]["channels"] == list(CHANNELS[:4])
+    # only the test set carries the twins (training never needs them)
+    assert has_visibility(test.metadata)
+    assert not has_visibility(load_dataset(root / "data" / "train").metadata)
+    html = (root / "report.html").read_text()
+    assert 'alt="probability of detection against d&#x27;"' in html
+
+
+def test_lowest_dprime_bin_recall_stays_at_chance(tiny_run):
+    """Goal of issue 11: where d' < 1 no detector can see the fault, so the models' recall
+    there may not exceed the ideal observer's (which lies between the false-alarm rate and
+    Phi(1 - z_alpha)) beyond 3 binomial standard errors.  In the tiny run that bin holds a
+    few records (crack and looseness on the disk probes at 0 dB; 0 to 5 of them, so the
+    tolerance is wide); a leaky model failing the same check is tested in
+    tests/models/test_visibility.py."""
+    root, metrics, _ = tiny_run
+    checked = 0
+    for name, model in metrics["models"].items():
+        for lab, res in model["visibility"]["labels"].items():
+            check = blind_bin_check(res)
+            assert check["ok"], (name, lab, check)
+            if check["n"]:
+                checked += 1
+                assert check["recall"] <= 1.0 and check["false_alarm_rate"] >= 0.0
+    assert checked >= 1                      # the bin is not empty for every label
+
+
+def test_stored_dprime_is_the_twin_difference_over_the_noise_actually_added(tiny_run):
+    """End to end, independently of fault_effects: rebuild one cracked test record from its
+    metadata, simulate it and its twin, remove mean and 1X, and divide by the standard
+    deviation of the noise the dataset really adds at 0 dB."""
+    root, _, _ = tiny_run
+    test = load_dataset(root / "data" / "test")
+    meta = test.metadata[test.metadata["good"]]
+    row = meta[meta["crack"] == 1].iloc[0]
+    keys = make_record("lab", omega=100.0)
+    rec = {k: row[k] for k in keys if k not in ("rub", "looseness", "fluid")}
+    rec.update(rub=bool(row["stator_present"]), looseness=bool(row["housing_free"]),
+               fluid=bool(row["fluid"]), max_dt=float(row["dt_s"]))
+    sim = simulate_records([rec, twin_record(rec, "crack")], fs=test.fs,
+                           duration_s=test.n_samples / test.fs)
+    rid = int(row["record_id"])
+    disk = [CHANNELS.index("disk_x"), CHANNELS.index("disk_y")]
+    np.testing.assert_allclose(sim.signals[0, disk], test.signals(rid)[0, :2], rtol=0,
+                               atol=1e-6 * np.abs(sim.signals[0, disk]).max())
+    energy = effect_energy(sim.signals[1, disk] - sim.signals[0, disk], test.fs,
+                           float(row["speed_hz"]))
+    assert energy.sum() == pytest.approx(row[effect_column("crack")], rel=1e-9)
+    noise = (test.signals(rid, channels=["disk_x", "disk_y"], snr_db=0.0)
+             - test.signals(rid, channels=["disk_x", "disk_y"]))[0]
+    expected = np.sqrt(np.sum(energy / noise.var(axis=1)))
+    # the sample variance of 2500 draws is within a few per cent of sigma^2
+    assert fault_dprime(meta.loc[[rid]], "crack", 0.0)[0] == pytest.approx(expected, rel=0.08)
 
 
 def test_rerun_is_cached_and_a_change_reruns_only_what_depends_on_it(tiny_run, run_table):

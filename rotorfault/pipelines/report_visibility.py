@@ -1,0 +1,129 @@
+"""The run report's section on fault visibility: each model's probability of detection
+against the ideal observer's d' (MIL-HDBK-1823A style), its a90 and false alarms, and the
+exact match over the records whose faults are all visible."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from numbers import Real
+
+from .report_figures import _pod_figure
+from .report_format import (
+    _check_kind,
+    _esc,
+    _fail_missing,
+    _int,
+    _note,
+    _num,
+    _require,
+    _snr_position,
+    _table,
+)
+
+_BIN_KEYS = ("dprime_lo", "dprime_hi", "n", "recall")
+
+
+def validate_visibility(where: str, vis) -> None:
+    """Check a ``visibility`` mapping of the metrics (``labels``, ``exact_match_visible``);
+    raise ``ValueError`` naming the key that is wrong."""
+    _require(where, vis, {"labels": dict, "exact_match_visible": dict})
+    for lab, res in vis["labels"].items():
+        at = f"{where}['labels'][{lab!r}]"
+        _require(at, res, ("a90", "false_alarm_rate", "pod_curve"))
+        for key in ("a90", "false_alarm_rate"):
+            if res[key] is not None:
+                _check_kind(f"{at}[{key!r}]", res[key], Real)
+        for name in ("pod_curve", "ideal_curve"):
+            if name not in res:
+                continue
+            _check_kind(f"{at}[{name!r}]", res[name], list)
+            for i, row in enumerate(res[name]):
+                for key in _BIN_KEYS:
+                    if not isinstance(row, Mapping) or key not in row:
+                        _fail_missing(f"{at}[{name!r}][{i}]", key)
+    for key, row in vis["exact_match_visible"].items():
+        _snr_position(f"{where}['exact_match_visible']", key)
+        _require(f"{where}['exact_match_visible'][{key!r}]", row, ("exact_match", "n"))
+
+
+def _label_table(models: Mapping, labels: list[str]) -> str:
+    head = ["fault"]
+    groups: list[tuple[str, int]] = [("", 1)]
+    seps = set()
+    for mname in models:
+        seps.add(len(head))
+        head += ["present", "a90", "ideal a90", "false alarms", "recall d'&lt;1",
+                 "ideal d'&lt;1"]
+        groups.append((_esc(mname), 6))
+    rows = []
+    for lab in labels:
+        row = [f"<b>{_esc(lab)}</b>"]
+        for model in models.values():
+            res = (model.get("visibility") or {}).get("labels", {}).get(lab)
+            if not res:
+                row += ["&ndash;"] * 6
+                continue
+            blind = res.get("blind") or {}
+            row += [_int(res.get("n_present")),
+                    "never" if res["a90"] is None else _num(res["a90"], 1),
+                    "&ndash;" if res.get("ideal_a90") is None else _num(res["ideal_a90"], 1),
+                    _num(res["false_alarm_rate"]),
+                    f"{_num(blind.get('recall'))} <small>(n {_int(blind.get('n'))})</small>",
+                    _num(blind.get("ideal_recall"))]
+        rows.append(row)
+    return _table(head, rows, groups, seps)
+
+
+def _snr_table(models: Mapping) -> str:
+    keys = sorted({k for m in models.values()
+                   for k in ((m.get("visibility") or {}).get("exact_match_visible") or {})},
+                  key=lambda k: _snr_position("", k))
+    head = ["SNR (dB)"]
+    groups: list[tuple[str, int]] = [("", 1)]
+    seps = set()
+    for mname in models:
+        seps.add(len(head))
+        head += ["exact match", "visible only", "n visible", "share visible"]
+        groups.append((_esc(mname), 4))
+    rows = []
+    for key in keys:
+        row = [key]
+        for model in models.values():
+            vis = model.get("visibility") or {}
+            em = vis.get("exact_match_visible", {}).get(key)
+            everyone = model["by_snr"]["raw"].get(key)
+            if isinstance(everyone, Mapping):
+                everyone = everyone.get("exact_match")
+            row += ([_num(everyone), _num(em["exact_match"]), _int(em["n"]),
+                     _num(vis.get("share_visible", {}).get(key))] if em
+                    else ["&ndash;"] * 4)
+        rows.append(row)
+    return _table(head, rows, groups, seps)
+
+
+def visibility_section(metrics: Mapping) -> str:
+    """Body of the report's ``visibility`` section (a note where no model has one)."""
+    models = {m: model for m, model in metrics["models"].items() if model.get("visibility")}
+    if not models:
+        return _note("No fault visibilities in the metrics: the test set was made without "
+                     "its one-fault-removed twins (rotorfault run makes them).")
+    labels = [lab for lab in metrics["labels"]
+              if any(lab in m["visibility"]["labels"] for m in models.values())]
+    first = next(iter(models.values()))["visibility"]
+    threshold = float(first.get("visible_dprime", 10.0))
+    note = _note(
+        "d' of a fault in a record at an SNR: the norm of its effect (the record less its twin "
+        "without the fault, both noise-free, less their mean and 1X line per channel) over the "
+        "noise standard deviation, summed over the channels the model reads. An ideal "
+        "detector that knew both waveforms detects it with recall Phi(d' - z<sub>alpha</sub>) "
+        "at false-alarm rate alpha: 0.9 at 5 % needs d' = 2.9. a90: the d' where the model's "
+        "recall reaches 0.9 (interpolated over the bins). Below d' = 1 no detector sees the "
+        "fault: a model's recall there above the ideal observer's means leaked labels.")
+    em_note = _note(
+        f"Exact match over the records whose present crack, rub and looseness all have d' "
+        f"&ge; {threshold:g} (records with none of them included), against over all records.")
+    return (note + _pod_figure(models, labels) + _label_table(models, labels)
+            + "<h3>Exact match over visible records</h3>" + em_note + _snr_table(models))
+
+
+__all__ = ["validate_visibility", "visibility_section"]
