@@ -181,6 +181,7 @@ class MachineDescription:
     faults: Faults
     shaft_damping: tuple[float, float] = (0.0, 0.0)
     source_hash: str = field(default="", compare=False)
+    source_text: str = field(default="", compare=False, repr=False)
 
     @property
     def length(self) -> float:

@@ -510,7 +510,7 @@ def parse_machine(text: str, source: str = "<machine>") -> MachineDescription:
         raise MachineError(f"{source}: {exc}") from None
     digest = hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
     return MachineDescription(name, material, shaft, disks, bearings, probes, operation,
-                              faults, damping, source_hash=digest)
+                              faults, damping, source_hash=digest, source_text=text)
 
 
 def load_machine(path: str | Path) -> MachineDescription:

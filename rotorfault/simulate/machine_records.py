@@ -90,8 +90,8 @@ def _param_row(red_params: dict[str, float], rec: MachineRecord) -> np.ndarray:
 def simulate_machine_records(machine: MachineDescription, records: list[MachineRecord], *,
                              fs: float = 10_000.0, duration_s: float = 1.0,
                              transient_s: float = TRANSIENT_S, n_modes: int | None = None,
-                             steps_per_rev: float = STEPS_PER_REV, max_dt: float = MAX_DT_S
-                             ) -> MachineSimulationResult:
+                             steps_per_rev: float = STEPS_PER_REV, max_dt: float = MAX_DT_S,
+                             outputs: str = "probes") -> MachineSimulationResult:
     """Integrate machine records to steady state and sample their probes.
 
     Parameters
@@ -110,6 +110,9 @@ def simulate_machine_records(machine: MachineDescription, records: list[MachineR
     steps_per_rev, max_dt : float
         Step rule (physics.md 8.1); the step is also kept within RK4's stability limit of the
         record's linearised reduced model.
+    outputs : {"probes", "rub"}
+        Sample the description's probes, or the rub node (``rub_x``, ``rub_y``: where the
+        stator of ``[faults.rub]`` sits; used to place an ``orbit_cut`` stator).
 
     Returns
     -------
@@ -138,14 +141,22 @@ def simulate_machine_records(machine: MachineDescription, records: list[MachineR
         raise ValueError(f"fs_hz={fs:g} is too low for the 10X line ({f_line:.0f} Hz) of the "
                          f"fastest record; use fs_hz >= {math.ceil(f_line / PASSBAND_FRACTION)}")
     n = count_modes(machine) if n_modes is None else int(n_modes)
+    if outputs not in ("probes", "rub"):
+        raise ValueError(f"outputs={outputs!r}; valid: probes, rub")
+    if outputs == "rub" and machine.faults.rub is None:
+        raise ValueError(f"machine {machine.name!r} has no [faults.rub] node to sample")
     reduced = [reduce_record(machine, r, n) for r in records]
+    if outputs == "rub":
+        for red in reduced:
+            red.rows_probe = red.rows_rub[None].copy()
     params = np.stack([_param_row(red.params, r) for red, r in zip(reduced, records)])
     stable = np.array([RK4_STABILITY_MARGIN / red.max_rate for red in reduced])
     plan = plan_steps(omega, fs, duration_s, transient_s, steps_per_rev=steps_per_rev,
                       max_dt=np.minimum(max_dt, stable))
     res = integrate_machine_batch(reduced, params, plan)
-    n_probe = len(machine.probes)
-    channels = tuple(f"{p.name}_{c}" for p in machine.probes for c in "xy")
+    names = [p.name for p in machine.probes] if outputs == "probes" else ["rub"]
+    n_probe = len(names)
+    channels = tuple(f"{name}_{c}" for name in names for c in "xy")
     facts = []
     for b in range(len(records)):
         st = res.stats[b]

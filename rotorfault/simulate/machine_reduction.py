@@ -340,14 +340,19 @@ def reduce_record(machine: MachineDescription, rec: MachineRecord, n_modes: int
                        b.clearance))
         red.rows_film, red.film = np.stack(rf), np.array(fp)
     p: dict[str, float] = {"omega": w, "crack_on": 0.0, "rub_on": 0.0, "loose_on": 0.0}
-    if rec.rub_clearance is not None:
+    if mach.faults.rub is not None:          # the rub node's rows, used with or without rub
         at = mach.faults.rub.at
-        node = (rotor.disk_nodes[[d.name for d in mach.disks].index(at)] if isinstance(at, str)
+        names = [d.name for d in mach.disks]
+        node = (rotor.disk_nodes[names.index(at)] if isinstance(at, str)
                 else int(np.argmin(np.abs(rotor.nodes - at))))
         red.rows_rub = phi[[4 * node, 4 * node + 1]]
-        radius = (mach.disks[[d.name for d in mach.disks].index(at)].radius
-                  if isinstance(at, str) else None)
+    if rec.rub_clearance is not None:
+        at = mach.faults.rub.at
+        names = [d.name for d in mach.disks]
+        radius = mach.disks[names.index(at)].radius if isinstance(at, str) else None
         if radius is None:
+            node = (rotor.disk_nodes[names.index(at)] if isinstance(at, str)
+                    else int(np.argmin(np.abs(rotor.nodes - at))))
             radius = 0.5 * mach.shaft_section_at(float(rotor.nodes[node])).outer_diameter
         p.update(rub_on=1.0, rub_kc=rec.rub_stiffness, rub_delta=rec.rub_clearance,
                  rub_fric=rec.rub_friction, rub_rd=radius, rub_w=0.01 * rec.rub_clearance,

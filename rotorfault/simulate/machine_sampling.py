@@ -1,0 +1,333 @@
+"""Labelled records of a described machine: scenario sampling, labels and shards.
+
+A :class:`MachineGenerationConfig` says how many records of which machine to make and how
+uncertain the description is.  Each record draws from its own stream
+``SeedSequence([seed, record_id, attempt])``; its target label combination is balanced over
+the machine's labels (the fault tables the description has, and the medium when it has a
+liquid).  Labels mean the same on every machine:
+
+- **unbalance** (ISO 21940-11): the record's total unbalance ``sum |m_i e_i|`` exceeds the
+  permissible ``U_per = G M / Omega_max`` of the machine's balance grade (healthy records draw
+  it below, faulty ones above; the phases and the split between planes are random);
+- **crack**: a breathing crack of the drawn depth sits in the drawn element;
+- **rub**: the stator is touched (contact fraction > 0);
+- **looseness**: the loose pedestal lifts off its base (lift-off fraction > 0);
+- **fluid**: the disks the description lets run immersed run in a liquid.
+
+A labelled rub or looseness that turns out inactive, or a flagged record, is redrawn up to
+``max_attempts`` times; the best attempt is kept with inactive labels cleared.  A record whose
+Poincare samples still drift (not settled) is integrated again with a transient three times as
+long, up to twice.  What the user knows only roughly is randomised around the description
+(``shared/machine.md``, "What a user may not know").
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+from dataclasses import asdict, dataclass, field, replace
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from .machine_description import MachineDescription
+from .machine_records import simulate_machine_records
+from .machine_reduction import MachineRecord, count_modes
+
+#: Poincare drift (over the orbit size) above which a record counts as not settled.
+SETTLE_DRIFT = 0.01
+#: Transient lengthening of an unsettled record, and how often it is tried.
+SETTLE_FACTOR = 3.0
+SETTLE_RETRIES = 2
+#: Window of the rub-free pre-run that places an ``orbit_cut`` stator (s).
+PRE_RUN_S = 0.1
+
+
+@dataclass(frozen=True)
+class MachineGenerationConfig:
+    """How to generate a labelled dataset of one machine.
+
+    Parameters
+    ----------
+    machine : MachineDescription
+    name : str
+        Dataset name.
+    seed, n_records, shard_size : int
+    balanced : bool
+        Every block of ``2**n_labels`` records holds each label combination once.
+    max_attempts : int
+        Redraws of a record whose labelled fault is inactive or that is flagged.
+    duration_s, fs_hz, transient_s : float
+        Kept length, sample rate and discarded start of each record.
+    bearing_stiffness, bearing_damping, shaft_damping, disk_mass : tuple of float
+        Ranges of the factors on the description's values (log-uniform; disk mass uniform).
+    healthy_unbalance, fault_unbalance : tuple of float
+        Total unbalance as a multiple of the permissible ``U_per`` (log-uniform).
+    loose_kappa : tuple of float
+        Stiffness ratio of a loose pedestal while lifted.
+    fluid_swirl : tuple of float
+    crack_model, crack_reference : str
+    """
+
+    machine: MachineDescription
+    name: str = "machine"
+    seed: int = 0
+    n_records: int = 256
+    shard_size: int = 64
+    balanced: bool = True
+    max_attempts: int = 6
+    duration_s: float = 1.0
+    fs_hz: float = 10_000.0
+    transient_s: float = 0.5
+    bearing_stiffness: tuple[float, float] = (0.7, 1.4)
+    bearing_damping: tuple[float, float] = (0.5, 2.0)
+    shaft_damping: tuple[float, float] = (0.5, 2.0)
+    disk_mass: tuple[float, float] = (0.95, 1.05)
+    healthy_unbalance: tuple[float, float] = (0.1, 0.8)
+    fault_unbalance: tuple[float, float] = (1.25, 6.0)
+    loose_kappa: tuple[float, float] = (0.05, 0.3)
+    fluid_swirl: tuple[float, float] = (0.3, 0.5)
+    crack_model: str = "cosine"
+    crack_reference: str = "response"
+    n_modes: int | None = field(default=None, compare=False)
+
+    @property
+    def labels(self) -> tuple[str, ...]:
+        """Labels of this machine: its fault tables, then ``fluid`` if it has a liquid."""
+        faults = self.machine.faults
+        out = list(faults.labels)
+        if faults.fluid is not None and any(m != "air" for m in faults.fluid.media):
+            out.append("fluid")
+        return tuple(out)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain-JSON form; the machine is stored as its description text and hash."""
+        d = {k: v for k, v in asdict(self).items() if k not in ("machine", "n_modes")}
+        d["machine_name"] = self.machine.name
+        d["machine_hash"] = self.machine.source_hash
+        d["machine_text"] = self.machine.source_text
+        return json.loads(json.dumps(d))
+
+    def fingerprint(self) -> str:
+        """SHA-256 of the canonical JSON form."""
+        return hashlib.sha256(json.dumps(self.to_dict(), sort_keys=True).encode()).hexdigest()
+
+
+def _log_uniform(rng: np.random.Generator, lo: float, hi: float) -> float:
+    if lo == hi:
+        return float(lo)
+    return float(math.exp(rng.uniform(math.log(lo), math.log(hi))))
+
+
+def _draw_span(rng: np.random.Generator, span: tuple[float, float], log: bool = False) -> float:
+    lo, hi = span
+    return _log_uniform(rng, lo, hi) if log else float(rng.uniform(lo, hi)) if lo < hi else lo
+
+
+def target_labels(cfg: MachineGenerationConfig, record_id: int) -> dict[str, int]:
+    """Label combination record ``record_id`` is drawn for (balanced in blocks)."""
+    n = len(cfg.labels)
+    n_classes = 2**n
+    if cfg.balanced:
+        block, slot = divmod(record_id, n_classes)
+        order = np.random.default_rng(np.random.SeedSequence([cfg.seed, 1 << 40, block]))
+        cid = int(order.permutation(n_classes)[slot])
+    else:
+        cid = int(np.random.default_rng(np.random.SeedSequence(
+            [cfg.seed, 1 << 40, record_id])).integers(n_classes))
+    return {name: (cid >> k) & 1 for k, name in enumerate(cfg.labels)}
+
+
+@dataclass
+class MachineScenario:
+    """One sampled record of a machine and its target labels."""
+
+    record_id: int
+    attempt: int
+    labels: dict[str, int]
+    record: MachineRecord
+    info: dict[str, Any]
+
+
+def sample_machine_scenario(cfg: MachineGenerationConfig, record_id: int, attempt: int = 0
+                            ) -> MachineScenario:
+    """Draw record ``record_id`` (attempt ``attempt``) of the config's machine.
+
+    The rub clearance of an ``orbit_cut`` stator is set later, from a rub-free pre-run
+    (:func:`place_stators`); here ``info["rub_orbit_cut"]`` holds the drawn cut.
+    """
+    if record_id < 0 or attempt < 0:
+        raise ValueError("record_id and attempt must be >= 0")
+    m = cfg.machine
+    rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, record_id, attempt]))
+    labels = target_labels(cfg, record_id)
+    lo, hi = m.operation.speed_rpm
+    rpm = float(rng.uniform(lo, hi)) if lo < hi else lo
+    u_per = m.permissible_unbalance()
+    ratio = _log_uniform(rng, *(cfg.fault_unbalance if labels.get("unbalance")
+                                else cfg.healthy_unbalance))
+    disk_names = [d.name for d in m.disks]
+    planes = (m.faults.unbalance.planes if m.faults.unbalance is not None
+              else tuple(disk_names))
+    share = rng.dirichlet(np.ones(len(planes)))
+    unbalance = [0.0] * len(disk_names)
+    for name, s in zip(planes, share):
+        unbalance[disk_names.index(name)] = float(ratio * u_per * s)
+    phases = tuple(float(v) for v in rng.uniform(0.0, 2 * math.pi, len(disk_names)))
+    rec: dict[str, Any] = dict(
+        omega=rpm * 2 * math.pi / 60.0, unbalance=tuple(unbalance), unbalance_phase=phases,
+        bearing_stiffness_scale=_log_uniform(rng, *cfg.bearing_stiffness),
+        bearing_damping_scale=_log_uniform(rng, *cfg.bearing_damping),
+        shaft_damping_scale=_log_uniform(rng, *cfg.shaft_damping),
+        disk_mass_scale=tuple(float(v) for v in rng.uniform(*cfg.disk_mass, len(disk_names))),
+        crack_model=cfg.crack_model, crack_reference=cfg.crack_reference)
+    info: dict[str, Any] = {"unbalance_ratio": ratio, "rub_orbit_cut": float("nan")}
+    f = m.faults
+    if labels.get("crack"):
+        rec.update(crack_depth=_draw_span(rng, f.crack.depth),
+                   crack_position=_draw_span(rng, f.crack.position),
+                   crack_angle=float(rng.uniform(0.0, 2 * math.pi)))
+    if labels.get("rub"):
+        rec.update(rub_stiffness=_draw_span(rng, f.rub.stiffness, log=True),
+                   rub_friction=_draw_span(rng, f.rub.friction))
+        if f.rub.clearance is not None:
+            rec["rub_clearance"] = _draw_span(rng, f.rub.clearance)
+        else:
+            info["rub_orbit_cut"] = _draw_span(rng, f.rub.orbit_cut)
+            rec["rub_clearance"] = 1.0          # placeholder until the pre-run places it
+    if labels.get("looseness"):
+        rec.update(loose_gap=_draw_span(rng, f.looseness.gap, log=True),
+                   loose_kappa=_draw_span(rng, cfg.loose_kappa))
+    if labels.get("fluid"):
+        liquids = [x for x in f.fluid.media if x != "air"]
+        rec.update(medium=liquids[int(rng.integers(len(liquids)))],
+                   fluid_swirl=_draw_span(rng, cfg.fluid_swirl))
+    info["speed_rpm"] = rpm
+    return MachineScenario(record_id, attempt, labels, MachineRecord(**rec), info)
+
+
+def place_stators(cfg: MachineGenerationConfig, scenarios: list[MachineScenario],
+                  n_modes: int) -> None:
+    """Set the clearance of every ``orbit_cut`` stator from a rub-free pre-run of its record:
+    ``clearance = r_max - cut (r_max - r_min)`` with ``r`` the rub node's distance from the
+    bearing centre line over the pre-run window (in place)."""
+    todo = [s for s in scenarios if not math.isnan(s.info["rub_orbit_cut"])]
+    if not todo:
+        return
+    free = [replace(s.record, rub_clearance=None) for s in todo]
+    res = simulate_machine_records(cfg.machine, free, fs=cfg.fs_hz, duration_s=PRE_RUN_S,
+                                   transient_s=cfg.transient_s, n_modes=n_modes,
+                                   outputs="rub")
+    for k, s in enumerate(todo):
+        x, y = res.signals[k, 0], res.signals[k, 1]
+        r = np.hypot(x, y)
+        if not np.all(np.isfinite(r)):
+            continue
+        r_max, r_min = float(r.max()), float(r.min())
+        cut = s.info["rub_orbit_cut"]
+        s.record = replace(s.record, rub_clearance=max(r_max - cut * (r_max - r_min), 1e-7))
+        s.info.update(rub_free_r_max_m=r_max, rub_free_r_min_m=r_min)
+
+
+def active_machine_labels(labels: dict[str, int], facts: dict[str, Any]) -> dict[str, int]:
+    """Labels that are physically active: rub needs contact, looseness lift-off."""
+    out = dict(labels)
+    if labels.get("rub") and not facts["contact_fraction"] > 0.0:
+        out["rub"] = 0
+    if labels.get("looseness") and not facts["liftoff_fraction"] > 0.0:
+        out["looseness"] = 0
+    return out
+
+
+def _simulate(cfg: MachineGenerationConfig, scenarios: list[MachineScenario], n_modes: int):
+    res = simulate_machine_records(cfg.machine, [s.record for s in scenarios], fs=cfg.fs_hz,
+                                   duration_s=cfg.duration_s, transient_s=cfg.transient_s,
+                                   n_modes=n_modes)
+    signals, facts = res.signals.copy(), list(res.facts)
+    for retry in range(1, SETTLE_RETRIES + 1):
+        slow = [k for k, f in enumerate(facts) if f["status"] == "ok"
+                and f["poincare_drift"] > SETTLE_DRIFT]
+        if not slow:
+            break
+        longer = cfg.transient_s * SETTLE_FACTOR**retry
+        again = simulate_machine_records(cfg.machine, [scenarios[k].record for k in slow],
+                                         fs=cfg.fs_hz, duration_s=cfg.duration_s,
+                                         transient_s=longer, n_modes=n_modes)
+        for j, k in enumerate(slow):
+            signals[k] = again.signals[j]
+            facts[k] = {**again.facts[j], "transient_s": longer}
+    for f in facts:
+        f.setdefault("transient_s", cfg.transient_s)
+    return signals, facts, res.channels
+
+
+def generate_machine_shard(cfg: MachineGenerationConfig, shard: int
+                           ) -> tuple[np.ndarray, pd.DataFrame]:
+    """Simulate shard ``shard``: float32 probe signals ``(n, 2 n_probes, n_samples)`` (NaN for
+    flagged records) and one metadata row per record."""
+    n_modes = cfg.n_modes or count_modes(cfg.machine)
+    start = shard * cfg.shard_size
+    ids = list(range(start, min(start + cfg.shard_size, cfg.n_records)))
+    best: dict[int, tuple[int, MachineScenario, dict, list[str], np.ndarray]] = {}
+    pending = list(ids)
+    for attempt in range(cfg.max_attempts):
+        if not pending:
+            break
+        scenarios = [sample_machine_scenario(cfg, rid, attempt) for rid in pending]
+        place_stators(cfg, scenarios, n_modes)
+        signals, facts, _ = _simulate(cfg, scenarios, n_modes)
+        still = []
+        for k, scen in enumerate(scenarios):
+            ok = facts[k]["status"] == "ok"
+            act = active_machine_labels(scen.labels, facts[k]) if ok else scen.labels
+            inactive = [n for n in scen.labels if scen.labels[n] and not act[n]] if ok else []
+            rank = 2 if ok and not inactive else (1 if ok else 0)
+            if scen.record_id not in best or rank > best[scen.record_id][0]:
+                best[scen.record_id] = (rank, scen, facts[k], inactive, signals[k])
+            if rank < 2:
+                still.append(scen.record_id)
+        pending = still
+    n_samples = int(round(cfg.duration_s * cfg.fs_hz))
+    out = np.empty((len(ids), 2 * len(cfg.machine.probes), n_samples), dtype=np.float32)
+    rows = []
+    for row, rid in enumerate(ids):
+        _, scen, facts, inactive, sig = best[rid]
+        out[row] = sig
+        rows.append(_metadata_row(cfg, scen, facts, inactive, shard, row))
+    return out, pd.DataFrame(rows)
+
+
+def _metadata_row(cfg: MachineGenerationConfig, scen: MachineScenario, facts: dict[str, Any],
+                  inactive: list[str], shard: int, row: int) -> dict[str, Any]:
+    labels = {k: 0 if k in inactive else int(v) for k, v in scen.labels.items()}
+    rec = scen.record
+    cid = sum(v << k for k, v in enumerate(labels.values()))
+    faults = [n for n in cfg.labels if n != "fluid" and labels[n]]
+    name = ("+".join(faults) or "healthy") + ("/fluid" if labels.get("fluid") else "/dry")
+    out: dict[str, Any] = {
+        "record_id": scen.record_id, "shard": shard, "row": row, **labels,
+        "class_id": cid, "class_name": name, "status": facts["status"],
+        "good": facts["status"] == "ok", "relabelled": ",".join(inactive),
+        "attempts": scen.attempt + 1, "dataset_seed": cfg.seed, "machine": cfg.machine.name,
+        "speed_rpm": rec.omega * 60 / (2 * math.pi), "speed_hz": rec.omega / (2 * math.pi),
+        "unbalance_total_kg_m": float(sum(rec.unbalance)),
+        "unbalance_ratio": scen.info["unbalance_ratio"],
+        "medium": rec.medium, "crack_depth": rec.crack_depth,
+        "crack_position_m": rec.crack_position if rec.crack_depth > 0 else float("nan"),
+        "rub_clearance_m": rec.rub_clearance if rec.rub_clearance is not None else float("nan"),
+        "rub_orbit_cut": scen.info["rub_orbit_cut"],
+        "rub_stiffness": rec.rub_stiffness if rec.rub_clearance is not None else float("nan"),
+        "loose_gap_m": rec.loose_gap if rec.loose_gap is not None else float("nan"),
+        "bearing_stiffness_scale": rec.bearing_stiffness_scale,
+        "bearing_damping_scale": rec.bearing_damping_scale,
+        "shaft_damping_scale": rec.shaft_damping_scale,
+    }
+    out.update({k: v for k, v in facts.items() if k != "omega"})
+    return out
+
+
+__all__ = ["MachineGenerationConfig", "MachineScenario", "active_machine_labels",
+           "generate_machine_shard", "place_stators", "sample_machine_scenario",
+           "target_labels"]

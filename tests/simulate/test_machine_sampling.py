@@ -1,0 +1,76 @@
+"""Labelled machine records: ISO unbalance labels, balanced combinations, orbit-cut stators
+placed from a rub-free pre-run, inactive faults relabelled, records reproducible."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rotorfault.simulate.machine_file import load_machine
+from rotorfault.simulate.machine_reduction import count_modes
+from rotorfault.simulate.machine_sampling import (
+    MachineGenerationConfig,
+    generate_machine_shard,
+    place_stators,
+    sample_machine_scenario,
+    target_labels,
+)
+
+LAB = load_machine(Path(__file__).resolve().parents[2] / "examples" / "lab_rig.toml")
+CFG = MachineGenerationConfig(machine=LAB, n_records=8, shard_size=8, duration_s=0.2,
+                              transient_s=0.2, max_attempts=2)
+
+
+def test_labels_are_the_machines_fault_tables_and_balanced_in_blocks():
+    assert CFG.labels == ("unbalance", "crack", "rub", "looseness", "fluid")
+    combos = {tuple(target_labels(CFG, i).values()) for i in range(32)}
+    assert len(combos) == 32                                  # each combination once per block
+    no_faults = dataclasses.replace(LAB, faults=dataclasses.replace(LAB.faults, rub=None,
+                                                                    looseness=None, fluid=None))
+    assert MachineGenerationConfig(machine=no_faults).labels == ("unbalance", "crack")
+
+
+def test_unbalance_label_follows_iso_21940_on_the_total_unbalance():
+    u_per = LAB.permissible_unbalance()
+    for rid in range(64):
+        s = sample_machine_scenario(CFG, rid)
+        total = sum(s.record.unbalance)
+        assert (total > u_per) == bool(s.labels["unbalance"])
+        assert total == pytest.approx(s.info["unbalance_ratio"] * u_per, rel=1e-12)
+        lo, hi = LAB.operation.speed_rpm
+        assert lo <= s.record.omega * 60 / (2 * math.pi) <= hi
+        if s.labels["crack"]:
+            assert 0.1 <= s.record.crack_depth <= 0.4
+        else:
+            assert s.record.crack_depth == 0.0
+
+
+def test_orbit_cut_stator_cuts_the_stated_fraction_of_the_free_orbit():
+    rid = next(i for i in range(64) if target_labels(CFG, i)["rub"]
+               and not target_labels(CFG, i)["looseness"])
+    scen = sample_machine_scenario(CFG, rid)
+    place_stators(CFG, [scen], count_modes(LAB))
+    r_max, r_min = scen.info["rub_free_r_max_m"], scen.info["rub_free_r_min_m"]
+    cut = scen.info["rub_orbit_cut"]
+    assert 0.1 <= cut <= 0.5 and r_max > r_min > 0            # sag: a one-sided contact
+    assert scen.record.rub_clearance == pytest.approx(r_max - cut * (r_max - r_min))
+
+
+def test_shard_relabels_inactive_faults_and_is_reproducible():
+    sig, meta = generate_machine_shard(CFG, 0)
+    assert meta["good"].sum() >= 6 and np.all(np.isnan(sig[~meta["good"].to_numpy()]))
+    assert sig.shape == (8, 2, 2000) and sig.dtype == np.float32
+    for _, row in meta[meta["good"]].iterrows():
+        if row["rub"]:
+            assert row["contact_fraction"] > 0
+        if "rub" in row["relabelled"].split(","):
+            assert row["rub"] == 0
+        if row["looseness"]:
+            assert row["liftoff_fraction"] > 0
+    again, meta2 = generate_machine_shard(CFG, 0)
+    np.testing.assert_array_equal(sig, again)
+    assert meta["class_id"].tolist() == meta2["class_id"].tolist()
