@@ -13,6 +13,14 @@ the same baseline with the compiled right-hand side is printed beside it.
 
     python benchmarks/bench_simulate.py            # full run (a few minutes)
     python benchmarks/bench_simulate.py --quick --json   # one JSON object, under a minute
+    python benchmarks/bench_simulate.py --machine  # the finite-element machine workload only
+
+Machine workload (issue 10): the built-in two-disk rig meshed in 30 Timoshenko elements, mixed
+faults (healthy, crack, rub, looseness, immersion), speeds over its operating range, 1 s
+records at 10 kHz after a 0.5 s transient from the warm start.  Prints records/s of the batched
+machine integrator at B = 1 and 32 beside per-record ``solve_ivp`` (DOP853, rtol 1e-9) of the
+same reduced equations with the compiled right-hand side, and the largest relative 1X/2X
+difference between the two (lines above 1 % of 1X).
 """
 
 from __future__ import annotations
@@ -92,14 +100,127 @@ def run_ivp(offset: int, n: int, *, plain_python: bool) -> list[dict]:
     return json.loads(proc.stdout.strip().splitlines()[-1])
 
 
+def machine_workload(n: int, seed: int = 7):
+    """The machine workload: (machine, records) with mixed faults."""
+    import dataclasses
+    import math
+
+    from rotorfault.simulate.machine_file import builtin_machine
+    from rotorfault.simulate.machine_reduction import MachineRecord
+
+    base = builtin_machine()
+    machine = dataclasses.replace(base, shaft=(dataclasses.replace(base.shaft[0], elements=10),
+                                               dataclasses.replace(base.shaft[1], elements=20)))
+    rng = np.random.default_rng(seed)
+    u_per = machine.permissible_unbalance()
+    records = []
+    for i in range(n):
+        kind = i % 5
+        kw: dict = {}
+        if kind == 1:
+            kw.update(crack_depth=0.3, crack_position=float(rng.uniform(0.6, 0.9)))
+        elif kind == 2:
+            kw.update(rub_clearance=1.6e-3, rub_stiffness=1e6)
+        elif kind == 3:
+            kw.update(loose_gap=3e-5)
+        elif kind == 4:
+            kw.update(medium="water")
+        rpm = float(rng.uniform(*machine.operation.speed_rpm))
+        records.append(MachineRecord(
+            omega=rpm * 2 * math.pi / 60, unbalance=tuple(rng.uniform(0.2, 3.0, 2) * u_per / 2),
+            unbalance_phase=tuple(rng.uniform(0, 2 * math.pi, 2)),
+            bearing_damping_scale=1.0, **kw))
+    return machine, records
+
+
+def machine_ivp(machine, record, fs: float, duration: float, transient: float, n_modes: int):
+    """Per-record solve_ivp of the same reduced model (compiled right-hand side)."""
+    from rotorfault.simulate.machine_integrate import machine_derivatives
+    from rotorfault.simulate.machine_records import _param_row
+    from rotorfault.simulate.machine_reduction import reduce_record
+
+    red = reduce_record(machine, record, n_modes)
+    p = _param_row(red.params, record)
+    damp = red.damping + record.omega * red.gyroscopic
+    out, work = np.empty(2 * n_modes), np.empty(16)
+    kt, dt = np.ascontiguousarray(red.stiffness.T), np.ascontiguousarray(damp.T)
+
+    def rhs(t, s):
+        machine_derivatives(t, s, p, kt, dt, red.constant_force,
+                            red.unbalance_cos, red.unbalance_sin, red.rows_film, red.film,
+                            red.rows_rub, red.rows_loose, red.rows_crack, red.crack_element,
+                            red.rows_fluid, red.fluid, out, work)
+        return out.copy()
+
+    times = transient + np.arange(int(duration * fs)) / fs
+    start = time.perf_counter()
+    sol = solve_ivp(rhs, (0.0, times[-1]), red.state0, method="DOP853", rtol=1e-9,
+                    atol=1e-13, t_eval=times)
+    elapsed = time.perf_counter() - start
+    xy = np.stack([red.rows_probe[0, 0] @ sol.y[:n_modes], red.rows_probe[0, 1] @ sol.y[:n_modes]])
+    return elapsed, xy
+
+
+def machine_main(quick: bool) -> dict:
+    from rotorfault.simulate.machine_records import simulate_machine_records
+    from rotorfault.simulate.machine_reduction import count_modes
+
+    machine, records = machine_workload(40 if quick else 70)
+    n_modes = count_modes(machine)
+    transient = 0.5
+    simulate_machine_records(machine, records[:2], duration_s=0.01, transient_s=0.0)  # compile
+    rates = {}
+    t = time.perf_counter()
+    simulate_machine_records(machine, records[:1], duration_s=DURATION, transient_s=transient)
+    rates[1] = 1 / (time.perf_counter() - t)
+    batch = records[5:37] if not quick else records[5:21]
+    t = time.perf_counter()
+    res = simulate_machine_records(machine, batch, duration_s=DURATION, transient_s=transient)
+    rates[len(batch)] = len(batch) / (time.perf_counter() - t)
+    n_ivp = 2 if quick else 5
+    diffs, ivp_time = [], 0.0
+    for k in range(n_ivp):
+        rec = batch[k]
+        elapsed, xy = machine_ivp(machine, rec, FS, DURATION, res.facts[k]["t0_s"], n_modes)
+        ivp_time += elapsed
+        speed = rec.omega / (2 * np.pi)
+        a_rk4, a_ivp = amp_12(res.signals[k, :2], speed), amp_12(xy, speed)
+        keep = a_ivp > 1e-2 * a_ivp[:, :1]
+        diffs.append(float((np.abs(a_rk4 - a_ivp)[keep] / a_ivp[keep]).max()))
+    from rotorfault.simulate.fe_rotor import mesh_nodes
+    return {"machine_elements": int(mesh_nodes(machine).size - 1), "machine_modes": n_modes,
+            "machine_records_per_s_by_batch": {str(b): round(r, 2) for b, r in rates.items()},
+            "machine_solve_ivp_records_per_s": round(n_ivp / ivp_time, 3),
+            "machine_max_rel_amp_diff": max(diffs), "threads": numba.get_num_threads()}
+
+
+def print_machine(out: dict) -> None:
+    print(f"machine workload: two-disk rig, {out['machine_elements']} Timoshenko elements, "
+          f"{out['machine_modes']} modes, mixed faults, 1.5 s simulated (0.5 s discarded), "
+          "10 kHz output")
+    print(f"{'integrator':34s} {'records/s':>10s}")
+    for b, r in out["machine_records_per_s_by_batch"].items():
+        print(f"{'batched machine RK4, B = ' + b:34s} {r:10.2f}")
+    print(f"{'solve_ivp DOP853 rtol 1e-9, compiled':34s} "
+          f"{out['machine_solve_ivp_records_per_s']:10.3f}")
+    print(f"max relative 1X/2X amplitude difference to solve_ivp: "
+          f"{out['machine_max_rel_amp_diff']:.2e}   (threads: {out['threads']})")
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="short run (under a minute)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument("--machine", action="store_true",
+                        help="only the finite-element machine workload")
     parser.add_argument("--ivp-worker", nargs=2, type=int, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.ivp_worker:
         ivp_worker(*args.ivp_worker)
+        return 0
+    if args.machine:
+        out = machine_main(args.quick)
+        print(json.dumps(out)) if args.json else print_machine(out)
         return 0
     sizes = [1, 16] if args.quick else [1, 64, 512]
     n_ivp = 1 if args.quick else 4
@@ -137,9 +258,12 @@ def main() -> int:
            "speedup": round(best / ivp_rate, 1), "max_rel_amp_diff": float(max(diffs)),
            "records_per_s_by_batch": {str(b): round(r, 2) for b, r in rates.items()},
            "threads": numba.get_num_threads()}
+    machine = machine_main(args.quick)
     if args.json:
-        print(json.dumps(out))
+        print(json.dumps({**out, **machine}))
         return 0
+    print_machine(machine)
+    print()
     print("standard workload: seed001, mixed classes, 300-1500 rad/s, 1.3 s simulated "
           "(0.3 s discarded), 10 kHz output, RK4 dt = 2e-5 s")
     print(f"{'integrator':34s} {'records/s':>10s}")

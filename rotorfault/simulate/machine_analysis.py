@@ -13,6 +13,7 @@ import math
 from typing import Any
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from .fe_linear import (
     RPM,
@@ -50,6 +51,13 @@ def _probe_values(rotor: FERotor, q: np.ndarray, scale: float) -> dict[str, dict
 
 
 def analyse_machine(machine: MachineDescription, *, n_modes: int = N_MODES) -> dict[str, Any]:
+    """Linear rotordynamic summary of ``machine`` (see :func:`_analyse`); the small dense
+    eigenproblems run on one BLAS thread, much faster than several on a busy machine."""
+    with threadpool_limits(limits=1, user_api="blas"):
+        return _analyse(machine, n_modes)
+
+
+def _analyse(machine: MachineDescription, n_modes: int) -> dict[str, Any]:
     """Linear rotordynamic summary of ``machine`` (JSON-ready, SI inside, rpm and um at the
     edges as the keys say).
 

@@ -95,7 +95,8 @@ def machine_derivatives(t, s, p, stiff, damp, f0, unb_c, unb_s, rows_film, film,
                         rows_loose, rows_crack, crack_k, rows_fluid, fluid, out, work):
     """``d(eta, eta_dot)/dt`` of one reduced record (``work``: scratch of length >= 16).
 
-    ``damp`` is ``C + omega G`` of the record; the unbalance force is
+    ``stiff`` and ``damp`` are the *transposed* reduced stiffness and ``C + omega G`` of the
+    record (row ``j`` holds column ``j``); the unbalance force is
     ``omega^2 (unb_c cos(omega t) + unb_s sin(omega t))``.
     """
     r = stiff.shape[0]
@@ -104,13 +105,18 @@ def machine_derivatives(t, s, p, stiff, damp, f0, unb_c, unb_s, rows_film, film,
     sin_u = math.sin(w * t)
     vel = s[r:]
     w2 = w * w
-    for i in range(r):
-        a = f0[i] + w2 * (unb_c[i] * cos_u + unb_s[i] * sin_u)
-        for j in range(r):
-            a -= stiff[i, j] * s[j] + damp[i, j] * vel[j]
-        out[r + i] = a
-        out[i] = vel[i]
     acc = out[r:]
+    for i in range(r):
+        out[i] = vel[i]
+        acc[i] = f0[i] + w2 * (unb_c[i] * cos_u + unb_s[i] * sin_u)
+    # column sweeps over transposed matrices: independent rows, SIMD without reassociation
+    for j in range(r):
+        sj = s[j]
+        vj = vel[j]
+        kt = stiff[j]
+        dt = damp[j]
+        for i in range(r):
+            acc[i] -= kt[i] * sj + dt[i] * vj
     for k in range(rows_film.shape[0]):
         c = film[k, 1]
         cw = c * w
@@ -376,7 +382,8 @@ def integrate_machine_batch(records: list[ReducedRecord], params: np.ndarray, pl
     if not np.all(np.isfinite(params)):
         raise ValueError("params must be finite")
     omega = params[:, P_OMEGA]
-    damp = np.stack([r.damping + w * r.gyroscopic for r, w in zip(records, omega)])
+    damp = np.stack([(r.damping + w * r.gyroscopic).T for r, w in zip(records, omega)])
+    stiff = np.stack([r.stiffness.T for r in records])
     q_max = int(plan.q.max())
     bank = np.zeros((q_max + 1, 2 * FIR_HALF_TAPS_PER_Q * q_max + 1))
     for qq in np.unique(plan.q):
@@ -389,7 +396,7 @@ def integrate_machine_batch(records: list[ReducedRecord], params: np.ndarray, pl
     poincare = np.full((n_rec, n_rev, 4), np.nan)
     stats = np.zeros((n_rec, N_MACHINE_STATS))
     state0 = _stack(records, "state0")
-    _machine_kernel(state0, params, _stack(records, "stiffness"), np.ascontiguousarray(damp),
+    _machine_kernel(state0, params, np.ascontiguousarray(stiff), np.ascontiguousarray(damp),
                     _stack(records, "constant_force"), _stack(records, "unbalance_cos"),
                     _stack(records, "unbalance_sin"), _stack(records, "rows_probe"),
                     _stack(records, "rows_film"), _stack(records, "film"),

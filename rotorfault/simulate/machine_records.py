@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from .integrate import PASSBAND_FRACTION, STATUS_NAMES, plan_steps
 from .linear import RK4_STABILITY_MARGIN
@@ -145,7 +146,8 @@ def simulate_machine_records(machine: MachineDescription, records: list[MachineR
         raise ValueError(f"outputs={outputs!r}; valid: probes, rub")
     if outputs == "rub" and machine.faults.rub is None:
         raise ValueError(f"machine {machine.name!r} has no [faults.rub] node to sample")
-    reduced = [reduce_record(machine, r, n) for r in records]
+    with threadpool_limits(limits=1, user_api="blas"):   # small dense problems: one thread
+        reduced = [reduce_record(machine, r, n) for r in records]
     if outputs == "rub":
         for red in reduced:
             red.rows_probe = red.rows_rub[None].copy()

@@ -64,9 +64,10 @@ def test_rk4_agrees_with_a_tight_reference_on_a_cracked_rubbing_record():
     p = _param_row(red.params, rec)
     damp = red.damping + rec.omega * red.gyroscopic
     out, work = np.empty(2 * n), np.empty(16)
+    kt, dt = np.ascontiguousarray(red.stiffness.T), np.ascontiguousarray(damp.T)
 
     def rhs(t, s):
-        machine_derivatives(t, s, p, red.stiffness, damp, red.constant_force,
+        machine_derivatives(t, s, p, kt, dt, red.constant_force,
                             red.unbalance_cos, red.unbalance_sin, red.rows_film, red.film,
                             red.rows_rub, red.rows_loose, red.rows_crack, red.crack_element,
                             red.rows_fluid, red.fluid, out, work)
