@@ -2,7 +2,8 @@
 
 Pure functions on arrays (time on the last axis by default, explicit ``fs``), re-exported here:
 
-- speed: :func:`estimate_speed`, :func:`speed_from_keyphasor`
+- speed: :func:`estimate_speed`, :func:`estimate_speeds` (:class:`SpeedEstimate`),
+  :func:`speed_from_keyphasor`
 - spectra: :func:`amplitude_spectrum`, :func:`order_spectrum`, :func:`order_lines`,
   :func:`nonsynchronous_peak`, :func:`harmonic_decay_exponent`, :func:`band_energy_fractions`
 - full spectrum: :func:`full_spectrum`, :func:`order_whirl`, :func:`forward_backward`
@@ -14,29 +15,73 @@ Pure functions on arrays (time on the last axis by default, explicit ``fs``), re
 - the feature table: :func:`extract_features`, :func:`feature_names`, :func:`relative_feature_names`
 """
 
-from .full_spectrum import forward_backward, full_spectrum, order_whirl
-from .orbit import ellipse_from_phasors, filtered_orbit, inner_loops, orbit_metrics
-from .orders import order_amplitudes
-from .spectrum import (
-    DEFAULT_ORDERS,
-    amplitude_spectrum,
-    band_energy_fractions,
-    harmonic_decay_exponent,
-    nonsynchronous_peak,
-    order_lines,
-    order_spectrum,
-)
-from .speed import estimate_speed, speed_from_keyphasor
-from .table import extract_features, feature_names, relative_feature_names
-from .time_domain import time_statistics
-from .wavelet import denoise_records, noise_sigma, packet_band_energies, wavelet_denoise
+from __future__ import annotations
+
+from importlib import import_module
+from typing import TYPE_CHECKING, Any
+
+# ``full_spectrum`` names a submodule and the function it defines: imported now, so that a
+# later import of the submodule (``table`` does one) cannot rebind the package attribute to
+# the module (the import system binds a submodule to its package when it first loads it).
+from .full_spectrum import full_spectrum
+
+if TYPE_CHECKING:  # the lazily imported names, for type checkers and IDEs
+    from .full_spectrum import forward_backward, order_whirl
+    from .orbit import ellipse_from_phasors, filtered_orbit, inner_loops, orbit_metrics
+    from .orders import order_amplitudes
+    from .spectrum import (
+        DEFAULT_ORDERS,
+        amplitude_spectrum,
+        band_energy_fractions,
+        harmonic_decay_exponent,
+        nonsynchronous_peak,
+        order_lines,
+        order_spectrum,
+    )
+    from .speed import SpeedEstimate, estimate_speed, estimate_speeds, speed_from_keyphasor
+    from .table import extract_features, feature_names, relative_feature_names
+    from .time_domain import time_statistics
+    from .wavelet import denoise_records, noise_sigma, packet_band_energies, wavelet_denoise
+
+#: Public name -> submodule that defines it. Imported on first access, so that importing
+#: one submodule (the command line does) does not import the whole stage.
+_EXPORTS: dict[str, str] = {
+    "forward_backward": "full_spectrum",
+    "order_whirl": "full_spectrum",
+    "ellipse_from_phasors": "orbit",
+    "filtered_orbit": "orbit",
+    "inner_loops": "orbit",
+    "orbit_metrics": "orbit",
+    "order_amplitudes": "orders",
+    "DEFAULT_ORDERS": "spectrum",
+    "amplitude_spectrum": "spectrum",
+    "band_energy_fractions": "spectrum",
+    "harmonic_decay_exponent": "spectrum",
+    "nonsynchronous_peak": "spectrum",
+    "order_lines": "spectrum",
+    "order_spectrum": "spectrum",
+    "estimate_speed": "speed",
+    "estimate_speeds": "speed",
+    "SpeedEstimate": "speed",
+    "speed_from_keyphasor": "speed",
+    "extract_features": "table",
+    "feature_names": "table",
+    "relative_feature_names": "table",
+    "time_statistics": "time_domain",
+    "denoise_records": "wavelet",
+    "noise_sigma": "wavelet",
+    "packet_band_energies": "wavelet",
+    "wavelet_denoise": "wavelet",
+}
 
 __all__ = [
     "DEFAULT_ORDERS",
     "amplitude_spectrum",
     "band_energy_fractions",
     "ellipse_from_phasors",
+    "SpeedEstimate",
     "estimate_speed",
+    "estimate_speeds",
     "extract_features",
     "feature_names",
     "relative_feature_names",
@@ -58,3 +103,18 @@ __all__ = [
     "wavelet_denoise",
     "denoise_records",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    """Import a public name from its submodule on first use (PEP 562)."""
+    try:
+        module = _EXPORTS[name]
+    except KeyError:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}") from None
+    value = getattr(import_module(f".{module}", __name__), name)
+    globals()[name] = value  # later lookups skip this function
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__})

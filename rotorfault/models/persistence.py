@@ -11,17 +11,23 @@ A saved model is a directory::
 Loading refuses a model written by another rotorfault version or format, a file whose
 checksum does not match the card (tampered or truncated), and any serialised type outside
 :data:`TRUSTED_TYPES`.
+
+Imports are deferred: skops (and through it scikit-learn) only when a feature model is saved
+or loaded, torch only for a CNN, so that reading a card imports nothing beyond the standard
+library.
 """
 
 from __future__ import annotations
 
 import hashlib
+import importlib.abc
 import json
+import sys
+import threading
+from importlib.machinery import ModuleSpec
 from pathlib import Path
+from types import ModuleType
 from typing import Any
-
-import numpy as np
-import skops.io as sio
 
 from .. import __version__
 from .._files import replacing_directory
@@ -39,6 +45,56 @@ TRUSTED_TYPES = (
 
 class ModelFileError(ValueError):
     """A path is not a rotorfault model, or one this version cannot trust."""
+
+
+#: The scikit-learn modules that import torch and dask while skops builds its default
+#: trusted-type lists; skops leaves out every ``sklearn.externals`` type anyway.
+_SKIPPED_SHIMS = frozenset({"sklearn.externals.array_api_compat.torch",
+                            "sklearn.externals.array_api_compat.dask"})
+_skops_lock = threading.Lock()
+
+
+class _SkipShims(importlib.abc.MetaPathFinder):
+    """Import finder that makes the modules of :data:`_SKIPPED_SHIMS` (only they, and so
+    their submodules) unavailable."""
+
+    def find_spec(self, fullname: str, path: Any = None,
+                  target: ModuleType | None = None) -> ModuleSpec | None:
+        if fullname in _SKIPPED_SHIMS:
+            raise ModuleNotFoundError(f"{fullname} skipped while skops.io is imported",
+                                      name=fullname)
+        return None
+
+
+def _skops_io() -> ModuleType:
+    """``skops.io``, imported on first use without importing torch or dask.
+
+    Importing ``skops.io`` lists its default trusted types by importing every module of
+    scikit-learn (``sklearn.utils.all_estimators``); on the way it imports the array-API
+    shims of :data:`_SKIPPED_SHIMS`, which import torch (seconds) and dask, although no type
+    of them is listed (``all_estimators`` skips ``externals``). While skops is imported those
+    modules are made unavailable, which ``pkgutil.walk_packages`` passes over: the trusted-type
+    lists are the same (``tests/test_startup.py`` checks this), and so is what :func:`load`
+    refuses. Where torch is already imported nothing is skipped.
+
+    Returns
+    -------
+    module
+        ``skops.io``.
+    """
+    if "skops.io" in sys.modules:
+        return sys.modules["skops.io"]
+    with _skops_lock:
+        if "torch" in sys.modules or not _SKIPPED_SHIMS.isdisjoint(sys.modules):
+            import skops.io
+            return skops.io
+        finder = _SkipShims()
+        sys.meta_path.insert(0, finder)
+        try:
+            import skops.io
+        finally:
+            sys.meta_path.remove(finder)
+        return skops.io
 
 
 def _sha256(path: Path) -> str:
@@ -86,7 +142,7 @@ def save(model: Any, path: str | Path, *, metrics: dict | None = None,
             torch.save(model.network_.state_dict(), tmp / WEIGHTS_FILE)
             model_file = WEIGHTS_FILE
         else:
-            sio.dump(model, tmp / MODEL_FILE)
+            _skops_io().dump(model, tmp / MODEL_FILE)
             model_file = MODEL_FILE
         card = {
             "format_version": FORMAT_VERSION, "rotorfault_version": __version__,
@@ -145,18 +201,24 @@ def load(path: str | Path):
                              "(modified or truncated); refusing to load it")
     if model_file == WEIGHTS_FILE:
         return _load_cnn(card, model_path)
+    sio = _skops_io()
+    from skops.io.exceptions import UntrustedTypesFoundException
+
+    # One pass over the file: skops refuses, before it builds anything, every type beyond its
+    # defaults and TRUSTED_TYPES; the types are listed (a second pass) only to say which.
     try:
+        return sio.load(model_path, trusted=list(TRUSTED_TYPES))
+    except UntrustedTypesFoundException:
         untrusted = sio.get_untrusted_types(file=model_path)
+        unknown = [t for t in untrusted if t not in TRUSTED_TYPES]
+        raise ModelFileError(f"{path}: {MODEL_FILE} contains types this version does not "
+                             f"trust: {', '.join(unknown)}") from None
     except Exception as exc:  # noqa: BLE001 - any parse failure means a damaged file
         raise ModelFileError(f"{path}: {MODEL_FILE} cannot be read ({exc})") from None
-    unknown = [t for t in untrusted if t not in TRUSTED_TYPES]
-    if unknown:
-        raise ModelFileError(f"{path}: {MODEL_FILE} contains types this version does not "
-                             f"trust: {', '.join(unknown)}")
-    return sio.load(model_path, trusted=list(untrusted))
 
 
 def _load_cnn(card: dict, weights: Path):
+    import numpy as np
     import torch
 
     from .waveform_cnn import WaveformCNN, _network

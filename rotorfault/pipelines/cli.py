@@ -1,6 +1,10 @@
 """``rotorfault`` command line: a thin layer over the Python API.
 
 Exit codes: 0 success, 1 a job failed, 2 bad arguments or config (one line naming the problem).
+
+Only the standard library is imported here: each command imports the stages it uses, and the
+parser looks up the choices that come from them (presets, liquids, probes, denoising rules)
+the first time it needs one, so ``--help``, ``--version`` and bad arguments answer at once.
 """
 
 from __future__ import annotations
@@ -10,24 +14,11 @@ import json
 import math
 import os
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from pathlib import Path
-
-import numpy as np
-import pandas as pd
 
 from .. import __version__
 from .._files import atomic_write, replacing_directory
-from ..features.wavelet import RULES
-from ..models.persistence import ModelFileError
-from ..simulate.config import ConfigError, load_config
-from ..simulate.dataset import DatasetError, generate_dataset, load_dataset, summarize
-from ..simulate.fluid import FLUIDS
-from ..simulate.labels import LABELS
-from ..simulate.noise import add_measurement_noise, noise_rng
-from ..simulate.presets import get_preset, preset_names
-from ..simulate.records import make_record, simulate_records
-from .csv_io import PROBES, probe_xy, write_record_csv
 from .dask_cluster import executor
 from .progress import ProgressBar
 
@@ -42,6 +33,76 @@ class UsageError(ValueError):
     """Bad command-line input (exit code 2)."""
 
 
+class _Choices(Sequence[str]):
+    """The ``choices`` of an argument, computed the first time argparse reads them.
+
+    Building the parser then imports nothing: the stage that defines the choices is imported
+    when a value of the argument is checked or its help is shown. Set by :func:`_choices`.
+
+    Parameters
+    ----------
+    load : callable
+        Returns the choices, in the order shown.
+    """
+
+    def __init__(self, load: Callable[[], Iterable[str]]) -> None:
+        self._load = load
+        self._items: tuple[str, ...] | None = None
+
+    def _get(self) -> tuple[str, ...]:
+        if self._items is None:
+            self._items = tuple(self._load())
+        return self._items
+
+    def __getitem__(self, index):  # type: ignore[override]
+        return self._get()[index]
+
+    def __len__(self) -> int:
+        return len(self._get())
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._get())
+
+    def __contains__(self, value: object) -> bool:
+        return value in self._get()
+
+    def __repr__(self) -> str:
+        return f"_Choices({list(self._get())!r})"
+
+
+def _choices(action: argparse.Action, load: Callable[[], Iterable[str]]) -> argparse.Action:
+    """Give ``action`` the choices that ``load`` returns, looked up when first needed.
+
+    Set after ``add_argument``, which formats the argument once (and so would read them).
+    """
+    action.choices = _Choices(load)
+    return action
+
+
+def _preset_choices() -> list[str]:
+    from ..simulate.presets import preset_names
+
+    return preset_names()
+
+
+def _fluid_choices() -> list[str]:
+    from ..simulate.fluid import FLUIDS
+
+    return sorted(FLUIDS)
+
+
+def _probe_choices() -> tuple[str, ...]:
+    from .csv_io import PROBES
+
+    return PROBES
+
+
+def _denoise_choices() -> tuple[str, ...]:
+    from ..features.wavelet import RULES
+
+    return tuple(RULES)
+
+
 def _set_workers(workers: int | None) -> None:
     if workers is None:
         return
@@ -53,6 +114,9 @@ def _set_workers(workers: int | None) -> None:
 
 
 def cmd_generate(args: argparse.Namespace) -> int:
+    from ..simulate.config import load_config
+    from ..simulate.dataset import generate_dataset, summarize
+
     _set_workers(args.workers)
     if Path(args.out).exists() and not Path(args.out).is_dir():
         raise UsageError(f"--out {args.out} exists and is not a directory")
@@ -99,6 +163,12 @@ def _check_output_file(path: str) -> None:
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from ..simulate.noise import add_measurement_noise, noise_rng
+    from ..simulate.records import make_record, simulate_records
+    from .csv_io import probe_xy, write_record_csv
+
     for name in ("speed_rpm", "duration", "fs"):
         value = getattr(args, name)
         if not (math.isfinite(value) and value > 0):
@@ -168,6 +238,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
 
 def cmd_presets(args: argparse.Namespace) -> int:
+    from ..simulate.presets import get_preset, preset_names
+
     items = []
     for name in preset_names():
         p = get_preset(name)
@@ -189,6 +261,12 @@ def cmd_presets(args: argparse.Namespace) -> int:
 
 
 def cmd_export_csv(args: argparse.Namespace) -> int:
+    import pandas as pd
+
+    from ..simulate.dataset import load_dataset
+    from ..simulate.labels import LABELS
+    from .csv_io import probe_xy, write_record_csv
+
     if args.snr is not None and not math.isfinite(args.snr):
         raise UsageError(f"--snr={args.snr} must be a finite number of dB")
     ds = load_dataset(args.dir)
@@ -232,6 +310,7 @@ def cmd_export_csv(args: argparse.Namespace) -> int:
 
 def cmd_features(args: argparse.Namespace) -> int:
     from ..features.dataset import dataset_features
+    from ..simulate.dataset import load_dataset
 
     if args.snr is not None and not math.isfinite(args.snr):
         raise UsageError(f"--snr={args.snr} must be a finite number of dB")
@@ -266,9 +345,12 @@ def _snr_range(text: str) -> tuple[float, float] | None:
 
 
 def cmd_train(args: argparse.Namespace) -> int:
+    import pandas as pd
+
     from ..models.persistence import save
     from ..models.splits import holdout_split
     from ..models.training import train_cnn_model, train_feature_model
+    from ..simulate.dataset import load_dataset
 
     out = Path(args.out)
     if out.exists() and not (out / "card.json").exists():
@@ -318,6 +400,7 @@ def cmd_train(args: argparse.Namespace) -> int:
 def cmd_evaluate(args: argparse.Namespace) -> int:
     from ..models.persistence import read_card
     from ..models.training import evaluate_model, write_report
+    from ..simulate.dataset import load_dataset
 
     snrs = [None] if not args.snr else [float(s) for s in args.snr]
     ds = load_dataset(args.data)
@@ -375,6 +458,8 @@ def _score_inputs(items: Sequence[str]) -> tuple[list[Path], list[str]]:
 
 
 def cmd_score(args: argparse.Namespace) -> int:
+    import pandas as pd
+
     from ..models.persistence import read_card
     from .score import results_frame, score_files
     from .vibration_csv import parse_column_map
@@ -495,7 +580,7 @@ def build_parser() -> argparse.ArgumentParser:
     g.set_defaults(func=cmd_generate)
 
     s = sub.add_parser("simulate", help="simulate one steady-state record to CSV")
-    s.add_argument("--preset", required=True, choices=preset_names())
+    _choices(s.add_argument("--preset", required=True), _preset_choices)
     s.add_argument("--speed-rpm", type=float, required=True)
     s.add_argument("--unbalance-um", type=float,
                    help="unbalance eccentricity (um); without it: residual grade G1")
@@ -509,7 +594,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--rub-friction", type=float, help="rub friction coefficient")
     s.add_argument("--looseness-gap-um", type=float, help="pedestal looseness gap (um)")
     s.add_argument("--looseness-kappa", type=float, help="stiffness ratio while lifted")
-    s.add_argument("--fluid", choices=sorted(FLUIDS), help="immerse the disk in this liquid")
+    _choices(s.add_argument("--fluid", help="immerse the disk in this liquid"), _fluid_choices)
     s.add_argument("--fluid-swirl", type=float, help="fluid swirl ratio (default 0.45)")
     s.add_argument("--fluid-density", type=float, help="override liquid density (kg/m^3)")
     s.add_argument("--fluid-viscosity-cst", type=float, help="override viscosity (cSt)")
@@ -519,7 +604,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--fs", type=float, default=10_000.0, help="sample rate, Hz (default 10000)")
     s.add_argument("--snr", type=float, help="add white noise at this SNR (dB)")
     s.add_argument("--seed", type=int, default=0, help="noise seed")
-    s.add_argument("--probe", choices=PROBES, default="disk")
+    _choices(s.add_argument("--probe", default="disk"), _probe_choices)
     s.add_argument("--keyphasor", action="store_true", help="add a keyphasor column")
     s.add_argument("--out", required=True, help="output CSV (t,x,y in s and m)")
     s.set_defaults(func=cmd_simulate)
@@ -532,7 +617,7 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("dir", help="dataset directory")
     e.add_argument("--out", required=True, help="output directory")
     e.add_argument("--snr", type=float, help="add white noise at this SNR (dB)")
-    e.add_argument("--probe", choices=PROBES, default="disk")
+    _choices(e.add_argument("--probe", default="disk"), _probe_choices)
     e.add_argument("--keyphasor", action="store_true", help="add a keyphasor column")
     e.add_argument("--overwrite", action="store_true", help="replace a non-empty --out")
     e.set_defaults(func=cmd_export_csv)
@@ -541,8 +626,8 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("dir", help="dataset directory")
     f.add_argument("--out", required=True, help="output .parquet file")
     f.add_argument("--snr", type=float, help="add white noise at this SNR (dB) first")
-    f.add_argument("--denoise", choices=tuple(RULES),
-                   help="wavelet-denoise the signals first with this threshold rule")
+    _choices(f.add_argument("--denoise", help="wavelet-denoise the signals first with this "
+                            "threshold rule"), _denoise_choices)
     f.add_argument("--probe", choices=("disk", "journal"), default="disk")
     f.add_argument("--speed", choices=("keyphasor", "estimate"), default="keyphasor",
                    help="speed from the keyphasor (default) or estimated from the signals")
@@ -557,9 +642,9 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--snr-range", default="0,40",
                    help="SNR range (dB) drawn per record, LOW,HIGH or 'clean' (default 0,40)")
     t.add_argument("--seed", type=int, default=0)
-    t.add_argument("--denoise", choices=tuple(RULES),
-                   help="wavelet-denoise the noisy training signals first with this threshold "
-                        "rule (stored on the model; evaluate and score apply it again)")
+    _choices(t.add_argument("--denoise", help="wavelet-denoise the noisy training signals first "
+                            "with this threshold rule (stored on the model; evaluate and score "
+                            "apply it again)"), _denoise_choices)
     t.add_argument("--holdout", choices=("record", "speed", "rotor"),
                    help="hold out part of the dataset for evaluate: random records, the "
                    "fastest speed ratios, or the top of a rotor parameter's range")
@@ -611,7 +696,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return args.func(args)
-    except (UsageError, ConfigError, DatasetError, ModelFileError, ValueError) as exc:
+    except ValueError as exc:  # UsageError, ConfigError, DatasetError, ModelFileError, ...
         print(f"rotorfault {args.command}: error: {exc}", file=sys.stderr)
         return 2
     except BrokenPipeError:  # output piped into `head` and closed early

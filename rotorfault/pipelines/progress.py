@@ -2,13 +2,24 @@
 
 from __future__ import annotations
 
+import math
+import numbers
 import sys
 import time
+from collections.abc import Callable
 from typing import TextIO
+
+#: Seconds between two lines of a progress bar written to a file or pipe (not a terminal).
+LINE_INTERVAL_S = 5.0
 
 
 class ProgressBar:
     """Text progress bar: ``label [#####.....] 40/100 records  12.3 rec/s  ETA 0:00:05``.
+
+    On a terminal the bar redraws in place at every update. Elsewhere (a log file, a pipe)
+    it writes a line only when ``interval`` seconds have passed since the start or the last
+    line and the count has moved since that line, plus the final line (``done >= total``)
+    once: a log gets a few lines per stage, never one per update.
 
     Parameters
     ----------
@@ -17,21 +28,53 @@ class ProgressBar:
     label : str
         Prefix.
     stream : file, default sys.stderr
-        Where to write; on a terminal the bar redraws in place, otherwise one line per update.
+        Where to write.
+    unit : str, default "records"
+        What is counted.
+    interval : float, default :data:`LINE_INTERVAL_S`
+        Least seconds between two lines on a stream that is not a terminal; ``math.inf``
+        writes the final line only.
+    clock : callable, default time.monotonic
+        Seconds, for the rate, the ETA and ``interval``.
+
+    Examples
+    --------
+    >>> import io
+    >>> log = io.StringIO()
+    >>> bar = ProgressBar(3, label="demo", stream=log)
+    >>> for done in (1, 2, 3):
+    ...     bar.update(done)
+    >>> log.getvalue().count("\\n"), "3/3 records" in log.getvalue()
+    (1, True)
     """
 
     def __init__(self, total: int, label: str = "", stream: TextIO | None = None,
-                 unit: str = "records") -> None:
+                 unit: str = "records", *, interval: float = LINE_INTERVAL_S,
+                 clock: Callable[[], float] = time.monotonic) -> None:
+        if not isinstance(interval, numbers.Real) or math.isnan(interval) or interval < 0:
+            raise ValueError(f"interval={interval!r} must be a number of seconds >= 0")
         self.total = max(int(total), 1)
         self.label = label
         self.unit = unit
         self.stream = stream if stream is not None else sys.stderr
-        self.start = time.monotonic()
+        self.interval = float(interval)
+        self._clock = clock
+        self.start = clock()
         self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
+        self._last_line = self.start        # when the last line was written
+        self._last_done: int | None = None  # the count it showed
+        self._finished = False              # the final line is written
 
     def update(self, done: int, extra: str = "") -> None:
         """Show ``done`` units finished, with an optional note."""
-        elapsed = max(time.monotonic() - self.start, 1e-9)
+        if self._finished:
+            return
+        now = self._clock()
+        final = done >= self.total
+        if not self.tty and not final and (done == self._last_done
+                                           or now - self._last_line < self.interval):
+            return
+        elapsed = max(now - self.start, 1e-9)
         rate = done / elapsed
         eta = (self.total - done) / rate if rate > 0 else float("inf")
         width = 24
@@ -41,6 +84,7 @@ class ProgressBar:
         line = (f"{self.label} [{'#' * filled}{'.' * (width - filled)}] {done}/{self.total} "
                 f"{self.unit}  {rate:.1f} {self.unit[:3]}/s  ETA {eta_txt}"
                 f"{'  ' + extra if extra else ''}")
-        end = "" if self.tty and done < self.total else "\n"
+        end = "" if self.tty and not final else "\n"
         self.stream.write(("\r" if self.tty else "") + line + end)
         self.stream.flush()
+        self._last_line, self._last_done, self._finished = now, done, final

@@ -278,3 +278,40 @@ def test_train_holdout_is_what_evaluate_scores(tmp_path, capsys, tiny_table, wri
     assert json.loads((tmp_path / "all" / "metrics.json").read_text())["n"] == len(ds.good)
     assert main(["train", "--data", str(data), "--out", str(tmp_path / "m3"),
                  "--holdout", "speed", "--test-fraction", "1.5"]) == 2
+
+
+def _stage_choices(name: str) -> tuple[str, ...]:
+    from rotorfault.features.wavelet import RULES
+    from rotorfault.pipelines.csv_io import PROBES
+    from rotorfault.simulate.fluid import FLUIDS
+    from rotorfault.simulate.presets import preset_names
+
+    return {"preset": tuple(preset_names()), "fluid": tuple(sorted(FLUIDS)), "probe": PROBES,
+            "denoise": tuple(RULES)}[name]
+
+
+@pytest.mark.parametrize(("argv", "choices"), [
+    (["simulate", "--speed-rpm", "1", "--out", "x.csv", "--preset", "nope"], "preset"),
+    (["simulate", "--preset", "lab", "--speed-rpm", "1", "--out", "x.csv", "--fluid", "mud"],
+     "fluid"),
+    (["simulate", "--preset", "lab", "--speed-rpm", "1", "--out", "x.csv", "--probe", "z"],
+     "probe"),
+    (["export-csv", "d", "--out", "o", "--probe", "z"], "probe"),
+    (["features", "d", "--out", "f.parquet", "--denoise", "hard"], "denoise"),
+    (["train", "--data", "d", "--out", "m", "--denoise", "hard"], "denoise"),
+])
+def test_choices_looked_up_late_are_the_stages_own(argv, choices, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert "invalid choice" in err
+    listed = err.split("(choose from ")[1].split(")")[0]
+    assert listed == ", ".join(repr(c) for c in _stage_choices(choices))
+
+
+def test_a_valid_late_choice_is_accepted(tmp_path):
+    out = tmp_path / "rec.csv"
+    assert main(["simulate", "--preset", "seed001", "--speed-rpm", "6000", "--fluid", "water",
+                 "--probe", "journal", "--duration", "0.1", "--out", str(out)]) == 0
+    assert out.exists()
