@@ -20,6 +20,7 @@ from pathlib import Path
 from .. import __version__
 from .._files import atomic_write, replacing_directory
 from .dask_cluster import executor
+from .machine_command import add_machine_parser
 from .progress import ProgressBar
 
 #: Residual unbalance of a rotor without ``--unbalance-um``: balance grade G1 (mm/s).
@@ -687,6 +688,7 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--workers", type=int, default=1, help="local worker processes")
     c.add_argument("--scheduler", help="score on this Dask scheduler (tcp://host:port)")
     c.set_defaults(func=cmd_score)
+    add_machine_parser(sub)
     return parser
 
 
