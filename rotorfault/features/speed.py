@@ -1,15 +1,97 @@
-"""Shaft speed from the vibration signals alone, or from a keyphasor."""
+"""Shaft speed from the vibration signals alone, or from a keyphasor.
+
+:func:`estimate_speeds` takes a batch of x/y probe records and returns the rotation frequency of
+each with a confidence (:class:`SpeedEstimate`); :func:`estimate_speed` is the one-record form.
+The method and its limits are in :func:`estimate_speeds`.
+"""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
-import scipy.fft
+from numba import njit, prange
 
 from ._checks import as_signal, check_fs
 from .spectrum import windowed_rfft
 
-#: Harmonics scored by the comb search.
+#: Harmonics of a candidate 1X scored by the comb and measured by the family tests.
 COMB_HARMONICS = 6
+#: Forward peaks tried as the fundamental.
+MAX_CANDIDATES = 8
+#: A line counts only where its level stands this many times above the median spectral level.
+PRESENT_FLOOR = 5.0
+#: Harmonics that refine the speed must stand this many times above it.
+REFINE_FLOOR = 10.0
+#: Whirl rule: a line above the fundamental at least this fraction of its strength ...
+WHIRL_MIN_RATIO = 0.12
+#: ... not more than this much less forward, ``(F - B) / (F + B)``, than it.
+WHIRL_DIRECTIVITY_SLACK = 0.1
+#: A speed the whirl rule chose over a stronger line is at most this confident.
+WHIRL_CONFIDENCE = 0.4
+#: Family rule: a weaker family at least this fraction of the stronger one's strength ...
+DIRECTION_RATIO = 0.2
+#: ... wins when it is more forward by this margin, ``(F - B) / (F + B)`` ...
+DIRECTIVITY_MARGIN = 0.1
+#: ... and forward itself (an unbalance-like whirl).
+FORWARD_DIRECTIVITY = 0.5
+#: A losing family at or below this fraction of the winner leaves no ambiguity ...
+CLEAR_RATIO = 0.3
+#: ... and so does a directivity margin of this much when the direction decided.
+DIRECTIVITY_CLEAR = 0.5
+#: 1X at this multiple of the median spectral level (or more) is clear of the noise.
+SNR_FULL = 50.0
+#: Confidence below this is reported as a low-confidence speed (``SpeedEstimate.low``).
+LOW_CONFIDENCE = 0.5
+#: Family switches at most, before and after the whirl rule.
+MAX_SWITCHES = 4
+#: Records transformed together (keeps the spectra of a block in cache).
+_BLOCK = 64
+#: Strong lines (forward and backward peaks) checked for combination tones.
+_STRONG_LINES = 16
+
+_OK, _NO_PEAK = 0, 1
+
+
+@dataclass(frozen=True)
+class SpeedEstimate:
+    """Speeds estimated from the signals of a batch of records.
+
+    Attributes
+    ----------
+    speed_hz : ndarray of shape (n_records,)
+        Rotation frequency (Hz).
+    confidence : ndarray of shape (n_records,)
+        In [0, 1], the smallest of three scores.  (a) *Family margin*: for each competing
+        explanation (the speed at twice, three times, half or a third of the estimate) the
+        family rule of :func:`estimate_speeds` decided a pair of families; decided by strength,
+        the score is ``(1 - r) / (1 - CLEAR_RATIO)`` with ``r`` the loser's strength over the
+        winner's; decided by direction, the weaker family won, and the score is the smaller of
+        its strength share and ``(margin - DIRECTIVITY_MARGIN) / (DIRECTIVITY_CLEAR -
+        DIRECTIVITY_MARGIN)``; each clipped to [0, 1].  (b) *Noise margin*:
+        ``log(q / PRESENT_FLOOR) / log(SNR_FULL / PRESENT_FLOOR)`` clipped to [0, 1], ``q`` the
+        1X level over the median spectral level.  (c) :data:`WHIRL_CONFIDENCE` when the whirl
+        rule chose the speed over a stronger line below it.  1: one clear forward 1X family;
+        0: a tie between two speeds, or 1X lost in the noise.  Below :data:`LOW_CONFIDENCE`
+        the speed should be checked (give it or a keyphasor): on the simulated dataset of
+        ``benchmarks/bench_speed.py`` about 98 % of the speeds at or above it are right, about
+        80 % of those below.
+    alternative_hz : ndarray of shape (n_records,)
+        The runner-up speed (Hz) behind the confidence, NaN where no other explanation has any
+        strength.
+    """
+
+    speed_hz: np.ndarray
+    confidence: np.ndarray
+    alternative_hz: np.ndarray
+
+    def __len__(self) -> int:
+        return int(self.speed_hz.size)
+
+    @property
+    def low(self) -> np.ndarray:
+        """Boolean mask of the low-confidence speeds (``confidence < LOW_CONFIDENCE``)."""
+        return self.confidence < LOW_CONFIDENCE
 
 
 def speed_from_keyphasor(keyphasor, fs: float) -> float:
@@ -43,64 +125,31 @@ def speed_from_keyphasor(keyphasor, fs: float) -> float:
     return float(1.0 / period)
 
 
-def estimate_speed(x, y, fs: float, *, keyphasor=None, speed_range_hz=(1.0, None)) -> float:
-    """Rotation frequency (Hz) of an x/y probe pair, with no tachometer.
+def estimate_speed(x, y, fs: float, *, keyphasor=None, speed_range_hz=(1.0, None),
+                   return_confidence: bool = False) -> float | tuple[float, float]:
+    """Rotation frequency (Hz) of one x/y probe pair, with no tachometer.
 
-    With a ``keyphasor`` the pulse train decides (:func:`speed_from_keyphasor`).  Otherwise:
-
-    1. *Comb.* The spectral peaks of the pair are candidates for 1X, each scored by the
-       harmonic comb ``sum_k sqrt(P(k f)) / k`` (``k = 1..6``, ``P = |X|^2 + |Y|^2``).
-    2. *Arbitration* on the full spectrum of ``z = x + i y`` (forward ``F`` and backward
-       ``B`` magnitude of each line; directivity ``d = (F - B) / (F + B)``, the signed
-       minor-to-major axis ratio of the line's orbit).  Physical basis: the unbalance force
-       rotates with the shaft, so 1X is driven as a forward whirl, while locked sub-harmonics
-       from looseness and rub are nearly rectilinear (vertical), and a crack 2X acting on the
-       static sag is rectilinear or elliptical.  The comb cannot tell ``f`` from ``2 f`` by
-       amplitudes alone (0.5X, 1X, 1.5X look exactly like 1X, 2X, 3X), so direction decides.
-       Rules, applied to the comb winner ``f`` until none fires (at most four times):
-
-       a. *Sub-harmonic*: a line at ``m f`` (``m = 2..5``) at least 0.25 of ``f``, forward
-          (``d >= 0.5``) and more forward than ``f`` by 0.1 is 1X (the most forward of them).
-       b. *Dominant harmonic*: a line at ``f / m`` (``m = 2, 3``) of at least 0.25 of ``f``
-          (0.1 when it is more forward than ``f`` by 0.1) is 1X unless ``f`` is more
-          forward than it by 0.1.
-       c. *Whirl or whip* (once): the strongest peak above ``f``, at least 0.12 of it, not a
-          harmonic or half order of ``f``, not a combination tone (``f + q``, ``|f - q|``,
-          ``2 f - q``, ``2 q - f``) of ``f`` with a stronger line ``q``, and nearly as forward
-          as ``f`` (``d >= d_f - 0.1``), is 1X: oil whirl (0.38-0.48X), quasi-periodic
-          whirl and rub whip at the natural frequency all lie *below* the running speed.
-    3. *Refinement*: parabolic interpolation over the clear harmonics, then the speed that
-       maximises the fitted power of 1X..6X (exact windowed-line fit).
-
-    Every line must also stand 5 times above the median spectral level, so broadband noise
-    and a DC gap offset (removed first) do not matter.
-
-    Limits, measured with ``benchmarks/bench_speed.py`` on the disk probes of the default
-    simulated dataset (640 records, both presets, all fault combinations): at 0, 20 and 40 dB
-    SNR, 94.8 % of the records within 0.5 % of the true speed (seed 3; seed 4: 95.2-95.5 %),
-    against 81.6-82.0 % for the comb alone; a miss is a wrong line, not an inaccurate one (the
-    fractions within 0.5 % and 2 % agree). What still fails: oil-film period doubling of the
-    seed001 rotor where 0.5X is as forward as 1X (the estimate is 0.5X or 1/3X: nothing in ``x,
-    y`` separates it from a rotor at half speed), quasi-periodic rub/looseness records of the
-    lab rotor whose whip line and combination tones outweigh 1X (estimates 0.85-1.5X), and a
-    crack 2X at 0.25-0.5 of a weak, nearly rectilinear 1X when 2X is clearly more forward (taken
-    for 1X, estimate 2X). Give the speed or a keyphasor when it matters.
+    The one-record form of :func:`estimate_speeds` (the same numbers, bit for bit), or
+    :func:`speed_from_keyphasor` when a ``keyphasor`` is given.
 
     Parameters
     ----------
     x, y : array_like, shape (n_samples,)
-        Horizontal and vertical displacements.
+        Horizontal and vertical displacements (any unit, any DC offset).
     fs : float
         Sample rate (Hz).
-    keyphasor : array_like, optional
-        Once-per-revolution pulse train of the same length.
+    keyphasor : array_like of shape (n_samples,), optional
+        Once-per-revolution pulse train; it decides the speed (confidence 1).
     speed_range_hz : (float, float or None)
-        Search range for 1X (Hz); the upper end defaults to ``fs / (2 * 6)`` so that the comb
-        stays below Nyquist.
+        Search range for 1X (Hz); see :func:`estimate_speeds`.
+    return_confidence : bool
+        Also return the confidence in [0, 1] (:class:`SpeedEstimate`).
 
     Returns
     -------
     speed_hz : float
+    confidence : float
+        Only with ``return_confidence=True``.
 
     Examples
     --------
@@ -112,237 +161,491 @@ def estimate_speed(x, y, fs: float, *, keyphasor=None, speed_range_hz=(1.0, None
     True
     """
     fs = check_fs(fs)
+    if not isinstance(return_confidence, bool | np.bool_):
+        raise ValueError(f"return_confidence={return_confidence!r} must be True or False")
     if keyphasor is not None:
-        return speed_from_keyphasor(keyphasor, fs)
+        sp = speed_from_keyphasor(keyphasor, fs)
+        return (sp, 1.0) if return_confidence else sp
     xm = as_signal(x, "x")
     ym = as_signal(y, "y")
     if xm.ndim != 1 or xm.shape != ym.shape:
-        raise ValueError("x and y must be 1-D signals of the same length")
-    lo = float(speed_range_hz[0]) if speed_range_hz[0] is not None else 1.0
-    hi = speed_range_hz[1]
-    hi = fs / (2.0 * COMB_HARMONICS) if hi is None else float(hi)
-    if not 0 < lo < hi:
-        raise ValueError(f"speed_range_hz={speed_range_hz} must satisfy 0 < low < high")
-    lines = _Lines(xm, ym, fs)
-    if not np.any(lines.amp[1:] > 0):
-        raise ValueError("x and y are constant: no vibration to take a speed from")
-    df = lines.df
-    amp = lines.amp
-    lo_bin, hi_bin = max(int(np.ceil(lo / df)), 2), min(int(hi / df), amp.size - 2)
+        raise ValueError(f"x and y must be 1-D signals of the same length, got shapes "
+                         f"{xm.shape} and {ym.shape}")
+    est = estimate_speeds(np.stack([xm, ym])[None], fs, speed_range_hz=speed_range_hz)
+    sp = float(est.speed_hz[0])
+    return (sp, float(est.confidence[0])) if return_confidence else sp
+
+
+def _speed_range(speed_range_hz, fs: float) -> tuple[float, float]:
+    try:
+        low, high = speed_range_hz
+        lo = 1.0 if low is None else float(low)
+        hi = fs / (2.0 * COMB_HARMONICS) if high is None else float(high)
+    except (TypeError, ValueError):
+        raise ValueError(f"speed_range_hz={speed_range_hz!r} must be (low, high) in Hz, high "
+                         "may be None") from None
+    if not (np.isfinite(lo) and np.isfinite(hi) and 0 < lo < hi):
+        raise ValueError(f"speed_range_hz={speed_range_hz!r} must satisfy 0 < low < high")
+    if hi >= 0.5 * fs:
+        raise ValueError(f"speed_range_hz={speed_range_hz!r}: high must lie below the Nyquist "
+                         f"frequency {0.5 * fs:g} Hz")
+    return lo, hi
+
+
+def centred_spectrum(x: np.ndarray) -> np.ndarray:
+    """:func:`~rotorfault.features.spectrum.windowed_rfft` of ``x - mean(x)`` without another
+    pass over the samples: the periodic Hann window puts the mean ``m`` into bin 0 as
+    ``m n / 2`` and into bin 1 as ``-m n / 4``, nowhere else.
+
+    Parameters
+    ----------
+    x : ndarray of shape (n_records, n_samples)
+
+    Returns
+    -------
+    spectrum : ndarray of shape (n_records, n_samples // 2 + 1), complex
+    """
+    n = x.shape[-1]
+    spec = windowed_rfft(x)
+    mean = x.mean(axis=-1)
+    spec[:, 0] -= mean * (n / 2)
+    spec[:, 1] -= mean * (-n / 4)
+    return spec
+
+
+def estimate_speeds(signals, fs: float, *, speed_range_hz=(1.0, None)) -> SpeedEstimate:
+    """Rotation frequency and its confidence for a batch of x/y probe records.
+
+    Method (one real FFT per channel and record, then a compiled search per record):
+
+    1. *Full spectrum.* The Hann-windowed spectra ``X``, ``Y`` of the two channels give the
+       spectrum of ``z = x + i y`` at ``+f`` (forward whirl, ``F = |X + iY|``) and at ``-f``
+       (backward, ``B = |X - iY|``).  A line's *forward strength* is its ``F`` (scallop
+       corrected) and its *directivity* ``d = (F - B) / (F + B)`` is the signed minor-to-major
+       axis ratio of its orbit ellipse (+1 circular forward, 0 rectilinear).  A line counts
+       where its level ``sqrt((F^2 + B^2) / 2)`` stands :data:`PRESENT_FLOOR` times above the
+       median level, so broadband noise and a DC gap offset do not matter.
+    2. *Candidates.* The :data:`MAX_CANDIDATES` strongest forward peaks in the speed range, each
+       refined to a fraction of a bin and scored by the comb ``sum_k F(k f) / k``
+       (``k = 1..6``); the best is the first guess ``f``.
+    3. *Family rule*: the true 1X is the strongest forward synchronous family.  For a
+       fundamental ``g`` and its multiple ``m g`` (``m = 2, 3``) the lines ``j g``,
+       ``j = 1..6 m``, split into the family of ``m g`` (``j`` a multiple of ``m``) and the
+       ``1/m`` sub-harmonic family (the others); each family has a strength (the sum of its
+       ``F``) and a directivity (``sum(F - B) / sum(F + B)``).  The stronger family wins:
+       ``m g`` is the speed when its family is at least as strong, ``g`` when the sub-harmonic
+       lines *together* outweigh it.  Direction breaks near-ties: the weaker family wins when
+       it holds at least :data:`DIRECTION_RATIO` of the other's strength, is more forward by
+       :data:`DIRECTIVITY_MARGIN` and forward itself (``d >= FORWARD_DIRECTIVITY``), because
+       the unbalance force rotates with the shaft and drives 1X as a forward whirl, while the
+       locked sub-harmonics of looseness and rub are nearly rectilinear and a crack 2X acting
+       on the static sag is rectilinear or elliptical.  So a forward 0.5X of 40 % of 1X with a
+       1.5X of 10 % does not halve the speed (0.5 < 1), a crack 2X twice a more forward 1X does
+       not double it, and a sub-harmonic ``f / m`` is the speed only when its lines outweigh
+       the whole family of ``f`` or are clearly more forward.  The rule is applied to ``f``
+       (up, then down) until it no longer moves (at most :data:`MAX_SWITCHES` times).
+    4. *Whirl rule* (once): the strongest forward peak above ``f`` of at least
+       :data:`WHIRL_MIN_RATIO` of its strength, not a harmonic or half order of ``f``, not a
+       combination tone (``f + q``, ``|f - q|``, ``2 f - q``, ``2 q - f``) of ``f`` with a
+       stronger line ``q``, and nearly as forward as ``f``, is 1X: oil whirl (0.38-0.48X),
+       quasi-periodic whirl and rub whip at the natural frequency lie *below* the running
+       speed.  Then step 3 again.
+    5. *Refinement*: each clear harmonic ``k f`` is located by the exact two-bin Hann
+       interpolation of a complex line (``delta = (2 a - 1) / (1 + a)``, ``a`` the ratio of
+       the larger neighbour to the peak bin; Grandke 1983, "Interpolation algorithms for
+       discrete Fourier transforms of weighted signals", IEEE Trans. Instrum. Meas. 32(2),
+       DOI 10.1109/TIM.1983.4315077), and the speed is their average weighted by level times
+       ``k`` (the ``k``-th line pins ``f`` ``k`` times more finely).
+
+    The confidence is described in :class:`SpeedEstimate`; each record's result depends on
+    that record alone (a batch gives the numbers of one-record calls, bit for bit).
+
+    Limits, measured with ``benchmarks/bench_speed.py`` on the disk probes of the default
+    simulated dataset (640 records, both presets, all fault combinations, seed 3): at 0, 20
+    and 40 dB SNR 95.2-95.8 % of the records within 0.5 % of the true speed (the estimator
+    before issue 13: 94.8 %), 98 % of those with a confidence of at least
+    :data:`LOW_CONFIDENCE` (about 88 % of the records).  A miss is a wrong line, not an
+    inaccurate one.  What fails: oil-film period doubling or tripling of the seed001 rotor with
+    a 0.5X or 1/3X as forward as 1X and stronger (the estimate is 0.5X or 1/3X: nothing in
+    ``x, y`` separates it from a rotor at half or a third of the speed); a crack 2X that is
+    stronger than 1X and more forward than a nearly rectilinear 1X (estimate 2X: by amplitudes
+    and direction it is a rotor at twice the speed with a 0.5X); rectilinear rub or looseness
+    sub-harmonics over five times 1X; quasi-periodic rub/looseness records of the lab rotor
+    whose whip line and combination tones outweigh 1X (estimates 0.85-1.6X).  Give the speed or
+    a keyphasor when it matters.
+
+    Parameters
+    ----------
+    signals : array_like of shape (n_records, 2, n_samples) or (2, n_samples)
+        Horizontal (x) and vertical (y) displacements, any unit, any DC offset.
+    fs : float
+        Sample rate (Hz).
+    speed_range_hz : (float, float or None)
+        Search range for 1X (Hz), ``0 < low < high < fs / 2``; the upper end defaults to
+        ``fs / (2 * 6)`` so that the comb stays below Nyquist.
+
+    Returns
+    -------
+    SpeedEstimate
+        ``speed_hz``, ``confidence``, ``alternative_hz``, each of shape (n_records,).
+
+    Raises
+    ------
+    ValueError
+        Bad ``signals``, ``fs`` or ``speed_range_hz``, records too short for the range, or a
+        record whose x and y are both constant.
+
+    Examples
+    --------
+    >>> t = np.arange(10_000) / 10_000.0
+    >>> w = 2 * np.pi * 50.0 * t
+    >>> rub = np.stack([np.cos(w) + 0.4 * np.cos(w / 2) + 0.1 * np.cos(1.5 * w),   # forward
+    ...                 np.sin(w) + 0.4 * np.sin(w / 2) + 0.1 * np.sin(1.5 * w)])  # 0.5X, 1.5X
+    >>> crack = np.stack([0.5 * np.cos(w) + np.cos(2 * w),           # elliptical 2X above a
+    ...                   0.5 * np.sin(w) + 0.2 * np.sin(2 * w)])    # circular forward 1X
+    >>> est = estimate_speeds(np.stack([rub, crack]), 10_000.0)
+    >>> np.round(est.speed_hz, 3).tolist(), np.round(est.confidence, 2).tolist()
+    ([50.0, 50.0], [0.71, 0.83])
+    >>> est.alternative_hz.tolist()
+    [25.0, 100.0]
+    """
+    fs = check_fs(fs)
+    sig = as_signal(signals, "signals")
+    if sig.ndim == 2:
+        sig = sig[None]
+    if sig.ndim != 3 or sig.shape[1] != 2:
+        raise ValueError(f"signals must have shape (2, n_samples) or (n_records, 2, "
+                         f"n_samples) with x and y, got {np.shape(signals)}")
+    lo, hi = _speed_range(speed_range_hz, fs)
+    n_rec, _, n = sig.shape
+    df = fs / n
+    lo_bin, hi_bin = max(int(np.ceil(lo / df)), 2), min(int(hi / df), n // 2 - 2)
     if hi_bin <= lo_bin:
-        raise ValueError("the record is too short for the speed range")
-    seg = amp[lo_bin: hi_bin + 1]
-    is_peak = np.r_[False, (seg[1:-1] > seg[:-2]) & (seg[1:-1] >= seg[2:]), False]
-    peaks = np.flatnonzero(is_peak) + lo_bin
-    if peaks.size == 0:
-        raise ValueError("no spectral peak in the speed range")
-    peaks = peaks[np.argsort(amp[peaks])[::-1][:12]]
-    floor = lines.floor
-
-    best, best_score = None, -np.inf
-    for b in peaks:
-        f = lines.refine(int(b)) * df
-        score = sum(max(lines.line(k * f) - floor, 0.0) / k
-                    for k in range(1, COMB_HARMONICS + 1))
-        if score > best_score:
-            best, best_score = f, score
-    best = _arbitrate(best, peaks, lines, lo_bin * df, hi_bin * df)
-    f0 = _refine_with_harmonics(best, amp, df, floor, lines.refine)
-    return float(_maximise_line_power(xm, ym, fs, f0, df))
+        raise ValueError(f"records of {n} samples at fs={fs:g} Hz are too short for "
+                         f"speed_range_hz={speed_range_hz!r} (bins of {df:g} Hz)")
+    dead = np.flatnonzero((np.ptp(sig[:, 0], axis=-1) == 0) & (np.ptp(sig[:, 1], axis=-1) == 0))
+    if dead.size:
+        raise ValueError(f"record(s) {dead[:5].tolist()}: x and y are constant: no vibration to "
+                         "take a speed from")
+    out = np.empty((n_rec, 4))
+    for start in range(0, n_rec, _BLOCK):
+        block = sig[start: start + _BLOCK]
+        _search(centred_spectrum(block[:, 0]), centred_spectrum(block[:, 1]),
+                float(lo_bin), float(hi_bin), out[start: start + _BLOCK])
+    bad = np.flatnonzero(out[:, 3] != _OK)
+    if bad.size:
+        raise ValueError(f"record(s) {bad[:5].tolist()}: no spectral peak in the speed range")
+    return SpeedEstimate(speed_hz=out[:, 0] * df, confidence=out[:, 1],
+                         alternative_hz=out[:, 2] * df)
 
 
-#: Sub-harmonic rule: the line at ``m f`` must reach this fraction of ``f`` ...
-UP_MIN_RATIO = 0.25
-#: ... and this directivity (a forward, unbalance-like whirl).
-UP_MIN_DIRECTIVITY = 0.5
-#: Dominant-harmonic rule: the line at ``f / m`` must reach this fraction of ``f`` ...
-DOWN_MIN_RATIO = 0.25
-#: ... or this one when it is more forward than ``f`` by :data:`DIRECTIVITY_MARGIN`.
-DOWN_MIN_RATIO_FORWARD = 0.1
-#: A candidate line must reach this multiple of the median spectral level.
-SWITCH_MIN_FLOOR = 5.0
-#: Directivity margin: a line must be this much more forward, (F - B) / (F + B), to win.
-DIRECTIVITY_MARGIN = 0.1
-#: Whirl check: a higher line at least this fraction of the comb winner ...
-WHIRL_MIN_RATIO = 0.12
-#: ... not more than this much less forward than it.
-WHIRL_DIRECTIVITY_SLACK = 0.1
+# --- compiled search (frequencies in FFT bins) ----------------------------------------------
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _line(F, B, M, A, g, level):
+    """The line nearest bin ``g`` (the largest ``F + B`` within one bin, a local maximum whose
+    level ``A`` reaches ``level``): fractional position and scallop-corrected forward and
+    backward magnitudes; position -1 when there is none."""
+    nb = M.size
+    j = int(np.floor(g + 0.5))
+    if j < 2 or j > nb - 3:
+        return -1.0, 0.0, 0.0
+    jj = j
+    if M[j - 1] > M[jj]:
+        jj = j - 1
+    if M[j + 1] > M[jj]:
+        jj = j + 1
+    mc = M[jj]
+    if not (mc >= M[jj - 1] and mc >= M[jj + 1]) or A[jj] < level or mc <= 0:
+        return -1.0, 0.0, 0.0
+    ml, mr = M[jj - 1], M[jj + 1]
+    if mr >= ml:                       # line between jj and jj + 1
+        a = mr / mc
+        d = min(max((2.0 * a - 1.0) / (1.0 + a), 0.0), 0.5)
+    else:
+        a = ml / mc
+        d = -min(max((2.0 * a - 1.0) / (1.0 + a), 0.0), 0.5)
+    gain = 1.0 if d == 0.0 else np.sin(np.pi * d) / (np.pi * d) / (1.0 - d * d)
+    return jj + d, F[jj] / gain, B[jj] / gain
 
 
-class _Lines:
-    """Full spectrum of ``z = x + i y`` (Hann window): forward ``F`` and backward ``B``
-    magnitudes per bin, and the direction-blind level ``sqrt((F^2 + B^2) / 2)``, which equals
-    ``sqrt(|X|^2 + |Y|^2)`` of the separate real spectra."""
-
-    def __init__(self, x: np.ndarray, y: np.ndarray, fs: float):
-        n = x.size
-        z = (x - x.mean()) + 1j * (y - y.mean())
-        spec = scipy.fft.fft(z * (0.5 - 0.5 * np.cos(2.0 * np.pi * np.arange(n) / n)))
-        half = n // 2
-        self.fwd = np.abs(spec[: half + 1])
-        self.bwd = np.abs(spec[(-np.arange(half + 1)) % n])
-        self.amp = np.sqrt(0.5 * (self.fwd**2 + self.bwd**2))
-        self.df = fs / n
-        self.floor = float(np.median(self.amp[1:]))
-
-    def refine(self, b: int) -> float:
-        amp = self.amp
-        a0, a1, a2 = (np.log(amp[b + d] + 1e-300) for d in (-1, 0, 1))
-        den = a0 - 2 * a1 + a2
-        return b + (0.5 * (a0 - a2) / den if den != 0 else 0.0)
-
-    def bin(self, f: float) -> int:
-        """Bin of the largest level within one bin of ``f`` (-1 beyond the spectrum)."""
-        j = int(round(f / self.df))
-        if j < 1 or j >= self.amp.size - 2:
-            return -1
-        return j - 1 + int(np.argmax(self.amp[j - 1: j + 2]))
-
-    def line(self, f: float) -> float:
-        j = self.bin(f)
-        return 0.0 if j < 0 else float(self.amp[j])
-
-    def directivity(self, f: float) -> float:
-        """``(F - B) / (F + B)`` at ``f``: +1 circular forward whirl, 0 rectilinear, -1
-        circular backward (the signed minor-to-major axis ratio of the line's ellipse)."""
-        j = self.bin(f)
-        if j < 0:
-            return 0.0
-        fw, bw = self.fwd[j], self.bwd[j]
-        return float((fw - bw) / (fw + bw)) if fw + bw > 0 else 0.0
-
-    def present(self, f: float, level: float) -> bool:
-        a = self.line(f)
-        return a >= level and a >= SWITCH_MIN_FLOOR * self.floor
-
-    def strong_lines(self, count: int = 16) -> list[tuple[float, float]]:
-        """The ``count`` largest peaks of the full spectrum, forward and backward, as
-        (frequency in Hz, unsigned; magnitude)."""
-        out = []
-        for mag in (self.fwd, self.bwd):
-            i = np.flatnonzero((mag[1:-1] > mag[:-2]) & (mag[1:-1] >= mag[2:])) + 1
-            i = i[np.argsort(mag[i])[::-1][:count]]
-            out += [(float(j) * self.df, float(mag[j])) for j in i]
-        out.sort(key=lambda t: -t[1])
-        return out[:count]
-
-    def at(self, f: float) -> float:
-        """Refined frequency of the peak nearest ``f``."""
-        j = self.bin(f)
-        return self.refine(j) * self.df if j >= 0 else f
+@njit(cache=True, nogil=True, error_model="numpy")
+def _strength(F, B, M, A, g, level):
+    """Forward strength of the line at ``g``: its scallop-corrected ``F`` (0 if none)."""
+    return _line(F, B, M, A, g, level)[1]
 
 
-def _arbitrate(f0: float, peaks: np.ndarray, lines: _Lines, lo: float, hi: float) -> float:
-    """Rules applied to the comb winner ``f0`` until none fires (at most four times)."""
-    f = f0
-    whirl_done = False
-    for _ in range(4):
-        a = lines.line(f)
-        d = lines.directivity(f)
-        new = None
-        best_d = max(d + DIRECTIVITY_MARGIN, UP_MIN_DIRECTIVITY)
-        for m in range(2, 6):
-            g = m * f
-            if g > hi:
-                break
-            if (lines.present(g, UP_MIN_RATIO * a) and lines.directivity(g) > best_d):
-                new, best_d = g, lines.directivity(g)
-        if new is None:
+@njit(cache=True, nogil=True, error_model="numpy")
+def _families(F, B, M, A, g, m, level):
+    """Forward strength (sum of ``F``) and directivity (``sum(F - B) / sum(F + B)``) of the
+    family of ``m g`` (lines ``j g``, ``j`` a multiple of ``m``) and of the ``1/m``
+    sub-harmonic family (the other ``j``), over ``j = 1 .. m * COMB_HARMONICS``."""
+    s_hi = s_lo = n_hi = n_lo = t_hi = t_lo = 0.0
+    top = M.size - 3
+    for j in range(1, m * COMB_HARMONICS + 1):
+        h = j * g
+        if h > top:
+            break
+        pos, fa, ba = _line(F, B, M, A, h, level)
+        if pos < 0:
+            continue
+        if j % m == 0:
+            s_hi += fa
+            n_hi += fa - ba
+            t_hi += fa + ba
+        else:
+            s_lo += fa
+            n_lo += fa - ba
+            t_lo += fa + ba
+    d_hi = n_hi / t_hi if t_hi > 0 else 0.0
+    d_lo = n_lo / t_lo if t_lo > 0 else 0.0
+    return s_hi, s_lo, d_hi, d_lo
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _decide(s_hi, s_lo, d_hi, d_lo):
+    """Family rule for a pair: whether the higher speed wins, and how clearly (1: no
+    contest, 0: a tie).  The stronger family wins unless the weaker one holds at least
+    DIRECTION_RATIO of its strength and is clearly more forward."""
+    if s_hi >= s_lo:
+        win_hi = True
+        if (s_lo >= DIRECTION_RATIO * s_hi and d_lo >= d_hi + DIRECTIVITY_MARGIN
+                and d_lo >= FORWARD_DIRECTIVITY):
+            win_hi = False
+    else:
+        win_hi = (s_hi >= DIRECTION_RATIO * s_lo and d_hi >= d_lo + DIRECTIVITY_MARGIN
+                  and d_hi >= FORWARD_DIRECTIVITY)
+    s_win, s_lose = (s_hi, s_lo) if win_hi else (s_lo, s_hi)
+    d_win, d_lose = (d_hi, d_lo) if win_hi else (d_lo, d_hi)
+    if s_win <= 0:
+        return win_hi, 0.0
+    if s_win >= s_lose:                 # by strength
+        return win_hi, min(max((1.0 - s_lose / s_win) / (1.0 - CLEAR_RATIO), 0.0), 1.0)
+    # by direction: the weaker family won, so no clearer than its share of the stronger's
+    # strength, and than the directivity margin beyond the minimum
+    by_margin = (d_win - d_lose - DIRECTIVITY_MARGIN) / (DIRECTIVITY_CLEAR - DIRECTIVITY_MARGIN)
+    return win_hi, min(max(by_margin, 0.0), s_win / s_lose, 1.0)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _comb(F, B, M, A, f, level):
+    total = 0.0
+    top = M.size - 3
+    for k in range(1, COMB_HARMONICS + 1):
+        if k * f > top:
+            break
+        total += _strength(F, B, M, A, k * f, level) / k
+    return total
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _at(F, B, M, A, g, level):
+    """Refined position of the line at ``g``, or ``g`` itself when there is none."""
+    pos, _, _ = _line(F, B, M, A, g, level)
+    return pos if pos >= 0 else g
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _apply_family_rule(F, B, M, A, f, lo, hi, level):
+    for _ in range(MAX_SWITCHES):
+        new = -1.0
+        for m in (2, 3):
+            if m * f <= hi:
+                s_hi, s_lo, d_hi, d_lo = _families(F, B, M, A, f, m, level)
+                if s_hi > 0 and _decide(s_hi, s_lo, d_hi, d_lo)[0]:
+                    new = _at(F, B, M, A, m * f, level)
+                    break
+        if new < 0:
             for m in (2, 3):
                 g = f / m
-                if g < lo:
-                    break
-                dg = lines.directivity(g)
-                need = DOWN_MIN_RATIO_FORWARD if dg > d + DIRECTIVITY_MARGIN else DOWN_MIN_RATIO
-                if lines.present(g, need * a) and not d > dg + DIRECTIVITY_MARGIN:
-                    new = g
-                    break
-        if new is None and not whirl_done:
-            whirl_done = True
-            new = _whirl_switch(f, a, d, peaks, lines)
-        if new is None:
+                if g >= lo:
+                    s_hi, s_lo, d_hi, d_lo = _families(F, B, M, A, g, m, level)
+                    if s_lo > 0 and not _decide(s_hi, s_lo, d_hi, d_lo)[0]:
+                        new = _at(F, B, M, A, g, level)
+                        break
+        if new < 0:
             break
-        f = lines.at(new)
+        f = new
     return f
 
 
-def _whirl_switch(f: float, a: float, d: float, peaks: np.ndarray, lines: _Lines):
-    tol = 2.5 * lines.df
-    strong = lines.strong_lines()
-    best, best_a = None, WHIRL_MIN_RATIO * a
-    for b in peaks:
-        p = float(b) * lines.df
+@njit(cache=True, nogil=True, error_model="numpy")
+def _directivity(F, B, M, A, g, level):
+    pos, fa, ba = _line(F, B, M, A, g, level)
+    if pos < 0 or fa + ba <= 0:
+        return 0.0
+    return (fa - ba) / (fa + ba)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _top_peaks(mag, lo, hi, level, A, count, pos_out, val_out):
+    """The ``count`` largest local maxima of ``mag`` in bins ``lo..hi`` whose level ``A``
+    reaches ``level``, largest first; returns how many were found."""
+    found = 0
+    for k in range(max(lo, 1), min(hi, mag.size - 2) + 1):
+        v = mag[k]
+        if not (v > mag[k - 1] and v >= mag[k + 1]) or A[k] < level:
+            continue
+        if found == count and v <= val_out[count - 1]:
+            continue
+        i = found if found < count else count - 1
+        while i > 0 and val_out[i - 1] < v:
+            val_out[i] = val_out[i - 1]
+            pos_out[i] = pos_out[i - 1]
+            i -= 1
+        val_out[i] = v
+        pos_out[i] = k
+        if found < count:
+            found += 1
+    return found
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _whirl_switch(F, B, M, A, f, cand, n_cand, level):
+    """The 1X above a sub-synchronous whirl winner ``f`` (step 4), or -1."""
+    tol = 2.5
+    s_f = _strength(F, B, M, A, f, level)
+    d_f = _directivity(F, B, M, A, f, level)
+    q_pos = np.empty(_STRONG_LINES, dtype=np.int64)
+    q_val = np.empty(_STRONG_LINES)
+    b_pos = np.empty(_STRONG_LINES, dtype=np.int64)
+    b_val = np.empty(_STRONG_LINES)
+    n_f = _top_peaks(F, 1, M.size - 2, 0.0, A, _STRONG_LINES, q_pos, q_val)
+    n_b = _top_peaks(B, 1, M.size - 2, 0.0, A, _STRONG_LINES, b_pos, b_val)
+    best = -1.0
+    best_s = WHIRL_MIN_RATIO * s_f
+    for c in range(n_cand):
+        p = _at(F, B, M, A, float(cand[c]), level)
         if p <= 1.05 * f:
             continue
-        k = round(2 * p / f)
+        k = np.floor(2.0 * p / f + 0.5)
         if abs(p - 0.5 * k * f) <= max(tol, 0.01 * p):
-            continue        # harmonic or half-order line of f
-        ap = lines.amp[b]
-        if (ap <= best_a or ap < SWITCH_MIN_FLOOR * lines.floor
-                or lines.directivity(p) < d - WHIRL_DIRECTIVITY_SLACK):
+            continue                    # harmonic or half-order line of f
+        pos, fa, ba = _line(F, B, M, A, p, level)
+        if pos < 0:
             continue
+        s_p = fa
+        if s_p <= best_s or (fa - ba) / (fa + ba) < d_f - WHIRL_DIRECTIVITY_SLACK:
+            continue
+        a_p = A[int(np.floor(pos + 0.5))]
         comb = False
-        for q, aq in strong:
-            if aq <= ap or abs(q - p) <= tol or abs(q - f) <= tol:
-                continue
-            if min(abs(p - (f + q)), abs(p - abs(f - q)), abs(p - (2 * f - q)),
-                   abs(p - (2 * q - f))) <= tol:
-                comb = True
+        for side in range(2):
+            npk = n_f if side == 0 else n_b
+            for i in range(npk):
+                q = float(q_pos[i] if side == 0 else b_pos[i])
+                aq = q_val[i] if side == 0 else b_val[i]
+                if aq <= a_p or abs(q - p) <= tol or abs(q - f) <= tol:
+                    continue
+                if min(abs(p - (f + q)), abs(p - abs(f - q)), abs(p - (2 * f - q)),
+                       abs(p - (2 * q - f))) <= tol:
+                    comb = True
+                    break
+            if comb:
                 break
         if not comb:
-            best, best_a = p, ap
+            best, best_s = p, s_p
     return best
 
 
-def _maximise_line_power(x: np.ndarray, y: np.ndarray, fs: float, f0: float, df: float
-                         ) -> float:
-    """Final refinement: the speed whose harmonics 1X..6X (those below Nyquist) hold the most
-    fitted power in x and y (golden-section search over +-0.25 bin); the exact windowed-line fit
-    of :func:`~rotorfault.features.spectrum.order_lines` makes the optimum sharp."""
-    from .spectrum import _HALF_BINS, fit_lines_masked
-
-    n = x.size
-    spec = windowed_rfft(np.stack([x - x.mean(), y - y.mean()]))
-    top = max(1, min(COMB_HARMONICS, int((0.5 * fs - (_HALF_BINS + 2) * df) // (f0 + df))))
-    orders = np.arange(1.0, top + 1.0)
-    active = np.ones((2, orders.size), dtype=bool)
-
-    def power(f: float) -> float:
-        amp, _ = fit_lines_masked(spec, n, fs, np.array([f, f]), orders, active)
-        return float(np.sum(amp**2))
-
-    lo, hi = f0 - 0.25 * df, f0 + 0.25 * df
-    ratio = (np.sqrt(5.0) - 1.0) / 2.0
-    a, b = hi - ratio * (hi - lo), lo + ratio * (hi - lo)
-    pa, pb = power(a), power(b)
-    for _ in range(24):
-        if pa > pb:
-            hi, b, pb = b, a, pa
-            a = hi - ratio * (hi - lo)
-            pa = power(a)
-        else:
-            lo, a, pa = a, b, pb
-            b = lo + ratio * (hi - lo)
-            pb = power(b)
-    return 0.5 * (lo + hi)
-
-
-def _refine_with_harmonics(f: float, amp: np.ndarray, df: float, floor: float, refine) -> float:
-    """Average the fundamental over the clear harmonics ``k f`` (peak located to a fraction of a
-    bin near each), weighted by amplitude times ``k``: the k-th line pins ``f`` k times more
-    finely."""
-    num = den = 0.0
+@njit(cache=True, nogil=True, error_model="numpy")
+def _refine(F, B, M, A, f, level):
+    """Average of the clear harmonics' ``(k-th line position) / k``, weighted by level * k."""
+    num = 0.0
+    den = 0.0
+    top = M.size - 3
     for k in range(1, COMB_HARMONICS + 1):
-        b = int(round(k * f / df))
-        if b < 2 or b > amp.size - 3:
+        if k * f > top:
             break
-        j = b - 1 + int(np.argmax(amp[b - 1: b + 2]))
-        if amp[j] < 10.0 * floor or not (amp[j] >= amp[j - 1] and amp[j] >= amp[j + 1]):
+        pos, fa, ba = _line(F, B, M, A, k * f, level)
+        if pos < 0:
             continue
-        fk = refine(j) * df / k
-        if abs(fk - f) > 0.5 * df:
+        fk = pos / k
+        if abs(fk - f) > 0.5:
             continue
-        w = amp[j] * k
+        w = (fa + ba) * k
         num += w * fk
         den += w
     return num / den if den > 0 else f
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _confidence(F, B, M, A, f, lo, hi, level, floor):
+    """Family margin and noise margin of ``f`` (see :class:`SpeedEstimate`), with the
+    runner-up speed (-1 when none)."""
+    family = 1.0 if _strength(F, B, M, A, f, level) > 0 else 0.0
+    alt = -1.0
+    for m in (2, 3):
+        for up in (True, False):
+            g = f if up else f / m
+            if (up and m * f > hi) or (not up and g < lo):
+                continue
+            s_hi, s_lo, d_hi, d_lo = _families(F, B, M, A, g, m, level)
+            if (s_lo if up else s_hi) <= 0:
+                continue                # no competing family at all
+            clear = _decide(s_hi, s_lo, d_hi, d_lo)[1]
+            if clear < family:
+                family = clear
+                alt = m * f if up else g
+    j = int(np.floor(f + 0.5))
+    q = max(A[j - 1], A[j], A[j + 1]) / floor if floor > 0 else np.inf
+    noise = min(max(np.log(q / PRESENT_FLOOR) / np.log(SNR_FULL / PRESENT_FLOOR), 0.0), 1.0)
+    return min(family, noise), alt
+
+
+@njit(cache=True, nogil=True, parallel=True, error_model="numpy")
+def _search(X, Y, lo, hi, out):
+    """Per record: ``out[r] = (speed, confidence, runner-up, status)``, speeds in bins."""
+    n_rec, nb = X.shape
+    for r in prange(n_rec):
+        F = np.empty(nb)
+        B = np.empty(nb)
+        M = np.empty(nb)
+        A = np.empty(nb)
+        for k in range(nb):
+            xr, xi = X[r, k].real, X[r, k].imag
+            yr, yi = Y[r, k].real, Y[r, k].imag
+            F[k] = np.hypot(xr - yi, xi + yr)          # |X + iY|: z at +f
+            B[k] = np.hypot(xr + yi, xi - yr)          # |X - iY|: z at -f
+            M[k] = F[k] + B[k]
+            A[k] = np.sqrt(0.5 * (F[k] * F[k] + B[k] * B[k]))
+        floor = np.median(A[1:])
+        level = PRESENT_FLOOR * floor
+        cand = np.empty(MAX_CANDIDATES, dtype=np.int64)
+        cval = np.empty(MAX_CANDIDATES)
+        n_cand = _top_peaks(F, int(lo), int(hi), level, A, MAX_CANDIDATES, cand, cval)
+        best = -1.0
+        best_score = 0.0
+        for c in range(n_cand):
+            f = _at(F, B, M, A, float(cand[c]), level)
+            score = _comb(F, B, M, A, f, level)
+            if score > best_score:
+                best, best_score = f, score
+        if best < 0:
+            # no forward peak clear of the noise: the largest line of any direction, confidence 0
+            n_any = _top_peaks(M, int(lo), int(hi), 0.0, A, 1, cand, cval)
+            if n_any == 0:
+                out[r, 0] = np.nan
+                out[r, 1] = 0.0
+                out[r, 2] = np.nan
+                out[r, 3] = _NO_PEAK
+                continue
+            f = _at(F, B, M, A, float(cand[0]), 0.0)
+            out[r, 0] = _refine(F, B, M, A, f, 0.0)
+            out[r, 1] = 0.0
+            out[r, 2] = np.nan
+            out[r, 3] = _OK
+            continue
+        f = _apply_family_rule(F, B, M, A, best, lo, hi, level)
+        whirl = _whirl_switch(F, B, M, A, f, cand, n_cand, level)
+        overridden = f
+        if whirl > 0:
+            f = _apply_family_rule(F, B, M, A, whirl, lo, hi, level)
+        f = _refine(F, B, M, A, f, REFINE_FLOOR * floor)
+        conf, alt = _confidence(F, B, M, A, f, lo, hi, level, floor)
+        if whirl > 0:
+            conf = min(conf, WHIRL_CONFIDENCE)
+            alt = overridden
+        out[r, 0] = f
+        out[r, 1] = conf
+        out[r, 2] = alt if alt > 0 else np.nan
+        out[r, 3] = _OK

@@ -42,9 +42,8 @@ from .spectrum import (
     fit_lines_masked,
     harmonic_decay_exponent,
     spectral_summary,
-    windowed_rfft,
 )
-from .speed import estimate_speed, speed_from_keyphasor
+from .speed import centred_spectrum, estimate_speeds, speed_from_keyphasor
 from .time_domain import _moments
 from .wavelet import RULES, _packet_energies, denoise_records, wavelet_denoise
 
@@ -160,7 +159,9 @@ def extract_features(signals, fs: float, speed=None, denoise=None, *, keyphasor=
     fs : float
         Sample rate (Hz).
     speed : float or array_like of shape (n_records,), optional
-        Rotation frequency (Hz); estimated from the signals (or the keyphasor) when omitted.
+        Rotation frequency (Hz).  When omitted: from the keyphasor, or else estimated from the
+        signals, all records at once, by :func:`~rotorfault.features.speed.estimate_speeds`
+        (the table does not carry the estimate's confidence: call that function for it).
     denoise : str or dict, optional
         Wavelet-denoise each channel first.  A rule (``"universal"``, ``"sure"``,
         ``"bayes"``) thresholds only the detail levels above the rotor's harmonics
@@ -207,7 +208,7 @@ def extract_features(signals, fs: float, speed=None, denoise=None, *, keyphasor=
                 raise ValueError(f"keyphasor must have shape ({n_rec}, {n}), got {kp.shape}")
             sp = np.array([speed_from_keyphasor(k, fs) for k in kp])
         else:
-            sp = np.array([estimate_speed(s[0], s[1], fs) for s in sig])
+            sp = estimate_speeds(sig, fs).speed_hz
             estimated[:] = 1.0
     else:
         sp = np.asarray(speed, dtype=float)
@@ -243,14 +244,11 @@ def _features_block(sig: np.ndarray, fs: float, sp: np.ndarray, estimated: np.nd
         sig = _denoise(sig, fs, sp, denoise)
     cols: dict[str, np.ndarray] = {"speed_hz": sp, "speed_estimated": estimated}
     phasors = {}
+    # each channel copied once, contiguous, for every kernel (the orbit's included)
+    chans = [np.ascontiguousarray(sig[:, 0]), np.ascontiguousarray(sig[:, 1])]
     for ci, c in enumerate(("x", "y")):
-        x = np.ascontiguousarray(sig[:, ci])
-        # spectrum of (x - mean) without another pass: the periodic Hann window puts the mean
-        # m into bin 0 as m n/2 and into bin 1 as -m n/4, nowhere else
-        spec = windowed_rfft(x)
-        mean = x.mean(axis=1)
-        spec[:, 0] -= mean * (n / 2)
-        spec[:, 1] -= mean * (-n / 4)
+        x = chans[ci]
+        spec = centred_spectrum(x)              # Hann spectrum of x - mean, one pass
         amp, ph = _lines(x, spec, fs, sp)
         phasors[c] = amp * np.exp(1j * ph)
         i1 = DEFAULT_ORDERS.index(1.0)
@@ -291,7 +289,7 @@ def _features_block(sig: np.ndarray, fs: float, sp: np.ndarray, estimated: np.nd
         cols[f"fullspec_bw_fw_{tag}"] = np.where(fw[:, j] > 0, bw[:, j] / np.where(
             fw[:, j] > 0, fw[:, j], 1.0), np.nan)
     harm_idx = [DEFAULT_ORDERS.index(float(k)) for k in range(1, 5)]
-    om = orbit_shape_metrics(sig[:, 0], sig[:, 1], fs, sp, phasors["x"][:, harm_idx],
+    om = orbit_shape_metrics(chans[0], chans[1], fs, sp, phasors["x"][:, harm_idx],
                              phasors["y"][:, harm_idx])
     cols["orbit_major_um"] = om["major"] * _UM
     cols["orbit_minor_um"] = om["minor"] * _UM

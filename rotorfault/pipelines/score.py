@@ -22,7 +22,7 @@ import numpy as np
 import pandas as pd
 from scipy.signal import resample_poly
 
-from ..features.speed import estimate_speed, speed_from_keyphasor
+from ..features.speed import estimate_speeds, speed_from_keyphasor
 from ..features.table import extract_features
 from ..models.explain import feature_evidence
 from ..models.feature_classifier import FeatureClassifier
@@ -60,10 +60,34 @@ class ScoreResult:
     proba: dict[str, float] = field(default_factory=dict)
     decision: dict[str, int] = field(default_factory=dict)
     evidence: dict[str, list[str]] = field(default_factory=dict)
+    #: Confidence in [0, 1] of an estimated speed, the lowest over the windows whose speed was
+    #: estimated (:class:`~rotorfault.features.speed.SpeedEstimate`); NaN when every window's
+    #: speed was given or read off the keyphasor.
+    speed_confidence: float = math.nan
+    #: The runner-up speed (rev/min) of the least confident window, NaN when there is none.
+    speed_alternative_rpm: float = math.nan
 
     @property
     def ok(self) -> bool:
         return self.error is None
+
+    @property
+    def low_confidence_speed(self) -> bool:
+        """The speed was estimated from the signals and its confidence is low (below
+        :data:`~rotorfault.features.speed.LOW_CONFIDENCE`): the results may be for the wrong
+        orders."""
+        from ..features.speed import LOW_CONFIDENCE
+
+        return bool(self.speed_confidence < LOW_CONFIDENCE)   # NaN: not estimated, False
+
+    def speed_note(self) -> str:
+        """One line on a low-confidence speed estimate, ``""`` when there is nothing to say."""
+        if not self.ok or not self.low_confidence_speed:
+            return ""
+        alt = ("" if math.isnan(self.speed_alternative_rpm)
+               else f"; {self.speed_alternative_rpm:.0f} rpm also fits the spectrum")
+        return (f"low-confidence speed estimate {self.speed_rpm:.0f} rpm (confidence "
+                f"{self.speed_confidence:.2f}{alt}): give the speed or a keyphasor")
 
     def faults(self) -> str:
         """The faults found, ``+``-joined, or ``none``."""
@@ -84,7 +108,13 @@ class ScoreResult:
                 "n_windows": self.n_windows, "truncated": self.truncated,
                 "duration_s": self.duration_s,
                 "faults": self.faults() if self.ok else None,
-                "decision": self.decision, "proba": self.proba, "evidence": self.evidence}
+                "decision": self.decision, "proba": self.proba, "evidence": self.evidence,
+                "speed_confidence": (None if math.isnan(self.speed_confidence)
+                                     else self.speed_confidence),
+                "speed_alternative_rpm": (None if math.isnan(self.speed_alternative_rpm)
+                                          else self.speed_alternative_rpm),
+                "low_confidence_speed": self.low_confidence_speed,
+                "speed_note": self.speed_note()}
 
 
 @dataclass(frozen=True)
@@ -197,15 +227,19 @@ def _failed(res: ScoreResult, message: str) -> ScoreResult:
 
 
 def _window_speed(w, rpm):
-    """Speed (Hz) of a window and where it came from."""
+    """Speed (Hz) of a window, where it came from, and for an estimate its confidence and the
+    runner-up speed (Hz; both NaN for a given or keyphasor speed)."""
     if rpm is not None:
-        return rpm / 60.0, "given"
+        return rpm / 60.0, "given", math.nan, math.nan
+    source = "estimated"
     if w.keyphasor is not None:
         try:
-            return speed_from_keyphasor(w.keyphasor, w.fs), "keyphasor"
+            return speed_from_keyphasor(w.keyphasor, w.fs), "keyphasor", math.nan, math.nan
         except ValueError as exc:                      # dead or flat keyphasor: the signals
-            return estimate_speed(w.x, w.y, w.fs), f"estimated (keyphasor unusable: {exc})"
-    return estimate_speed(w.x, w.y, w.fs), "estimated"
+            source = f"estimated (keyphasor unusable: {exc})"
+    est = estimate_speeds(np.stack([w.x, w.y]), w.fs)
+    return (float(est.speed_hz[0]), source, float(est.confidence[0]),
+            float(est.alternative_hz[0]))
 
 
 def model_rate_signals(signals: np.ndarray, fs: float, model_fs: float | None
@@ -269,14 +303,14 @@ def _score_into(res: ScoreResult, sm: ScoringModel, path: Path, *, rpm, fs, unit
                          "resamples to its own rate): check the time unit"
                          + (", or record at a higher rate" if low else ""))
     window = max(8, int(round(sm.record_s * fs_probe)))
-    rows, speeds, sources = [], [], []
+    rows, speeds, sources, confidences = [], [], [], []
     for k, w in enumerate(read_windows(path, columns=columns, fs=fs, units=units,
                                        window=window, max_windows=max_windows + 1,
                                        skip_roles=skip)):
         if k == max_windows:         # one more window exists: the file was cut
             res.truncated = True
             break
-        sp, src = _window_speed(w, rpm)
+        sp, src, conf, alt = _window_speed(w, rpm)
         revs = sp * w.x.size / w.fs
         if revs < sm.min_revolutions:
             raise ValueError(f"too short: {w.x.size} samples hold {revs:.1f} revolutions at "
@@ -293,6 +327,8 @@ def _score_into(res: ScoreResult, sm: ScoringModel, path: Path, *, rpm, fs, unit
         rows.append(feats)
         speeds.append(sp)
         sources.append(src)
+        if not math.isnan(conf):
+            confidences.append((conf, alt))
         res.fs_hz = w.fs
         res.features_fs_hz = fs_feat
         res.duration_s += w.x.size / w.fs
@@ -303,6 +339,10 @@ def _score_into(res: ScoreResult, sm: ScoringModel, path: Path, *, rpm, fs, unit
     res.n_windows = len(rows)
     res.speed_rpm = float(np.median(speeds) * 60.0)
     res.speed_source = "; ".join(dict.fromkeys(sources))
+    if confidences:
+        conf, alt = min(confidences, key=lambda c: c[0])
+        res.speed_confidence = conf
+        res.speed_alternative_rpm = alt * 60.0
     res.proba = {lab: float(v) for lab, v in zip(sm.labels, mean)}
     res.decision = {lab: int(v >= t) for lab, v, t in zip(sm.labels, mean, clf.thresholds_)}
     if evidence:
@@ -423,8 +463,9 @@ def _score_on_dask(address: str, model_path: str, names: list[str], options: dic
 def results_frame(results: Iterable[ScoreResult], labels: Sequence[str] | None = None
                   ) -> pd.DataFrame:
     """Results as a table: ``file``, ``speed_rpm``, one 0/1 column per label, ``p_<label>``,
-    then ``speed_source``, ``n_windows``, ``evidence`` and ``error`` (the columns are the
-    same when every file failed)."""
+    then ``speed_source``, ``n_windows``, ``evidence``, ``error``, ``speed_confidence`` (of an
+    estimated speed, empty otherwise) and ``speed_note`` (a low-confidence estimate; empty
+    otherwise); the columns are the same when every file failed."""
     results = list(results)
     if labels is None:
         labels = next((r.labels for r in results if r.labels), [])
@@ -435,10 +476,14 @@ def results_frame(results: Iterable[ScoreResult], labels: Sequence[str] | None =
         row.update({lab: r.decision.get(lab, pd.NA) for lab in labels})
         row.update({f"p_{lab}": round(r.proba[lab], 4) if r.ok else np.nan for lab in labels})
         row.update({"speed_source": r.speed_source, "n_windows": r.n_windows,
-                    "evidence": r.evidence_text(), "error": r.error or ""})
+                    "evidence": r.evidence_text(), "error": r.error or "",
+                    "speed_confidence": (round(r.speed_confidence, 3) if r.ok
+                                         else np.nan),
+                    "speed_note": r.speed_note()})
         rows.append(row)
     columns = (["file", "speed_rpm", *labels, *(f"p_{lab}" for lab in labels),
-                "speed_source", "n_windows", "evidence", "error"])
+                "speed_source", "n_windows", "evidence", "error", "speed_confidence",
+                "speed_note"])
     frame = pd.DataFrame(rows, columns=columns)
     for lab in labels:
         frame[lab] = frame[lab].astype("Int64")

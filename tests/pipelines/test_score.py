@@ -294,3 +294,55 @@ def test_a_file_at_another_sample_rate_is_resampled_to_the_models(exported, tmp_
     frame.to_csv(wrong, index=False, float_format="%.9e")
     bad = score_file(sm, wrong)
     assert not bad.ok and "too high for this model" in bad.error
+
+
+def test_an_estimated_speed_carries_its_confidence_and_a_low_one_is_flagged(exported,
+                                                                               tmp_path):
+    root, _, _ = exported
+    path, row = _good_file(exported)
+    frame = pd.read_csv(path).drop(columns=["keyphasor"])
+    plain = tmp_path / "plain.csv"
+    frame.to_csv(plain, index=False, float_format="%.9e")
+    # a forward 0.5X stronger than 1X and as forward (oil-film period doubling): the
+    # estimate is half the speed, with a low confidence and the true speed as the runner-up
+    # (at 1.6 times the record's speed, so that half of it holds the revolutions the model needs)
+    rpm = 1.6 * float(row["speed_rpm"])
+    fr = rpm / 60.0
+    t = frame["t"].to_numpy()
+    w = 2 * np.pi * fr * t
+    amb = frame.copy()
+    amb["x"] = 40e-6 * (np.cos(w) + 1.3 * np.cos(w / 2 + 0.9) + 0.1 * np.cos(1.5 * w))
+    amb["y"] = 40e-6 * (np.sin(w) + 1.3 * np.sin(w / 2 + 0.9) + 0.1 * np.sin(1.5 * w)) - 1e-4
+    ambiguous = tmp_path / "ambiguous.csv"
+    amb.to_csv(ambiguous, index=False, float_format="%.9e")
+    sm = load_scoring_model(root / "model")
+    good = score_file(sm, plain)
+    assert good.ok and good.speed_source == "estimated"
+    assert good.speed_rpm == pytest.approx(row["speed_rpm"], rel=1e-3)
+    assert 0.5 <= good.speed_confidence <= 1 and not good.low_confidence_speed
+    assert good.speed_note() == ""
+    low = score_file(sm, ambiguous)
+    assert low.ok, low.error
+    assert low.speed_rpm == pytest.approx(rpm / 2, rel=1e-3)
+    assert low.low_confidence_speed and low.speed_confidence < 0.5
+    assert low.speed_alternative_rpm == pytest.approx(rpm, rel=1e-3)
+    note = low.speed_note()
+    assert note.startswith("low-confidence speed estimate") and f"{rpm:.0f} rpm also" in note
+    given = score_file(sm, ambiguous, rpm=rpm)
+    assert np.isnan(given.speed_confidence) and not given.low_confidence_speed
+    # in the CSV and JSON results: added after the existing columns and keys
+    out = tmp_path / "res.csv"
+    assert main(["score", str(root / "model"), str(path), str(plain), str(ambiguous),
+                 "--out", str(out)]) == 0
+    got = pd.read_csv(out, keep_default_na=False, na_values=[""])
+    assert list(got.columns[-6:]) == ["speed_source", "n_windows", "evidence", "error",
+                                      "speed_confidence", "speed_note"]
+    assert np.isnan(got["speed_confidence"][0])                   # keyphasor: not estimated
+    assert got["speed_confidence"][1] == pytest.approx(good.speed_confidence, abs=1e-3)
+    assert got["speed_note"].fillna("").tolist() == ["", "", note]
+    out_json = tmp_path / "res.json"
+    assert main(["score", str(root / "model"), str(ambiguous), "--out", str(out_json)]) == 0
+    (result,) = json.loads(out_json.read_text())["results"]
+    assert result["low_confidence_speed"] is True and result["speed_note"] == note
+    assert result["speed_confidence"] == pytest.approx(low.speed_confidence)
+    assert {"speed_rpm", "speed_source", "faults", "proba"} <= set(result)
