@@ -17,6 +17,23 @@ PROBE_CHANNELS = {"disk": ("disk_x", "disk_y"), "journal": ("journal_x", "journa
 SPEED_SOURCES = ("keyphasor", "estimate")
 
 
+def probe_channels(dataset: Dataset, probe: str) -> tuple[str, str]:
+    """The ``x`` and ``y`` channel names of ``probe`` in ``dataset``; ValueError lists the
+    dataset's probes.
+
+    Examples
+    --------
+    >>> from pathlib import Path
+    >>> import pandas as pd
+    >>> ds = Dataset(Path("."), {"probes": ["bearing_a", "disk1"]}, pd.DataFrame())
+    >>> probe_channels(ds, "disk1")
+    ('disk1_x', 'disk1_y')
+    """
+    if probe not in dataset.probes:
+        raise ValueError(f"unknown probe {probe!r}; valid: {', '.join(dataset.probes)}")
+    return f"{probe}_x", f"{probe}_y"
+
+
 def dataset_features(dataset: Dataset | str, *, probe: str = "disk",
                      snr_db=None, denoise=None, speed: str = "keyphasor",
                      batch_size: int = 256,
@@ -27,8 +44,9 @@ def dataset_features(dataset: Dataset | str, *, probe: str = "disk",
     ----------
     dataset : Dataset or path
         From :func:`~rotorfault.simulate.load_dataset`.
-    probe : {"disk", "journal"}
-        Probe plane whose x/y signals are used.
+    probe : str
+        Probe plane whose x/y signals are used: ``"disk"`` or ``"journal"`` for the presets,
+        a probe name of the description for a machine dataset.
     snr_db : float or array_like of shape (n_good,), optional
         Add measurement noise at this SNR first (reproducible per record); an array gives one
         SNR per good record, in ``dataset.good`` order.
@@ -48,8 +66,7 @@ def dataset_features(dataset: Dataset | str, *, probe: str = "disk",
         ``record_id``, ``snr_db`` (NaN when clean), then the feature columns.
     """
     ds = load_dataset(dataset) if not isinstance(dataset, Dataset) else dataset
-    if probe not in PROBE_CHANNELS:
-        raise ValueError(f"unknown probe {probe!r}; valid: {', '.join(PROBE_CHANNELS)}")
+    channels = probe_channels(ds, probe)
     if speed not in SPEED_SOURCES:
         raise ValueError(f"unknown speed source {speed!r}; valid: {', '.join(SPEED_SOURCES)}")
     ids = ds.good
@@ -67,7 +84,7 @@ def dataset_features(dataset: Dataset | str, *, probe: str = "disk",
     for start in range(0, ids.size, batch_size):
         chunk = ids[start: start + batch_size]
         chunk_snr = None if snrs is None else snrs[start: start + batch_size]
-        signals = ds.signals(chunk, channels=PROBE_CHANNELS[probe], snr_db=chunk_snr)
+        signals = ds.signals(chunk, channels=channels, snr_db=chunk_snr)
         if speed == "keyphasor":
             sp = np.array([speed_from_keyphasor(ds.keyphasor(int(r)), ds.fs) for r in chunk])
         else:

@@ -31,13 +31,16 @@ from .._files import atomic_write
 from . import model as m
 from .build import parameter_row
 from .config import GenerationConfig
-from .labels import LABELS, class_id, class_name
+from .labels import FAULT_LABELS, LABELS, class_id, class_name
+from .machine_sampling import MachineGenerationConfig, generate_machine_shard
 from .noise import add_measurement_noise, noise_rng
 from .records import CHANNELS, keyphasor_signal, simulate_records
 from .sampling import inactive_faults, sample_scenario
 from .visibility import fault_effects
 
 FORMAT_VERSION = 1
+#: Probe planes of preset datasets (channels ``<probe>_x``, ``<probe>_y``).
+PRESET_PROBES = ("disk", "journal")
 INFO_FILE = "dataset.json"
 METADATA_FILE = "metadata.parquet"
 
@@ -104,6 +107,11 @@ def generate_shard(cfg: GenerationConfig, shard: int, visibility: bool = False
     attempt depends only on the record's own seed and earlier attempts, never on its shard
     neighbours.
     """
+    if isinstance(cfg, MachineGenerationConfig):
+        if visibility:
+            raise DatasetError("fault visibility (twins) is not available for machine "
+                               "datasets yet")
+        return generate_machine_shard(cfg, shard)
     start = shard * cfg.shard_size
     ids = list(range(start, min(start + cfg.shard_size, cfg.n_records)))
     best: dict[int, tuple[int, Any, dict, list[str], np.ndarray]] = {}
@@ -147,12 +155,23 @@ def generate_shard(cfg: GenerationConfig, shard: int, visibility: bool = False
     return signals, frame
 
 
-def _info(cfg: GenerationConfig, visibility: bool = False) -> dict[str, Any]:
+def _info(cfg: GenerationConfig | MachineGenerationConfig, visibility: bool = False
+          ) -> dict[str, Any]:
+    machine = isinstance(cfg, MachineGenerationConfig)
+    if machine:
+        probes = [p.name for p in cfg.machine.probes]
+        channels = [f"{name}_{c}" for name in probes for c in "xy"]
+        fault_labels = [n for n in cfg.labels if n != "fluid"]
+    else:
+        probes, channels, fault_labels = list(PRESET_PROBES), list(CHANNELS), list(FAULT_LABELS)
     return {
         "format_version": FORMAT_VERSION, "rotorfault_version": __version__,
         "name": cfg.name, "fingerprint": cfg.fingerprint(), "config": cfg.to_dict(),
+        "kind": "machine" if machine else "preset",
+        "machine": cfg.machine.name if machine else None,
+        "probes": probes, "fault_labels": fault_labels,
         "fs_hz": cfg.fs_hz, "n_samples": int(round(cfg.duration_s * cfg.fs_hz)),
-        "channels": list(CHANNELS), "units": "m", "dtype": "float32",
+        "channels": channels, "units": "m", "dtype": "float32",
         "n_records": cfg.n_records, "shard_size": cfg.shard_size,
         "n_shards": math.ceil(cfg.n_records / cfg.shard_size),
         "frame": "bearing centre line, X horizontal, Y up; static sag included",
@@ -294,7 +313,23 @@ class Dataset:
         return int(self.info["n_samples"])
 
     @property
-    def config(self) -> GenerationConfig:
+    def probes(self) -> tuple[str, ...]:
+        """Probe planes with ``<probe>_x``/``<probe>_y`` channels (the presets' ``disk`` and
+        ``journal``, or a machine's probes in description order)."""
+        return tuple(self.info.get("probes", PRESET_PROBES))
+
+    @property
+    def fault_labels(self) -> tuple[str, ...]:
+        """Fault labels of this dataset (a machine's: the fault tables it has)."""
+        return tuple(self.info.get("fault_labels", FAULT_LABELS))
+
+    @property
+    def machine(self) -> str | None:
+        """Name of the machine a machine dataset was made of (None for presets)."""
+        return self.info.get("machine")
+
+    @property
+    def config(self) -> GenerationConfig | MachineGenerationConfig:
         """The generation config, re-validated."""
         raw = self.info["config"]
         return _config_from_dict(raw)
@@ -412,6 +447,9 @@ def _config_from_dict(raw: dict[str, Any]) -> GenerationConfig:
     """Rebuild a config from its stored JSON form."""
     from .config import Interval, SpeedRule
 
+    if "machine_text" in raw:
+        return _machine_config_from_dict(raw)
+
     def iv(d):
         return Interval(float(d["low"]), float(d["high"]), bool(d["log"]))
 
@@ -424,6 +462,15 @@ def _config_from_dict(raw: dict[str, Any]) -> GenerationConfig:
     kw["presets"] = tuple(raw["presets"])
     kw["liquids"] = tuple(raw["liquids"])
     return GenerationConfig(**kw)
+
+
+def _machine_config_from_dict(raw: dict[str, Any]) -> MachineGenerationConfig:
+    from .machine_file import parse_machine
+
+    machine = parse_machine(raw["machine_text"], source=f"machine {raw['machine_name']!r}")
+    fields = {k: (tuple(v) if isinstance(v, list) else v) for k, v in raw.items()
+              if k not in ("machine_name", "machine_hash", "machine_text")}
+    return MachineGenerationConfig(machine=machine, **fields)
 
 
 def load_dataset(path: str | Path) -> Dataset:

@@ -23,6 +23,7 @@ long, up to twice.  What the user knows only roughly is randomised around the de
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import math
@@ -31,6 +32,7 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+from threadpoolctl import threadpool_limits
 
 from .machine_description import MachineDescription
 from .machine_records import simulate_machine_records
@@ -324,8 +326,24 @@ def _metadata_row(cfg: MachineGenerationConfig, scen: MachineScenario, facts: di
         "bearing_damping_scale": rec.bearing_damping_scale,
         "shaft_damping_scale": rec.shaft_damping_scale,
     }
-    out.update({k: v for k, v in facts.items() if k != "omega"})
+    crit = first_critical_rpm(cfg.machine)
+    out.update(preset=cfg.machine.name, first_critical_rpm=crit,
+               speed_ratio=out["speed_rpm"] / crit if crit > 0 else float("nan"))
+    out.update(facts)
     return out
+
+
+@functools.lru_cache(maxsize=16)
+def first_critical_rpm(machine: MachineDescription) -> float:
+    """First critical speed (rpm) of the nominal machine (NaN if none up to 3 times the top
+    operating speed)."""
+    from .fe_linear import RPM, critical_speeds
+    from .fe_rotor import build_fe_rotor
+
+    top = 3.0 * machine.operation.speed_rpm[1] / RPM
+    with threadpool_limits(limits=1, user_api="blas"):
+        crits = critical_speeds(build_fe_rotor(machine), top, n_modes=4, n_grid=40)
+    return crits[0].rpm if crits else float("nan")
 
 
 __all__ = ["MachineGenerationConfig", "MachineScenario", "active_machine_labels",
