@@ -183,7 +183,8 @@ def evaluate_model(model: FeatureClassifier | str | Path, data: str | Path | Dat
         ``generate_dataset(..., visibility=True)``) also ``visibility``:
         :func:`~rotorfault.models.visibility.visibility_report` with d' over the channels
         the model reads (the feature model's probe plane, the CNN's four probes) and
-        ``channels`` naming them.
+        ``channels`` naming them.  d' is over the whole record; the CNN reads only its last
+        ``n_revs`` revolutions, resampled, so for it d' is an upper bound.
     """
     if isinstance(model, str | Path):
         clf = load(model)

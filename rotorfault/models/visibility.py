@@ -19,7 +19,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 import pandas as pd
 from numpy.typing import ArrayLike
-from scipy.stats import norm
+from scipy.special import ndtr, ndtri
 
 #: d' bin edges of the PoD curves (the last bin is open: d' >= 50, clean records included).
 DPRIME_EDGES = (0.0, 1.0, 2.0, 3.0, 5.0, 10.0, 20.0, 50.0, math.inf)
@@ -113,7 +113,7 @@ def ideal_recall(dprime: ArrayLike, alpha: float = DEFAULT_ALPHA) -> np.ndarray:
     d = np.asarray(dprime, dtype=float)
     if np.any(np.isnan(d)) or np.any(d < 0):
         raise ValueError("dprime must be >= 0, without NaN")
-    return np.round(norm.cdf(d - norm.isf(alpha)), 12)
+    return np.round(ndtr(d + ndtri(alpha)), 12)       # z_alpha = -ndtri(alpha)
 
 
 def ideal_pod_curve(dprime: ArrayLike, alpha: float = DEFAULT_ALPHA, *,

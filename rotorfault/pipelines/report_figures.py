@@ -239,14 +239,14 @@ def _pod_position(row: Mapping) -> float:
 def _pod_figure(models: Mapping, labels) -> str:
     """Recall against d', one panel per fault: each model's PoD (solid) beside the ideal
     observer's over the same records (dashed), and the ideal curve at 5 % false alarms."""
-    from scipy.stats import norm
+    from scipy.special import ndtr, ndtri
 
     colors = _model_colors(models)
     fig = _new_figure(2.6 * len(labels) + 0.4, 3.2)
     axes = fig.subplots(1, len(labels), sharey=True, squeeze=False)[0]
     grid = np.geomspace(0.2, 100.0, 200)
     for ax, lab in zip(axes, labels):
-        ax.plot(grid, norm.cdf(grid - norm.isf(0.05)), color="#b0b7bf", lw=1.0, ls=":",
+        ax.plot(grid, ndtr(grid + ndtri(0.05)), color="#b0b7bf", lw=1.0, ls=":",
                 label="ideal, 5 % false alarms")
         ax.axhline(0.9, color="#d0d7de", lw=0.8)
         for mname, model in models.items():

@@ -20,6 +20,7 @@ if TYPE_CHECKING:  # the lazily imported names, for type checkers and IDEs
         make_record,
         simulate_records,
     )
+    from .visibility import fault_dprime, fault_effects
 
 #: Public name -> submodule that defines it. Imported on first access, so that importing
 #: one submodule (the command line does) does not import the whole stage.
@@ -47,6 +48,8 @@ _EXPORTS: dict[str, str] = {
     "keyphasor_signal": "records",
     "make_record": "records",
     "simulate_records": "records",
+    "fault_dprime": "visibility",
+    "fault_effects": "visibility",
 }
 
 __all__ = [
@@ -61,6 +64,8 @@ __all__ = [
     "crack_breathing_statistics",
     "crack_opening",
     "crack_stiffness_change",
+    "fault_dprime",
+    "fault_effects",
     "force_scale",
     "generate_dataset",
     "get_preset",

@@ -111,7 +111,7 @@ def test_lowest_dprime_bin_recall_stays_at_chance(tiny_run):
     Phi(1 - z_alpha)) beyond 3 binomial standard errors.  In the tiny run that bin holds a
     few records (crack and looseness on the disk probes at 0 dB; 0 to 5 of them, so the
     tolerance is wide); a leaky model failing the same check is tested in
-    tests/models/test_visibility.py."""
+    tests/models/test_pod.py."""
     root, metrics, _ = tiny_run
     checked = 0
     for name, model in metrics["models"].items():
