@@ -11,10 +11,9 @@ import numpy as np
 import pandas as pd
 
 from .._files import replacing_directory
-from ..features.dataset import PROBE_CHANNELS, dataset_features
+from ..features.dataset import dataset_features, probe_channels
 from ..features.wavelet import RULES, denoise_records
 from ..simulate.dataset import Dataset, load_dataset
-from ..simulate.labels import FAULT_LABELS
 from ..simulate.visibility import VISIBILITY_FAULTS, fault_dprime, has_visibility
 from .feature_classifier import FeatureClassifier
 from .metrics import multilabel_report
@@ -36,9 +35,21 @@ def feature_design(ds: Dataset, features: pd.DataFrame) -> tuple[pd.DataFrame, n
     """Model inputs of a dataset's feature table: the features plus the known medium
     (``fluid``), the 0/1 label matrix, and the records' metadata rows."""
     meta = ds.metadata.set_index("record_id").loc[features["record_id"]]
-    X = features.drop(columns=["record_id", "snr_db"]).assign(
-        fluid=meta["fluid"].to_numpy().astype(float))          # the medium is known context
-    return X, meta[list(FAULT_LABELS)].to_numpy().astype(int), meta
+    fluid = meta["fluid"].to_numpy().astype(float) if "fluid" in meta else np.zeros(len(meta))
+    X = features.drop(columns=["record_id", "snr_db", "probe"], errors="ignore").assign(
+        fluid=fluid)                                            # the medium is known context
+    if "probe" in features:           # a machine's probes: which one is known context too
+        for name in ds.probes:
+            X[f"probe_{name}"] = (features["probe"].to_numpy() == name).astype(float)
+    return X, meta[list(ds.fault_labels)].to_numpy().astype(int), meta
+
+
+def cnn_channels(ds: Dataset) -> tuple[str, ...]:
+    """Channels the CNN reads: the presets' disk and journal probes, every probe of a
+    machine."""
+    if ds.machine is None:
+        return CNN_CHANNELS
+    return tuple(f"{p}_{c}" for p in ds.probes for c in "xy")
 
 
 def draw_snrs(ds: Dataset, snr_range, seed: int) -> np.ndarray | None:
@@ -63,12 +74,13 @@ def _check_denoise(denoise: str | None) -> None:
 def _cnn_design(ds: Dataset, ids: np.ndarray, snrs, n_revs: int = 16,
                 denoise: str | None = None) -> tuple[np.ndarray, np.ndarray, pd.DataFrame]:
     meta = ds.metadata.iloc[ids]
-    sig = ds.signals(ids, channels=CNN_CHANNELS, snr_db=snrs)
+    sig = ds.signals(ids, channels=cnn_channels(ds), snr_db=snrs)
     if denoise is not None:
         sig = denoise_records(sig, ds.fs, meta["speed_hz"].to_numpy(), denoise)
-    X = cnn_inputs(sig, ds.fs, meta["speed_hz"].to_numpy(), meta["fluid"].to_numpy(),
+    fluid = meta["fluid"].to_numpy() if "fluid" in meta else np.zeros(len(meta))
+    X = cnn_inputs(sig, ds.fs, meta["speed_hz"].to_numpy(), fluid,
                    samples_per_rev=CNN_SAMPLES_PER_REV, n_revs=n_revs)
-    return X, meta[list(FAULT_LABELS)].to_numpy().astype(int), meta
+    return X, meta[list(ds.fault_labels)].to_numpy().astype(int), meta
 
 
 def train_cnn_model(data: str | Path | Dataset, *, snr_range=(0.0, 40.0), seed: int = 0,
@@ -108,6 +120,7 @@ def train_cnn_model(data: str | Path | Dataset, *, snr_range=(0.0, 40.0), seed: 
     _check_denoise(denoise)
     ds = data if isinstance(data, Dataset) else load_dataset(data)
     X, Y, _ = _cnn_design(ds, ds.good, draw_snrs(ds, snr_range, seed), n_revs, denoise)
+    params.setdefault("label_names", list(ds.fault_labels))
     model = WaveformCNN(random_state=seed, **params).fit(X, Y)
     return model, _training_info(ds, ds.metadata.iloc[ds.good], snr_range, denoise, len(X))
 
@@ -151,6 +164,7 @@ def train_feature_model(data: str | Path | Dataset, *, snr_range=(0.0, 40.0),
             raise ValueError(f"unknown feature column(s): {', '.join(map(str, unknown[:5]))}")
         X = X[list(columns)]
     groups = feats["record_id"].to_numpy()
+    params.setdefault("label_names", list(ds.fault_labels))
     model = FeatureClassifier(allow_nan=True, random_state=seed, **params).fit(
         X, Y, groups=groups if groups.size != np.unique(groups).size else None)
     return model, _training_info(ds, meta, snr_range, denoise, len(X))
@@ -195,8 +209,9 @@ def evaluate_model(model: FeatureClassifier | str | Path, data: str | Path | Dat
             probe = trained_on.get("probe")
     else:
         clf = model
-    probe = "disk" if probe in (None, "both") else probe     # "both": trained on each plane
     ds = data if isinstance(data, Dataset) else load_dataset(data)
+    if probe in (None, "both"):      # "both": trained on each plane; a machine: its first probe
+        probe = ds.probes[0]
     if ids is not None:
         ids = np.asarray(ids, dtype=int)
         if ids.size == 0 or not np.all(np.isin(ids, ds.good)):
@@ -213,6 +228,8 @@ def evaluate_model(model: FeatureClassifier | str | Path, data: str | Path | Dat
         else:
             feats = dataset_features(ds, snr_db=snr, denoise=denoise, progress=progress,
                                      probe=probe)
+            if ds.machine is not None:
+                feats.insert(2, "probe", probe)
             X, Y, meta = feature_design(ds, feats)
             if hasattr(clf, "feature_names_in_"):
                 X = X[list(clf.feature_names_in_)]
@@ -238,7 +255,7 @@ def evaluate_model(model: FeatureClassifier | str | Path, data: str | Path | Dat
     report = multilabel_report(Y, pred, clf.predict_proba(X), label_names=clf.label_names_,
                                groups=groups)
     if has_visibility(meta):
-        channels = CNN_CHANNELS if cnn else PROBE_CHANNELS[probe]
+        channels = cnn_channels(ds) if cnn else probe_channels(ds, probe)
         names = list(clf.label_names_)
         dprime = {f: fault_dprime(meta, f, snr, channels=channels)
                   for f in VISIBILITY_FAULTS if f in names}

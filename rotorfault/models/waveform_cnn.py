@@ -137,6 +137,9 @@ class WaveformCNN(MultiOutputMixin, ClassifierMixin, BaseEstimator):
     progress : bool, default False
         Print one line per epoch (loss, validation loss).
     random_state : int, default 0
+    label_names : sequence of str, optional
+        Names of the columns of ``Y`` (default: the four fault labels when ``Y`` has four
+        columns, else ``label0, label1, ...``); a machine's model names its own labels.
 
     Attributes
     ----------
@@ -161,7 +164,8 @@ class WaveformCNN(MultiOutputMixin, ClassifierMixin, BaseEstimator):
     def __init__(self, *, width: int = 16, epochs: int = 80, batch_size: int = 64,
                  learning_rate: float = 1e-3, patience: int = 12,
                  validation_fraction: float = 0.2, device: str = "auto",
-                 progress: bool = False, random_state: int = 0) -> None:
+                 progress: bool = False, random_state: int = 0,
+                 label_names: list[str] | None = None) -> None:
         self.width = width
         self.epochs = epochs
         self.batch_size = batch_size
@@ -171,6 +175,7 @@ class WaveformCNN(MultiOutputMixin, ClassifierMixin, BaseEstimator):
         self.device = device
         self.progress = progress
         self.random_state = random_state
+        self.label_names = label_names
 
     def _check_params(self) -> None:
         for name, low in (("width", 1), ("epochs", 1), ("batch_size", 1), ("patience", 1)):
@@ -239,8 +244,15 @@ class WaveformCNN(MultiOutputMixin, ClassifierMixin, BaseEstimator):
         if X.shape[0] < 10:
             raise ValueError(f"need at least 10 training records, got {X.shape[0]}")
         n_labels = Y.shape[1]
-        self.label_names_ = (list(FAULT_LABELS) if n_labels == len(FAULT_LABELS)
-                             else [f"label{k}" for k in range(n_labels)])
+        if self.label_names is not None:
+            names = [str(n) for n in self.label_names]
+            if len(names) != n_labels:
+                raise ValueError(f"label_names has {len(names)} names for {n_labels} labels")
+        elif n_labels == len(FAULT_LABELS):
+            names = list(FAULT_LABELS)
+        else:
+            names = [f"label{k}" for k in range(n_labels)]
+        self.label_names_ = names
         self.n_channels_, self.n_points_ = X.shape[1], X.shape[2]
         self.n_features_in_ = X.shape[1] * X.shape[2]
         torch.manual_seed(self.random_state)

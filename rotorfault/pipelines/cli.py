@@ -487,7 +487,7 @@ def cmd_score(args: argparse.Namespace) -> int:
                           progress=(lambda d, n: bar.update(d)) if bar else None,
                           rpm=args.rpm, fs=args.fs, units=args.units, fluid=args.fluid,
                           columns=columns, max_windows=args.max_windows,
-                          evidence=args.evidence)
+                          evidence=args.evidence, probe=args.probe)
     failed = [r for r in results if not r.ok]
     for r in failed:
         print(f"rotorfault score: {r.error}", file=sys.stderr)
@@ -527,9 +527,11 @@ def cmd_run(args: argparse.Namespace) -> int:
     from .run import resolve_run_config, run_pipeline, summary_table
 
     _set_workers(args.workers)
-    cfg = resolve_run_config(args.config)
+    cfg = resolve_run_config(args.config, machine=args.machine)
     out = Path(args.out) if args.out else Path("runs") / cfg.name
-    print(f"rotorfault run: config {cfg.source} ({cfg.name}), output {out}", file=sys.stderr)
+    what = (f"machine {cfg.generation.machine.name!r}, " if args.machine else "")
+    print(f"rotorfault run: {what}config {cfg.source} ({cfg.name}), output {out}",
+          file=sys.stderr)
 
     def log(line: str) -> None:
         print(line, file=sys.stderr)
@@ -539,6 +541,9 @@ def cmd_run(args: argparse.Namespace) -> int:
     print(summary_table(metrics))
     t = metrics["timings_s"]
     ran = metrics["steps_run"]
+    if metrics.get("machine"):
+        print(f"\nmachine {metrics['machine']['name']!r} (description hash "
+              f"{metrics['machine']['hash']}), probes {', '.join(metrics['machine']['probes'])}")
     print(f"\n{metrics['n_train']} training and {metrics['n_test']} held-out test records; "
           f"first critical speeds {metrics['first_critical_rpm']['min']:.0f}-"
           f"{metrics['first_critical_rpm']['max']:.0f} rpm; "
@@ -562,7 +567,10 @@ def build_parser() -> argparse.ArgumentParser:
                        "cached by the hash of its inputs: a re-run redoes only what changed, "
                        "and an interrupted run resumes.")
     r.add_argument("--config", help="run config TOML, or a built-in name: default (the "
-                   "default), study")
+                   "default), study; with --machine: machine (the default)")
+    r.add_argument("--machine", metavar="FILE", help="run on this machine description "
+                   "(TOML, see `rotorfault machine`) or a built-in machine (two_disk_rig); "
+                   "output runs/<machine name>/ by default")
     r.add_argument("--out", help="output directory (default runs/<config name>)")
     r.add_argument("--workers", type=int, help="integration threads (default: all cores)")
     r.add_argument("--scheduler", help="simulate on this Dask scheduler (tcp://host:port)")
@@ -679,6 +687,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="displacement unit of x and y (default m)")
     c.add_argument("--fluid", type=int, choices=(0, 1), default=0,
                    help="1 if the rotor runs immersed in a liquid (default 0: dry)")
+    c.add_argument("--probe", metavar="NAME", help="for a machine model: which of the "
+                   "machine's probes the files come from (default: the first probe of its "
+                   "description)")
     c.add_argument("--columns", help="column mapping, e.g. t=time,x=probe_x,y=probe_y")
     c.add_argument("--out", help="write results to this .csv or .json file")
     c.add_argument("--max-windows", type=int, default=8,

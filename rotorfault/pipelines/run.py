@@ -32,7 +32,7 @@ import pandas as pd
 
 from .. import __version__
 from .._files import atomic_write
-from ..features.dataset import PROBE_CHANNELS, dataset_features
+from ..features.dataset import PROBE_CHANNELS, dataset_features, probe_channels
 from ..features.spectrum import order_spectrum
 from ..features.table import relative_feature_names
 from ..models.importance import feature_ranking
@@ -45,7 +45,8 @@ from ..models.training import (
     train_feature_model,
 )
 from ..simulate.dataset import Dataset, generate_dataset, load_dataset
-from ..simulate.labels import FAULT_LABELS
+from ..simulate.machine_description import MachineDescription
+from ..simulate.machine_sampling import MachineGenerationConfig
 from .progress import ProgressBar
 from .run_config import RunConfig, load_run_config
 
@@ -56,8 +57,6 @@ STEP_SCHEMA = {"generate": 1, "features": 2, "train": 3, "evaluate": 6}
 #: Version of the fault-visibility measurement of the test set (twins, effect energies): part
 #: of the test set's cache key only, so that the training set is not made again.
 TEST_VISIBILITY = 1
-#: Example classes of the report (single faults, dry) and how to pick them.
-EXAMPLE_CLASSES = ("healthy", *FAULT_LABELS)
 
 
 def _hash(obj: Any) -> str:
@@ -136,12 +135,30 @@ def _write_parquet(frame: pd.DataFrame, path: Path) -> None:
     atomic_write(path, lambda tmp: frame.to_parquet(tmp, index=False))
 
 
+def _is_machine(cfg: RunConfig) -> bool:
+    return isinstance(cfg.generation, MachineGenerationConfig)
+
+
 def _train_probes(cfg: RunConfig) -> list[str]:
+    if _is_machine(cfg):
+        probes = [p.name for p in cfg.generation.machine.probes]
+        return probes if cfg.probe == "all" else [cfg.probe]
     return list(PROBE_CHANNELS) if cfg.probe == "both" else [cfg.probe]
 
 
+def _other_probe(cfg: RunConfig) -> str | None:
+    """A second probe plane the headline feature model is also evaluated on, if any."""
+    probes = ([p.name for p in cfg.generation.machine.probes] if _is_machine(cfg)
+              else list(PROBE_CHANNELS))
+    others = [p for p in probes if p != _eval_probe(cfg)]
+    return others[0] if others else None
+
+
 def _eval_probe(cfg: RunConfig) -> str:
-    """The probe plane the headline evaluation reads (the disk when training saw both)."""
+    """The probe plane the headline evaluation reads (the disk when training saw both; a
+    machine's first probe when it saw all)."""
+    if _is_machine(cfg):
+        return cfg.generation.machine.probes[0].name if cfg.probe == "all" else cfg.probe
     return "disk" if cfg.probe == "both" else cfg.probe
 
 
@@ -182,19 +199,20 @@ def _report_tables(report: dict) -> dict[str, Any]:
 def _examples(ds: Dataset, probe: str) -> dict[str, dict[str, Any]]:
     """One clean, dry record per single-fault class (and a healthy one) of the test set."""
     meta = ds.metadata[ds.metadata["good"]]
-    labels = meta[list(FAULT_LABELS)].to_numpy()
+    faults = list(ds.fault_labels)
+    labels = meta[faults].to_numpy()
     out = {}
-    for cls in EXAMPLE_CLASSES:
-        want = np.zeros(len(FAULT_LABELS), dtype=int)
+    for cls in ("healthy", *faults):
+        want = np.zeros(len(faults), dtype=int)
         if cls != "healthy":
-            want[FAULT_LABELS.index(cls)] = 1
+            want[faults.index(cls)] = 1
         match = meta[np.all(labels == want, axis=1)]
         if match.empty:
             continue
-        dry = match[match["fluid"] == 0]
+        dry = match[match["fluid"] == 0] if "fluid" in match else match
         row = (dry if not dry.empty else match).iloc[0]
         rid = int(row["record_id"])
-        sig = ds.signals(rid, channels=PROBE_CHANNELS[probe])[0].astype(float)
+        sig = ds.signals(rid, channels=probe_channels(ds, probe))[0].astype(float)
         speed = float(row["speed_hz"])
         orders, amp = order_spectrum(sig[1], ds.fs, speed)
         keep = orders <= 10.5
@@ -204,27 +222,44 @@ def _examples(ds: Dataset, probe: str) -> dict[str, dict[str, Any]]:
         out[cls] = {"orders": orders[keep], "amplitude_um": amp[keep] * 1e6,
                     "x_um": (x - x.mean()) * 1e6, "y_um": (y - y.mean()) * 1e6,
                     "speed_rpm": speed * 60.0,
-                    "medium": "fluid" if int(row["fluid"]) else "dry",
+                    "medium": "fluid" if int(row.get("fluid", 0)) else "dry",
                     "record_id": rid, "preset": str(row["preset"])}
     return out
 
 
-def resolve_run_config(config: str | Path | RunConfig | None) -> RunConfig:
-    """A RunConfig from an object, a file, a built-in name (``default``, ``study``) or None."""
-    if isinstance(config, RunConfig):
-        return config
-    if config is None:
-        return load_run_config(None)
-    if not Path(config).exists() and str(config) in ("default", "study"):
-        from .run_config import builtin_run_config_path
+def resolve_run_config(config: str | Path | RunConfig | None, *,
+                       machine: str | Path | MachineDescription | None = None) -> RunConfig:
+    """A RunConfig from an object, a file, a built-in name (``default``, ``study``,
+    ``machine``) or None; with ``machine`` (a description file, a built-in machine name or a
+    :class:`~rotorfault.simulate.machine_description.MachineDescription`) the config
+    describes that machine's run (default: the built-in ``machine`` config)."""
+    from .run_config import builtin_run_config_path
 
-        return load_run_config(builtin_run_config_path(str(config)))
-    return load_run_config(config)
+    if isinstance(config, RunConfig):
+        if machine is not None:
+            raise ValueError("give the machine in the RunConfig or as machine=, not both")
+        return config
+    desc = None
+    if machine is not None:
+        from ..simulate.machine_file import builtin_machine, builtin_machine_names, load_machine
+
+        if isinstance(machine, MachineDescription):
+            desc = machine
+        elif not Path(machine).exists() and str(machine) in builtin_machine_names():
+            desc = builtin_machine(str(machine))
+        else:
+            desc = load_machine(machine)
+    if config is None:
+        return load_run_config(None, machine=desc)
+    if not Path(config).exists() and str(config) in ("default", "study", "machine"):
+        return load_run_config(builtin_run_config_path(str(config)), machine=desc)
+    return load_run_config(config, machine=desc)
 
 
 def run_pipeline(config: str | Path | RunConfig | None = None, out: str | Path | None = None,
                  *, executor: Any = None, log: Callable[[str], None] = print,
-                 progress: bool = True) -> dict[str, Any]:
+                 progress: bool = True,
+                 machine: str | Path | MachineDescription | None = None) -> dict[str, Any]:
     """Generate, featurise, train, evaluate and report, caching every step.
 
     Parameters
@@ -240,13 +275,16 @@ def run_pipeline(config: str | Path | RunConfig | None = None, out: str | Path |
         Receives one line per step.
     progress : bool
         Progress bars on stderr.
+    machine : path, built-in name or MachineDescription, optional
+        Run on this described machine (``rotorfault run --machine FILE``): its datasets, a
+        model of it whose card records the machine, and ``runs/<machine name>`` by default.
 
     Returns
     -------
     metrics : dict
         What ``metrics.json`` holds (plus ``report`` and ``run_dir`` paths).
     """
-    cfg = resolve_run_config(config)
+    cfg = resolve_run_config(config, machine=machine)
     root = Path(out) if out is not None else Path("runs") / cfg.name
     if root.exists() and not root.is_dir():
         raise ValueError(f"{root} exists and is not a directory")
@@ -273,9 +311,10 @@ def run_pipeline(config: str | Path | RunConfig | None = None, out: str | Path |
         def gen(gcfg=gcfg, path=path, split=split) -> None:
             generate_dataset(path, gcfg, overwrite=True, executor=executor,
                              progress=bar(gcfg.n_records, f"generate {split}"),
-                             visibility=split == "test")   # twins for the test set only
+                             # twins for the test set only (not yet for machines)
+                             visibility=split == "test" and not _is_machine(cfg))
 
-        inputs = (gcfg.fingerprint() if split == "train"
+        inputs = (gcfg.fingerprint() if split == "train" or _is_machine(cfg)
                   else [gcfg.fingerprint(), {"visibility": TEST_VISIBILITY}])
         keys[f"generate_{split}"] = cache.run(f"generate_{split}", inputs,
                                               [path / "metadata.parquet"], gen)
@@ -299,6 +338,9 @@ def run_pipeline(config: str | Path | RunConfig | None = None, out: str | Path |
                                        progress=bar(len(train.good),
                                                     f"features {variant} {probe}"))
                       for probe in _train_probes(cfg)]
+            if _is_machine(cfg):         # which probe a row is from is known context
+                for probe, table in zip(_train_probes(cfg), tables):
+                    table.insert(2, "probe", probe)
             _write_parquet(pd.concat(tables, ignore_index=True), path)
 
         keys[f"features_{variant}"] = cache.run(
@@ -326,6 +368,7 @@ def run_pipeline(config: str | Path | RunConfig | None = None, out: str | Path |
                                               seed=cfg.seed, progress=progress, n_revs=n_revs,
                                               denoise=None if denoise == "none" else denoise,
                                               **params)
+                info.update(_machine_card(cfg))
                 save(model, mdir, data_fingerprint=info["data_fingerprint"],
                      extra={"trained_on": info})
             inputs = [keys["generate_train"], keys["generate_test"], cfg.section("cnn")]
@@ -337,7 +380,8 @@ def run_pipeline(config: str | Path | RunConfig | None = None, out: str | Path |
                 model, info = train_feature_model(train, features=table, seed=cfg.seed,
                                                   columns=columns, **cfg.feature_params)
                 info.update(snr_range=list(cfg.train_snr_db) if cfg.train_snr_db else None,
-                            denoise=variants[variant], probe=cfg.probe, columns=cfg.columns)
+                            denoise=variants[variant], probe=cfg.probe, columns=cfg.columns,
+                            **_machine_card(cfg))
                 save(model, mdir, data_fingerprint=info["data_fingerprint"],
                      extra={"trained_on": info})
             inputs = [keys[f"features_{variant}"], cfg.section("feature"), columns]
@@ -356,10 +400,11 @@ def run_pipeline(config: str | Path | RunConfig | None = None, out: str | Path |
             tables = _report_tables(report)
             if name == "feature":
                 tables["top_features"] = _clean(_top_features(load(mdir), test, cfg))
-                other = "journal" if _eval_probe(cfg) == "disk" else "disk"
-                moved = evaluate_model(mdir, test, snrs=[20.0, None], probe=other)
-                tables["other_probe"] = {"probe": other, **_report_tables(moved)["by_snr"][
-                    "raw"]}
+                other = _other_probe(cfg)
+                if other is not None:
+                    moved = evaluate_model(mdir, test, snrs=[20.0, None], probe=other)
+                    tables["other_probe"] = {"probe": other, **_report_tables(moved)["by_snr"][
+                        "raw"]}
             _atomic_json(path, tables)
 
         cache.run(f"evaluate_{name}", [keys[f"train_{name}"], keys["generate_test"],
@@ -376,7 +421,11 @@ def run_pipeline(config: str | Path | RunConfig | None = None, out: str | Path |
     speed = train.metadata.loc[train.metadata["good"], "speed_ratio"]
     metrics = _clean({
         "name": cfg.name, "config": cfg.source, "rotorfault_version": __version__,
-        "labels": list(FAULT_LABELS), "n_train": int(len(train.good)),
+        "labels": list(train.fault_labels), "n_train": int(len(train.good)),
+        "machine": (None if not _is_machine(cfg) else
+                    {"name": cfg.generation.machine.name,
+                     "hash": cfg.generation.machine.source_hash,
+                     "probes": [p.name for p in cfg.generation.machine.probes]}),
         "n_test": int(len(test.good)), "test_seed": cfg.test.seed,
         "train_seed": cfg.generation.seed,
         "first_critical_rpm": {"min": float(crit.min()), "max": float(crit.max())},
@@ -407,9 +456,21 @@ def run_pipeline(config: str | Path | RunConfig | None = None, out: str | Path |
             "steps_run": list(cache.ran)}
 
 
+def _machine_card(cfg: RunConfig) -> dict[str, Any]:
+    """What a machine model's card records: the machine, a hash of its description, its
+    probes (empty for preset runs)."""
+    if not _is_machine(cfg):
+        return {}
+    m = cfg.generation.machine
+    return {"machine": m.name, "machine_hash": m.source_hash,
+            "probes": [p.name for p in m.probes], "default_probe": _eval_probe(cfg)}
+
+
 def _top_features(model, test: Dataset, cfg: RunConfig) -> dict[str, list]:
     """Permutation ranking of the feature model's columns on the test set at 20 dB."""
     feats = dataset_features(test, probe=_eval_probe(cfg), snr_db=20.0)
+    if _is_machine(cfg):
+        feats.insert(2, "probe", _eval_probe(cfg))
     X, Y, _ = feature_design(test, feats)
     X = X[list(model.feature_names_in_)]
     ranking = feature_ranking(model, X, Y, n_repeats=cfg.importance_repeats, seed=cfg.seed,

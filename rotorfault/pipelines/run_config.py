@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import math
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -14,6 +14,9 @@ from typing import Any
 from ..features.dataset import PROBE_CHANNELS
 from ..features.wavelet import RULES
 from ..simulate.config import ConfigError, GenerationConfig, parse_config
+from ..simulate.machine_config import parse_machine_generation
+from ..simulate.machine_description import MachineDescription
+from ..simulate.machine_sampling import MachineGenerationConfig
 
 #: Models ``run`` can train.
 MODELS = ("feature", "cnn")
@@ -42,8 +45,8 @@ class RunConfig:
 
     name: str
     seed: int
-    generation: GenerationConfig          #: the training set
-    test: GenerationConfig                #: the held-out test set (same scenarios, own seed)
+    generation: GenerationConfig | MachineGenerationConfig   #: the training set
+    test: GenerationConfig | MachineGenerationConfig   #: the held-out test set (own seed)
     probe: str = "both"
     columns: str = "relative"
     train_snr_db: tuple[float, float] | None = (0.0, 40.0)
@@ -111,7 +114,21 @@ def _params(key: str, value: Any, allowed: set[str]) -> dict[str, Any]:
     return dict(value)
 
 
-def parse_run_config(raw: dict[str, Any], *, source: str = "<table>") -> RunConfig:
+def machine_run_name(machine_name: str) -> str:
+    """Directory-safe name of a machine's run (``runs/<name>``).
+
+    Examples
+    --------
+    >>> machine_run_name("two-disk rig")
+    'two-disk-rig'
+    """
+    slug = "".join(c if c.isalnum() or c in "-_." else "-" for c in machine_name.strip())
+    slug = "-".join(part for part in slug.split("-") if part)
+    return slug if slug not in ("", ".", "..") else "machine"
+
+
+def parse_run_config(raw: dict[str, Any], *, source: str = "<table>",
+                     machine: MachineDescription | None = None) -> RunConfig:
     """Validate a ``run`` config table (as read from TOML).
 
     Raises
@@ -125,15 +142,18 @@ def parse_run_config(raw: dict[str, Any], *, source: str = "<table>") -> RunConf
     if unknown:
         raise ConfigError(f"unknown top-level key(s) {', '.join(unknown)}; valid: "
                           f"{', '.join(sorted(_TOP))}")
-    name = raw.get("name", "default")
+    name = raw.get("name", "default" if machine is None else machine_run_name(machine.name))
     if not isinstance(name, str) or not name or any(c in name for c in "/\\:") or name in (
             ".", ".."):
         raise ConfigError(f"name={name!r} must be a plain, non-empty directory name")
     seed = _int("seed", raw.get("seed", 0), 0)
     gen_table = dict(_table(raw, "generate"))
-    gen_table.setdefault("name", name)
     gen_table.setdefault("seed", seed)
-    generation = parse_config(gen_table)
+    if machine is not None:
+        generation = parse_machine_generation(gen_table, machine, name=name)
+    else:
+        gen_table.setdefault("name", name)
+        generation = parse_config(gen_table)
     test_t = _table(raw, "test")
     test_seed = _int("test.seed", test_t.get("seed", generation.seed + 1), 0)
     if test_seed == generation.seed:
@@ -141,13 +161,19 @@ def parse_run_config(raw: dict[str, Any], *, source: str = "<table>") -> RunConf
                           "(a held-out seed)")
     test_n = _int("test.n_records", test_t.get("n_records", max(generation.n_records // 3, 32)),
                   1)
-    test = parse_config({**gen_table, "name": f"{name}-test", "seed": test_seed,
-                         "n_records": test_n})
+    if machine is not None:
+        test = replace(generation, name=f"{name}-test", seed=test_seed, n_records=test_n)
+        probes = (*(p.name for p in machine.probes), "all")
+        default_probe, default_columns = machine.probes[0].name, "all"
+    else:
+        test = parse_config({**gen_table, "name": f"{name}-test", "seed": test_seed,
+                             "n_records": test_n})
+        probes, default_probe, default_columns = PROBES, "both", "relative"
     feat = _table(raw, "features")
-    probe = feat.get("probe", "both")
-    if probe not in PROBES:
-        raise ConfigError(f"features.probe={probe!r}; valid: {', '.join(PROBES)}")
-    columns = feat.get("columns", "relative")
+    probe = feat.get("probe", default_probe)
+    if probe not in probes:
+        raise ConfigError(f"features.probe={probe!r}; valid: {', '.join(probes)}")
+    columns = feat.get("columns", default_columns)
     if columns not in COLUMN_SETS:
         raise ConfigError(f"features.columns={columns!r}; valid: {', '.join(COLUMN_SETS)}")
     train_snr = _snr_pair("features.train_snr_db", feat.get("train_snr_db", [0.0, 40.0]))
@@ -202,16 +228,21 @@ def parse_run_config(raw: dict[str, Any], *, source: str = "<table>") -> RunConf
 
 
 def builtin_run_config_path(name: str = "default") -> Path:
-    """Path of a built-in run config (``default`` or ``study``)."""
+    """Path of a built-in run config (``default``, ``study`` or ``machine``)."""
     path = Path(str(resources.files("rotorfault.pipelines") / "configs" / f"{name}.toml"))
     if not path.exists():
-        raise ConfigError(f"no built-in run config {name!r}; valid: default, study")
+        raise ConfigError(f"no built-in run config {name!r}; valid: default, study, machine")
     return path
 
 
-def load_run_config(path: str | Path | None = None) -> RunConfig:
-    """Read and validate a ``run`` config file (``None``: the built-in default)."""
-    src = builtin_run_config_path() if path is None else Path(path)
+def load_run_config(path: str | Path | None = None, *,
+                    machine: MachineDescription | None = None) -> RunConfig:
+    """Read and validate a ``run`` config file (``None``: the built-in default, or the
+    built-in ``machine`` config when a machine is given)."""
+    if path is None:
+        src = builtin_run_config_path("machine" if machine is not None else "default")
+    else:
+        src = Path(path)
     if not src.is_file():
         raise ConfigError(f"config {path} does not exist")
     try:
@@ -220,8 +251,10 @@ def load_run_config(path: str | Path | None = None) -> RunConfig:
         raise ConfigError(f"{src}: not valid TOML ({exc})") from None
     except UnicodeDecodeError:
         raise ConfigError(f"{src}: not a text file") from None
-    return parse_run_config(raw, source="built-in default" if path is None else str(src))
+    where = (str(src) if path is not None else
+             "built-in machine" if machine is not None else "built-in default")
+    return parse_run_config(raw, source=where, machine=machine)
 
 
 __all__ = ["COLUMN_SETS", "MODELS", "RunConfig", "builtin_run_config_path", "load_run_config",
-           "parse_run_config"]
+           "machine_run_name", "parse_run_config"]

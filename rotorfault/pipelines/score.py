@@ -27,6 +27,7 @@ from ..features.table import extract_features
 from ..models.explain import feature_evidence
 from ..models.feature_classifier import FeatureClassifier
 from ..models.persistence import ModelFileError, load, read_card
+from ..simulate.labels import PRESET_PROBES
 from .vibration_csv import UNITS, VibrationFileError, read_windows
 
 #: Windows scored per file at most (a longer recording is cut there).
@@ -66,6 +67,8 @@ class ScoreResult:
     speed_confidence: float = math.nan
     #: The runner-up speed (rev/min) of the least confident window, NaN when there is none.
     speed_alternative_rpm: float = math.nan
+    #: The probe the file was read as (a machine model's probe name; None for a preset model).
+    probe: str | None = None
 
     @property
     def ok(self) -> bool:
@@ -114,7 +117,7 @@ class ScoreResult:
                 "speed_alternative_rpm": (None if math.isnan(self.speed_alternative_rpm)
                                           else self.speed_alternative_rpm),
                 "low_confidence_speed": self.low_confidence_speed,
-                "speed_note": self.speed_note()}
+                "speed_note": self.speed_note(), "probe": self.probe}
 
 
 @dataclass(frozen=True)
@@ -128,6 +131,25 @@ class ScoringModel:
     path: str
     fs_hz: float | None = None
     sha256: str = ""
+    #: A machine model's machine, its probes and the probe a file is read as by default.
+    machine: str | None = None
+    probes: tuple[str, ...] = ()
+    default_probe: str | None = None
+
+    def resolve_probe(self, probe: str | None) -> str | None:
+        """The probe a file is read as: ``probe`` or the model's default; ValueError (one line)
+        for a probe the model does not know.  Preset models read one probe's x/y whatever
+        plane it is (``disk`` or ``journal``) and take no probe context."""
+        if self.machine is None:
+            if probe is not None and probe not in PRESET_PROBES:
+                raise ValueError(f"--probe {probe!r}: this model was trained on the presets' "
+                                 f"{' and '.join(PRESET_PROBES)} probes")
+            return None
+        probe = self.default_probe if probe is None else probe
+        if probe not in self.probes:
+            raise ValueError(f"--probe {probe!r} is not a probe of machine {self.machine!r} "
+                             f"(its probes: {', '.join(self.probes)})")
+        return probe
 
     @property
     def labels(self) -> list[str]:
@@ -157,7 +179,9 @@ def load_scoring_model(path: str | Path) -> ScoringModel:
                                               or DEFAULT_MIN_REVOLUTIONS),
                         denoise=info.get("denoise"), path=str(path),
                         fs_hz=float(info["fs_hz"]) if info.get("fs_hz") else None,
-                        sha256=str(card.get("sha256", "")))
+                        sha256=str(card.get("sha256", "")), machine=info.get("machine"),
+                        probes=tuple(info.get("probes") or ()),
+                        default_probe=info.get("default_probe"))
 
 
 def _check_options(rpm, fs, units, fluid, max_windows) -> None:
@@ -176,7 +200,7 @@ def _check_options(rpm, fs, units, fluid, max_windows) -> None:
 def score_file(model: ScoringModel, path: str | Path, *, rpm: float | None = None,
                fs: float | None = None, units: str = "m", fluid: int = 0,
                columns: dict[str, str] | None = None, max_windows: int = MAX_WINDOWS,
-               evidence: int = 3) -> ScoreResult:
+               evidence: int = 3, probe: str | None = None) -> ScoreResult:
     """Fault probabilities, decisions, speed and evidence for one vibration file.
 
     Parameters
@@ -199,6 +223,9 @@ def score_file(model: ScoringModel, path: str | Path, *, rpm: float | None = Non
         Windows scored at most.
     evidence : int
         Features of evidence kept per label (0: none).
+    probe : str, optional
+        For a machine model: which of its probes the file comes from (default: the model's
+        default probe, the first of the description); refused if the model does not know it.
 
     Returns
     -------
@@ -206,10 +233,11 @@ def score_file(model: ScoringModel, path: str | Path, *, rpm: float | None = Non
         With ``error`` set (and nothing else) when the file cannot be scored.
     """
     _check_options(rpm, fs, units, fluid, max_windows)
-    res = ScoreResult(file=str(path), labels=model.labels)
+    probe = model.resolve_probe(probe)
+    res = ScoreResult(file=str(path), labels=model.labels, probe=probe)
     try:
         _score_into(res, model, Path(path), rpm=rpm, fs=fs, units=units, fluid=fluid,
-                    columns=columns, max_windows=max_windows, evidence=evidence)
+                    columns=columns, max_windows=max_windows, evidence=evidence, probe=probe)
     except (VibrationFileError, ValueError) as exc:
         msg = str(exc)
         return _failed(res, msg if msg.startswith(str(path)) else f"{path}: {msg}")
@@ -223,7 +251,7 @@ def score_file(model: ScoringModel, path: str | Path, *, rpm: float | None = Non
 
 
 def _failed(res: ScoreResult, message: str) -> ScoreResult:
-    return ScoreResult(file=res.file, labels=res.labels, error=message)
+    return ScoreResult(file=res.file, labels=res.labels, error=message, probe=res.probe)
 
 
 def _window_speed(w, rpm):
@@ -286,7 +314,7 @@ def model_rate_signals(signals: np.ndarray, fs: float, model_fs: float | None
 
 
 def _score_into(res: ScoreResult, sm: ScoringModel, path: Path, *, rpm, fs, units, fluid,
-                columns, max_windows, evidence) -> None:
+                columns, max_windows, evidence, probe=None) -> None:
     clf = sm.model
     skip = ("keyphasor",) if rpm is not None else ()
     fs_probe = fs
@@ -333,6 +361,10 @@ def _score_into(res: ScoreResult, sm: ScoringModel, path: Path, *, rpm, fs, unit
         res.features_fs_hz = fs_feat
         res.duration_s += w.x.size / w.fs
     X = pd.concat(rows, ignore_index=True).assign(fluid=float(fluid))
+    context = ["fluid"]
+    for name in sm.probes:             # a machine model knows which probe it reads
+        X[f"probe_{name}"] = float(name == probe)
+        context.append(f"probe_{name}")
     X = X[list(clf.feature_names_in_)]
     p = clf.predict_proba(X)
     mean = p.mean(axis=0)
@@ -349,7 +381,7 @@ def _score_into(res: ScoreResult, sm: ScoringModel, path: Path, *, rpm, fs, unit
         typical = int(np.argmin(np.sum((p - mean) ** 2, axis=1)))   # window nearest the mean
         present = [bool(res.decision[lab]) for lab in sm.labels]
         ev = feature_evidence(clf, X.iloc[[typical]], top=evidence, present=present,
-                              exclude=("fluid",))[0]
+                              exclude=tuple(context))[0]
         res.evidence = {lab: [str(e) for e in items] for lab, items in ev.items()
                         if res.decision[lab] and items}
 
@@ -405,7 +437,9 @@ def score_files(model_path: str | Path, paths: Sequence[str | Path], *,
     _check_options(options.get("rpm"), options.get("fs"), options.get("units", "m"),
                    options.get("fluid", 0), options.get("max_windows", MAX_WINDOWS))
     model_path = str(Path(model_path).resolve())
-    sha = load_scoring_model(model_path).sha256   # fail fast, once, on a bad model
+    loaded = load_scoring_model(model_path)       # fail fast, once, on a bad model or probe
+    loaded.resolve_probe(options.get("probe"))
+    sha = loaded.sha256
     names = [str(Path(p).resolve()) if scheduler is not None else str(p) for p in paths]
     total = len(names)
 
@@ -415,10 +449,10 @@ def score_files(model_path: str | Path, paths: Sequence[str | Path], *,
 
     if scheduler is not None:
         return _score_on_dask(scheduler, model_path, names, options, sha, tick)
-    if workers == 1 or total <= 1:
+    if workers == 1 or total <= 1:              # in this process: the model loaded above
         out = []
         for k, name in enumerate(names):
-            out.append(_score_path(name, model_path, options, sha))
+            out.append(score_file(loaded, name, **options))
             tick(k + 1)
         return out
     from concurrent.futures import ProcessPoolExecutor

@@ -31,7 +31,7 @@ from .._files import atomic_write
 from . import model as m
 from .build import parameter_row
 from .config import GenerationConfig
-from .labels import FAULT_LABELS, LABELS, class_id, class_name
+from .labels import FAULT_LABELS, LABELS, PRESET_PROBES, class_id, class_name
 from .machine_sampling import MachineGenerationConfig, generate_machine_shard
 from .noise import add_measurement_noise, noise_rng
 from .records import CHANNELS, keyphasor_signal, simulate_records
@@ -39,8 +39,6 @@ from .sampling import inactive_faults, sample_scenario
 from .visibility import fault_effects
 
 FORMAT_VERSION = 1
-#: Probe planes of preset datasets (channels ``<probe>_x``, ``<probe>_y``).
-PRESET_PROBES = ("disk", "journal")
 INFO_FILE = "dataset.json"
 METADATA_FILE = "metadata.parquet"
 
@@ -102,10 +100,13 @@ def generate_shard(cfg: GenerationConfig, shard: int, visibility: bool = False
     metadata (test sets: it costs one more simulation per present crack, rub or looseness).
 
     Each record is redrawn up to ``cfg.max_attempts`` times while it is flagged or one of its
-    labelled faults is not physically active (no rub contact, no housing lift-off); the best
-    attempt is kept (active and ok > ok with the inactive labels cleared > flagged).  Every
-    attempt depends only on the record's own seed and earlier attempts, never on its shard
-    neighbours.
+    labelled faults is not physically active (no rub contact, no housing lift-off), in the
+    same preset, speed band and rotor (:func:`~rotorfault.simulate.sampling.sample_scenario`);
+    the best attempt is kept (active and ok > ok with the inactive labels cleared > flagged).
+    A record is not redrawn for faults that no pre-check draw of its attempt could make
+    active in its band (``precheck_failed``, ``unbalance_unreachable``): they stay cleared.
+    Every attempt depends only on the record's own seed and earlier attempts, never on its
+    shard neighbours.
     """
     if isinstance(cfg, MachineGenerationConfig):
         if visibility:
@@ -126,11 +127,14 @@ def generate_shard(cfg: GenerationConfig, shard: int, visibility: bool = False
         still = []
         for k, scen in enumerate(scenarios):
             facts = sim.facts[k]
-            inactive = inactive_faults(scen.labels, facts) if facts["status"] == "ok" else []
+            inactive = (inactive_faults(scen.labels, {**scen.info, **facts})
+                        if facts["status"] == "ok" else [])
             rank = _rank(facts, inactive)
             if scen.record_id not in best or rank > best[scen.record_id][0]:
                 best[scen.record_id] = (rank, scen, facts, inactive, sim.signals[k])
-            if rank < 2:
+            hopeless = set(filter(None, scen.info["precheck_failed"].split(","))) | (
+                {"unbalance"} if scen.info["unbalance_unreachable"] else set())
+            if rank < 2 and not (rank == 1 and set(inactive) <= hopeless):
                 still.append(scen.record_id)
             if scen.labels["rub"]:
                 shrink[scen.record_id] += (1 if "rub" in inactive else
@@ -457,7 +461,8 @@ def _config_from_dict(raw: dict[str, Any]) -> GenerationConfig:
     for key, value in raw.items():
         if isinstance(value, dict) and set(value) == {"low", "high", "log"}:
             kw[key] = iv(value)
-    kw["speed"] = {k: SpeedRule(v["kind"], iv(v["interval"])) for k, v in raw["speed"].items()}
+    kw["speed"] = {k: SpeedRule(v["kind"], iv(v["interval"]), tuple(v.get("bands", ())))
+                   for k, v in raw["speed"].items()}
     kw["randomise"] = {k: iv(v) for k, v in raw["randomise"].items()}
     kw["presets"] = tuple(raw["presets"])
     kw["liquids"] = tuple(raw["liquids"])
@@ -540,4 +545,57 @@ def summarize(metadata: pd.DataFrame) -> pd.DataFrame:
     return table.sort_values("class_id").reset_index(drop=True)
 
 
-__all__ = ["LABELS", "Dataset", "DatasetError", "generate_dataset", "load_dataset", "summarize"]
+def inactive_summary(metadata: pd.DataFrame) -> pd.DataFrame:
+    """Share of each fault's target records that ended physically inactive (label cleared,
+    column ``relabelled``), per preset and speed band drawn for: where a fault cannot be made
+    active in a band (a housing that lifts only near the critical speed), it shows here.
+
+    Parameters
+    ----------
+    metadata : pandas.DataFrame
+        ``Dataset.metadata`` of a preset dataset.
+
+    Returns
+    -------
+    table : pandas.DataFrame
+        One row per (preset, band) in speed order: ``preset, band, records, good`` and, per
+        fault, ``<fault> targets`` (good records drawn with the fault) and ``<fault>
+        inactive`` (the share of them left inactive; NaN without targets).
+
+    Examples
+    --------
+    >>> meta = pd.DataFrame({"preset": ["lab"] * 3, "target_band": ["near"] * 3,
+    ...                      "target_class_id": [8, 8, 0], "good": [True] * 3,
+    ...                      "relabelled": ["looseness", "", ""]})
+    >>> inactive_summary(meta)[["band", "looseness targets", "looseness inactive"]]
+       band  looseness targets  looseness inactive
+    0  near                  2                 0.5
+    """
+    from .config import BAND_NAMES, speed_band
+
+    band = (metadata["target_band"] if "target_band" in metadata
+            else metadata["speed_ratio"].map(speed_band))
+    rows = []
+    for (preset, name), grp in metadata.assign(_band=band.to_numpy()).groupby(
+            ["preset", "_band"], sort=False):
+        good = grp["good"].to_numpy(dtype=bool)
+        row: dict[str, Any] = {"preset": preset, "band": name, "records": len(grp),
+                               "good": int(good.sum())}
+        bits = grp["target_class_id"].to_numpy().astype(int)
+        for k, fault in enumerate(FAULT_LABELS):
+            wanted = good & ((bits >> k) & 1 == 1)
+            cleared = grp["relabelled"].str.split(",").map(lambda v, f=fault: f in v).to_numpy()
+            row[f"{fault} targets"] = int(wanted.sum())
+            row[f"{fault} inactive"] = (float((cleared & wanted).sum() / wanted.sum())
+                                        if wanted.any() else np.nan)
+        rows.append(row)
+    table = pd.DataFrame(rows)
+    if not len(table):
+        return table
+    order = {n: k for k, n in enumerate(BAND_NAMES)}
+    return table.sort_values(["preset", "band"], key=lambda c: c.map(order) if c.name == "band"
+                             else c).reset_index(drop=True)
+
+
+__all__ = ["LABELS", "Dataset", "DatasetError", "generate_dataset", "inactive_summary",
+           "load_dataset", "summarize"]

@@ -6,6 +6,9 @@ from __future__ import annotations
 FAULT_LABELS = ("unbalance", "crack", "rub", "looseness")
 #: All labels of a record: the four faults and the medium.
 LABELS = (*FAULT_LABELS, "fluid")
+#: Probe planes of preset records (channels ``<probe>_x``, ``<probe>_y``); a machine's
+#: probes are named in its description.
+PRESET_PROBES = ("disk", "journal")
 #: Number of label combinations (16 fault combinations x dry/immersed).
 N_CLASSES = 2 ** len(LABELS)
 

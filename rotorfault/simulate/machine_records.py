@@ -37,7 +37,7 @@ from .motion import classify_motion, poincare_drift
 
 #: Integration defaults of machine records.
 STEPS_PER_REV = 128
-MAX_DT_S = 5e-5
+MAX_DT_S = 1e-4
 TRANSIENT_S = 0.5
 LIMIT_ECCENTRICITY = 0.95
 LIMIT_DISPLACEMENT_M = 0.05

@@ -1,0 +1,75 @@
+"""``rotorfault run --machine`` end to end on a tiny config, and scoring with the machine
+model: its card records the machine, and it refuses a probe it does not know."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from rotorfault.pipelines.cli import main
+from rotorfault.pipelines.csv_io import write_record_csv
+from rotorfault.simulate.dataset import load_dataset
+
+LAB = Path(__file__).resolve().parents[2] / "examples" / "lab_rig.toml"
+TINY = """
+[generate]
+n_records = 48
+shard_size = 24
+max_attempts = 2
+[generate.record]
+duration_s = 0.3
+fs_hz = 5120.0
+transient_s = 0.2
+[test]
+n_records = 16
+[features]
+train_snr_db = [20.0, 40.0]
+[train.feature]
+max_iter = 30
+[evaluate]
+snr_db = [20, "clean"]
+"""
+
+
+@pytest.fixture(scope="module")
+def machine_run(tmp_path_factory):
+    root = tmp_path_factory.mktemp("machine_run")
+    cfg = root / "tiny.toml"
+    cfg.write_text(TINY)
+    out = root / "run"
+    assert main(["run", "--machine", str(LAB), "--config", str(cfg), "--out", str(out)]) == 0
+    return out
+
+
+def test_machine_run_writes_a_model_of_that_machine(machine_run):
+    card = json.loads((machine_run / "model" / "card.json").read_text())
+    trained = card["trained_on"]
+    assert trained["machine"] == "lab rig" and trained["probes"] == ["disk"]
+    assert trained["default_probe"] == "disk" and len(trained["machine_hash"]) == 16
+    assert card["label_names"] == ["unbalance", "crack", "rub", "looseness"]
+    assert "probe_disk" in card["feature_columns"] and "fluid" in card["feature_columns"]
+    metrics = json.loads((machine_run / "metrics.json").read_text())
+    assert metrics["machine"]["name"] == "lab rig"
+    assert metrics["labels"] == ["unbalance", "crack", "rub", "looseness"]
+    assert metrics["n_train"] >= 40 and (machine_run / "report.html").exists()
+    test = load_dataset(machine_run / "data" / "test")
+    assert test.machine == "lab rig" and test.channels == ("disk_x", "disk_y")
+
+
+def test_score_with_the_machine_model_and_its_probes(machine_run, tmp_path, capsys):
+    test = load_dataset(machine_run / "data" / "test")
+    rid = int(test.good[0])
+    sig = test.signals(rid)[0]
+    csv = tmp_path / "one.csv"
+    write_record_csv(csv, test.time, sig[0], sig[1], keyphasor=test.keyphasor(rid))
+    out = tmp_path / "res.json"
+    assert main(["score", str(machine_run / "model"), str(csv), "--out", str(out)]) == 0
+    result = json.loads(out.read_text())["results"][0]
+    assert result["ok"] and result["probe"] == "disk"
+    assert set(result["proba"]) == {"unbalance", "crack", "rub", "looseness"}
+    capsys.readouterr()
+    assert main(["score", str(machine_run / "model"), str(csv), "--probe", "bearing"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "not a probe of machine 'lab rig'" in err
