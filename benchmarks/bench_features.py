@@ -48,15 +48,18 @@ def records(n_unique: int) -> tuple[np.ndarray, np.ndarray]:
     return res.signals[ok, 0:2], speed
 
 
-def rate(fn, n: int, repeat: int = 5) -> float:
-    """Records/s of the median of ``repeat`` runs (this machine is noisy: best and worst differ
-    by up to 30 %)."""
-    times = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return n / float(np.median(times))
+def interleaved(variants: dict[str, tuple], rounds: int) -> dict[str, tuple[float, float]]:
+    """Records/s of each variant ``name -> (fn, n_records)``: every round runs each variant
+    once, so a change of load on this shared machine hits all of them alike; returns the
+    median and the best over the rounds."""
+    times: dict[str, list[float]] = {name: [] for name in variants}
+    for _ in range(rounds):
+        for name, (fn, _) in variants.items():
+            t = time.perf_counter()
+            fn()
+            times[name].append(time.perf_counter() - t)
+    return {name: (variants[name][1] / float(np.median(v)), variants[name][1] / min(v))
+            for name, v in times.items()}
 
 
 def main() -> int:
@@ -73,47 +76,57 @@ def main() -> int:
     extract_features(signals[:4], 10_000.0, speed=speeds[:4], denoise="universal")
     extract_features(signals[:4], 10_000.0)
     legacy_estimate_speed(signals[0, 0], signals[0, 1], 10_000.0)
-    reps = 3 if args.quick else 5
-    plain = rate(lambda: extract_features(signals, 10_000.0, speed=speeds), batch, reps)
-    estimated = rate(lambda: extract_features(signals, 10_000.0), batch, reps)
-    speeds_only = rate(lambda: estimate_speeds(signals, 10_000.0), batch, reps)
     n_old = min(64, batch)
-    old_speed = rate(lambda: [legacy_estimate_speed(signals[i, 0], signals[i, 1], 10_000.0)
-                              for i in range(n_old)], n_old, repeat=1)
-    old_estimated = 1.0 / (1.0 / old_speed + 1.0 / plain)     # old estimate, then the table
-    same = np.allclose(estimate_speeds(signals[:n_old], 10_000.0).speed_hz, speeds[:n_old],
-                       rtol=1e-3)
-    denoised = rate(lambda: extract_features(signals, 10_000.0, speed=speeds,
-                                             denoise="universal"), batch, reps)
     one = min(64, batch)
-    single = rate(lambda: [extract_features(signals[i], 10_000.0, speed=speeds[i])
-                           for i in range(one)], one, repeat=1)
     n_base = min(32, batch)
-    base = rate(lambda: [order_amplitudes(signals[i], 10_000.0, speeds[i], DEFAULT_ORDERS)
-                         for i in range(n_base)], n_base, repeat=1)
-    out = {"records_per_s": round(plain, 1), "records_per_s_denoised": round(denoised, 1),
-           "records_per_s_one_at_a_time": round(single, 1),
-           "records_per_s_speed_estimated": round(estimated, 1),
-           "baseline_old_speed_estimate_records_per_s": round(old_estimated, 1),
-           "speed_estimate_ms_per_record": round(1e3 / speeds_only, 4),
-           "baseline_old_speed_estimate_ms_per_record": round(1e3 / old_speed, 3),
-           "baseline_lsq_order_lines_records_per_s": round(base, 1), "batch": batch,
+    fs = 10_000.0
+    variants = {
+        "given": (lambda: extract_features(signals, fs, speed=speeds), batch),
+        "estimated": (lambda: extract_features(signals, fs), batch),
+        "speeds_only": (lambda: estimate_speeds(signals, fs), batch),
+        "old_speeds": (lambda: [legacy_estimate_speed(signals[i, 0], signals[i, 1], fs)
+                                for i in range(n_old)], n_old),
+        "denoised": (lambda: extract_features(signals, fs, speed=speeds, denoise="universal"),
+                     batch),
+        "single": (lambda: [extract_features(signals[i], fs, speed=speeds[i])
+                            for i in range(one)], one),
+        "lsq": (lambda: [order_amplitudes(signals[i], fs, speeds[i], DEFAULT_ORDERS)
+                         for i in range(n_base)], n_base),
+    }
+    got = interleaved(variants, 3 if args.quick else 5)
+    # the old estimator, then the table with the speed it gave (same round statistics)
+    got["old_estimated"] = tuple(1.0 / (1.0 / o + 1.0 / g)
+                                 for o, g in zip(got["old_speeds"], got["given"]))
+    same = np.allclose(estimate_speeds(signals[:n_old], fs).speed_hz, speeds[:n_old],
+                       rtol=1e-3)
+    out = {"records_per_s": round(got["given"][0], 1),
+           "records_per_s_denoised": round(got["denoised"][0], 1),
+           "records_per_s_one_at_a_time": round(got["single"][0], 1),
+           "records_per_s_speed_estimated": round(got["estimated"][0], 1),
+           "baseline_old_speed_estimate_records_per_s": round(got["old_estimated"][0], 1),
+           "speed_estimate_ms_per_record": round(1e3 / got["speeds_only"][0], 4),
+           "baseline_old_speed_estimate_ms_per_record": round(1e3 / got["old_speeds"][0], 3),
+           "baseline_lsq_order_lines_records_per_s": round(got["lsq"][0], 1),
+           "best": {k: round(v[1], 1) for k, v in got.items()},
+           "speed_estimates_right": bool(same), "batch": batch,
            "threads": numba.get_num_threads()}
     if args.json:
         print(json.dumps(out))
         return 0
     print(f"extract_features, 2 channels x 10,000 samples, batch {batch}, "
           f"{numba.get_num_threads()} threads")
-    print(f"{'variant (median of runs)':56s} {'records/s':>10s}")
-    print(f"{'all features, speed given, batched':56s} {plain:10.1f}")
-    print(f"{'all features, speed estimated (estimate_speeds)':56s} {estimated:10.1f}")
-    print(f"{'baseline: old speed estimate, then all features':56s} {old_estimated:10.1f}")
-    print(f"{'all features + universal wavelet denoising':56s} {denoised:10.1f}")
-    print(f"{'all features, one record per call':56s} {single:10.1f}")
-    print(f"{'baseline: time-domain LSQ order lines only':56s} {base:10.1f}")
-    print(f"speed estimate alone: {1e3 / speeds_only:.3f} ms/record batched, old estimator "
-          f"{1e3 / old_speed:.2f} ms/record; estimates within 0.1 % of the truth on these "
-          f"records: {'yes' if same else 'NO'}")
+    print(f"{'variant (records/s over interleaved rounds)':56s} {'median':>8s} {'best':>8s}")
+    for key, label in (("given", "all features, speed given, batched"),
+                       ("estimated", "all features, speed estimated (estimate_speeds)"),
+                       ("old_estimated", "baseline: old speed estimate, then all features"),
+                       ("denoised", "all features + universal wavelet denoising"),
+                       ("single", "all features, one record per call"),
+                       ("lsq", "baseline: time-domain LSQ order lines only")):
+        print(f"{label:56s} {got[key][0]:8.1f} {got[key][1]:8.1f}")
+    print(f"speed estimate alone: {1e3 / got['speeds_only'][0]:.3f} ms/record batched (best "
+          f"{1e3 / got['speeds_only'][1]:.3f}), old estimator {1e3 / got['old_speeds'][0]:.2f} "
+          f"(best {1e3 / got['old_speeds'][1]:.2f}); estimates within 0.1 % of the truth on "
+          f"these records: {'yes' if same else 'NO'}")
     print("goal: 2000 records/s with the speed given (without denoising), 1000 with the speed "
           "estimated, 1000 with denoising")
     return 0

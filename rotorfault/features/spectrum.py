@@ -10,6 +10,8 @@ small solve per record.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import scipy.fft
 from numba import njit, prange
@@ -131,8 +133,12 @@ def _fit_lines(spec, centre, active, n, half_bins):
     return out
 
 
+@functools.lru_cache(maxsize=8)
 def _hann(n: int) -> np.ndarray:
-    return 0.5 - 0.5 * np.cos(2.0 * np.pi * np.arange(n) / n)
+    """Periodic Hann window of ``n`` samples (cached, read-only)."""
+    w = 0.5 - 0.5 * np.cos(2.0 * np.pi * np.arange(n) / n)
+    w.flags.writeable = False
+    return w
 
 
 #: Records per FFT chunk: keeps the windowed copy in cache instead of one huge temporary.
@@ -145,8 +151,11 @@ def windowed_rfft(x: np.ndarray) -> np.ndarray:
     n = x.shape[-1]
     flat = x.reshape(-1, n)
     window = _hann(n)
+    if flat.shape[0] <= _CHUNK:           # one chunk: no copy of the transform
+        return scipy.fft.rfft(flat * window, axis=-1, workers=-1).reshape(
+            *x.shape[:-1], n // 2 + 1)
     out = np.empty((flat.shape[0], n // 2 + 1), dtype=np.complex128)
-    buf = np.empty((min(_CHUNK, flat.shape[0]), n))
+    buf = np.empty((_CHUNK, n))
     for start in range(0, flat.shape[0], _CHUNK):
         stop = min(start + _CHUNK, flat.shape[0])
         chunk = buf[: stop - start]
@@ -330,11 +339,11 @@ def _spectral_summary(spec, n, df, speed, band_lo, band_hi, tolerance, guard_bin
                 for b in range(n_bands):
                     if band_lo[b] <= order < band_hi[b]:
                         acc[b] += p
-                half = abs(order * 2.0 - np.round(order * 2.0)) / 2.0
-                if (half > guard and order < max_order and cur > prev and cur >= nxt
-                        and cur > best):
-                    best = cur
-                    best_k = k
+                # the cheap tests first: the distance to 0.5X multiples only for local maxima
+                if cur > best and cur > prev and cur >= nxt and order < max_order:
+                    if abs(order * 2.0 - np.round(order * 2.0)) / 2.0 > guard:
+                        best = cur
+                        best_k = k
             prev = cur
             cur = nxt
         for b in range(n_bands):

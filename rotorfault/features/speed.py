@@ -316,25 +316,50 @@ def estimate_speeds(signals, fs: float, *, speed_range_hz=(1.0, None)) -> SpeedE
     if sig.ndim != 3 or sig.shape[1] != 2:
         raise ValueError(f"signals must have shape (2, n_samples) or (n_records, 2, "
                          f"n_samples) with x and y, got {np.shape(signals)}")
+    n = sig.shape[-1]
+    bins = _search_bins(speed_range_hz, fs, n)
+    _check_vibrating(sig)
+    parts = []
+    for start in range(0, sig.shape[0], _BLOCK):
+        block = sig[start: start + _BLOCK]
+        parts.append(_speeds_from_spectra(centred_spectrum(block[:, 0]),
+                                          centred_spectrum(block[:, 1]), fs, n, bins,
+                                          offset=start))
+    return SpeedEstimate(*(np.concatenate([getattr(p, name) for p in parts])
+                           for name in ("speed_hz", "confidence", "alternative_hz")))
+
+
+def _search_bins(speed_range_hz, fs: float, n: int) -> tuple[float, float]:
+    """The FFT bins searched for 1X, from a validated ``speed_range_hz``."""
     lo, hi = _speed_range(speed_range_hz, fs)
-    n_rec, _, n = sig.shape
     df = fs / n
     lo_bin, hi_bin = max(int(np.ceil(lo / df)), 2), min(int(hi / df), n // 2 - 2)
     if hi_bin <= lo_bin:
         raise ValueError(f"records of {n} samples at fs={fs:g} Hz are too short for "
                          f"speed_range_hz={speed_range_hz!r} (bins of {df:g} Hz)")
+    return float(lo_bin), float(hi_bin)
+
+
+def _check_vibrating(sig: np.ndarray) -> None:
+    """Raise for records (n_records, 2, n_samples) whose x and y are both constant."""
     dead = np.flatnonzero((np.ptp(sig[:, 0], axis=-1) == 0) & (np.ptp(sig[:, 1], axis=-1) == 0))
     if dead.size:
         raise ValueError(f"record(s) {dead[:5].tolist()}: x and y are constant: no vibration to "
                          "take a speed from")
-    out = np.empty((n_rec, 4))
-    for start in range(0, n_rec, _BLOCK):
-        block = sig[start: start + _BLOCK]
-        _search(centred_spectrum(block[:, 0]), centred_spectrum(block[:, 1]),
-                float(lo_bin), float(hi_bin), out[start: start + _BLOCK])
+
+
+def _speeds_from_spectra(X: np.ndarray, Y: np.ndarray, fs: float, n: int,
+                         bins: tuple[float, float], *, offset: int = 0) -> SpeedEstimate:
+    """The search of :func:`estimate_speeds` on :func:`centred_spectrum` of the x and y
+    channels of validated records, shape (B, n // 2 + 1) each; ``offset`` numbers the records
+    in an error."""
+    out = np.empty((X.shape[0], 4))
+    _search(X, Y, bins[0], bins[1], out)
     bad = np.flatnonzero(out[:, 3] != _OK)
     if bad.size:
-        raise ValueError(f"record(s) {bad[:5].tolist()}: no spectral peak in the speed range")
+        raise ValueError(f"record(s) {(bad[:5] + offset).tolist()}: no spectral peak in the "
+                         "speed range")
+    df = fs / n
     return SpeedEstimate(speed_hz=out[:, 0] * df, confidence=out[:, 1],
                          alternative_hz=out[:, 2] * df)
 
@@ -604,10 +629,12 @@ def _search(X, Y, lo, hi, out):
         for k in range(nb):
             xr, xi = X[r, k].real, X[r, k].imag
             yr, yi = Y[r, k].real, Y[r, k].imag
-            F[k] = np.hypot(xr - yi, xi + yr)          # |X + iY|: z at +f
-            B[k] = np.hypot(xr + yi, xi - yr)          # |X - iY|: z at -f
+            f2 = (xr - yi) * (xr - yi) + (xi + yr) * (xi + yr)    # |X + iY|^2: z at +f
+            b2 = (xr + yi) * (xr + yi) + (xi - yr) * (xi - yr)    # |X - iY|^2: z at -f
+            F[k] = np.sqrt(f2)
+            B[k] = np.sqrt(b2)
             M[k] = F[k] + B[k]
-            A[k] = np.sqrt(0.5 * (F[k] * F[k] + B[k] * B[k]))
+            A[k] = np.sqrt(0.5 * (f2 + b2))
         floor = np.median(A[1:])
         level = PRESENT_FLOOR * floor
         cand = np.empty(MAX_CANDIDATES, dtype=np.int64)

@@ -43,7 +43,14 @@ from .spectrum import (
     harmonic_decay_exponent,
     spectral_summary,
 )
-from .speed import centred_spectrum, estimate_speeds, speed_from_keyphasor
+from .speed import (
+    _check_vibrating,
+    _search_bins,
+    _speeds_from_spectra,
+    centred_spectrum,
+    estimate_speeds,
+    speed_from_keyphasor,
+)
 from .time_domain import _moments
 from .wavelet import RULES, _packet_energies, denoise_records, wavelet_denoise
 
@@ -201,6 +208,7 @@ def extract_features(signals, fs: float, speed=None, denoise=None, *, keyphasor=
     if isinstance(denoise, str) and denoise not in RULES:
         raise ValueError(f"unknown denoise rule {denoise!r}; valid: {', '.join(RULES)}")
     estimated = np.zeros(n_rec)
+    sp = None                 # estimated block by block, from the spectra the table computes
     if speed is None:
         if keyphasor is not None:
             kp = np.atleast_2d(np.asarray(keyphasor, dtype=float))
@@ -208,8 +216,12 @@ def extract_features(signals, fs: float, speed=None, denoise=None, *, keyphasor=
                 raise ValueError(f"keyphasor must have shape ({n_rec}, {n}), got {kp.shape}")
             sp = np.array([speed_from_keyphasor(k, fs) for k in kp])
         else:
-            sp = estimate_speeds(sig, fs).speed_hz
             estimated[:] = 1.0
+            if denoise is not None:             # the speed of the raw signals
+                sp = estimate_speeds(sig, fs).speed_hz
+            else:
+                search = _search_bins((1.0, None), fs, n)
+                _check_vibrating(sig)
     else:
         sp = np.asarray(speed, dtype=float)
         if sp.ndim == 0 or sp.shape == (n_rec,):
@@ -217,15 +229,23 @@ def extract_features(signals, fs: float, speed=None, denoise=None, *, keyphasor=
         if sp.shape != (n_rec,) or not np.all(np.isfinite(sp)) or np.any(sp <= 0):
             raise ValueError(f"speed must be positive, one value or one per record "
                              f"({n_rec}), got {speed!r}")
-    if np.any(10.0 * sp >= 0.5 * fs):
-        raise ValueError(f"fs={fs:g} Hz is below twice the 10X line of {sp.max():g} Hz "
-                         f"({20 * sp.max():g} Hz needed)")
-    if np.any(sp * n / fs < 4):
-        raise ValueError(f"records hold {np.min(sp * n / fs):.1f} revolutions; features "
-                         "need at least 4")
-    blocks = [_features_block(sig[i: i + _BLOCK], fs, sp[i: i + _BLOCK],
-                              estimated[i: i + _BLOCK], denoise)
-              for i in range(0, n_rec, _BLOCK)]
+    if sp is not None:
+        _check_speeds(sp, fs, n)
+    blocks = []
+    for i in range(0, n_rec, _BLOCK):
+        part = sig[i: i + _BLOCK]
+        if sp is not None:
+            blocks.append(_features_block(part, fs, sp[i: i + _BLOCK], estimated[i: i + _BLOCK],
+                                          denoise))
+            continue
+        # the table's spectra of the raw signals are those estimate_speeds takes: the same
+        # speeds, bit for bit, without transforming the records twice
+        chans = [np.ascontiguousarray(part[:, 0]), np.ascontiguousarray(part[:, 1])]
+        specs = [centred_spectrum(chans[0]), centred_spectrum(chans[1])]
+        block_sp = _speeds_from_spectra(*specs, fs, n, search, offset=i).speed_hz
+        _check_speeds(block_sp, fs, n)
+        blocks.append(_features_block(part, fs, block_sp, estimated[i: i + _BLOCK], None,
+                                      chans, specs))
     names = feature_names()
     return pd.DataFrame({name: np.concatenate([b[name] for b in blocks]) for name in names},
                         columns=names)
@@ -236,19 +256,33 @@ def extract_features(signals, fs: float, speed=None, denoise=None, *, keyphasor=
 _BLOCK = 64
 
 
+def _check_speeds(sp: np.ndarray, fs: float, n: int) -> None:
+    if np.any(10.0 * sp >= 0.5 * fs):
+        raise ValueError(f"fs={fs:g} Hz is below twice the 10X line of {sp.max():g} Hz "
+                         f"({20 * sp.max():g} Hz needed)")
+    if np.any(sp * n / fs < 4):
+        raise ValueError(f"records hold {np.min(sp * n / fs):.1f} revolutions; features "
+                         "need at least 4")
+
+
 def _features_block(sig: np.ndarray, fs: float, sp: np.ndarray, estimated: np.ndarray,
-                    denoise) -> dict[str, np.ndarray]:
-    """The feature table of a block of validated records (see :func:`extract_features`)."""
+                    denoise, chans: list[np.ndarray] | None = None,
+                    specs: list[np.ndarray] | None = None) -> dict[str, np.ndarray]:
+    """The feature table of a block of validated records (see :func:`extract_features`);
+    ``chans`` (the contiguous x and y of ``sig``) and ``specs`` (their
+    :func:`~rotorfault.features.speed.centred_spectrum`) when the caller has them."""
     n = sig.shape[-1]
     if denoise is not None:
         sig = _denoise(sig, fs, sp, denoise)
+        chans = specs = None
     cols: dict[str, np.ndarray] = {"speed_hz": sp, "speed_estimated": estimated}
     phasors = {}
-    # each channel copied once, contiguous, for every kernel (the orbit's included)
-    chans = [np.ascontiguousarray(sig[:, 0]), np.ascontiguousarray(sig[:, 1])]
+    if chans is None:   # each channel copied once, contiguous, for every kernel (the orbit's)
+        chans = [np.ascontiguousarray(sig[:, 0]), np.ascontiguousarray(sig[:, 1])]
     for ci, c in enumerate(("x", "y")):
         x = chans[ci]
-        spec = centred_spectrum(x)              # Hann spectrum of x - mean, one pass
+        # Hann spectrum of x - mean, one pass
+        spec = centred_spectrum(x) if specs is None else specs[ci]
         amp, ph = _lines(x, spec, fs, sp)
         phasors[c] = amp * np.exp(1j * ph)
         i1 = DEFAULT_ORDERS.index(1.0)

@@ -151,8 +151,9 @@ def simulated():
     wc = get_preset("lab").first_critical_speed
     recs = {
         "healthy": make_record("seed001", omega=700.0, unbalance_e=5e-6),
-        # seed001 Table 1: e = 50 um doubles the period at 700 rad/s, 0.5X above 1X
-        "p2": make_record("seed001", omega=700.0, unbalance_e=50e-6),
+        # seed001 Table 1: e = 50 um doubles the period from about 600 rad/s, 0.5X above 1X
+        # (750 rad/s: the simulator's 600-700 rad/s records of it diverge)
+        "p2": make_record("seed001", omega=750.0, unbalance_e=50e-6),
         # lab breathing crack near omega_c / 2 with a small unbalance: strong 2X
         "crack": make_record("lab", omega=0.5 * wc, unbalance_e=2e-6, crack=True,
                              crack_depth=0.5),
@@ -297,11 +298,11 @@ def test_oil_whirl_speed_is_flagged_as_resting_on_the_whirl_rule():
     assert est.low[0] and est.alternative_hz[0] == pytest.approx(0.43 * fr, rel=1e-2)
 
 
-def _mixed_batch(n_records):
+def _mixed_batch(n_records, step_hz=7.3):
     """Records of every kind above, at various speeds and noise levels."""
     out = []
     for k in range(n_records):
-        fr = 15.0 + 7.3 * k
+        fr = 15.0 + step_hz * k
         kind = k % 4
         if kind == 0:
             x, y = _unbalance_with_harmonics(fr)
@@ -348,6 +349,7 @@ def test_simulated_batch_matches_the_truth_with_confidence(simulated):
     from rotorfault.simulate.noise import add_measurement_noise
 
     recs, res = simulated
+    assert all(f["status"] == "ok" for f in res.facts)
     probes = [CHANNELS.index("disk_x"), CHANNELS.index("disk_y")]
     sig = add_measurement_noise(res.signals[:, probes], 20.0, np.random.default_rng(9))
     est = estimate_speeds(sig, FS)
@@ -361,3 +363,16 @@ def test_simulated_batch_matches_the_truth_with_confidence(simulated):
     k = names.index("p2")
     assert est.speed_hz[k] == pytest.approx(true[k] / 2, rel=1e-3)
     assert est.low[k] and est.alternative_hz[k] == pytest.approx(true[k], rel=1e-3)
+
+
+def test_feature_table_estimates_from_its_own_spectra_like_estimate_speeds():
+    batch = _mixed_batch(68, step_hz=1.3) * 1e-5         # two blocks of the table
+    feats = extract_features(batch, FS)
+    np.testing.assert_array_equal(feats["speed_hz"], estimate_speeds(batch, FS).speed_hz)
+    # denoised: the speed is still that of the raw signals
+    den = extract_features(batch[:3], FS, denoise="universal")
+    np.testing.assert_array_equal(den["speed_hz"], feats["speed_hz"][:3])
+    dead = batch.copy()
+    dead[66] = 1e-4
+    with pytest.raises(ValueError, match=r"record\(s\) \[66\]: x and y are constant"):
+        extract_features(dead, FS)
