@@ -121,11 +121,12 @@ def multilabel_report(Y_true, Y_pred, proba=None, label_names=None, groups=None
     -------
     report : dict
         ``exact_match``, ``hamming_loss``, ``n`` (floats/int), ``per_label`` (DataFrame:
-        precision, recall, f1, roc_auc, brier (mean squared error of the probability), ece
+        accuracy, false_alarm_rate (share of negatives predicted positive), precision,
+        recall, f1, roc_auc, brier (mean squared error of the probability), ece
         (:func:`expected_calibration_error`), support; NaN without ``proba``),
         ``combinations`` (DataFrame: confusion of true against predicted label combinations,
-        as strings), ``reliability`` (label -> :func:`reliability_curve`, with ``proba``) and
-        ``by_<group>`` DataFrames.
+        as strings), ``reliability`` (label -> :func:`reliability_curve`, with ``proba``),
+        ``by_<group>`` DataFrames and ``label_accuracy_by_<group>`` (group x label accuracy).
 
     Examples
     --------
@@ -149,7 +150,11 @@ def multilabel_report(Y_true, Y_pred, proba=None, label_names=None, groups=None
     for i, name in enumerate(names):
         auc = (roc_auc_score(yt[:, i], pr[:, i]) if pr is not None
                and np.unique(yt[:, i]).size == 2 else np.nan)
+        negatives = yt[:, i] == 0
         rows.append({"label": name,
+                     "accuracy": float(np.mean(yt[:, i] == yp[:, i])),
+                     "false_alarm_rate": (float(np.mean(yp[negatives, i]))
+                                          if negatives.any() else np.nan),
                      "precision": precision_score(yt[:, i], yp[:, i], zero_division=0),
                      "recall": recall_score(yt[:, i], yp[:, i], zero_division=0),
                      "f1": f1_score(yt[:, i], yp[:, i], zero_division=0),
@@ -176,4 +181,6 @@ def multilabel_report(Y_true, Y_pred, proba=None, label_names=None, groups=None
         frame = pd.DataFrame({"group": g, "hit": hit, "wrong": np.mean(yt != yp, axis=1)})
         report[f"by_{gname}"] = frame.groupby("group").agg(
             n=("hit", "size"), exact_match=("hit", "mean"), hamming_loss=("wrong", "mean"))
+        right = pd.DataFrame(yt == yp, columns=names).assign(group=g)
+        report[f"label_accuracy_by_{gname}"] = right.groupby("group").mean()
     return report

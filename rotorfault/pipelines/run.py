@@ -168,9 +168,12 @@ def _model_columns(cfg: RunConfig) -> list[str] | None:
 
 def _report_tables(report: dict) -> dict[str, Any]:
     """An evaluation report (DataFrames) as the plain structure of ``metrics.json``."""
-    per_label = {row["label"]: {k: row[k] for k in ("precision", "recall", "f1", "roc_auc",
+    per_label = {row["label"]: {k: row[k] for k in ("accuracy", "false_alarm_rate",
+                                                    "precision", "recall", "f1", "roc_auc",
                                                     "brier", "ece", "support")}
                  for row in report["per_label"].to_dict("records")}
+    accuracy_by_snr = {str(g): {lab: float(v) for lab, v in row.items()}
+                       for g, row in report["label_accuracy_by_snr_db"].iterrows()}
 
     def groups(key: str) -> dict[str, dict[str, float]]:
         frame = report[key]
@@ -190,7 +193,7 @@ def _report_tables(report: dict) -> dict[str, Any]:
     return _clean({**extra,
         "n": report["n"], "exact_match": report["exact_match"],
         "hamming_loss": report["hamming_loss"], "per_label": per_label,
-        "reliability": reliability,
+        "reliability": reliability, "label_accuracy_by_snr": accuracy_by_snr,
         "by_snr": {"raw": by_snr}, "by_medium": groups("by_medium"),
         "by_speed_band": groups("by_speed_band"), "by_preset": groups("by_preset"),
         "combinations": {"labels": names, "counts": square.to_numpy().astype(int).tolist()}})
@@ -497,6 +500,11 @@ def summary_table(metrics: dict[str, Any]) -> str:
         rows.append(row)
     frame = pd.DataFrame(rows)
     text = frame.to_string(index=False, float_format=lambda v: f"{v:.3f}")
+    acc = metrics["models"]["feature"].get("label_accuracy_by_snr") or {}
+    if acc:
+        text += "\nper-label accuracy of the feature model by SNR: " + "; ".join(
+            f"{k}{' dB' if k != 'clean' else ''}: " + ", ".join(
+                f"{lab} {v:.3f}" for lab, v in row.items()) for k, row in acc.items())
     other = metrics.get("other_probe")
     if other:
         text += (f"\nfeature model read from the {other['probe']} probe instead: exact match "

@@ -31,6 +31,9 @@ from .machine_description import MachineDescription
 N_MODES = 8
 #: A mode whose normalised whirl sense is below this in magnitude is called planar.
 PLANAR_WHIRL = 0.1
+#: Damping ratio below which a low mode counts as lightly damped: its free vibration
+#: outlasts any sensible transient, so simulated records of it will not settle.
+LIGHT_DAMPING = 0.005
 #: Operating speeds checked for stability.
 N_STABILITY_SPEEDS = 24
 
@@ -71,7 +74,9 @@ def _analyse(machine: MachineDescription, n_modes: int) -> dict[str, Any]:
         ``critical_speeds_rpm`` (sorted, up to twice the maximum service speed, both whirl
         directions), ``critical_speeds`` (each with ``rpm``, ``mode``, ``whirl``),
         ``unbalance_response_um`` (1X amplitude per probe at the maximum service speed with
-        the permissible unbalance in the first unbalance plane), ``stability``.
+        the permissible unbalance in the first unbalance plane), ``damping_ratios`` (of the
+        listed modes at the maximum service speed), ``lightly_damped`` (a low mode below
+        0.5 % of critical damping), ``stability``.
 
     Examples
     --------
@@ -93,6 +98,7 @@ def _analyse(machine: MachineDescription, n_modes: int) -> dict[str, Any]:
             continue               # an oil film carries no load at standstill
         modes = damped_modes(rotor, rpm / RPM, n_modes)
         freq[f"{rpm:g}"] = [round(float(f), 4) for f in modes.frequencies_hz]
+    zeta = [round(float(z), 5) for z in modes.damping_ratios]     # at max service speed
     crits = []
     for c in critical_speeds(rotor, 2.0 * w_max, n_modes=n_modes):
         modes = damped_modes(rotor, c.speed, n_modes)
@@ -131,6 +137,8 @@ def _analyse(machine: MachineDescription, n_modes: int) -> dict[str, Any]:
                                  for k, v in deflection.items()},
         "static_speed_rpm": None if static_speed is None else round(op.speed_rpm[0], 1),
         "natural_frequencies_hz": freq,
+        "damping_ratios": zeta,
+        "lightly_damped": bool(min(zeta[:4]) < LIGHT_DAMPING) if zeta else False,
         "critical_speeds_rpm": [c["rpm"] for c in crits],
         "critical_speeds": crits,
         "unbalance_response_um": response,
@@ -154,6 +162,12 @@ def format_summary(summary: dict[str, Any]) -> str:
     lines.append("damped natural frequencies, Hz:")
     for rpm, f in summary["natural_frequencies_hz"].items():
         lines.append(f"  at {rpm:>6} rpm: " + "  ".join(f"{x:.2f}" for x in f))
+    lines.append("damping ratios at the maximum service speed: "
+                 + "  ".join(f"{z:.4f}" for z in summary["damping_ratios"]))
+    if summary["lightly_damped"]:
+        lines.append(f"  warning: a low mode has less than {LIGHT_DAMPING:.1%} of critical "
+                     "damping; give bearing damping (cxx, cyy) or [shaft_damping], or "
+                     "simulated records of this machine will not settle")
     lines.append("critical speeds (damped natural frequency = 1X), rpm:")
     if not summary["critical_speeds"]:
         lines.append("  none up to twice the maximum service speed")

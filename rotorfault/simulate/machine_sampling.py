@@ -17,7 +17,7 @@ liquid).  Labels mean the same on every machine:
 A labelled rub or looseness that turns out inactive, or a flagged record, is redrawn up to
 ``max_attempts`` times; the best attempt is kept with inactive labels cleared.  A record whose
 Poincare samples still drift (not settled) is integrated again with a transient three times as
-long, up to twice.  What the user knows only roughly is randomised around the description
+long, once.  What the user knows only roughly is randomised around the description
 (``shared/machine.md``, "What a user may not know").
 """
 
@@ -42,7 +42,7 @@ from .machine_reduction import MachineRecord, count_modes
 SETTLE_DRIFT = 0.01
 #: Transient lengthening of an unsettled record, and how often it is tried.
 SETTLE_FACTOR = 3.0
-SETTLE_RETRIES = 2
+SETTLE_RETRIES = 1
 #: Window of the rub-free pre-run that places an ``orbit_cut`` stator (s).
 PRE_RUN_S = 0.1
 
