@@ -252,6 +252,7 @@ def resolve_run_config(config: str | Path | RunConfig | None, *,
             desc = builtin_machine(str(machine))
         else:
             desc = load_machine(machine)
+        _check_stable(desc)
     if config is None:
         return load_run_config(None, machine=desc)
     if not Path(config).exists() and str(config) in ("default", "study", "machine"):
@@ -457,6 +458,20 @@ def run_pipeline(config: str | Path | RunConfig | None = None, out: str | Path |
     _atomic_json(root / "metrics.json", metrics)
     return {**metrics, "report": str(report_path), "run_dir": str(root),
             "steps_run": list(cache.ran)}
+
+
+def _check_stable(machine: MachineDescription) -> None:
+    """Refuse (ValueError, one line) a machine with an unstable mode over its operating
+    speeds: its records would only diverge."""
+    from ..simulate.machine_analysis import stability_over_operation
+
+    unstable = stability_over_operation(machine)
+    if unstable is not None:
+        raise ValueError(
+            f"machine {machine.name!r} is unstable from {unstable.speed * 60 / (2 * math.pi):.0f}"
+            f" rpm: mode {unstable.mode} ({unstable.frequency / (2 * math.pi):.2f} Hz) grows at "
+            f"{unstable.growth_rate:.3g} 1/s; check its bearings (cross-coupling, oil film) or "
+            "lower operation.speed_rpm")
 
 
 def _machine_card(cfg: RunConfig) -> dict[str, Any]:

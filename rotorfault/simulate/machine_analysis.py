@@ -17,6 +17,7 @@ from threadpoolctl import threadpool_limits
 
 from .fe_linear import (
     RPM,
+    Instability,
     critical_speeds,
     damped_modes,
     first_instability,
@@ -36,6 +37,16 @@ PLANAR_WHIRL = 0.1
 LIGHT_DAMPING = 0.005
 #: Operating speeds checked for stability.
 N_STABILITY_SPEEDS = 24
+
+
+def stability_over_operation(machine: MachineDescription, *, n_modes: int = N_MODES
+                             ) -> Instability | None:
+    """The first unstable mode over the operating speeds (``N_STABILITY_SPEEDS`` speeds
+    across ``operation.speed_rpm``), or None when every mode decays."""
+    lo, hi = machine.operation.speed_rpm
+    speeds = np.linspace(lo, hi, N_STABILITY_SPEEDS) / RPM
+    with threadpool_limits(limits=1, user_api="blas"):
+        return first_instability(build_fe_rotor(machine), speeds, n_modes)
 
 
 def whirl_direction(shape_x: np.ndarray, shape_y: np.ndarray) -> str:

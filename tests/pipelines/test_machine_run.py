@@ -73,3 +73,42 @@ def test_score_with_the_machine_model_and_its_probes(machine_run, tmp_path, caps
     assert main(["score", str(machine_run / "model"), str(csv), "--probe", "bearing"]) == 2
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and "not a probe of machine 'lab rig'" in err
+
+
+def test_an_unstable_machine_is_refused_before_any_work(tmp_path, capsys):
+    bearings = "".join(f"""
+[[bearing]]
+name = "{n}"
+position = {p}
+type = "oil_film"
+radius = 0.025
+length = 0.012
+clearance = 0.11e-3
+viscosity = 0.02
+""" for n, p in (("a", 0.0), ("b", 0.5)))
+    rig = tmp_path / "whirling.toml"
+    rig.write_text(f"""name = "oil whip rig"
+[material]
+youngs_modulus = 2.1e11
+density = 7850
+[[shaft]]
+length = 0.5
+outer_diameter = 0.05
+[[disk]]
+name = "d"
+position = 0.25
+mass = 30.0
+polar_inertia = 0.15
+diametral_inertia = 0.08
+{bearings}
+[[probe]]
+name = "d"
+position = 0.25
+[operation]
+speed_rpm = [6000, 14000]       # the film goes unstable near 10,000 rpm
+max_service_rpm = 14000
+""")
+    out = tmp_path / "run"
+    assert main(["run", "--machine", str(rig), "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert "'oil whip rig' is unstable from" in err and "mode" in err and not out.exists()
