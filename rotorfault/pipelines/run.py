@@ -315,10 +315,9 @@ def run_pipeline(config: str | Path | RunConfig | None = None, out: str | Path |
         def gen(gcfg=gcfg, path=path, split=split) -> None:
             generate_dataset(path, gcfg, overwrite=True, executor=executor,
                              progress=bar(gcfg.n_records, f"generate {split}"),
-                             # twins for the test set only (not yet for machines)
-                             visibility=split == "test" and not _is_machine(cfg))
+                             visibility=split == "test")   # twins for the test set only
 
-        inputs = (gcfg.fingerprint() if split == "train" or _is_machine(cfg)
+        inputs = (gcfg.fingerprint() if split == "train"
                   else [gcfg.fingerprint(), {"visibility": TEST_VISIBILITY}])
         keys[f"generate_{split}"] = cache.run(f"generate_{split}", inputs,
                                               [path / "metadata.parquet"], gen)

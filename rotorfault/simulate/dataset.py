@@ -109,19 +109,18 @@ def generate_shard(cfg: GenerationConfig, shard: int, visibility: bool = False
     shard neighbours.
     """
     if isinstance(cfg, MachineGenerationConfig):
-        if visibility:
-            raise DatasetError("fault visibility (twins) is not available for machine "
-                               "datasets yet")
-        return generate_machine_shard(cfg, shard)
+        return generate_machine_shard(cfg, shard, visibility=visibility)
     start = shard * cfg.shard_size
     ids = list(range(start, min(start + cfg.shard_size, cfg.n_records)))
     best: dict[int, tuple[int, Any, dict, list[str], np.ndarray]] = {}
     pending = list(ids)
     shrink = dict.fromkeys(ids, 0)
+    boost = dict.fromkeys(ids, 0)
     for attempt in range(cfg.max_attempts):
         if not pending:
             break
-        scenarios = [sample_scenario(cfg, rid, attempt, shrink[rid]) for rid in pending]
+        scenarios = [sample_scenario(cfg, rid, attempt, shrink[rid], boost[rid])
+                     for rid in pending]
         sim = simulate_records([s.record for s in scenarios], fs=cfg.fs_hz,
                                duration_s=cfg.duration_s)
         still = []
@@ -139,6 +138,8 @@ def generate_shard(cfg: GenerationConfig, shard: int, visibility: bool = False
             if scen.labels["rub"]:
                 shrink[scen.record_id] += (1 if "rub" in inactive else
                                            -1 if facts["status"] == "dry_whip" else 0)
+            if "looseness" in inactive and "looseness" not in hopeless:
+                boost[scen.record_id] += 1
         pending = still
     n_samples = int(round(cfg.duration_s * cfg.fs_hz))
     signals = np.empty((len(ids), len(CHANNELS), n_samples), dtype=np.float32)

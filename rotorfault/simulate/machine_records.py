@@ -90,8 +90,10 @@ def _param_row(red_params: dict[str, float], rec: MachineRecord) -> np.ndarray:
 
 def simulate_machine_records(machine: MachineDescription, records: list[MachineRecord], *,
                              fs: float = 10_000.0, duration_s: float = 1.0,
-                             transient_s: float = TRANSIENT_S, n_modes: int | None = None,
-                             steps_per_rev: float = STEPS_PER_REV, max_dt: float = MAX_DT_S,
+                             transient_s: float | np.ndarray = TRANSIENT_S,
+                             n_modes: int | None = None,
+                             steps_per_rev: float = STEPS_PER_REV,
+                             max_dt: float | np.ndarray = MAX_DT_S,
                              outputs: str = "probes") -> MachineSimulationResult:
     """Integrate machine records to steady state and sample their probes.
 
@@ -103,12 +105,12 @@ def simulate_machine_records(machine: MachineDescription, records: list[MachineR
         Sensor sample rate (Hz); the 10X line of the fastest record must lie in the flat band.
     duration_s : float
         Kept record length (s).
-    transient_s : float
+    transient_s : float or ndarray of shape (B,)
         Discarded start (s); the warm start leaves only the nonlinear part to settle.
     n_modes : int, optional
         Modal coordinates (default: every mode below 2.5 times the 10X line at the fastest
         operating speed of the machine).
-    steps_per_rev, max_dt : float
+    steps_per_rev, max_dt : float (``max_dt`` also one per record)
         Step rule (physics.md 8.1); the step is also kept within RK4's stability limit of the
         record's linearised reduced model.
     outputs : {"probes", "rub"}
@@ -134,8 +136,12 @@ def simulate_machine_records(machine: MachineDescription, records: list[MachineR
         raise ValueError(f"fs={fs} must be a positive number of Hz")
     if not (math.isfinite(duration_s) and duration_s * fs >= 16):
         raise ValueError(f"duration_s={duration_s} must give at least 16 samples at fs={fs:g}")
-    if not (math.isfinite(transient_s) and transient_s >= 0):
-        raise ValueError(f"transient_s={transient_s} must be >= 0")
+    transient = np.broadcast_to(np.asarray(transient_s, dtype=float), (len(records),))
+    if not np.all(np.isfinite(transient) & (transient >= 0)):
+        raise ValueError(f"transient_s={transient_s} must be >= 0 (one value or one per record)")
+    step_cap = np.broadcast_to(np.asarray(max_dt, dtype=float), (len(records),))
+    if not np.all(np.isfinite(step_cap) & (step_cap > 0)):
+        raise ValueError(f"max_dt={max_dt} must be > 0 s (one value or one per record)")
     omega = np.array([r.omega for r in records], dtype=float)
     f_line = 10.0 * omega.max() / (2 * math.pi)
     if f_line > PASSBAND_FRACTION * fs:
@@ -153,8 +159,8 @@ def simulate_machine_records(machine: MachineDescription, records: list[MachineR
             red.rows_probe = red.rows_rub[None].copy()
     params = np.stack([_param_row(red.params, r) for red, r in zip(reduced, records)])
     stable = np.array([RK4_STABILITY_MARGIN / red.max_rate for red in reduced])
-    plan = plan_steps(omega, fs, duration_s, transient_s, steps_per_rev=steps_per_rev,
-                      max_dt=np.minimum(max_dt, stable))
+    plan = plan_steps(omega, fs, duration_s, transient, steps_per_rev=steps_per_rev,
+                      max_dt=np.minimum(step_cap, stable))
     res = integrate_machine_batch(reduced, params, plan)
     names = [p.name for p in machine.probes] if outputs == "probes" else ["rub"]
     n_probe = len(names)

@@ -265,10 +265,14 @@ def _simulate(cfg: MachineGenerationConfig, scenarios: list[MachineScenario], n_
     return signals, facts, res.channels
 
 
-def generate_machine_shard(cfg: MachineGenerationConfig, shard: int
-                           ) -> tuple[np.ndarray, pd.DataFrame]:
+def generate_machine_shard(cfg: MachineGenerationConfig, shard: int,
+                           visibility: bool = False) -> tuple[np.ndarray, pd.DataFrame]:
     """Simulate shard ``shard``: float32 probe signals ``(n, 2 n_probes, n_samples)`` (NaN for
-    flagged records) and one metadata row per record."""
+    flagged records) and one metadata row per record.
+
+    ``visibility``: also simulate each record's twins with one present fault removed and add
+    the fault-effect columns of
+    :func:`~rotorfault.simulate.machine_visibility.machine_fault_effects` (test sets)."""
     n_modes = cfg.n_modes or count_modes(cfg.machine)
     start = shard * cfg.shard_size
     ids = list(range(start, min(start + cfg.shard_size, cfg.n_records)))
@@ -298,7 +302,18 @@ def generate_machine_shard(cfg: MachineGenerationConfig, shard: int
         _, scen, facts, inactive, sig = best[rid]
         out[row] = sig
         rows.append(_metadata_row(cfg, scen, facts, inactive, shard, row))
-    return out, pd.DataFrame(rows)
+    frame = pd.DataFrame(rows)
+    if visibility:
+        from .machine_visibility import machine_fault_effects
+
+        kept = [best[rid] for rid in ids]
+        effects = machine_fault_effects(
+            cfg.machine, [k[1].record for k in kept],
+            [{n: 0 if n in k[3] else int(v) for n, v in k[1].labels.items()} for k in kept],
+            [k[2] for k in kept], np.stack([k[4] for k in kept]), fs=cfg.fs_hz,
+            duration_s=cfg.duration_s, n_modes=n_modes)
+        frame = pd.concat([frame, effects.set_axis(frame.index)], axis=1)
+    return out, frame
 
 
 def _metadata_row(cfg: MachineGenerationConfig, scen: MachineScenario, facts: dict[str, Any],
@@ -312,6 +327,7 @@ def _metadata_row(cfg: MachineGenerationConfig, scen: MachineScenario, facts: di
         "record_id": scen.record_id, "shard": shard, "row": row, **labels,
         "class_id": cid, "class_name": name, "status": facts["status"],
         "good": facts["status"] == "ok", "relabelled": ",".join(inactive),
+        "fluid": labels.get("fluid", 0),          # the medium is context even without a label
         "attempts": scen.attempt + 1, "dataset_seed": cfg.seed, "machine": cfg.machine.name,
         "speed_rpm": rec.omega * 60 / (2 * math.pi), "speed_hz": rec.omega / (2 * math.pi),
         "unbalance_total_kg_m": float(sum(rec.unbalance)),

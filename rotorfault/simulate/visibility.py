@@ -72,18 +72,24 @@ def power_column(channel: str) -> str:
 TWIN_FLAGGED_COLUMN = "twin_flagged"
 
 
-def visibility_columns() -> list[str]:
-    """Every metadata column :func:`fault_effects` adds, in order."""
-    cols = [effect_column(f, c) for f in VISIBILITY_FAULTS for c in EFFECT_CHANNELS]
+def visibility_columns(channels: Sequence[str] = EFFECT_CHANNELS) -> list[str]:
+    """Every metadata column :func:`fault_effects` adds, in order (for a machine dataset:
+    :func:`~rotorfault.simulate.machine_visibility.machine_fault_effects` over its probe
+    channels)."""
+    cols = [effect_column(f, c) for f in VISIBILITY_FAULTS for c in channels]
     cols += [effect_column(f) for f in VISIBILITY_FAULTS]
-    cols += [power_column(c) for c in EFFECT_CHANNELS]
+    cols += [power_column(c) for c in channels]
     return [*cols, TWIN_FLAGGED_COLUMN]
 
 
-def has_visibility(metadata: pd.DataFrame) -> bool:
+def has_visibility(metadata: pd.DataFrame, channels: Sequence[str] | None = None) -> bool:
     """Whether a dataset's metadata carries the fault-visibility columns (test sets made with
-    ``generate_dataset(..., visibility=True)``)."""
-    return all(c in metadata.columns for c in visibility_columns())
+    ``generate_dataset(..., visibility=True)``), for ``channels`` (default: the presets'
+    four probe channels, or any channels the metadata has powers of)."""
+    if channels is None:
+        channels = [c.removeprefix("signal_power_") for c in metadata.columns
+                    if c.startswith("signal_power_")] or list(EFFECT_CHANNELS)
+    return all(c in metadata.columns for c in visibility_columns(channels))
 
 
 def _check_fault(fault: str) -> None:
@@ -92,12 +98,15 @@ def _check_fault(fault: str) -> None:
 
 
 def _check_channels(channels: Sequence[str]) -> None:
+    """Channel names are ``<probe>_x`` / ``<probe>_y``: the presets' four probe channels or a
+    machine's (``disk1_x``, ...)."""
     if isinstance(channels, str) or len(channels) == 0:
         raise ValueError(f"channels={channels!r} must be a non-empty sequence of channel names")
-    bad = [c for c in channels if c not in EFFECT_CHANNELS]
+    bad = [c for c in channels if not (isinstance(c, str) and len(c) > 2
+                                       and c[-2:] in ("_x", "_y"))]
     if bad:
-        raise ValueError(f"unknown channel(s) {', '.join(map(repr, bad))}; valid: "
-                         f"{', '.join(EFFECT_CHANNELS)}")
+        raise ValueError(f"unknown channel(s) {', '.join(map(repr, bad))}: channels are "
+                         f"<probe>_x and <probe>_y (the presets': {', '.join(EFFECT_CHANNELS)})")
 
 
 def twin_record(record: dict[str, Any], fault: str) -> dict[str, Any]:

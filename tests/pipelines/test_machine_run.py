@@ -56,6 +56,15 @@ def test_machine_run_writes_a_model_of_that_machine(machine_run):
     assert metrics["n_train"] >= 40 and (machine_run / "report.html").exists()
     test = load_dataset(machine_run / "data" / "test")
     assert test.machine == "lab rig" and test.channels == ("disk_x", "disk_y")
+    # the test set carries each present fault's twin: d' per label, PoD contract keys
+    vis = metrics["visibility"]
+    assert set(vis["labels"]) <= {"crack", "rub", "looseness"} and vis["labels"]
+    for res in vis["labels"].values():
+        assert {"a90", "false_alarm_rate", "pod_curve"} <= set(res)
+    meta = test.metadata[test.metadata["good"]]
+    cracked = meta[meta["crack"] == 1]
+    assert cracked["effect_energy_crack_disk_x"].notna().all()
+    assert meta.loc[meta["crack"] == 0, "effect_energy_crack"].isna().all()
 
 
 def test_score_with_the_machine_model_and_its_probes(machine_run, tmp_path, capsys):

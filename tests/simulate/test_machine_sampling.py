@@ -74,3 +74,27 @@ def test_shard_relabels_inactive_faults_and_is_reproducible():
     again, meta2 = generate_machine_shard(CFG, 0)
     np.testing.assert_array_equal(sig, again)
     assert meta["class_id"].tolist() == meta2["class_id"].tolist()
+
+
+def test_machine_twins_measure_the_faults_effect():
+    from rotorfault.simulate.fe_linear import critical_speeds
+    from rotorfault.simulate.fe_rotor import build_fe_rotor
+    from rotorfault.simulate.machine_records import simulate_machine_records
+    from rotorfault.simulate.machine_reduction import MachineRecord
+    from rotorfault.simulate.machine_visibility import machine_fault_effects
+
+    w = 0.5 * critical_speeds(build_fe_rotor(LAB), 600.0, n_modes=2)[0].speed
+    base = dict(omega=w, unbalance=(3e-6,), unbalance_phase=(0.0,))
+    recs = [MachineRecord(**base, crack_depth=0.3, crack_position=0.16),
+            MachineRecord(**base, crack_depth=0.1, crack_position=0.16),
+            MachineRecord(**base, rub_clearance=1e-3, rub_stiffness=2e6)]     # never touched
+    labels = [{"crack": 1}, {"crack": 1}, {"rub": 1}]
+    n = count_modes(LAB)
+    res = simulate_machine_records(LAB, recs, duration_s=0.3, transient_s=0.3, n_modes=n)
+    facts = [{**f, "transient_s": 0.3} for f in res.facts]
+    eff = machine_fault_effects(LAB, recs, labels, facts, res.signals, fs=res.fs,
+                                duration_s=0.3, n_modes=n)
+    deep, shallow = eff.loc[0, "effect_energy_crack"], eff.loc[1, "effect_energy_crack"]
+    assert deep > 10 * shallow > 0                      # a deeper crack shows more
+    assert eff.loc[2, "effect_energy_rub"] == 0.0       # the stator is never touched
+    assert np.isnan(eff.loc[0, "effect_energy_rub"]) and eff.loc[0, "signal_power_disk_x"] > 0
