@@ -38,9 +38,9 @@ def test_notebook_shows_campbell_modes_and_fault_records(executed):
     figures = [o for c in executed.cells if c.cell_type == "code" for o in c.outputs
                if "image/png" in o.get("data", {})]
     assert len(figures) == 2                   # Campbell diagram and mode shapes
+    pattern = r"^(\w[\w /.]*?)\s+ok\s+\S+\s+y 1X/2X/3X \(um\): (\S+ / \S+ / \S+)"
     rows = {m.group(1).strip(): [float(v) for v in m.group(2).split(" / ")]
-            for m in re.finditer(r"^(\w[\w /.]*?)\s+ok\s+\S+\s+y 1X/2X/3X \(um\): (\S+ / \S+ / \S+)",
-                                 text, re.M)}
+            for m in re.finditer(pattern, text, re.M)}
     assert set(rows) == {"healthy", "crack a/D 0.3", "rub", "water"}
     crack = rows["crack a/D 0.3"]
     assert crack[1] > crack[0] and rows["healthy"][1] < 1e-3 * rows["healthy"][0]
