@@ -77,8 +77,9 @@ class SpeedEstimate:
         ``benchmarks/bench_speed.py`` about 98 % of the speeds at or above it are right, about
         80 % of those below.
     alternative_hz : ndarray of shape (n_records,)
-        The runner-up speed (Hz) behind the confidence, NaN where no other explanation has any
-        strength.
+        The runner-up speed (Hz) that lowers the family margin most (for a whirl-rule speed:
+        the stronger line it was chosen over); NaN where every competing family is clearly
+        weaker (family margin 1).
     """
 
     speed_hz: np.ndarray
