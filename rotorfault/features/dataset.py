@@ -63,7 +63,8 @@ def dataset_features(dataset: Dataset | str, *, probe: str = "disk",
     Returns
     -------
     features : pandas.DataFrame
-        ``record_id``, ``snr_db`` (NaN when clean), then the feature columns.
+        ``record_id``, ``snr_db`` (NaN when clean), for a machine dataset ``probe`` (the
+        probe's name), then the feature columns.
     """
     ds = load_dataset(dataset) if not isinstance(dataset, Dataset) else dataset
     channels = probe_channels(ds, probe)
@@ -90,6 +91,8 @@ def dataset_features(dataset: Dataset | str, *, probe: str = "disk",
         else:
             sp = None
         feats = extract_features(signals, ds.fs, speed=sp, denoise=denoise)
+        if ds.machine is not None:        # which of the machine's probes: known context
+            feats.insert(0, "probe", probe)
         feats.insert(0, "snr_db", np.nan if chunk_snr is None else chunk_snr)
         feats.insert(0, "record_id", chunk)
         frames.append(feats)

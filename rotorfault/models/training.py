@@ -13,6 +13,7 @@ import pandas as pd
 from .._files import replacing_directory
 from ..features.dataset import dataset_features, probe_channels
 from ..features.wavelet import RULES, denoise_records
+from ..simulate.config import SPEED_BANDS  # speed bands of the design and the breakdown
 from ..simulate.dataset import Dataset, load_dataset
 from ..simulate.visibility import VISIBILITY_FAULTS, fault_dprime, has_visibility
 from .feature_classifier import FeatureClassifier
@@ -24,8 +25,6 @@ from .waveform_cnn import WaveformCNN, cnn_inputs
 #: Probe channels the CNN reads.
 CNN_CHANNELS = ("disk_x", "disk_y", "journal_x", "journal_y")
 
-#: Speed bands of the evaluation breakdown, by speed / first critical speed.
-SPEED_BANDS = ((0.0, 0.8, "below"), (0.8, 1.2, "near"), (1.2, np.inf, "above"))
 #: SNR bins (dB) of the evaluation breakdown.
 SNR_BINS = (-np.inf, 5.0, 15.0, 25.0, np.inf)
 
@@ -172,10 +171,14 @@ def train_feature_model(data: str | Path | Dataset, *, snr_range=(0.0, 40.0),
 
 def _training_info(ds: Dataset, meta: pd.DataFrame, snr_range, denoise, n: int) -> dict:
     duration = ds.n_samples / ds.fs
-    return {"n_records": int(n), "snr_range": list(snr_range) if snr_range else None,
+    info = {"n_records": int(n), "snr_range": list(snr_range) if snr_range else None,
             "data_fingerprint": ds.info["fingerprint"], "record_duration_s": duration,
             "fs_hz": ds.fs, "denoise": denoise,
             "min_revolutions": float(np.floor(meta["speed_hz"].min() * duration))}
+    if ds.machine is not None:      # a model of one machine: its card says which
+        info.update(machine=ds.machine, machine_hash=ds.info["config"]["machine_hash"],
+                    probes=list(ds.probes), default_probe=ds.probes[0])
+    return info
 
 
 def evaluate_model(model: FeatureClassifier | str | Path, data: str | Path | Dataset, *,
@@ -228,8 +231,6 @@ def evaluate_model(model: FeatureClassifier | str | Path, data: str | Path | Dat
         else:
             feats = dataset_features(ds, snr_db=snr, denoise=denoise, progress=progress,
                                      probe=probe)
-            if ds.machine is not None:
-                feats.insert(2, "probe", probe)
             X, Y, meta = feature_design(ds, feats)
             if hasattr(clf, "feature_names_in_"):
                 X = X[list(clf.feature_names_in_)]

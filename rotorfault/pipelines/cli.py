@@ -116,7 +116,7 @@ def _set_workers(workers: int | None) -> None:
 
 def cmd_generate(args: argparse.Namespace) -> int:
     from ..simulate.config import load_config
-    from ..simulate.dataset import generate_dataset, summarize
+    from ..simulate.dataset import generate_dataset, inactive_summary, summarize
 
     _set_workers(args.workers)
     if Path(args.out).exists() and not Path(args.out).is_dir():
@@ -134,6 +134,11 @@ def cmd_generate(args: argparse.Namespace) -> int:
     print(f"\n{len(meta)} records, {int(meta['good'].sum())} good, "
           f"{int((~meta['good']).sum())} flagged ({reason_txt}), "
           f"{int((meta['relabelled'] != '').sum())} relabelled (fault not physically active)")
+    if "target_class_id" in meta and "preset" in meta:      # preset datasets
+        print("\nshare of each fault's target records left inactive, by preset and speed band:")
+        shares = inactive_summary(meta)
+        print(shares[["preset", "band", "good", *(c for c in shares if c.endswith(" inactive"))]]
+              .to_string(index=False, float_format=lambda v: f"{v:.2f}"))
     print(f"dataset: {Path(args.out).resolve()}")
     return 0
 
@@ -321,6 +326,8 @@ def cmd_features(args: argparse.Namespace) -> int:
     if not out.parent.exists():
         raise UsageError(f"--out {args.out}: directory {out.parent} does not exist")
     ds = load_dataset(args.dir)
+    if args.probe is None:
+        args.probe = ds.probes[0]          # the disk plane, or a machine's first probe
     bar = ProgressBar(len(ds.good), label="features")
     table = dataset_features(ds, probe=args.probe, snr_db=args.snr, denoise=args.denoise,
                              speed=args.speed, progress=lambda d, n: bar.update(d))
@@ -328,7 +335,8 @@ def cmd_features(args: argparse.Namespace) -> int:
     table.attrs[FEATURE_TABLE_ATTR] = {"probe": args.probe, "denoise": args.denoise,
                                        "snr_db": args.snr, "speed": args.speed}
     atomic_write(out, lambda tmp: table.to_parquet(tmp, index=False))
-    print(f"wrote {out}: {len(table)} records x {table.shape[1] - 2} features "
+    n_feat = table.shape[1] - len({"record_id", "snr_db", "probe"} & set(table.columns))
+    print(f"wrote {out}: {len(table)} records x {n_feat} features "
           f"(probe {args.probe}, speed from {args.speed}"
           + (f", SNR {args.snr:g} dB" if args.snr is not None else "")
           + (f", denoised ({args.denoise})" if args.denoise else "") + ")")
@@ -637,7 +645,8 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--snr", type=float, help="add white noise at this SNR (dB) first")
     _choices(f.add_argument("--denoise", help="wavelet-denoise the signals first with this "
                             "threshold rule"), _denoise_choices)
-    f.add_argument("--probe", choices=("disk", "journal"), default="disk")
+    f.add_argument("--probe", help="probe plane: disk (default) or journal; for a machine "
+                   "dataset one of its probes (default: the first)")
     f.add_argument("--speed", choices=("keyphasor", "estimate"), default="keyphasor",
                    help="speed from the keyphasor (default) or estimated from the signals")
     f.set_defaults(func=cmd_features)

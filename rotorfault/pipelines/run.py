@@ -341,9 +341,6 @@ def run_pipeline(config: str | Path | RunConfig | None = None, out: str | Path |
                                        progress=bar(len(train.good),
                                                     f"features {variant} {probe}"))
                       for probe in _train_probes(cfg)]
-            if _is_machine(cfg):         # which probe a row is from is known context
-                for probe, table in zip(_train_probes(cfg), tables):
-                    table.insert(2, "probe", probe)
             _write_parquet(pd.concat(tables, ignore_index=True), path)
 
         keys[f"features_{variant}"] = cache.run(
@@ -486,8 +483,6 @@ def _machine_card(cfg: RunConfig) -> dict[str, Any]:
 def _top_features(model, test: Dataset, cfg: RunConfig) -> dict[str, list]:
     """Permutation ranking of the feature model's columns on the test set at 20 dB."""
     feats = dataset_features(test, probe=_eval_probe(cfg), snr_db=20.0)
-    if _is_machine(cfg):
-        feats.insert(2, "probe", _eval_probe(cfg))
     X, Y, _ = feature_design(test, feats)
     X = X[list(model.feature_names_in_)]
     ranking = feature_ranking(model, X, Y, n_repeats=cfg.importance_repeats, seed=cfg.seed,
