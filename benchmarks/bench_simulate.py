@@ -1,8 +1,9 @@
 """Benchmark of the batched simulator against per-record ``solve_ivp`` on the standard workload.
 
 Standard workload (issue 2): preset ``seed001``, mixed fault classes (the balanced sampler of the
-dataset generator), speeds drawn from 300-1500 rad/s, 1.3 s simulated per record of which 0.3 s
-is discarded, 10 kHz output; RK4 with a 2e-5 s step (5 steps per output sample).
+dataset generator), speeds drawn from 300-1500 rad/s, 1 s records after a 0.3 s transient (a
+record warm-started from its linearised steady state settles for 5 e-folds of its slowest mode
+instead, at most 0.3 s), 10 kHz output; RK4 with a 2e-5 s step (5 steps per output sample).
 
 Prints records/s of the batched integrator at B = 1, 64 and 512, records/s of per-record
 ``scipy.integrate.solve_ivp`` (RK45, rtol 1e-6, atol 1e-12 m) on the same scenarios, their ratio,
@@ -10,6 +11,15 @@ and the largest relative difference of the 1X and 2X amplitudes of the disk prob
 two.  The ``solve_ivp`` baseline runs the very same right-hand side and force laws as plain
 Python (a subprocess with ``NUMBA_DISABLE_JIT=1``), as a user without a compiled kernel would;
 the same baseline with the compiled right-hand side is printed beside it.
+
+Compiled baseline (issue 13): a plain hand-written per-record RK4 compiled with numba
+(:func:`plain_rk4_record`: one ``@njit`` loop per record calling the same
+``rotor_derivatives``, same step, initial state and step count, every ``q``-th state kept,
+no filter, checks or Poincare samples), run record after record in this process on the
+largest batch's records, interleaved with the batched runs (best of a few repeats each).  The
+batched integrator is timed end to end (``simulate_records``: parameter rows, step plan, warm
+start, kernel, anti-alias filter, checks, settling check and facts), with all threads and with
+one thread; the ratios to the baseline are printed.
 
     python benchmarks/bench_simulate.py            # full run (a few minutes)
     python benchmarks/bench_simulate.py --quick --json   # one JSON object, under a minute
@@ -37,11 +47,13 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from rotorfault.features import order_amplitudes
+from rotorfault.simulate import model as m
 from rotorfault.simulate.build import parameter_row, static_state
 from rotorfault.simulate.config import parse_config
-from rotorfault.simulate.model import derivatives
-from rotorfault.simulate.records import simulate_records
+from rotorfault.simulate.model import derivatives, rotor_derivatives
+from rotorfault.simulate.records import simulate_records, warm_settle_time
 from rotorfault.simulate.sampling import sample_scenario
+from rotorfault.simulate.warm_start import linear_start, linear_steady_state
 
 FS = 10_000.0
 DURATION = 1.0
@@ -65,14 +77,74 @@ def batched_rate(records: list[dict]) -> tuple[float, object]:
     return len(records) / (time.perf_counter() - t), res
 
 
+@numba.njit(cache=True, nogil=True)
+def plain_rk4_record(s0, p, t_start, h, n_skip, n_out, q, out):
+    """Plain RK4 of one record: ``n_skip + n_out q`` steps of ``h`` from ``s0`` at
+    ``t_start``, the positions at every ``q``-th step after the first ``n_skip`` written to
+    ``out`` (shape ``(N_DOF, n_out)``); the textbook loop, each stage through
+    ``rotor_derivatives``."""
+    n = s0.shape[0]
+    s = s0.copy()
+    k1 = np.empty(n)
+    k2 = np.empty(n)
+    k3 = np.empty(n)
+    k4 = np.empty(n)
+    tmp = np.empty(n)
+    k = 0
+    for i in range(n_skip + n_out * q):
+        if i >= n_skip and (i - n_skip) % q == 0:
+            for c in range(out.shape[0]):
+                out[c, k] = s[c]
+            k += 1
+        t = t_start + i * h
+        rotor_derivatives(t, s, p, k1)
+        for j in range(n):
+            tmp[j] = s[j] + 0.5 * h * k1[j]
+        rotor_derivatives(t + 0.5 * h, tmp, p, k2)
+        for j in range(n):
+            tmp[j] = s[j] + 0.5 * h * k2[j]
+        rotor_derivatives(t + 0.5 * h, tmp, p, k3)
+        for j in range(n):
+            tmp[j] = s[j] + h * k3[j]
+        rotor_derivatives(t + h, tmp, p, k4)
+        for j in range(n):
+            s[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+
+
+def plain_jobs(records: list[dict], facts: list[dict]) -> list[tuple]:
+    """Inputs of :func:`plain_rk4_record` for each record, the work ``simulate_records`` did
+    for it (``facts``: its step, initial state and time, settling steps and window),
+    prepared outside the timed loop."""
+    jobs = []
+    for rec, f in zip(records, facts):
+        p = parameter_row(rec)
+        h, q, t0 = f["dt_s"], f["q"], f["t0_s"]
+        t_start = t0 - f["settle_s"]
+        s0 = linear_steady_state(p, t_start) if f["warm_start"] else static_state(p)
+        n_out = int(round(DURATION * FS))
+        jobs.append((s0, p, t_start, h, int(round(f["settle_s"] / h)), n_out, q,
+                     np.empty((m.N_DOF, n_out))))
+    return jobs
+
+
+def plain_rate(jobs: list[tuple]) -> float:
+    """Records/s of the plain compiled RK4, one record after the other."""
+    t = time.perf_counter()
+    for job in jobs:
+        plain_rk4_record(*job)
+    return len(jobs) / (time.perf_counter() - t)
+
+
 def solve_ivp_record(record: dict) -> tuple[float, np.ndarray]:
     p = parameter_row(record)
-    s0 = static_state(p)
-    t0 = TRANSIENT
-    t_eval = t0 + np.arange(int(DURATION * FS)) / FS
+    # the start simulate_records makes: warm where the linear orbit is clear, else at rest
+    ls = linear_start(p)
+    t_start = TRANSIENT - warm_settle_time(ls, TRANSIENT) if ls.clear else 0.0
+    s0 = ls.state(t_start) if ls.clear else ls.static
+    t_eval = TRANSIENT + np.arange(int(DURATION * FS)) / FS
     start = time.perf_counter()
-    sol = solve_ivp(derivatives, (0.0, t_eval[-1]), s0, method="RK45", rtol=1e-6, atol=1e-12,
-                    t_eval=t_eval, args=(p,))
+    sol = solve_ivp(derivatives, (t_start, t_eval[-1]), s0, method="RK45", rtol=1e-6,
+                    atol=1e-12, t_eval=t_eval, args=(p,))
     elapsed = time.perf_counter() - start
     if not sol.success:
         raise RuntimeError(sol.message)
@@ -207,6 +279,37 @@ def print_machine(out: dict) -> None:
           f"{out['machine_max_rel_amp_diff']:.2e}   (threads: {out['threads']})")
 
 
+def parity_run(recs: list[dict], res, repeats: int) -> dict:
+    """Batched (all threads, one thread) against :func:`plain_rk4_record` on ``recs``,
+    interleaved, best of ``repeats``; plus the largest 1X/2X difference between the two."""
+    jobs = plain_jobs(recs, res.facts)
+    plain_rk4_record(*jobs[0][:4], 16, 4, 2, np.empty((m.N_DOF, 4)))  # compile
+    threads = numba.get_num_threads()
+    best = {"plain": 0.0, "one": 0.0, "all": 0.0}
+    for _ in range(repeats):
+        best["plain"] = max(best["plain"], plain_rate(jobs))
+        numba.set_num_threads(1)
+        try:
+            best["one"] = max(best["one"], batched_rate(recs)[0])
+        finally:
+            numba.set_num_threads(threads)
+        best["all"] = max(best["all"], batched_rate(recs)[0])
+    worst = 0.0
+    for k, (rec, job) in enumerate(zip(recs, jobs)):
+        if res.facts[k]["status"] != "ok":
+            continue
+        speed = rec["omega"] / (2 * np.pi)
+        a_b, a_p = amp_12(res.signals[k, :2], speed), amp_12(job[-1][2:4], speed)
+        keep = a_p > 1e-2 * a_p[:, :1]
+        worst = max(worst, float((np.abs(a_b - a_p)[keep] / a_p[keep]).max()))
+    return {"parity_records": len(recs), "parity_repeats": repeats,
+            "plain_rk4_records_per_s": round(best["plain"], 2),
+            "batched_1_thread_records_per_s": round(best["one"], 2),
+            "batched_records_per_s": round(best["all"], 2),
+            "ratio_1_thread": round(best["one"] / best["plain"], 3),
+            "ratio": round(best["all"] / best["plain"], 3), "plain_max_rel_amp_diff": worst}
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="short run (under a minute)")
@@ -236,6 +339,7 @@ def main() -> int:
             result_small = (recs, res)
     recs, res = result_small
     offset = 1000 * sizes[-1]
+    parity = parity_run(recs, res, repeats=2)
     plain = run_ivp(offset, n_ivp, plain_python=True)
     compiled = run_ivp(offset, n_ivp, plain_python=False)
     diffs = []
@@ -257,7 +361,7 @@ def main() -> int:
            "solve_ivp_compiled_rhs_records_per_s": round(ivp_compiled_rate, 4),
            "speedup": round(best / ivp_rate, 1), "max_rel_amp_diff": float(max(diffs)),
            "records_per_s_by_batch": {str(b): round(r, 2) for b, r in rates.items()},
-           "threads": numba.get_num_threads()}
+           "threads": numba.get_num_threads(), **parity}
     machine = machine_main(args.quick)
     if args.json:
         print(json.dumps({**out, **machine}))
@@ -265,7 +369,7 @@ def main() -> int:
     print_machine(machine)
     print()
     print("standard workload: seed001, mixed classes, 300-1500 rad/s, 1.3 s simulated "
-          "(0.3 s discarded), 10 kHz output, RK4 dt = 2e-5 s")
+          "(0.3 s discarded, less when warm-started), 10 kHz output, RK4 dt = 2e-5 s")
     print(f"{'integrator':34s} {'records/s':>10s}")
     for b, r in rates.items():
         print(f"{'batched RK4, B = ' + str(b):34s} {r:10.2f}")
@@ -273,6 +377,16 @@ def main() -> int:
     print(f"{'solve_ivp RK45 rtol 1e-6, compiled':34s} {ivp_compiled_rate:10.4f}")
     print(f"speed-up (best batch / solve_ivp, Python RHS): {best / ivp_rate:.0f}x; "
           f"against the compiled RHS: {best / ivp_compiled_rate:.0f}x")
+    n_par = parity["parity_records"]
+    print(f"\nagainst a plain compiled per-record RK4, the same {n_par} records, same run "
+          f"(best of {parity['parity_repeats']}):")
+    print(f"{'plain compiled RK4, 1 thread':34s} {parity['plain_rk4_records_per_s']:10.2f}")
+    print(f"{'batched RK4, 1 thread':34s} {parity['batched_1_thread_records_per_s']:10.2f}"
+          f"   ratio {parity['ratio_1_thread']:.2f}x")
+    print(f"{'batched RK4, ' + str(out['threads']) + ' threads':34s} "
+          f"{parity['batched_records_per_s']:10.2f}   ratio {parity['ratio']:.2f}x")
+    print(f"max relative 1X/2X amplitude difference batched / plain: "
+          f"{parity['plain_max_rel_amp_diff']:.2e}")
     print("\nper-record accuracy, largest relative 1X/2X amplitude difference (disk x, y):")
     for k, omega, motion, status, d in rows:
         print(f"  record {k}: omega {omega:7.1f} rad/s  {motion:15s} {status:10s} {d:.2e}")

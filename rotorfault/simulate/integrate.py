@@ -1,13 +1,17 @@
 """Batched fixed-step RK4 integration with in-kernel anti-alias decimation (physics.md 8).
 
-Each record of a batch is integrated independently (one parallel iteration per record, its own
-step), so a record's output depends only on its own parameters: the same record gives the same
-bits whatever batch it is computed in.  The step follows physics.md 8.1
+Each record of a batch is integrated independently (its own step, on one thread), so a
+record's output depends only on its own parameters: the same record gives the same bits
+whatever batch it is computed in.  The threads take the records round robin, most work first,
+so that they finish together.  The step follows physics.md 8.1
 (``dt = min(2 pi / (steps_per_rev omega), max_dt)``), rounded down so that the sensor rate is an
-integer fraction ``fs = 1 / (q dt)`` of the integration rate.  The first ``transient_s`` seconds
-are discarded (8.3); the kept window is low-pass filtered by a zero-phase (centred, linear-phase)
-Kaiser FIR, flat to 0.02 dB up to ``0.38 fs`` and 80 dB down from ``0.6 fs``, and sampled at
-``fs`` (8.5).  Every kept integration step is checked: non-finite state, divergence, eccentricity
+integer fraction ``fs = 1 / (q dt)`` of the integration rate.  The kept window starts at
+``transient_s``; the integration starts there or earlier or later (the plan's ``n_lead``: a
+warm-started record settles for less than ``transient_s``, an unsettled one for more) without
+moving the window (8.3).  The window is low-pass filtered by a zero-phase (centred,
+linear-phase) Kaiser FIR, flat to 0.02 dB up to ``0.38 fs`` and 80 dB down from ``0.6 fs``, and
+sampled at ``fs`` (8.5); it is stored in polyphase order so that the filter runs on contiguous
+samples.  Every kept integration step is checked: non-finite state, divergence, eccentricity
 above the bearing limit and rub penetration beyond the contact law's range flag the record (and
 stop its integration); so does dry whip (physics.md 4.3), recognised as backward whirl about the
 stator during most of a window spent mostly in contact, or as a run-away while rubbing.
@@ -18,6 +22,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 from scipy.signal import firwin
 
@@ -31,7 +36,10 @@ from .model import (
     N_DOF,
     N_PARAMS,
     N_STATE,
+    OIL,
+    OIL_C,
     OMEGA,
+    RUB_DELTA,
     RUB_ON,
     RUB_XS,
     RUB_YS,
@@ -112,135 +120,232 @@ def fir_decimate(raw, taps, q, out):
 
 @jit
 def _state_bad(s, limit):
+    z = 0.0
     for i in range(N_STATE):
-        if not math.isfinite(s[i]):
-            return STATUS_NONFINITE
+        z += s[i] - s[i]        # +0 for every finite entry: NaN if any is NaN or infinite
+    if z != 0.0:
+        return STATUS_NONFINITE
     if abs(s[2]) > limit or abs(s[3]) > limit:
         return STATUS_DIVERGED
     return STATUS_OK
 
 
-@jit_parallel
-def _integrate_kernel(state0, params, dt, n_transient, q, taps_bank, n_out, signals, poincare,
-                      stats):
-    n_rec = state0.shape[0]
+#: Relative margin of the squared-radius gates of the window statistics (see the kernel).
+GATE_MARGIN = 1.0 - 1e-9
+#: Output samples per block of the polyphase FIR (its working set stays in the L1 cache).
+FIR_BLOCK = 512
+
+
+@jit
+def fir_decimate_polyphase(raw, taps, out):
+    """:func:`fir_decimate` on a window stored in polyphase order: ``raw[r, m]`` is step
+    ``m q + r`` (shape ``(q, n_out + 2 FIR_HALF_TAPS_PER_Q)``), so that
+    ``out[k] = sum_i taps[i] raw[i % q, k + i // q]`` reads contiguous samples through
+    slices (SIMD, no negative-index wraparound checks), while every ``out[k]`` adds the same
+    products in the same order as :func:`fir_decimate` (bit-identical).  Blocks of
+    :data:`FIR_BLOCK` outputs keep the data in cache."""
+    q = raw.shape[0]
+    n_out = out.shape[0]
+    n_taps = taps.shape[0]
+    t0 = taps[0]
+    for k0 in range(0, n_out, FIR_BLOCK):
+        k1 = min(k0 + FIR_BLOCK, n_out)
+        n = k1 - k0
+        dst = out[k0:k1]
+        src = raw[0, k0:k1]
+        for k in range(n):
+            dst[k] = t0 * src[k]
+        for i in range(1, n_taps):
+            ti = taps[i]
+            a = i // q
+            src = raw[i % q, k0 + a:k1 + a]
+            for k in range(n):
+                dst[k] += ti * src[k]
+
+
+@jit
+def _integrate_record(b, state0, params, dt, n_transient, n_lead, q, taps_bank, n_out,
+                      signals, poincare, stats):
+    """Integrate record ``b`` of the batch (see :func:`integrate_batch`) and write its
+    signals, Poincare samples and statistics."""
     max_poincare = poincare.shape[1]
-    for b in prange(n_rec):
-        p = params[b]
-        s = state0[b].copy()
-        h = dt[b]
-        qb = q[b]
-        half = FIR_HALF_TAPS_PER_Q * qb
-        n_taps = 2 * half + 1
-        taps = taps_bank[qb, :n_taps]
-        n_window = n_out * qb                    # integration steps inside the kept window
-        n_raw = n_window + 2 * half              # plus the filter margins on both sides
-        raw = np.empty((N_DOF, n_raw))
-        k1 = np.empty(N_STATE)
-        k2 = np.empty(N_STATE)
-        k3 = np.empty(N_STATE)
-        k4 = np.empty(N_STATE)
-        tmp = np.empty(N_STATE)
-        prev = np.empty(N_STATE)
-        trig = np.empty(2)
-        trig[0] = math.cos(p[UNB_PHASE])
-        trig[1] = math.sin(p[UNB_PHASE])
-        cb = math.cos(p[C_BETA])
-        sb = math.sin(p[C_BETA])
-        limit = p[LIM_DISP]
-        omega = p[OMEGA]
-        status = STATUS_OK
-        fail_time = -1.0
-        n_pre = n_transient[b] - half
-        for i in range(n_pre):
-            _rk4_step(i * h, s, p, h, k1, k2, k3, k4, tmp, trig, cb, sb)
-            if i % 64 == 0:
+    p = params[b]
+    s = state0[b].copy()
+    h = dt[b]
+    qb = q[b]
+    half = FIR_HALF_TAPS_PER_Q * qb
+    n_taps = 2 * half + 1
+    taps = taps_bank[qb, :n_taps]
+    n_window = n_out * qb                    # integration steps inside the kept window
+    n_raw = n_window + 2 * half              # plus the filter margins on both sides
+    n_ch = N_DOF if p[H_FREE] > 0.5 else N_DOF - 1   # a rigid housing channel is zero
+    # the window in polyphase order: raw[c, r, m] is step m qb + r (fir_decimate_polyphase)
+    raw = np.empty((n_ch, qb, n_out + 2 * FIR_HALF_TAPS_PER_Q))
+    k1 = np.empty(N_STATE)
+    k2 = np.empty(N_STATE)
+    k3 = np.empty(N_STATE)
+    k4 = np.empty(N_STATE)
+    tmp = np.empty(N_STATE)
+    prev = np.empty(N_STATE)
+    trig = np.empty(2)
+    trig[0] = math.cos(p[OMEGA] * (-n_lead[b] * h) + p[UNB_PHASE])
+    trig[1] = math.sin(p[OMEGA] * (-n_lead[b] * h) + p[UNB_PHASE])
+    cb = math.cos(p[C_BETA])
+    sb = math.sin(p[C_BETA])
+    limit = p[LIM_DISP]
+    omega = p[OMEGA]
+    rub_on = p[RUB_ON] > 0.5
+    free = p[H_FREE] > 0.5
+    lim_ecc = p[LIM_ECC]
+    lim_pen = p[LIM_PEN]
+    xs = p[RUB_XS]
+    ys = p[RUB_YS]
+    delta = p[RUB_DELTA]
+    oil = p[OIL] > 0.5
+    clearance = p[OIL_C]
+    ecc_gate = 0.0
+    disp_gate = 0.0
+    pen_gate = 0.0
+    status = STATUS_OK
+    fail_time = -1.0
+    lead = n_lead[b]                 # the initial state is at t = -lead h (may be > 0)
+    n_pre = lead + n_transient[b] - half
+    for i in range(n_pre):
+        _rk4_step((i - lead) * h, s, p, h, k1, k2, k3, k4, tmp, trig, cb, sb)
+        if i % 64 == 0:
+            status = _state_bad(s, limit)
+            if status != STATUS_OK:
+                fail_time = (i + 1 - lead) * h
+                if status == STATUS_DIVERGED and rub_on and rub_penetration(s, p) > 0.0:
+                    status = STATUS_DRY_WHIP   # ran away while rubbing: dry whip
+                break
+    n_contact = 0
+    n_backward = 0
+    n_lift = 0
+    max_ecc = 0.0
+    max_pen = -np.inf
+    max_disp = 0.0
+    n_p = 0
+    two_pi = 2.0 * math.pi
+    rev_steps = two_pi / omega / h           # steps per revolution
+    quiet = 0
+    rev_b = 0.0
+    if status == STATUS_OK:
+        r = 0                                # polyphase position of step j: j = m qb + r
+        col = 0
+        for j in range(n_raw):
+            t = (n_pre + j - lead) * h
+            for c in range(n_ch):
+                raw[c, r, col] = s[c]
+            r += 1
+            if r == qb:
+                r = 0
+                col += 1
+            in_window = j >= half and j < half + n_window
+            if in_window:
                 status = _state_bad(s, limit)
-                if status != STATUS_OK:
-                    fail_time = (i + 1) * h
-                    if (status == STATUS_DIVERGED and p[RUB_ON] > 0.5
-                            and rub_penetration(s, p) > 0.0):
-                        status = STATUS_DRY_WHIP   # ran away while rubbing: dry whip
-                    break
-        n_contact = 0
-        n_backward = 0
-        n_lift = 0
-        max_ecc = 0.0
-        max_pen = -np.inf
-        max_disp = 0.0
-        n_p = 0
-        two_pi = 2.0 * math.pi
-        if status == STATUS_OK:
-            for j in range(n_raw):
-                step = n_pre + j
-                t = step * h
-                for c in range(N_DOF):
-                    raw[c, j] = s[c]
-                in_window = j >= half and j < half + n_window
-                if in_window:
-                    status = _state_bad(s, limit)
-                    ecc = journal_eccentricity(s, p)
-                    max_ecc = max(max_ecc, ecc)
-                    if ecc > p[LIM_ECC]:
-                        status = STATUS_ECCENTRICITY
+                # each hypot below only where its result can matter: the squared radius
+                # decides whether the step can reach the running maximum or a limit (with a
+                # 1e-9 margin, far wider than its rounding), so the statistics are exactly
+                # those of a hypot at every step
+                if oil:
+                    yr = s[1] - s[4]
+                    if s[0] * s[0] + yr * yr >= ecc_gate:
+                        ecc = journal_eccentricity(s, p)
+                        max_ecc = max(max_ecc, ecc)
+                        if ecc > lim_ecc:
+                            status = STATUS_ECCENTRICITY
+                        g = min(max_ecc, lim_ecc) * clearance * GATE_MARGIN
+                        ecc_gate = g * g
+                if s[2] * s[2] + s[3] * s[3] >= disp_gate:
                     max_disp = max(max_disp, math.hypot(s[2], s[3]))
-                    if p[RUB_ON] > 0.5:
+                    g = max_disp * GATE_MARGIN
+                    disp_gate = g * g
+                if rub_on:
+                    dx = s[2] - xs
+                    dy = s[3] - ys
+                    if dx * dx + dy * dy >= pen_gate:
                         pen = rub_penetration(s, p)
                         max_pen = max(max_pen, pen)
                         if pen > 0.0:
                             n_contact += 1
                             # whirl direction about the stator centre (negative: backward)
-                            if ((s[2] - p[RUB_XS]) * s[8] - (s[3] - p[RUB_YS]) * s[7]) < 0.0:
+                            if (dx * s[8] - dy * s[7]) < 0.0:
                                 n_backward += 1
-                        if pen > p[LIM_PEN]:
+                        if pen > lim_pen:
                             status = STATUS_DRY_WHIP
-                    if p[H_FREE] > 0.5 and s[4] > 0.0:
-                        n_lift += 1
-                    if status != STATUS_OK:
-                        fail_time = t
-                        break
-                if j == n_raw - 1:
+                        g = max(min(max_pen + delta, delta) * GATE_MARGIN, 0.0)
+                        pen_gate = g * g
+                if free and s[4] > 0.0:
+                    n_lift += 1
+                if status != STATUS_OK:
+                    fail_time = t
                     break
-                for c in range(N_STATE):
-                    prev[c] = s[c]
-                _rk4_step(t, s, p, h, k1, k2, k3, k4, tmp, trig, cb, sb)
-                # once-per-revolution (keyphasor) samples inside the window
-                if in_window:
+            if j == n_raw - 1:
+                break
+            # once-per-revolution (keyphasor) samples inside the window; between two
+            # revolution marks the steps more than two steps away from the next one cannot
+            # cross it and are not tested (``quiet``)
+            crossing = False
+            if in_window and n_p < max_poincare:
+                if quiet > 0:
+                    quiet -= 1
+                else:
                     rev_a = math.floor(omega * t / two_pi)
                     rev_b = math.floor(omega * (t + h) / two_pi)
-                    if rev_b > rev_a and n_p < max_poincare:
-                        u = (rev_b * two_pi / omega - t) / h
-                        for c in range(4):
-                            poincare[b, n_p, c] = hermite(prev[c], prev[c + N_DOF], s[c],
-                                                           s[c + N_DOF], h, u)
-                        n_p += 1
-        if status == STATUS_OK:
-            status = _state_bad(s, limit)          # the filter's trailing margin
-            if status != STATUS_OK:
-                fail_time = (n_pre + n_raw) * h
-        if (status == STATUS_OK and n_contact >= DRY_WHIP_CONTACT * n_window
-                and n_backward > DRY_WHIP_BACKWARD * n_contact):
-            status = STATUS_DRY_WHIP
-            fail_time = (n_pre + half + n_window) * h
-        stats[b, ST_STATUS] = status
-        stats[b, ST_FAIL_TIME] = fail_time
-        stats[b, ST_CONTACT] = n_contact / n_window
-        stats[b, ST_LIFTOFF] = n_lift / n_window
-        stats[b, ST_MAX_ECC] = max_ecc
-        stats[b, ST_MAX_PEN] = max_pen if p[RUB_ON] > 0.5 else np.nan
-        stats[b, ST_N_POINCARE] = n_p
-        stats[b, ST_MAX_DISP] = max_disp
+                    crossing = rev_b > rev_a
+                    if crossing:
+                        for c in range(N_STATE):
+                            prev[c] = s[c]
+                        quiet = int(rev_steps) - 3
+                    else:
+                        quiet = int(((rev_a + 1.0) * two_pi / omega - (t + h)) / h) - 2
+            _rk4_step(t, s, p, h, k1, k2, k3, k4, tmp, trig, cb, sb)
+            if crossing:
+                u = (rev_b * two_pi / omega - t) / h
+                for c in range(4):
+                    poincare[b, n_p, c] = hermite(prev[c], prev[c + N_DOF], s[c],
+                                                  s[c + N_DOF], h, u)
+                n_p += 1
+    if status == STATUS_OK:
+        status = _state_bad(s, limit)          # the filter's trailing margin
         if status != STATUS_OK:
-            for c in range(N_DOF):
-                for k in range(n_out):
-                    signals[b, c, k] = np.nan
-            continue
+            fail_time = (n_pre + n_raw - lead) * h
+    if (status == STATUS_OK and n_contact >= DRY_WHIP_CONTACT * n_window
+            and n_backward > DRY_WHIP_BACKWARD * n_contact):
+        status = STATUS_DRY_WHIP
+        fail_time = (n_pre + half + n_window - lead) * h
+    stats[b, ST_STATUS] = status
+    stats[b, ST_FAIL_TIME] = fail_time
+    stats[b, ST_CONTACT] = n_contact / n_window
+    stats[b, ST_LIFTOFF] = n_lift / n_window
+    stats[b, ST_MAX_ECC] = max_ecc
+    stats[b, ST_MAX_PEN] = max_pen if rub_on else np.nan
+    stats[b, ST_N_POINCARE] = n_p
+    stats[b, ST_MAX_DISP] = max_disp
+    if status != STATUS_OK:
         for c in range(N_DOF):
-            if c == 4 and p[H_FREE] < 0.5:      # rigid housing: the channel is exactly zero
-                for k in range(n_out):
-                    signals[b, c, k] = 0.0
-                continue
-            fir_decimate(raw[c], taps, qb, signals[b, c])
+            for k in range(n_out):
+                signals[b, c, k] = np.nan
+        return
+    for c in range(n_ch):
+        fir_decimate_polyphase(raw[c], taps, signals[b, c])
+    for c in range(n_ch, N_DOF):             # rigid housing: the channel is exactly zero
+        for k in range(n_out):
+            signals[b, c, k] = 0.0
+
+
+@jit_parallel
+def _integrate_kernel(state0, params, dt, n_transient, n_lead, q, taps_bank, n_out, signals,
+                      poincare, stats, order, n_threads):
+    """Every record of the batch, ``n_threads`` at a time: thread ``k`` integrates records
+    ``order[k], order[k + n_threads], ...`` (``order``: most work first, so the threads end
+    together); each record's result depends on the record only."""
+    n_rec = state0.shape[0]
+    for k in prange(n_threads):
+        for i in range(k, n_rec, n_threads):
+            _integrate_record(order[i], state0, params, dt, n_transient, n_lead, q,
+                              taps_bank, n_out, signals, poincare, stats)
 
 
 def anti_alias_taps(q: int) -> np.ndarray:
@@ -263,17 +368,43 @@ def anti_alias_taps(q: int) -> np.ndarray:
 
 @dataclass(frozen=True)
 class StepPlan:
-    """Integration plan of a batch: per-record step (s), decimation factor and step counts."""
+    """Integration plan of a batch: per-record step (s), decimation factor and step counts.
+
+    The kept window of record ``b`` starts at ``t0 = n_transient[b] dt[b]``; its integration
+    starts ``n_lead[b]`` steps before ``t = 0`` (negative: after ``t = 0``), i.e.
+    ``n_transient + n_lead`` steps before the window, so a record can settle for longer or
+    shorter than ``t0`` while the window keeps its times and phase; None means no lead (the
+    integration starts at ``t = 0``).
+    """
 
     dt: np.ndarray
     q: np.ndarray
     n_transient: np.ndarray
     n_out: int
     fs: float
+    n_lead: np.ndarray | None = None
+
+    @property
+    def lead(self) -> np.ndarray:
+        """Steps integrated before ``t = 0`` (negative: the start is after ``t = 0``), shape
+        ``(B,)`` (zeros without a lead)."""
+        if self.n_lead is None:
+            return np.zeros(np.shape(self.dt), dtype=np.int64)
+        return np.asarray(self.n_lead, dtype=np.int64)
+
+    @property
+    def t_start(self) -> np.ndarray:
+        """Time (s) of each record's initial state (``-n_lead dt``, 0 without a lead)."""
+        return -self.lead * self.dt
+
+    @property
+    def n_settle(self) -> np.ndarray:
+        """Steps integrated before the kept window (``n_transient + n_lead``)."""
+        return self.n_transient + self.lead
 
 
 def plan_steps(omega, fs: float, duration_s: float, transient_s, *, steps_per_rev,
-               max_dt) -> StepPlan:
+               max_dt, settle_s=None) -> StepPlan:
     """Choose per-record steps: ``dt = 1 / (q fs)`` with the smallest integer ``q`` such that
     ``dt <= min(2 pi / (steps_per_rev omega), max_dt)`` (physics.md 8.1 and 8.5).
 
@@ -291,6 +422,10 @@ def plan_steps(omega, fs: float, duration_s: float, transient_s, *, steps_per_re
         Minimum integration steps per revolution.
     max_dt : float or ndarray of shape (B,)
         Largest step allowed by the stiffness of the model (s).
+    settle_s : float or ndarray of shape (B,), optional
+        Integrated time before the kept window (s; at least the filter's half-length): the
+        integration starts at ``t = transient_s - settle_s`` (``n_lead`` steps before
+        ``t = 0``), so the window keeps its times.  Default: ``transient_s`` (start at 0).
 
     Returns
     -------
@@ -323,7 +458,16 @@ def plan_steps(omega, fs: float, duration_s: float, transient_s, *, steps_per_re
     half = FIR_HALF_TAPS_PER_Q * q
     n_transient = np.maximum(np.round(np.asarray(transient_s, float) / dt).astype(np.int64),
                              half)
-    return StepPlan(dt=dt, q=q, n_transient=n_transient, n_out=n_out, fs=float(fs))
+    n_lead = None
+    if settle_s is not None:
+        settle = np.asarray(settle_s, dtype=float)
+        if not np.all(np.isfinite(settle)):
+            raise ValueError("settle_s must be finite")
+        n_settle = np.maximum(np.round(settle / dt).astype(np.int64), half)
+        n_lead = np.broadcast_to(n_settle - n_transient, dt.shape).copy()
+    n_transient = np.broadcast_to(n_transient, dt.shape).copy()
+    return StepPlan(dt=dt, q=q, n_transient=n_transient, n_out=n_out, fs=float(fs),
+                    n_lead=n_lead)
 
 
 @dataclass
@@ -369,7 +513,7 @@ def integrate_batch(params: np.ndarray, state0: np.ndarray, plan: StepPlan) -> B
     params : ndarray of shape (B, N_PARAMS)
         Parameter rows (see :data:`~rotorfault.simulate.model.PARAM_NAMES`).
     state0 : ndarray of shape (B, N_STATE)
-        Initial states (m, m/s) at ``t = 0``.
+        Initial states (m, m/s) at ``plan.t_start`` (``t = 0`` without a lead).
     plan : StepPlan
         From :func:`plan_steps`.
 
@@ -386,12 +530,13 @@ def integrate_batch(params: np.ndarray, state0: np.ndarray, plan: StepPlan) -> B
         raise ValueError(f"state0 must have shape ({n_rec}, {N_STATE}), got {state0.shape}")
     if not np.all(np.isfinite(params)) or not np.all(np.isfinite(state0)):
         raise ValueError("params and state0 must be finite")
-    for name in ("dt", "q", "n_transient"):
+    for name in ("dt", "q", "n_transient", "lead"):
         arr = getattr(plan, name)
         if np.shape(arr) != (n_rec,):
             raise ValueError(f"plan.{name} must have shape ({n_rec},), got {np.shape(arr)}: "
                              "make the plan with plan_steps for this batch")
-    if np.any(plan.q < 2) or plan.n_out < 1 or np.any(plan.dt <= 0):
+    if (np.any(plan.q < 2) or plan.n_out < 1 or np.any(plan.dt <= 0)
+            or np.any(plan.n_settle < FIR_HALF_TAPS_PER_Q * plan.q)):
         raise ValueError("plan needs q >= 2, dt > 0 and n_out >= 1 (use plan_steps)")
     q_max = int(plan.q.max()) if n_rec else 1
     bank = np.zeros((q_max + 1, 2 * FIR_HALF_TAPS_PER_Q * q_max + 1))
@@ -404,8 +549,13 @@ def integrate_batch(params: np.ndarray, state0: np.ndarray, plan: StepPlan) -> B
     signals = np.empty((n_rec, N_DOF, plan.n_out))
     poincare = np.full((n_rec, n_rev, 4), np.nan)
     stats = np.zeros((n_rec, N_STATS))
-    _integrate_kernel(state0, params, plan.dt, plan.n_transient, plan.q, bank, plan.n_out,
-                      signals, poincare, stats)
+    # the work of a record is its step count times the cost of a step: deal the records out
+    # to the threads most work first, round robin, so that they finish together
+    work = (plan.n_settle + plan.n_out * plan.q) * (1.0 + params[:, OIL])
+    order = np.argsort(-work, kind="stable").astype(np.int64)
+    n_threads = max(1, min(numba.get_num_threads(), n_rec))
+    _integrate_kernel(state0, params, plan.dt, plan.n_transient, plan.lead, plan.q, bank,
+                      plan.n_out, signals, poincare, stats, order, n_threads)
     return BatchResult(
         signals=signals,
         poincare=poincare,

@@ -9,13 +9,13 @@ from typing import Any
 import numpy as np
 
 from . import model as m
-from .build import parameter_row, static_state
+from .build import parameter_row
 from .fluid import FLUIDS, Fluid, get_fluid
 from .integrate import PASSBAND_FRACTION, STATUS_NAMES, integrate_batch, plan_steps
-from .linear import stable_time_step
 from .motion import classify_motion, poincare_drift
 from .parameters import validate_record
 from .presets import get_preset
+from .warm_start import LinearStart, linear_start
 
 #: Stored signal channels, in storage order (metres, bearing-centre-line frame).
 CHANNELS = ("disk_x", "disk_y", "journal_x", "journal_y", "housing_y")
@@ -133,7 +133,9 @@ class SimulationResult:
         quasi-periodic), ``poincare_dispersion``, ``poincare_drift`` (settling: small when the
         transient is gone), ``contact_fraction``, ``liftoff_fraction``,
         ``max_eccentricity``, ``max_penetration_m``, ``max_displacement_m``, ``t0_s`` (time of
-        the first sample; the shaft angle there is ``omega t0``), ``dt_s`` and ``q``.
+        the first sample; the shaft angle there is ``omega t0``), ``warm_start`` (started
+        from the linearised steady state, else at rest), ``settle_s`` (time integrated
+        before ``t0_s``), ``dt_s`` and ``q``.
     poincare : ndarray of shape (B, n_rev, 4)
         Once-per-revolution samples of ``x1, y1, x2, y2`` (m).
     """
@@ -177,9 +179,47 @@ def check_sample_rate(omega_max: float, fs: float, highest_order: float = 10.0) 
             f"{math.ceil(f_line / PASSBAND_FRACTION)}")
 
 
+#: Settling time of a warm-started record: this many e-folds of the slowest mode of its
+#: linearised rotor (what the linear model leaves out, crack, lift-off, the film's
+#: nonlinearity, decays with the same damping), but at most its ``transient_s``.
+WARM_EFOLDS = 5.0
+#: ... and at least this many revolutions.
+WARM_MIN_REVOLUTIONS = 2.0
+#: Settling check of :func:`simulate_records`: a warm-started record whose Poincare drift (the
+#: distance between the means of the first and last thirds of its once-per-revolution disk
+#: samples over its orbit size, :func:`~rotorfault.simulate.motion.poincare_drift`) exceeds
+#: this has not settled and is integrated again, settling for longer.  Settled periodic
+#: records drift by 1e-5 or less; after 5 e-folds almost every warm-started record of the
+#: default run drifts below 5e-4 and agrees with its start from rest within 1 % in 1X/2X,
+#: while records still ringing down drift by 1e-3 to 1e-1 (their 2X off by up to some 20
+#: times their drift).
+SETTLE_DRIFT = 1e-3
+#: Each retry multiplies the settling time of an unsettled record by this factor ...
+SETTLE_FACTOR = 4.0
+#: ... at most this many times, a second time only if the first retry at least halved the
+#: drift (a record that is not periodic, e.g. quasi-periodic, drifts whatever its transient).
+SETTLE_RETRIES = 2
+
+
 def simulate_records(records: list[dict[str, Any]], *, fs: float = 10_000.0,
-                     duration_s: float = 1.0) -> SimulationResult:
+                     duration_s: float = 1.0, warm_start: bool = True,
+                     settle: bool = True) -> SimulationResult:
     """Integrate records (as from :func:`make_record`) to steady state and sample them.
+
+    The kept window of each record starts at its ``transient_s``.  A record whose linear 1X
+    orbit stays clear of the stator and of the oil film's wall
+    (:class:`~rotorfault.simulate.warm_start.LinearStart`) starts from its linearised steady
+    state (static equilibrium plus the 1X unbalance response of the linearised rotor), so
+    it only has to settle what the linear model leaves out: it is integrated from
+    ``transient_s - settle`` with ``settle`` = :data:`WARM_EFOLDS` e-folds of its slowest
+    linear mode (at least :data:`WARM_MIN_REVOLUTIONS` revolutions, at most ``transient_s``).
+    If its Poincare samples still drift (``poincare_drift > SETTLE_DRIFT``) it is integrated
+    again settling :data:`SETTLE_FACTOR` times as long (from before ``t = 0`` if need be),
+    up to :data:`SETTLE_RETRIES` times while the drift keeps falling.  Every other record
+    starts from its static equilibrium at rest at ``t = 0``, as before (bit for bit): where
+    the linear orbit reaches the stator or the film's wall the steady motion depends on how
+    the record started (physics.md 11.5).  A record's result depends only on the record,
+    never on its batch.
 
     Parameters
     ----------
@@ -189,10 +229,16 @@ def simulate_records(records: list[dict[str, Any]], *, fs: float = 10_000.0,
         Sensor sample rate (Hz).
     duration_s : float, default 1.0
         Kept length of each record (s), after each record's ``transient_s``.
+    warm_start : bool, default True
+        Use the warm start where it applies; False starts every record at rest.
+    settle : bool, default True
+        Apply the settling check to warm-started records.
 
     Returns
     -------
     SimulationResult
+        ``facts[i]["warm_start"]`` says how the record started, ``facts[i]["settle_s"]``
+        how long it was integrated before the window (s).
 
     Examples
     --------
@@ -200,6 +246,8 @@ def simulate_records(records: list[dict[str, Any]], *, fs: float = 10_000.0,
     ...                        duration_s=0.5)
     >>> res.signals.shape, res.facts[0]["status"], res.facts[0]["motion"]
     ((1, 5, 5000), 'ok', 'P1')
+    >>> res.facts[0]["warm_start"], res.facts[0]["t0_s"], round(res.facts[0]["settle_s"], 3)
+    (True, 2.5, 0.643)
     """
     if not records:
         raise ValueError("records is empty")
@@ -212,17 +260,74 @@ def simulate_records(records: list[dict[str, Any]], *, fs: float = 10_000.0,
     if np.any(omega <= 0):
         raise ValueError("every record needs omega > 0")
     check_sample_rate(float(omega.max()), fs)
-    state0 = np.stack([static_state(p) for p in params])
+    starts = [linear_start(p) for p in params]
     oil = params[:, m.OIL] > 0.5
     max_dt = np.array([min(r["max_dt"], r["oil_film_max_dt"]) if o else r["max_dt"]
                        for r, o in zip(records, oil)])
-    max_dt = np.minimum(max_dt, [stable_time_step(p) for p in params])
-    plan = plan_steps(omega, fs, duration_s, [r["transient_s"] for r in records],
-                      steps_per_rev=[r["steps_per_rev"] for r in records], max_dt=max_dt)
+    max_dt = np.minimum(max_dt, [ls.max_dt for ls in starts])
+    transient = np.array([float(r["transient_s"]) for r in records])
+    spr = np.array([float(r["steps_per_rev"]) for r in records])
+    warm = np.array([warm_start and ls.clear for ls in starts])
+    settle_s = transient.copy()
+    for b in np.flatnonzero(warm):
+        settle_s[b] = warm_settle_time(starts[b], transient[b])
+    signals, poincare, facts = _simulate(params, starts, warm, transient, settle_s, spr,
+                                         max_dt, fs, duration_s)
+    drift0 = np.full(len(records), np.inf)         # drift before the latest retry
+    for retry in range(1, SETTLE_RETRIES + 1 if settle else 1):
+        slow = [b for b, f in enumerate(facts)
+                if warm[b] and f["status"] == "ok" and f["poincare_drift"] > SETTLE_DRIFT
+                and f["poincare_drift"] < 0.5 * drift0[b]]
+        if not slow:
+            break
+        drift0[slow] = [facts[b]["poincare_drift"] for b in slow]
+        again = _simulate(params[slow], [starts[b] for b in slow], warm[slow],
+                          transient[slow], settle_s[slow] * SETTLE_FACTOR**retry, spr[slow],
+                          max_dt[slow], fs, duration_s)
+        n_rev = min(poincare.shape[1], again[1].shape[1])
+        for j, b in enumerate(slow):
+            signals[b] = again[0][j]
+            poincare[b] = np.nan
+            poincare[b, :n_rev] = again[1][j, :n_rev]
+            facts[b] = again[2][j]
+    return SimulationResult(signals=signals, fs=float(fs), facts=facts, poincare=poincare)
+
+
+def warm_settle_time(start: LinearStart, transient_s: float) -> float:
+    """Settling time (s) of a warm-started record: :data:`WARM_EFOLDS` e-folds of its slowest
+    linear mode, at least :data:`WARM_MIN_REVOLUTIONS` revolutions, at most ``transient_s``.
+
+    Examples
+    --------
+    >>> from rotorfault.simulate.build import parameter_row
+    >>> from rotorfault.simulate.warm_start import linear_start
+    >>> ls = linear_start(parameter_row(make_record("lab", speed_rpm=1800)))
+    >>> round(warm_settle_time(ls, 2.5), 3), warm_settle_time(ls, 0.3)   # 5 e-folds at 7.8 1/s
+    (0.643, 0.3)
+    """
+    rev = 2.0 * math.pi / start.omega
+    rate = start.decay_rate
+    t = WARM_EFOLDS / rate if rate > 0 else math.inf
+    return float(min(max(t, WARM_MIN_REVOLUTIONS * rev), transient_s))
+
+
+def _simulate(params: np.ndarray, starts: list[LinearStart], warm: np.ndarray,
+              transient: np.ndarray, settle_s: np.ndarray, steps_per_rev: np.ndarray,
+              max_dt: np.ndarray, fs: float, duration_s: float
+              ) -> tuple[np.ndarray, np.ndarray, list[dict[str, Any]]]:
+    """One integration of a batch: signals ``(B, 5, n)``, Poincare samples and facts.
+    Warm-started records settle ``settle_s`` before their window, the others start at rest
+    at ``t = 0``."""
+    omega = params[:, m.OMEGA]
+    plan = plan_steps(omega, fs, duration_s, transient, steps_per_rev=steps_per_rev,
+                      max_dt=max_dt, settle_s=np.where(warm, settle_s, transient))
+    t_start = plan.t_start
+    state0 = np.stack([ls.state(t) if w else ls.static
+                       for ls, w, t in zip(starts, warm, t_start)])
     res = integrate_batch(params, state0, plan)
     signals = res.signals[:, _DOF_OF_CHANNEL]
     facts = []
-    for b in range(len(records)):
+    for b in range(len(params)):
         status = STATUS_NAMES[res.status[b]]
         motion, dispersion, drift = "unknown", float("nan"), float("nan")
         if status == "ok":
@@ -241,8 +346,10 @@ def simulate_records(records: list[dict[str, Any]], *, fs: float = 10_000.0,
             "max_penetration_m": float(res.max_penetration[b]),
             "max_displacement_m": float(res.max_displacement[b]),
             "t0_s": float(res.t0[b]),
+            "warm_start": bool(warm[b]),
+            "settle_s": float(res.t0[b] - t_start[b]),
             "omega": float(omega[b]),
             "dt_s": float(plan.dt[b]),
             "q": int(plan.q[b]),
         })
-    return SimulationResult(signals=signals, fs=float(fs), facts=facts, poincare=res.poincare)
+    return signals, res.poincare, facts

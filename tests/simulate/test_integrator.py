@@ -16,6 +16,7 @@ from rotorfault.simulate.build import parameter_row, static_state
 from rotorfault.simulate.integrate import PASSBAND_FRACTION, anti_alias_taps, plan_steps
 from rotorfault.simulate.linear import unbalance_response
 from rotorfault.simulate.records import check_sample_rate
+from rotorfault.simulate.warm_start import linear_steady_state
 
 WC = get_preset("lab").first_critical_speed
 STATE_OF_CHANNEL = [m.DOF_NAMES.index(c) for c in CHANNELS]
@@ -46,8 +47,10 @@ def test_rk4_matches_dop853_reference(rk4_batch, index, name):
     assert facts["status"] == "ok"
     n = rk4_batch.signals.shape[-1]
     t = facts["t0_s"] + np.arange(n) / rk4_batch.fs
-    sol = solve_ivp(m.derivatives, (0.0, t[-1]), static_state(p), method="DOP853", rtol=1e-9,
-                    atol=1e-15, t_eval=t, args=(p,))
+    # the same initial-value problem as the simulator: its warm start at its start time
+    t_start = facts["t0_s"] - facts["settle_s"]
+    sol = solve_ivp(m.derivatives, (t_start, t[-1]), linear_steady_state(p, t_start),
+                    method="DOP853", rtol=1e-9, atol=1e-15, t_eval=t, args=(p,))
     assert sol.success
     ref = sol.y[STATE_OF_CHANNEL]
     rk4 = rk4_batch.signals[index]
