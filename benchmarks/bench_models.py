@@ -9,7 +9,8 @@ from 0-40 dB; the test set is scored at 0, 5, 10, 20, 30, 40 dB and clean.  On t
 a held-out rotor parameter range (train on one half of a randomised factor's range, test on
 the other half, against a control trained on as many records from the whole range), accuracy
 by fault severity (recall per severity bin, including how much each crack really breathed and
-how hard the stator pushed), by preset, medium and speed band, the separability of each fault
+how hard the stator pushed), by preset, medium and speed band, a context-only classifier per
+label (speed, preset and medium alone must not predict a fault), the separability of each fault
 inside sub-groups (the crack next to each combination of the other faults), the exact match
 with one label left out, a learning curve and the calibration of the probabilities, so that a
 fault that is physically hard to see in some records shows as evidence rather than being
@@ -54,14 +55,13 @@ from rotorfault.models import (
 )
 from rotorfault.models.training import (
     CNN_CHANNELS,
-    SPEED_BANDS,
     train_cnn_model,
     train_feature_model,
 )
 from rotorfault.models.waveform_cnn import cnn_inputs, resample_to_revolutions
 from rotorfault.simulate.breathing import crack_breathing_statistics
-from rotorfault.simulate.config import load_config
-from rotorfault.simulate.dataset import Dataset, generate_dataset
+from rotorfault.simulate.config import SPEED_BANDS, load_config
+from rotorfault.simulate.dataset import Dataset, generate_dataset, inactive_summary
 from rotorfault.simulate.labels import FAULT_LABELS
 
 #: Test conditions: SNR in dB, None = clean.
@@ -70,6 +70,12 @@ SNRS = (0.0, 5.0, 10.0, 20.0, 30.0, 40.0, None)
 TRAIN_SNR = (0.0, 40.0)
 DENOISE = "universal"
 GOAL_HIGH_SNR, GOAL_LOW_SNR, GOAL_ROTOR = 0.97, 0.85, 0.90
+#: Context alone (speed, preset, medium) must not predict a label: cross-validated ROC-AUC.
+GOAL_CONTEXT_AUC = 0.6
+#: Inputs of the context-only classifiers (preset and medium one-hot in every one).
+CONTEXT_INPUTS = {"speed ratio, preset, medium": ("speed_ratio",),
+                  "speed (rpm), preset, medium": ("speed_rpm",),
+                  "speed ratio + rpm, preset, medium": ("speed_ratio", "speed_rpm")}
 
 
 def snr_name(snr) -> str:
@@ -363,6 +369,34 @@ def severity_bins(meta: pd.DataFrame) -> list[tuple[str, str, str, np.ndarray]]:
     return [r for r in rows if r[3].any()]
 
 
+def context_auc(meta: pd.DataFrame, speed_columns=("speed_ratio", "speed_rpm"), *,
+                folds: int = 5, seed: int = 0) -> dict[str, float]:
+    """Cross-validated ROC-AUC, per fault label (the final labels), of a classifier that sees
+    only the context of a record: the speed columns, the preset and the medium (one-hot).
+    A gradient-boosted tree model per label (``folds``-fold stratified, out-of-fold
+    probabilities), so any shape of dependence counts; 0.5 = the context says nothing about
+    the label.  NaN for a label with one class only."""
+    from sklearn.ensemble import HistGradientBoostingClassifier
+    from sklearn.model_selection import StratifiedKFold, cross_val_predict
+
+    X = meta[list(speed_columns)].astype(float).assign(
+        fluid=meta["fluid"].to_numpy(dtype=float))
+    for preset in sorted(meta["preset"].unique())[1:]:
+        X[f"preset_{preset}"] = (meta["preset"].to_numpy() == preset).astype(float)
+    out = {}
+    for label in FAULT_LABELS:
+        y = meta[label].to_numpy().astype(int)
+        if np.unique(y).size < 2 or np.bincount(y).min() < folds:
+            out[label] = np.nan
+            continue
+        model = HistGradientBoostingClassifier(max_iter=100, learning_rate=0.1,
+                                               max_leaf_nodes=15, random_state=seed)
+        cv = StratifiedKFold(folds, shuffle=True, random_state=seed)
+        p = cross_val_predict(model, X.to_numpy(), y, cv=cv, method="predict_proba")[:, 1]
+        out[label] = float(roc_auc_score(y, p))
+    return out
+
+
 def best_single_feature(X: pd.DataFrame, y: np.ndarray) -> tuple[float, str]:
     """Largest ROC-AUC of one feature alone (either direction), NaN filled by the median."""
     if np.unique(y).size < 2:
@@ -437,9 +471,31 @@ def main() -> int:
                      **{f"{lab} share": float(g[lab].mean()) for lab in FAULT_LABELS},
                      "median speed ratio": float(g["speed_ratio"].median())})
     rep.table(pd.DataFrame(rows), "train set: label shares by preset and speed band",
-              note="labels are balanced overall, not inside a speed band: the generator "
-                   "redraws a record (speed included) until its faults are physically active, "
-                   "so looseness and rub concentrate where the response is large.")
+              note="final labels (after clearing faults that never became physically active). "
+                   "The generator draws preset, speed band and label combination together "
+                   "(balanced inside every preset and band) and redraws only inside the band, "
+                   "so the shares differ from 0.5 only where a fault could not be made "
+                   "active there (next table).")
+    rep.table(inactive_summary(train.metadata),
+              "train set: share of each fault's target records left inactive, by preset and "
+              "speed band drawn for", note=(
+                  "targets: good records drawn with the fault; inactive: share of them whose "
+                  "fault never became physically active in the band (no rub contact, no "
+                  "housing lift-off, or a fault-grade unbalance above the eccentricity cap), "
+                  "so its label was cleared."))
+    context = {(role, name): context_auc(meta, cols, seed=args.train_seed)
+               for role, meta in (("train", tr_meta), ("test", te_meta))
+               for name, cols in CONTEXT_INPUTS.items()}
+    rep.table(pd.DataFrame([{"set": role, "inputs": name, **{f"AUC {lab}": v[lab]
+                                                             for lab in FAULT_LABELS}}
+                            for (role, name), v in context.items()]),
+              f"context-only classifiers (goal: AUC <= {GOAL_CONTEXT_AUC} for every label)",
+              note="cross-validated ROC-AUC (5 folds) of a gradient-boosted tree model per "
+                   "label that sees only the record's context: speed ratio (and speed in "
+                   "rpm), preset and medium, on the final labels of the good records. 0.5: "
+                   "the context says nothing about the label; above the goal a model can "
+                   "learn the fault from where the record was drawn instead of from its "
+                   "vibration.")
     flags = pd.concat([train.metadata.assign(set="train"), test.metadata.assign(set="test")])
     flags = flags[~flags["good"]].groupby(["set", "status"]).size()
     if len(flags):
@@ -732,6 +788,15 @@ def main() -> int:
                      "value": r["worst >=10 dB"],
                      "detail": f"clean {r['clean']:.3f}, control {r['clean ctrl']:.3f}",
                      "result": "PASS" if r["worst >=10 dB"] >= GOAL_ROTOR else "MISS"})
+    for (role, name), aucs in context.items():
+        if role != "train":
+            continue
+        worst = max(aucs, key=lambda lab: -np.inf if np.isnan(aucs[lab]) else aucs[lab])
+        rows.append({"goal": f"context-only AUC <= {GOAL_CONTEXT_AUC} for every label",
+                     "model": f"context ({name}), train set", "value": aucs[worst],
+                     "detail": f"worst {worst}; " + ", ".join(
+                         f"{lab} {v:.3f}" for lab, v in aucs.items()),
+                     "result": "PASS" if aucs[worst] <= GOAL_CONTEXT_AUC else "MISS"})
     goals = pd.DataFrame(rows)
     rep.table(goals)
 

@@ -13,6 +13,7 @@ import pandas as pd
 from .._files import replacing_directory
 from ..features.dataset import dataset_features, probe_channels
 from ..features.wavelet import RULES, denoise_records
+from ..simulate.config import SPEED_BANDS  # speed bands of the design and the breakdown
 from ..simulate.dataset import Dataset, load_dataset
 from ..simulate.visibility import VISIBILITY_FAULTS, fault_dprime, has_visibility
 from .feature_classifier import FeatureClassifier
@@ -24,8 +25,6 @@ from .waveform_cnn import WaveformCNN, cnn_inputs
 #: Probe channels the CNN reads.
 CNN_CHANNELS = ("disk_x", "disk_y", "journal_x", "journal_y")
 
-#: Speed bands of the evaluation breakdown, by speed / first critical speed.
-SPEED_BANDS = ((0.0, 0.8, "below"), (0.8, 1.2, "near"), (1.2, np.inf, "above"))
 #: SNR bins (dB) of the evaluation breakdown.
 SNR_BINS = (-np.inf, 5.0, 15.0, 25.0, np.inf)
 

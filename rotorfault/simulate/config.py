@@ -6,6 +6,7 @@ and the allowed range.  See ``configs/default.toml`` for the built-in default.
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import math
@@ -41,13 +42,63 @@ class Interval:
         return float(rng.uniform(self.low, self.high))
 
 
+#: Speed bands by running speed / the record's own first critical speed: ``(low, high, name)``,
+#: ``low <= ratio < high``.  The sampler draws each record's band as part of the balanced
+#: design; the evaluation breaks its scores down by the same bands.
+SPEED_BANDS = ((0.0, 0.8, "below"), (0.8, 1.2, "near"), (1.2, math.inf, "above"))
+#: Band names, in speed order.
+BAND_NAMES = tuple(name for _, _, name in SPEED_BANDS)
+
+
+def speed_band(ratio: float) -> str:
+    """Name of the speed band a speed ratio (speed / first critical) lies in.
+
+    Examples
+    --------
+    >>> speed_band(0.5), speed_band(0.8), speed_band(1.19), speed_band(3.0)
+    ('below', 'near', 'near', 'above')
+    """
+    for low, high, name in SPEED_BANDS:
+        if low <= ratio < high:
+            return name
+    raise ValueError(f"speed ratio {ratio!r} lies in no speed band")
+
+
+def band_limits(name: str) -> tuple[float, float]:
+    """``(low, high)`` speed ratios of a band (``low`` inclusive, ``high`` exclusive)."""
+    for low, high, band in SPEED_BANDS:
+        if band == name:
+            return low, high
+    raise ValueError(f"unknown speed band {name!r}; valid: {', '.join(BAND_NAMES)}")
+
+
 @dataclass(frozen=True)
 class SpeedRule:
     """Speed range of a preset: ``kind`` is ``ratio`` (to the first critical), ``rpm`` or
-    ``rad_s``."""
+    ``rad_s``; ``bands`` are the speed bands (:data:`SPEED_BANDS`) its records are spread
+    over, in equal shares (empty: every band the range reaches, see :func:`default_bands`)."""
 
     kind: str
     interval: Interval
+    bands: tuple[str, ...] = ()
+
+    def omega_interval(self, band: str, omega_c: float) -> tuple[float, float] | None:
+        """Speeds (rad/s) of this rule inside ``band`` for a rotor whose first critical speed
+        is ``omega_c`` (rad/s), or None when the rule does not reach the band.
+
+        Examples
+        --------
+        >>> rule = SpeedRule("rad_s", Interval(300.0, 1500.0))
+        >>> rule.omega_interval("near", 280.0), rule.omega_interval("below", 280.0)
+        ((300.0, 336.0), None)
+        """
+        low, high = band_limits(band)
+        scale = {"ratio": omega_c, "rpm": 2 * math.pi / 60, "rad_s": 1.0}[self.kind]
+        a, b = self.interval.low * scale, self.interval.high * scale
+        lo, hi = max(a, low * omega_c), min(b, high * omega_c)
+        if lo < hi or (a == b and low * omega_c <= a < high * omega_c):
+            return lo, hi
+        return None
 
 
 @dataclass(frozen=True)
@@ -160,7 +211,41 @@ def _speed(table: Any, where: str) -> SpeedRule:
         raise ConfigError(f"{where} needs exactly one of ratio, rpm, rad_s")
     kind = kinds[0]
     interval = _interval(f"{where}.{kind}", table[kind], 0.0, 1e6, low_open=True)
-    return SpeedRule(kind, interval)
+    bands: tuple[str, ...] = ()
+    if "bands" in table:
+        raw = table["bands"]
+        if not isinstance(raw, list) or not raw or len(set(map(str, raw))) != len(raw):
+            raise ConfigError(f"{where}.bands must be a non-empty list of distinct band names "
+                              f"({', '.join(BAND_NAMES)})")
+        for name in raw:
+            if name not in BAND_NAMES:
+                raise ConfigError(f"{where}.bands: unknown speed band {name!r}; valid: "
+                                  f"{', '.join(BAND_NAMES)}")
+            if kind == "ratio" and SpeedRule(kind, interval).omega_interval(name, 1.0) is None:
+                lo, hi = band_limits(name)
+                raise ConfigError(f"{where}.bands: band {name!r} (speed ratio {lo:g} to "
+                                  f"{hi:g}) lies outside {where}.ratio = [{interval.low:g}, "
+                                  f"{interval.high:g}]")
+        bands = tuple(n for n in BAND_NAMES if n in raw)          # speed order
+    return SpeedRule(kind, interval, bands)
+
+
+def default_bands(rule: SpeedRule, preset: str, overrides: dict[str, Any] | None = None
+                  ) -> tuple[str, ...]:
+    """Speed bands a rule spreads its records over when the config lists none: those its
+    range reaches.  A ratio rule reaches a band its ratio range overlaps; an ``rpm`` or
+    ``rad_s`` rule one that the range reaches for the preset's own rotor (``overrides``
+    applied, no randomisation)."""
+    if rule.kind == "ratio":
+        omega_c = 1.0
+    else:
+        from .build import parameter_row
+        from .linear import first_critical_speed
+
+        rec = {**get_preset(preset).values, **(overrides or {}), "omega": 100.0, "rub": False,
+               "looseness": False, "fluid": False, "crack_depth": 0.0}
+        omega_c = first_critical_speed(parameter_row(rec))
+    return tuple(n for n in BAND_NAMES if rule.omega_interval(n, omega_c) is not None)
 
 
 def parse_config(table: dict[str, Any]) -> GenerationConfig:
@@ -225,12 +310,14 @@ def parse_config(table: dict[str, Any]) -> GenerationConfig:
         raise ConfigError("speed must be a table")
     nested = {k: v for k, v in speed_table.items() if isinstance(v, dict)}
     flat = {k: v for k, v in speed_table.items() if not isinstance(v, dict)}
-    _check_keys("speed.", flat, {"ratio", "rpm", "rad_s"})
+    _check_keys("speed.", flat, {"ratio", "rpm", "rad_s", "bands"})
+    if set(flat) == {"bands"}:
+        flat = {**flat, "ratio": [0.3, 2.2]}
     speed = {"*": _speed(flat or {"ratio": [0.3, 2.2]}, "speed")}
     for name, sub in nested.items():
         if name not in preset_names():
             raise ConfigError(f"speed.{name}: unknown preset; valid: {', '.join(preset_names())}")
-        _check_keys(f"speed.{name}.", sub, {"ratio", "rpm", "rad_s"})
+        _check_keys(f"speed.{name}.", sub, {"ratio", "rpm", "rad_s", "bands"})
         speed[name] = _speed(sub, f"speed.{name}")
     kw["speed"] = speed
 
@@ -330,7 +417,31 @@ def parse_config(table: dict[str, Any]) -> GenerationConfig:
     cfg = GenerationConfig(**kw)
     _check_preset_ranges(cfg)
     _check_sample_rate(cfg)
-    return cfg
+    return _resolve_bands(cfg)
+
+
+def _resolve_bands(cfg: GenerationConfig) -> GenerationConfig:
+    """Fill in the default bands of the speed rules the presets use (stored with the config,
+    so the design is visible in ``dataset.json``).  A shared rule whose default bands differ
+    between presets (an ``rpm``/``rad_s`` range) is copied to a rule per preset."""
+    speed = dict(cfg.speed)
+    shared: dict[str, tuple[str, ...]] = {}
+    for preset in cfg.presets:
+        key = preset if preset in cfg.speed else "*"
+        rule = cfg.speed[key]
+        if rule.bands:
+            continue
+        bands = default_bands(rule, preset, cfg.overrides)     # never empty: bands cover
+        if key == "*":                                         # every speed ratio > 0
+            shared[preset] = bands
+        else:
+            speed[key] = dataclasses.replace(rule, bands=bands)
+    if len(set(shared.values())) == 1:
+        speed["*"] = dataclasses.replace(speed["*"], bands=next(iter(shared.values())))
+    else:
+        for preset, bands in shared.items():
+            speed[preset] = dataclasses.replace(speed["*"], bands=bands)
+    return dataclasses.replace(cfg, speed=speed)
 
 
 def _check_preset_ranges(cfg: GenerationConfig) -> None:

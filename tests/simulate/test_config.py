@@ -34,6 +34,14 @@ def test_builtin_default_config_is_valid():
         ({"unbalance": {"healthy_grade_mm_s": [1, 20]}}, r"healthy_grade_mm_s must lie below"),
         ({"fluid": {"liquids": ["honey"]}}, r"unknown liquid 'honey'"),
         ({"randomise": {"mass": [0.9, 1.1]}}, r"'mass' cannot be randomised here; valid: "),
+        ({"speed": {"ratio": [0.6, 1.2], "bands": ["fast"]}},
+         r"speed\.bands: unknown speed band 'fast'; valid: below, near, above"),
+        ({"speed": {"ratio": [0.6, 1.2], "bands": ["above"]}},
+         r"speed\.bands: band 'above' \(speed ratio 1\.2 to inf\) lies outside speed\.ratio"),
+        ({"speed": {"ratio": [0.6, 1.2], "bands": ["near", "near"]}},
+         r"speed\.bands must be a non-empty list of distinct band names"),
+        ({"speed": {"lab": {"rpm": [1000, 3000], "bands": []}}},
+         r"speed\.lab\.bands must be a non-empty list"),
     ],
 )
 def test_bad_config_values_raise_one_clear_line(tiny_table, patch, message):
@@ -75,3 +83,32 @@ def test_choice_overrides_reach_the_records(tiny_table):
     tiny_table["overrides"]["bearing_type"] = "oil_film"
     cfg = parse_config(tiny_table)
     assert sample_scenario(cfg, 0).record["bearing_type"] == "oil_film"
+
+
+def test_speed_bands_default_to_those_the_range_reaches():
+    from rotorfault.simulate.config import SPEED_BANDS, speed_band
+
+    cfg = load_config()
+    assert cfg.speed_rule("lab").bands == ("below", "near", "above")
+    # 300-1500 rad/s against seed001's first critical (278 rad/s): near (from 300) and above
+    assert cfg.speed_rule("seed001").bands == ("near", "above")
+    assert parse_config({"speed": {"ratio": [0.9, 1.3]}}).speed_rule("lab").bands == (
+        "near", "above")
+    assert [speed_band(r) for r in (0.0, 0.79, 0.8, 1.2)] == ["below", "below", "near", "above"]
+    assert [name for _, _, name in SPEED_BANDS] == ["below", "near", "above"]
+
+
+def test_listed_bands_are_kept_in_speed_order_and_in_the_fingerprint(tiny_table):
+    tiny_table["speed"] = {"ratio": [0.6, 1.2], "bands": ["near", "below"]}
+    a = parse_config(tiny_table)
+    assert a.speed_rule("lab").bands == ("below", "near")
+    tiny_table["speed"]["bands"] = ["near"]
+    b = parse_config(tiny_table)
+    assert b.speed_rule("lab").bands == ("near",) and a.fingerprint() != b.fingerprint()
+
+
+def test_a_shared_absolute_range_gets_bands_per_preset():
+    # 300-400 rad/s: near for lab (first critical 361 rad/s), near and above for seed001
+    cfg = parse_config({"speed": {"rad_s": [300.0, 400.0]}})
+    assert cfg.speed_rule("lab").bands == ("near",)
+    assert cfg.speed_rule("seed001").bands == ("near", "above")

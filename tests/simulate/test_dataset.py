@@ -186,3 +186,45 @@ def test_keyphasor_pulses_once_per_revolution(reference):
     row = ds.metadata.iloc[rid]
     revs = row["speed_hz"] * ds.n_samples / ds.fs
     assert abs(len(rises) - revs) <= 1.0
+
+
+def test_records_lie_in_the_band_they_were_drawn_for_and_the_design_reloads(reference):
+    ds = load_dataset(reference)
+    meta = ds.metadata
+    assert set(meta["target_band"]) == {"below", "near"}          # ratio 0.6-1.2
+    assert (meta["speed_band"] == meta["target_band"]).all()
+    assert ((meta["speed_ratio"] >= 0.8) == (meta["target_band"] == "near")).all()
+    assert ds.config.fingerprint() == ds.info["fingerprint"]
+    assert ds.config.speed_rule("lab").bands == ("below", "near")
+
+
+def test_inactive_summary_reports_cleared_targets_per_preset_and_band():
+    from rotorfault.simulate.dataset import inactive_summary
+
+    meta = pd.DataFrame({
+        "preset": ["lab"] * 5 + ["seed001"] * 2,
+        "target_band": ["below", "below", "below", "near", "near", "above", "above"],
+        "target_class_id": [8, 9, 0, 8, 12, 8, 8],       # 8: looseness, 9: + unbalance
+        "good": [True, True, True, True, True, True, False],
+        "relabelled": ["looseness", "", "", "", "rub", "", ""]})
+    table = inactive_summary(meta)
+    assert table[["preset", "band"]].values.tolist() == [["lab", "below"], ["lab", "near"],
+                                                          ["seed001", "above"]]
+    below, near, above = (table.iloc[k] for k in range(3))
+    assert below["looseness targets"] == 2 and below["looseness inactive"] == 0.5
+    assert below["unbalance targets"] == 1 and below["unbalance inactive"] == 0.0
+    assert near["looseness inactive"] == 0.0 and near["rub inactive"] == 1.0
+    assert np.isnan(near["crack inactive"])
+    assert above["records"] == 2 and above["good"] == 1 and above["looseness targets"] == 1
+
+
+def test_inactive_summary_of_a_generated_dataset_matches_its_relabelled_column(reference):
+    from rotorfault.simulate.dataset import inactive_summary
+
+    meta = load_dataset(reference).metadata
+    table = inactive_summary(meta)
+    assert table["records"].sum() == len(meta)
+    for fault in ("rub", "looseness"):
+        cleared = (meta["good"] & meta["relabelled"].str.contains(fault)).sum()
+        assert round((table[f"{fault} inactive"].fillna(0)
+                      * table[f"{fault} targets"]).sum()) == cleared
