@@ -517,6 +517,9 @@ def cmd_score(args: argparse.Namespace) -> int:
         if moved:
             print("note: resampled to the model's sample rate: " + ", ".join(moved[:5])
                   + (f" and {len(moved) - 5} more" if len(moved) > 5 else ""))
+        for r in good:
+            if r.low_confidence_speed:         # the results may be for the wrong speed
+                print(f"note: {Path(r.file).name}: {r.speed_note()}")
     if out is not None:
         if out.suffix == ".csv":
             frame = results_frame(results, labels=read_card(args.model)["label_names"])

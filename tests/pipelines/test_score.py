@@ -297,7 +297,8 @@ def test_a_file_at_another_sample_rate_is_resampled_to_the_models(exported, tmp_
 
 
 def test_an_estimated_speed_carries_its_confidence_and_a_low_one_is_flagged(exported,
-                                                                               tmp_path):
+                                                                               tmp_path,
+                                                                               capsys):
     root, _, _ = exported
     path, row = _good_file(exported)
     frame = pd.read_csv(path).drop(columns=["keyphasor"])
@@ -341,7 +342,9 @@ def test_an_estimated_speed_carries_its_confidence_and_a_low_one_is_flagged(expo
     assert got["speed_confidence"][1] == pytest.approx(good.speed_confidence, abs=1e-3)
     assert got["speed_note"].fillna("").tolist() == ["", "", note]
     out_json = tmp_path / "res.json"
+    capsys.readouterr()
     assert main(["score", str(root / "model"), str(ambiguous), "--out", str(out_json)]) == 0
+    assert f"note: ambiguous.csv: {note}" in capsys.readouterr().out    # said on the terminal
     (result,) = json.loads(out_json.read_text())["results"]
     assert result["low_confidence_speed"] is True and result["speed_note"] == note
     assert result["speed_confidence"] == pytest.approx(low.speed_confidence)
