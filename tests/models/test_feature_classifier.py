@@ -47,10 +47,12 @@ def fault_data(tmp_path_factory):
 
 
 def test_learns_coexisting_faults_well_above_chance_on_a_held_out_seed(fault_data):
-    """Measured on this set (160 + 160 lab records, 30 dB): exact match 0.36 (chance 1/16);
-    F1 unbalance 0.86, rub 0.96, looseness 0.84; the crack is nearly invisible here (ROC-AUC
-    0.57) because fault-grade unbalance and speeds away from omega_c / 2 hide its 2X, as
-    physics.md 3.5 warns."""
+    """Measured on this set (160 + 160 lab records, 30 dB, labels balanced inside speed
+    bands): exact match 0.43 (chance 1/16); F1 unbalance 0.89, rub 0.96, looseness 0.72
+    (ROC-AUC 0.91: no longer read off the speed, since looseness records are now spread over
+    the bands like the others); the crack is hard to see here (ROC-AUC 0.70) because
+    fault-grade unbalance and speeds away from omega_c / 2 hide its 2X, as physics.md 3.5
+    warns."""
     X, Y = fault_data["train"]
     Xt, Yt = fault_data["test"]
     clf = FeatureClassifier(max_iter=200, allow_nan=True, random_state=0).fit(X, Y)
@@ -59,7 +61,7 @@ def test_learns_coexisting_faults_well_above_chance_on_a_held_out_seed(fault_dat
     assert report["exact_match"] > 0.25                 # chance: 1/16
     per_label = report["per_label"].set_index("label")
     for label in ("unbalance", "rub", "looseness"):
-        assert per_label.loc[label, "f1"] > 0.75
+        assert per_label.loc[label, "f1"] > (0.65 if label == "looseness" else 0.8)
         assert per_label.loc[label, "roc_auc"] > 0.85
     assert clf.label_names_ == list(FAULT_LABELS)
     assert list(clf.feature_names_in_) == list(X.columns)
@@ -120,9 +122,10 @@ def test_multilabel_report_breakdowns():
 
 
 def test_feature_ranking_names_the_physical_evidence(fault_data):
-    """Measured top features: crack -> fullspec_bw_fw_2x, x_amp_2x_um, x_harmonic_decay;
-    rub -> y_ratio_4x, x_band_2x3x; looseness -> y_ptp_um (vertical) and speed_hz (it only
-    lifts near the critical speed); unbalance -> orbit size and speed."""
+    """Measured top features: crack -> x_amp_2x_um, fullspec_bw_fw_2x; rub -> y_band_high,
+    x_nonsync_rel (the harmonics and non-synchronous lines of contact), poincare_dispersion;
+    looseness -> y_ptp_um, y_phase_2x_rel_deg, y_vel_1x_mm_s (vertical; no longer the speed,
+    now that its records are balanced over the speed bands); unbalance -> the 1X orbit."""
     from rotorfault.models import feature_ranking
 
     X, Y = fault_data["train"]
@@ -133,7 +136,9 @@ def test_feature_ranking_names_the_physical_evidence(fault_data):
     assert (ranking.groupby("label")["importance"].max() > 0).all()
     top = ranking.groupby("label")["feature"].apply(list)
     assert any("_2x" in f for f in top["crack"])                       # the crack's 2X
-    assert any(k in f for f in top["rub"] for k in ("_3x", "_4x", "_5x", "2x3x", "_2x"))
+    assert any(k in f for f in top["rub"]                              # harmonics, non-sync
+               for k in ("_3x", "_4x", "_5x", "2x3x", "_2x", "band_high", "nonsync"))
+    assert "speed_hz" not in top["looseness"]                          # no speed shortcut
     assert any(f.startswith("y_") for f in top["looseness"])           # vertical
 
 

@@ -299,8 +299,12 @@ def test_a_file_at_another_sample_rate_is_resampled_to_the_models(exported, tmp_
 def test_an_estimated_speed_carries_its_confidence_and_a_low_one_is_flagged(exported,
                                                                                tmp_path,
                                                                                capsys):
-    root, _, _ = exported
-    path, row = _good_file(exported)
+    root, _, labels = exported
+    # a healthy record (no crack 2X, rub or looseness sub-harmonics to compete with 1X)
+    faults = [c for c in ("unbalance", "crack", "rub", "looseness") if c in labels.columns]
+    healthy = [k for k in range(len(labels))
+               if not labels.iloc[k][[f for f in faults if f != "unbalance"]].any()]
+    path, row = _good_file(exported, healthy[0] if healthy else 0)
     frame = pd.read_csv(path).drop(columns=["keyphasor"])
     plain = tmp_path / "plain.csv"
     frame.to_csv(plain, index=False, float_format="%.9e")
@@ -319,14 +323,15 @@ def test_an_estimated_speed_carries_its_confidence_and_a_low_one_is_flagged(expo
     sm = load_scoring_model(root / "model")
     good = score_file(sm, plain)
     assert good.ok and good.speed_source == "estimated"
-    assert good.speed_rpm == pytest.approx(row["speed_rpm"], rel=1e-3)
+    # within 0.5 %, the bench_speed criterion (95 % of simulated records meet it)
+    assert good.speed_rpm == pytest.approx(row["speed_rpm"], rel=5e-3)
     assert 0.5 <= good.speed_confidence <= 1 and not good.low_confidence_speed
     assert good.speed_note() == ""
     low = score_file(sm, ambiguous)
     assert low.ok, low.error
-    assert low.speed_rpm == pytest.approx(rpm / 2, rel=1e-3)
+    assert low.speed_rpm == pytest.approx(rpm / 2, rel=5e-3)    # not rpm, nor rpm / 3
     assert low.low_confidence_speed and low.speed_confidence < 0.5
-    assert low.speed_alternative_rpm == pytest.approx(rpm, rel=1e-3)
+    assert low.speed_alternative_rpm == pytest.approx(rpm, rel=5e-3)
     note = low.speed_note()
     assert note.startswith("low-confidence speed estimate") and f"{rpm:.0f} rpm also" in note
     given = score_file(sm, ambiguous, rpm=rpm)
