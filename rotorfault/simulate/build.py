@@ -4,6 +4,7 @@ its static initial state."""
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -24,6 +25,27 @@ def vertical_bearing_stiffness(record: dict[str, Any]) -> float:
     return 1.0 / (1.0 / ky - 1.0 / record["housing_stiffness"])
 
 
+# The dataset sampler builds the parameter row of every draw several times (first critical
+# speed, linear pre-checks, simulation, twins); these sub-results depend on a few scalars, so
+# they are computed once per distinct argument set (the same function, the same bits).
+@lru_cache(maxsize=1024)
+def _force_scale(viscosity: float, radius: float, length: float, clearance: float) -> float:
+    return float(force_scale(viscosity, 1.0, radius, length, clearance))
+
+
+@lru_cache(maxsize=8192)
+def _crack_change(depth: float, radius: float, span: float, poisson: float
+                  ) -> tuple[float, float]:
+    dxi, deta = crack_stiffness_change(depth, radius, span, poisson)
+    return float(dxi), float(deta)
+
+
+@lru_cache(maxsize=8192)
+def _added_mass_damping(rho: float, nu: float, r1: float, r2: float, length: float,
+                        omega: float) -> tuple[float, float]:
+    return added_mass_damping(rho, nu, r1, r2, length, omega)
+
+
 def fluid_coefficients(record: dict[str, Any]) -> tuple[float, float, float]:
     """Added mass (kg), damping (N s/m) at the 1X frequency, and buoyancy (N) of the immersed
     disk; zeros in air.  Both coefficients are multiplied by ``fluid_scale``."""
@@ -32,7 +54,8 @@ def fluid_coefficients(record: dict[str, Any]) -> tuple[float, float, float]:
     rho, nu = record["fluid_density"], record["fluid_viscosity"]
     r1, r2, length = (record["fluid_inner_radius"], record["fluid_outer_radius"],
                       record["fluid_length"])
-    ma, cf = added_mass_damping(rho, nu, r1, r2, length, record["omega"])
+    ma, cf = _added_mass_damping(float(rho), float(nu), float(r1), float(r2), float(length),
+                                 float(record["omega"]))
     scale = record.get("fluid_scale", 1.0)
     buoyancy = rho * record["gravity"] * math.pi * r1**2 * length
     return ma * scale, cf * scale, buoyancy
@@ -77,8 +100,8 @@ def parameter_row(record: dict[str, Any]) -> np.ndarray:
     oil = r["bearing_type"] == "oil_film"
     p[m.OIL] = float(oil)
     if oil:
-        p[m.SIGMA_W] = force_scale(r["bearing_viscosity"], 1.0, r["bearing_radius"],
-                                   r["bearing_length"], r["bearing_clearance"])
+        p[m.SIGMA_W] = _force_scale(float(r["bearing_viscosity"]), float(r["bearing_radius"]),
+                                    float(r["bearing_length"]), float(r["bearing_clearance"]))
         p[m.OIL_C] = r["bearing_clearance"]
     else:
         p[m.OIL_C] = 1.0  # unused
@@ -92,9 +115,9 @@ def parameter_row(record: dict[str, Any]) -> np.ndarray:
     p[m.L_KAPPA] = r["loose_kappa"] if loose else 1.0
     p[m.L_GAP], p[m.L_WIDTH] = r["loose_gap"], r["loose_width"]
     if r["crack_depth"] > 0.0:
-        dxi, deta = crack_stiffness_change(r["crack_depth"], r["shaft_radius"], r["span"],
-                                           r["poisson"])
-        p[m.CK_XI], p[m.CK_ETA] = float(dxi) * r["k0"], float(deta) * r["k0"]
+        dxi, deta = _crack_change(float(r["crack_depth"]), float(r["shaft_radius"]),
+                                  float(r["span"]), float(r["poisson"]))
+        p[m.CK_XI], p[m.CK_ETA] = dxi * r["k0"], deta * r["k0"]
     p[m.C_BETA] = r["crack_beta"]
     p[m.C_MODEL] = BREATHING_MODELS[r["crack_model"]]
     p[m.C_TERMS] = round(r["crack_terms"])

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 
 import numba
 import numpy as np
+from numba import njit
 from scipy.signal import firwin
 
 from ._jit import jit, jit_parallel, prange
@@ -67,12 +68,13 @@ PASSBAND_FRACTION = 0.38
 N_STATS = 8
 
 
-@jit
+@njit(cache=True, nogil=True, fastmath=False, error_model="numpy", inline="always")
 def _rk4_step(t, s, p, h, k1, k2, k3, k4, tmp, trig, cb, sb):
-    """One RK4 step.  ``trig`` holds ``cos, sin`` of the unbalance angle at ``t`` (in) and is
-    updated to ``t + h`` (out); the two half-step stages share one evaluation of it, and
-    ``cb, sb`` are ``cos, sin`` of the crack offset.  The angles are computed from the step's
-    time, never accumulated, so they do not drift."""
+    """One RK4 step (inlined into the kernel's loops: no call per step).  ``trig`` holds
+    ``cos, sin`` of the unbalance angle at ``t`` (in) and is updated to ``t + h`` (out); the
+    two half-step stages share one evaluation of it, and ``cb, sb`` are ``cos, sin`` of the
+    crack offset.  The angles are computed from the step's time, never accumulated, so they do
+    not drift."""
     w = p[OMEGA]
     phase = p[UNB_PHASE]
     ch = math.cos(w * (t + 0.5 * h) + phase)

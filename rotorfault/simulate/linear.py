@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import model as m
+from ._jit import jit
 from .build import static_state
 
 
@@ -23,22 +24,37 @@ def _autonomous(p: np.ndarray) -> np.ndarray:
     return q
 
 
-def state_matrix(p: np.ndarray, state: np.ndarray | None = None) -> np.ndarray:
-    """Jacobian ``A = d(ds/dt)/ds`` (shape ``(N_STATE, N_STATE)``) of the unforced rotor at
-    ``state`` (default: the static equilibrium)."""
-    q = _autonomous(np.asarray(p, dtype=float))
-    s0 = static_state(q) if state is None else np.asarray(state, dtype=float)
-    jac = np.zeros((m.N_STATE, m.N_STATE))
-    out_p, out_m = np.empty(m.N_STATE), np.empty(m.N_STATE)
-    scale = max(1e-9, 1e-6 * q[m.OIL_C]) if q[m.OIL] > 0.5 else 1e-9
-    for j in range(m.N_STATE):
+@jit
+def _central_jacobian(s0, q, scale, jac):
+    """``jac[:, j] = (f(s0 + h e_j) - f(s0 - h e_j)) / (2 h)`` with ``h = scale`` for the
+    positions and ``scale max(omega, 1)`` for the velocities (one compiled loop: the same
+    arithmetic as the column-by-column NumPy form, without a Python call per stage)."""
+    n = s0.shape[0]
+    sp = np.empty(n)
+    sm = np.empty(n)
+    out_p = np.empty(n)
+    out_m = np.empty(n)
+    for j in range(n):
         h = scale if j < m.N_DOF else scale * max(q[m.OMEGA], 1.0)
-        sp, sm = s0.copy(), s0.copy()
+        for i in range(n):
+            sp[i] = s0[i]
+            sm[i] = s0[i]
         sp[j] += h
         sm[j] -= h
         m.rotor_derivatives(0.0, sp, q, out_p)
         m.rotor_derivatives(0.0, sm, q, out_m)
-        jac[:, j] = (out_p - out_m) / (2.0 * h)
+        for i in range(n):
+            jac[i, j] = (out_p[i] - out_m[i]) / (2.0 * h)
+
+
+def state_matrix(p: np.ndarray, state: np.ndarray | None = None) -> np.ndarray:
+    """Jacobian ``A = d(ds/dt)/ds`` (shape ``(N_STATE, N_STATE)``) of the unforced rotor at
+    ``state`` (default: the static equilibrium), by central differences."""
+    q = _autonomous(np.asarray(p, dtype=float))
+    s0 = static_state(q) if state is None else np.asarray(state, dtype=float)
+    jac = np.zeros((m.N_STATE, m.N_STATE))
+    scale = max(1e-9, 1e-6 * q[m.OIL_C]) if q[m.OIL] > 0.5 else 1e-9
+    _central_jacobian(np.ascontiguousarray(s0, dtype=np.float64), q, float(scale), jac)
     return jac
 
 
