@@ -294,10 +294,13 @@ def parity_run(recs: list[dict], res, repeats: int) -> dict:
         finally:
             numba.set_num_threads(threads)
         best["all"] = max(best["all"], batched_rate(recs)[0])
-    worst = 0.0
+    # periodic records only: a quasi-periodic or chaotic one takes other last bits from the
+    # plain loop's arithmetic (its own trig per stage) and wanders off on its attractor
+    worst, n_periodic = 0.0, 0
     for k, (rec, job) in enumerate(zip(recs, jobs)):
-        if res.facts[k]["status"] != "ok":
+        if res.facts[k]["status"] != "ok" or not res.facts[k]["motion"].startswith("P"):
             continue
+        n_periodic += 1
         speed = rec["omega"] / (2 * np.pi)
         a_b, a_p = amp_12(res.signals[k, :2], speed), amp_12(job[-1][2:4], speed)
         keep = a_p > 1e-2 * a_p[:, :1]
@@ -307,7 +310,8 @@ def parity_run(recs: list[dict], res, repeats: int) -> dict:
             "batched_1_thread_records_per_s": round(best["one"], 2),
             "batched_records_per_s": round(best["all"], 2),
             "ratio_1_thread": round(best["one"] / best["plain"], 3),
-            "ratio": round(best["all"] / best["plain"], 3), "plain_max_rel_amp_diff": worst}
+            "ratio": round(best["all"] / best["plain"], 3), "plain_max_rel_amp_diff": worst,
+            "plain_periodic_records": n_periodic}
 
 
 def main() -> int:
@@ -385,7 +389,8 @@ def main() -> int:
           f"   ratio {parity['ratio_1_thread']:.2f}x")
     print(f"{'batched RK4, ' + str(out['threads']) + ' threads':34s} "
           f"{parity['batched_records_per_s']:10.2f}   ratio {parity['ratio']:.2f}x")
-    print(f"max relative 1X/2X amplitude difference batched / plain: "
+    print(f"max relative 1X/2X amplitude difference batched / plain over the "
+          f"{parity['plain_periodic_records']} periodic records: "
           f"{parity['plain_max_rel_amp_diff']:.2e}")
     print("\nper-record accuracy, largest relative 1X/2X amplitude difference (disk x, y):")
     for k, omega, motion, status, d in rows:

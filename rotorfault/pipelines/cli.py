@@ -19,12 +19,14 @@ from pathlib import Path
 
 from .. import __version__
 from .._files import atomic_write, replacing_directory
+from .bifurcation_command import add_bifurcation_parser
+from .campbell_command import add_campbell_parser
 from .dask_cluster import executor
 from .machine_command import add_machine_parser
+from .plot_command import add_plot_parser
 from .progress import ProgressBar
+from .simulate_command import add_simulate_parser
 
-#: Residual unbalance of a rotor without ``--unbalance-um``: balance grade G1 (mm/s).
-RESIDUAL_GRADE_MM_S = 1.0
 #: Key of the ``DataFrame.attrs`` (kept in the parquet metadata) that says how a
 #: ``rotorfault features`` table was made.
 FEATURE_TABLE_ATTR = "rotorfault_features"
@@ -143,104 +145,12 @@ def cmd_generate(args: argparse.Namespace) -> int:
     return 0
 
 
-def _um(value: float | None) -> float | None:
-    return None if value is None else value * 1e-6
-
-
-#: Severity flags of ``simulate`` and the fault flag each one needs.
-_NEEDS = {
-    "crack_angle_deg": "crack_depth", "crack_model": "crack_depth",
-    "rub_stiffness": "rub_clearance_um", "rub_friction": "rub_clearance_um",
-    "looseness_kappa": "looseness_gap_um", "fluid_swirl": "fluid", "fluid_density": "fluid",
-    "fluid_viscosity_cst": "fluid",
-}
-
-
-def _flag(name: str) -> str:
-    return "--" + name.replace("_", "-")
-
-
 def _check_output_file(path: str) -> None:
     out = Path(path)
     if out.is_dir():
         raise UsageError(f"--out {path} is a directory; give a file name")
     if not out.parent.exists():
         raise UsageError(f"--out {path}: directory {out.parent} does not exist")
-
-
-def cmd_simulate(args: argparse.Namespace) -> int:
-    import numpy as np
-
-    from ..simulate.noise import add_measurement_noise, noise_rng
-    from ..simulate.records import make_record, simulate_records
-    from .csv_io import probe_xy, write_record_csv
-
-    for name in ("speed_rpm", "duration", "fs"):
-        value = getattr(args, name)
-        if not (math.isfinite(value) and value > 0):
-            raise UsageError(f"{_flag(name)}={value} must be a positive number")
-    if args.duration > 600:
-        raise UsageError(f"--duration={args.duration} exceeds 600 s")
-    if args.snr is not None and not math.isfinite(args.snr):
-        raise UsageError(f"--snr={args.snr} must be a finite number of dB")
-    if args.seed < 0:
-        raise UsageError(f"--seed={args.seed} must be >= 0")
-    for name, needed in _NEEDS.items():
-        if getattr(args, name) is not None and getattr(args, needed) is None:
-            raise UsageError(f"{_flag(name)} needs {_flag(needed)}")
-    if args.probe == "housing" and args.looseness_gap_um is None:
-        raise UsageError("--probe housing needs --looseness-gap-um (a bolted housing is rigid "
-                         "in the model: its signal would be zero)")
-    _check_output_file(args.out)
-    omega = args.speed_rpm * 2 * math.pi / 60
-    over: dict = {}
-    if args.unbalance_um is not None:
-        over["unbalance_e"] = _um(args.unbalance_um)
-    else:
-        over["unbalance_e"] = RESIDUAL_GRADE_MM_S * 1e-3 / omega
-    if args.unbalance_phase_deg is not None:
-        over["unbalance_phase"] = math.radians(args.unbalance_phase_deg)
-    if args.crack_depth is not None:
-        over["crack_depth"] = args.crack_depth
-    for flag, key in (("crack_angle_deg", "crack_beta"),):
-        if getattr(args, flag) is not None:
-            over[key] = math.radians(getattr(args, flag))
-    if args.crack_model is not None:
-        over["crack_model"] = args.crack_model
-    if args.rub_clearance_um is not None:
-        over["rub_clearance"] = _um(args.rub_clearance_um)
-    for flag, key in (("rub_stiffness", "rub_stiffness"), ("rub_friction", "rub_friction"),
-                      ("looseness_kappa", "loose_kappa"), ("fluid_swirl", "fluid_swirl"),
-                      ("fluid_density", "fluid_density"), ("transient", "transient_s")):
-        if getattr(args, flag) is not None:
-            over[key] = getattr(args, flag)
-    if args.fluid_viscosity_cst is not None:
-        over["fluid_viscosity"] = args.fluid_viscosity_cst * 1e-6
-    if args.looseness_gap_um is not None:
-        over["loose_gap"] = _um(args.looseness_gap_um)
-    if args.bearing is not None:
-        over["bearing_type"] = args.bearing
-    record = make_record(args.preset, omega=omega, crack=args.crack_depth is not None,
-                         rub=args.rub_clearance_um is not None,
-                         looseness=args.looseness_gap_um is not None, fluid=args.fluid,
-                         **over)
-    res = simulate_records([record], fs=args.fs, duration_s=args.duration)
-    facts = res.facts[0]
-    if facts["status"] != "ok":
-        print(f"rotorfault simulate: the record was flagged ({facts['status']}): no data "
-              "written", file=sys.stderr)
-        return 1
-    signals = res.signals[0]
-    if args.snr is not None:
-        signals = add_measurement_noise(signals, args.snr, noise_rng(args.seed, 0, args.snr))
-    x, y = probe_xy(signals, args.probe)
-    t = np.arange(x.size) / args.fs
-    kp = res.keyphasor(0) if args.keyphasor else None
-    write_record_csv(args.out, t, x, y, keyphasor=kp)
-    print(f"wrote {args.out}: {x.size} samples at {args.fs:g} Hz, probe {args.probe}, "
-          f"motion {facts['motion']}, contact fraction {facts['contact_fraction']:.3f}, "
-          f"lift-off fraction {facts['liftoff_fraction']:.3f}")
-    return 0
 
 
 def cmd_presets(args: argparse.Namespace) -> int:
@@ -599,35 +509,7 @@ def build_parser() -> argparse.ArgumentParser:
                    "(tcp://host:port); the dataset is written here, identical to a local run")
     g.set_defaults(func=cmd_generate)
 
-    s = sub.add_parser("simulate", help="simulate one steady-state record to CSV")
-    _choices(s.add_argument("--preset", required=True), _preset_choices)
-    s.add_argument("--speed-rpm", type=float, required=True)
-    s.add_argument("--unbalance-um", type=float,
-                   help="unbalance eccentricity (um); without it: residual grade G1")
-    s.add_argument("--unbalance-phase-deg", type=float)
-    s.add_argument("--crack-depth", type=float, help="breathing crack, depth ratio a/R")
-    s.add_argument("--crack-angle-deg", type=float, help="crack angle from the unbalance")
-    s.add_argument("--crack-model", choices=("cosine", "switching"))
-    s.add_argument("--rub-clearance-um", type=float,
-                   help="rub: radial clearance to a stator concentric with the bearings (um)")
-    s.add_argument("--rub-stiffness", type=float, help="stator contact stiffness (N/m)")
-    s.add_argument("--rub-friction", type=float, help="rub friction coefficient")
-    s.add_argument("--looseness-gap-um", type=float, help="pedestal looseness gap (um)")
-    s.add_argument("--looseness-kappa", type=float, help="stiffness ratio while lifted")
-    _choices(s.add_argument("--fluid", help="immerse the disk in this liquid"), _fluid_choices)
-    s.add_argument("--fluid-swirl", type=float, help="fluid swirl ratio (default 0.45)")
-    s.add_argument("--fluid-density", type=float, help="override liquid density (kg/m^3)")
-    s.add_argument("--fluid-viscosity-cst", type=float, help="override viscosity (cSt)")
-    s.add_argument("--bearing", choices=("oil_film", "linear"))
-    s.add_argument("--duration", type=float, default=1.0, help="kept seconds (default 1)")
-    s.add_argument("--transient", type=float, help="discarded seconds (default: preset)")
-    s.add_argument("--fs", type=float, default=10_000.0, help="sample rate, Hz (default 10000)")
-    s.add_argument("--snr", type=float, help="add white noise at this SNR (dB)")
-    s.add_argument("--seed", type=int, default=0, help="noise seed")
-    _choices(s.add_argument("--probe", default="disk"), _probe_choices)
-    s.add_argument("--keyphasor", action="store_true", help="add a keyphasor column")
-    s.add_argument("--out", required=True, help="output CSV (t,x,y in s and m)")
-    s.set_defaults(func=cmd_simulate)
+    add_simulate_parser(sub)
 
     p = sub.add_parser("presets", help="list rotor presets")
     p.add_argument("--json", action="store_true")
@@ -712,6 +594,9 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--scheduler", help="score on this Dask scheduler (tcp://host:port)")
     c.set_defaults(func=cmd_score)
     add_machine_parser(sub)
+    add_plot_parser(sub)
+    add_campbell_parser(sub)
+    add_bifurcation_parser(sub)
     return parser
 
 

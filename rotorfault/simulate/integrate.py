@@ -15,6 +15,9 @@ samples.  Every kept integration step is checked: non-finite state, divergence, 
 above the bearing limit and rub penetration beyond the contact law's range flag the record (and
 stop its integration); so does dry whip (physics.md 4.3), recognised as backward whirl about the
 stator during most of a window spent mostly in contact, or as a run-away while rubbing.
+A record may follow a speed profile (a run-up or coast-down, :mod:`.speed_profile`): its
+stages then take the speed, angular acceleration and integrated shaft angle from the profile
+(:func:`_rk4_step_profile`); a constant profile, the default, runs the steady arithmetic.
 """
 
 from __future__ import annotations
@@ -47,7 +50,19 @@ from .model import (
     UNB_PHASE,
     journal_eccentricity,
     rotor_derivatives_at,
+    rotor_derivatives_speed,
     rub_penetration,
+)
+from .speed_profile import (
+    KIND_CONSTANT,
+    KIND_EXPONENTIAL,
+    KIND_LINEAR,
+    N_PROFILE,
+    PR_KIND,
+    PR_RAMP,
+    PR_TAU,
+    PR_W0,
+    profile_at,
 )
 
 #: Record status codes written by the kernel.
@@ -93,6 +108,37 @@ def _rk4_step(t, s, p, h, k1, k2, k3, k4, tmp, trig, cb, sb):
     rotor_derivatives_at(tmp, p, c1, s1, cb, sb, k4)
     trig[0] = c1
     trig[1] = s1
+    for i in range(N_STATE):
+        s[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+
+
+@jit
+def _rk4_step_profile(t, s, p, h, k1, k2, k3, k4, tmp, trig, cb, sb, prof):
+    """:func:`_rk4_step` under a speed profile ``prof`` (a run-up or coast-down,
+    :mod:`~rotorfault.simulate.speed_profile`): the same stages with the speed, the angular
+    acceleration and the integrated shaft angle of the profile at ``t``, ``t + h/2`` and
+    ``t + h`` (``trig[2:4]``: speed and acceleration at ``t``, in and out)."""
+    phase = p[UNB_PHASE]
+    wh, ah, phh = profile_at(prof, t + 0.5 * h)
+    w1, a1, ph1 = profile_at(prof, t + h)
+    ch = math.cos(phh + phase)
+    sh = math.sin(phh + phase)
+    c1 = math.cos(ph1 + phase)
+    s1 = math.sin(ph1 + phase)
+    rotor_derivatives_speed(s, p, trig[2], trig[3], trig[0], trig[1], cb, sb, k1)
+    for i in range(N_STATE):
+        tmp[i] = s[i] + 0.5 * h * k1[i]
+    rotor_derivatives_speed(tmp, p, wh, ah, ch, sh, cb, sb, k2)
+    for i in range(N_STATE):
+        tmp[i] = s[i] + 0.5 * h * k2[i]
+    rotor_derivatives_speed(tmp, p, wh, ah, ch, sh, cb, sb, k3)
+    for i in range(N_STATE):
+        tmp[i] = s[i] + h * k3[i]
+    rotor_derivatives_speed(tmp, p, w1, a1, c1, s1, cb, sb, k4)
+    trig[0] = c1
+    trig[1] = s1
+    trig[2] = w1
+    trig[3] = a1
     for i in range(N_STATE):
         s[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
@@ -167,11 +213,13 @@ def fir_decimate_polyphase(raw, taps, out):
 
 @jit
 def _integrate_record(b, state0, params, dt, n_transient, n_lead, q, taps_bank, n_out,
-                      signals, poincare, stats):
+                      signals, poincare, stats, profiles):
     """Integrate record ``b`` of the batch (see :func:`integrate_batch`) and write its
-    signals, Poincare samples and statistics."""
-    max_poincare = poincare.shape[1]
+    signals, Poincare samples and statistics (no Poincare samples under a speed profile)."""
     p = params[b]
+    prof = profiles[b]
+    steady = int(prof[PR_KIND]) == KIND_CONSTANT
+    max_poincare = poincare.shape[1] if steady else 0
     s = state0[b].copy()
     h = dt[b]
     qb = q[b]
@@ -189,9 +237,18 @@ def _integrate_record(b, state0, params, dt, n_transient, n_lead, q, taps_bank, 
     k4 = np.empty(N_STATE)
     tmp = np.empty(N_STATE)
     prev = np.empty(N_STATE)
-    trig = np.empty(2)
-    trig[0] = math.cos(p[OMEGA] * (-n_lead[b] * h) + p[UNB_PHASE])
-    trig[1] = math.sin(p[OMEGA] * (-n_lead[b] * h) + p[UNB_PHASE])
+    trig = np.empty(4)
+    if steady:
+        trig[0] = math.cos(p[OMEGA] * (-n_lead[b] * h) + p[UNB_PHASE])
+        trig[1] = math.sin(p[OMEGA] * (-n_lead[b] * h) + p[UNB_PHASE])
+        trig[2] = p[OMEGA]
+        trig[3] = 0.0
+    else:
+        w_start, a_start, phi_start = profile_at(prof, -n_lead[b] * h)
+        trig[0] = math.cos(phi_start + p[UNB_PHASE])
+        trig[1] = math.sin(phi_start + p[UNB_PHASE])
+        trig[2] = w_start
+        trig[3] = a_start
     cb = math.cos(p[C_BETA])
     sb = math.sin(p[C_BETA])
     limit = p[LIM_DISP]
@@ -213,7 +270,10 @@ def _integrate_record(b, state0, params, dt, n_transient, n_lead, q, taps_bank, 
     lead = n_lead[b]                 # the initial state is at t = -lead h (may be > 0)
     n_pre = lead + n_transient[b] - half
     for i in range(n_pre):
-        _rk4_step((i - lead) * h, s, p, h, k1, k2, k3, k4, tmp, trig, cb, sb)
+        if steady:
+            _rk4_step((i - lead) * h, s, p, h, k1, k2, k3, k4, tmp, trig, cb, sb)
+        else:
+            _rk4_step_profile((i - lead) * h, s, p, h, k1, k2, k3, k4, tmp, trig, cb, sb, prof)
         if i % 64 == 0:
             status = _state_bad(s, limit)
             if status != STATUS_OK:
@@ -302,7 +362,10 @@ def _integrate_record(b, state0, params, dt, n_transient, n_lead, q, taps_bank, 
                         quiet = int(rev_steps) - 3
                     else:
                         quiet = int(((rev_a + 1.0) * two_pi / omega - (t + h)) / h) - 2
-            _rk4_step(t, s, p, h, k1, k2, k3, k4, tmp, trig, cb, sb)
+            if steady:
+                _rk4_step(t, s, p, h, k1, k2, k3, k4, tmp, trig, cb, sb)
+            else:
+                _rk4_step_profile(t, s, p, h, k1, k2, k3, k4, tmp, trig, cb, sb, prof)
             if crossing:
                 u = (rev_b * two_pi / omega - t) / h
                 for c in range(4):
@@ -339,7 +402,7 @@ def _integrate_record(b, state0, params, dt, n_transient, n_lead, q, taps_bank, 
 
 @jit_parallel
 def _integrate_kernel(state0, params, dt, n_transient, n_lead, q, taps_bank, n_out, signals,
-                      poincare, stats, order, n_threads):
+                      poincare, stats, order, n_threads, profiles):
     """Every record of the batch, ``n_threads`` at a time: thread ``k`` integrates records
     ``order[k], order[k + n_threads], ...`` (``order``: most work first, so the threads end
     together); each record's result depends on the record only."""
@@ -347,7 +410,7 @@ def _integrate_kernel(state0, params, dt, n_transient, n_lead, q, taps_bank, n_o
     for k in prange(n_threads):
         for i in range(k, n_rec, n_threads):
             _integrate_record(order[i], state0, params, dt, n_transient, n_lead, q,
-                              taps_bank, n_out, signals, poincare, stats)
+                              taps_bank, n_out, signals, poincare, stats, profiles)
 
 
 def anti_alias_taps(q: int) -> np.ndarray:
@@ -507,7 +570,8 @@ class BatchResult:
     plan: StepPlan
 
 
-def integrate_batch(params: np.ndarray, state0: np.ndarray, plan: StepPlan) -> BatchResult:
+def integrate_batch(params: np.ndarray, state0: np.ndarray, plan: StepPlan,
+                    profiles: np.ndarray | None = None) -> BatchResult:
     """Integrate a batch of records with fixed-step RK4.
 
     Parameters
@@ -518,6 +582,13 @@ def integrate_batch(params: np.ndarray, state0: np.ndarray, plan: StepPlan) -> B
         Initial states (m, m/s) at ``plan.t_start`` (``t = 0`` without a lead).
     plan : StepPlan
         From :func:`plan_steps`.
+    profiles : ndarray of shape (B, N_PROFILE), optional
+        Speed profile of each record
+        (:meth:`~rotorfault.simulate.speed_profile.SpeedProfile.kernel_row`, on the
+        integrator's clock); default: every record at its constant ``omega``.  A constant row
+        runs the steady arithmetic (bit for bit); a record under another profile takes its
+        speed, acceleration and shaft angle from the profile and has no Poincare samples.
+        ``plan`` must then be made for the highest speed of each profile.
 
     Returns
     -------
@@ -532,6 +603,22 @@ def integrate_batch(params: np.ndarray, state0: np.ndarray, plan: StepPlan) -> B
         raise ValueError(f"state0 must have shape ({n_rec}, {N_STATE}), got {state0.shape}")
     if not np.all(np.isfinite(params)) or not np.all(np.isfinite(state0)):
         raise ValueError("params and state0 must be finite")
+    if profiles is None:
+        profiles = np.zeros((n_rec, N_PROFILE))
+        profiles[:, PR_W0] = params[:, OMEGA]
+    profiles = np.ascontiguousarray(profiles, dtype=np.float64)
+    if profiles.shape != (n_rec, N_PROFILE):
+        raise ValueError(f"profiles must have shape ({n_rec}, {N_PROFILE}), got "
+                         f"{profiles.shape}")
+    if not np.all(np.isfinite(profiles)):
+        raise ValueError("profiles must be finite")
+    kind = profiles[:, PR_KIND]
+    if (not np.all(np.isin(kind, (KIND_CONSTANT, KIND_LINEAR, KIND_EXPONENTIAL)))
+            or np.any(profiles[kind != KIND_CONSTANT, PR_W0] <= 0)
+            or np.any(profiles[kind == KIND_LINEAR, PR_RAMP] <= 0)
+            or np.any(profiles[kind == KIND_EXPONENTIAL, PR_TAU] <= 0)):
+        raise ValueError("profiles must be rows of SpeedProfile.kernel_row (known kind, "
+                         "positive speed, ramp time and time constant)")
     for name in ("dt", "q", "n_transient", "lead"):
         arr = getattr(plan, name)
         if np.shape(arr) != (n_rec,):
@@ -557,7 +644,7 @@ def integrate_batch(params: np.ndarray, state0: np.ndarray, plan: StepPlan) -> B
     order = np.argsort(-work, kind="stable").astype(np.int64)
     n_threads = max(1, min(numba.get_num_threads(), n_rec))
     _integrate_kernel(state0, params, plan.dt, plan.n_transient, plan.lead, plan.q, bank,
-                      plan.n_out, signals, poincare, stats, order, n_threads)
+                      plan.n_out, signals, poincare, stats, order, n_threads, profiles)
     return BatchResult(
         signals=signals,
         poincare=poincare,

@@ -116,9 +116,25 @@ def rotor_derivatives_at(s, p, cos_u, sin_u, cos_beta, sin_beta, out):
     """:func:`rotor_derivatives` with the shaft angle given as ``cos, sin`` of the unbalance
     angle ``theta_u = omega t + phi_u`` and of the crack offset ``beta``, so that an integrator
     can reuse them across the stages that share a time."""
+    rotor_derivatives_speed(s, p, p[OMEGA], 0.0, cos_u, sin_u, cos_beta, sin_beta, out)
+
+
+@jit
+def rotor_derivatives_speed(s, p, w, alpha, cos_u, sin_u, cos_beta, sin_beta, out):
+    """:func:`rotor_derivatives_at` at the instantaneous spin speed ``w`` (rad/s) and angular
+    acceleration ``alpha`` (rad/s^2) of a speed transient, with ``theta_u = phi(t) + phi_u``
+    the integrated shaft angle (:mod:`~rotorfault.simulate.speed_profile`).
+
+    Everything that depends on the speed uses ``w``: the oil film's force scale and its
+    nondimensional velocities, the unbalance force, the rub's surface speed and the fluid's
+    swirl; the unbalance force gains the tangential term of the angular acceleration,
+    ``m2 e alpha (sin theta_u, -cos theta_u)`` (physics.md 1.2).  With ``w = p[OMEGA]`` and
+    ``alpha = 0`` the arithmetic is exactly that of a steady record.  The fluid's added mass
+    and damping stay those of the parameter row (computed at ``p[OMEGA]``; they change by a
+    few per cent over a run-up, physics.md 11.3).
+    """
     x1, y1, x2, y2, yb = s[0], s[1], s[2], s[3], s[4]
     vx1, vy1, vx2, vy2, vyb = s[5], s[6], s[7], s[8], s[9]
-    w = p[OMEGA]
     g = p[GRAV]
     m1 = p[M1]
     m2 = p[M2]
@@ -172,6 +188,10 @@ def rotor_derivatives_at(s, p, cos_u, sin_u, cos_beta, sin_beta, out):
     unb = m2 * p[UNB_E] * w * w
     fx = -p[C2] * vx2 - fsx + unb * cos_u
     fy = -p[C2] * vy2 - fsy + unb * sin_u - m2 * g + p[FL_BUOY]
+    if alpha != 0.0:        # tangential unbalance force of a speed transient
+        unb_t = m2 * p[UNB_E] * alpha
+        fx += unb_t * sin_u
+        fy -= unb_t * cos_u
     if p[RUB_ON] > 0.5:
         px, py, _ = rub_force(x2, y2, vx2, vy2, w, p[RUB_KC], p[RUB_DELTA], p[RUB_FRIC],
                               p[RUB_RD], p[RUB_XS], p[RUB_YS], p[RUB_W], p[RUB_VS], p[RUB_CC])

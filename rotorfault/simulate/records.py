@@ -66,6 +66,50 @@ def keyphasor_signal(omega: float, t0: float, n_samples: int, fs: float, *,
     return (np.mod(angle, 2 * np.pi) < 2 * np.pi * pulse_fraction).astype(np.float64)
 
 
+def keyphasor_from_angle(angle: np.ndarray, *, pulse_fraction: float = KEYPHASOR_PULSE
+                         ) -> np.ndarray:
+    """Once-per-revolution keyphasor from the shaft angle of each sample (rad, the integrated
+    angle of a run-up or coast-down, :mod:`~rotorfault.simulate.speed_profile`): 1 during the
+    first ``pulse_fraction`` of each revolution (reference mark at angle 0), and on the first
+    sample of every revolution, so that a revolution shorter than a pulse's worth of samples
+    still has its pulse; else 0.  For a constant speed and a pulse of at least one sample it is
+    :func:`keyphasor_signal`.
+
+    Parameters
+    ----------
+    angle : ndarray of shape (n_samples,)
+        Shaft angle (rad), non-decreasing, at most half a revolution per sample.
+    pulse_fraction : float
+        Pulse width as a fraction of a revolution, in (0, 1).
+
+    Returns
+    -------
+    keyphasor : ndarray of shape (n_samples,)
+
+    Examples
+    --------
+    >>> t = np.arange(1000) / 1000.0
+    >>> kp = keyphasor_from_angle(2 * np.pi * (5.0 * t + 5.0 * t**2))   # 5 -> 15 rev/s
+    >>> int((np.diff(kp) > 0).sum()) + 1                                 # 10 revolutions
+    10
+    """
+    if not 0 < pulse_fraction < 1:
+        raise ValueError(f"pulse_fraction={pulse_fraction} must lie in (0, 1)")
+    angle = np.asarray(angle, dtype=np.float64)
+    if angle.ndim != 1 or not np.all(np.isfinite(angle)):
+        raise ValueError("angle must be a finite 1-D array (rad)")
+    step = np.diff(angle)
+    if np.any(step < 0) or np.any(step > np.pi):
+        raise ValueError("angle must be non-decreasing by at most half a revolution per sample "
+                         "(raise the sample rate)")
+    within = np.mod(angle, 2 * np.pi)
+    rev = np.round((angle - within) / (2 * np.pi))     # the revolution np.mod counted
+    first = np.zeros(angle.shape, dtype=bool)
+    first[1:] = rev[1:] > rev[:-1]
+    high = (within < 2 * np.pi * pulse_fraction) | first
+    return high.astype(np.float64)
+
+
 def make_record(preset: str = "lab", *, omega: float | None = None,
                 speed_rpm: float | None = None, crack: bool = False, rub: bool = False,
                 looseness: bool = False, fluid: str | Fluid | None = None,
