@@ -541,17 +541,28 @@ def _parabola_peak(sp: np.ndarray, va: np.ndarray, i: int) -> tuple[float, float
     if a >= 0:
         return float(sp[i]), float(va[i])
     dx = float(np.clip(-b / (2 * a), xs[0] - xs[1], xs[2] - xs[1]))
-    return float(xs[1] + dx), float(max(c - b * b / (4 * a), ys[1]))
+    # the parabola's value at the (clipped) vertex: a vertex outside the three steps would
+    # inflate the peak and with it the half-power level
+    return float(xs[1] + dx), float(max(a * dx * dx + b * dx + c, ys[1]))
 
 
-def _crossing(sp: np.ndarray, va: np.ndarray, i: int, level: float, step: int) -> float:
-    """Speed where ``va`` first falls below ``level`` walking from step ``i`` by ``step``."""
+def _crossing(sp: np.ndarray, va: np.ndarray, i: int, level: float, step: int,
+              vertex: tuple[float, float]) -> float:
+    """Speed where ``va`` first falls below ``level`` walking from step ``i`` by ``step``,
+    interpolated from the last point at or above ``level``: a step, or the parabola's
+    ``vertex`` (speed, amplitude) when no step on that side reaches the level (on a jittery
+    curve the peak step itself may lie below it)."""
+    x0, y0 = vertex
     j = i
     while 0 <= j + step < sp.size:
         k = j + step
+        if va[j] >= level and (sp[j] - x0) * step >= 0:
+            x0, y0 = float(sp[j]), float(va[j])
         if va[k] < level:
-            f = (va[j] - level) / (va[j] - va[k])
-            return float(sp[j] + f * (sp[k] - sp[j]))
+            if (sp[k] - x0) * step <= 0 or y0 <= va[k]:
+                return float("nan")
+            f = (y0 - level) / (y0 - va[k])
+            return float(x0 + f * (sp[k] - x0))
         j = k
     return float("nan")
 
@@ -605,8 +616,8 @@ def critical_speeds(speed_hz, amplitude, *, prominence: float = 0.25
     for i in peaks - 1:
         nc, peak = _parabola_peak(sp, va, int(i))
         level = HALF_POWER * peak
-        n1 = _crossing(sp, va, int(i), level, -1)
-        n2 = _crossing(sp, va, int(i), level, +1)
+        n1 = _crossing(sp, va, int(i), level, -1, (nc, peak))
+        n2 = _crossing(sp, va, int(i), level, +1, (nc, peak))
         af = nc / (n2 - n1) if np.isfinite(n1) and np.isfinite(n2) and n2 > n1 else np.nan
         out.append(CriticalSpeed(speed_hz=nc, amplitude=peak, lower_hz=n1, upper_hz=n2,
                                  amplification_factor=float(af)))

@@ -347,14 +347,18 @@ def _integrate_record(b, state0, params, dt, n_transient, n_lead, q, taps_bank, 
                 break
             # once-per-revolution (keyphasor) samples inside the window; between two
             # revolution marks the steps more than two steps away from the next one cannot
-            # cross it and are not tested (``quiet``)
+            # cross it and are not tested (``quiet``).  The revolution count at the end of
+            # the step is that of the next step's start, from the same step index (not
+            # ``t + h``, which rounds differently): the count is then monotone in the step,
+            # so a mark on a step boundary (a whole number of steps per revolution) is
+            # sampled exactly once
             crossing = False
             if in_window and n_p < max_poincare:
                 if quiet > 0:
                     quiet -= 1
                 else:
                     rev_a = math.floor(omega * t / two_pi)
-                    rev_b = math.floor(omega * (t + h) / two_pi)
+                    rev_b = math.floor(omega * ((n_pre + j + 1 - lead) * h) / two_pi)
                     crossing = rev_b > rev_a
                     if crossing:
                         for c in range(N_STATE):

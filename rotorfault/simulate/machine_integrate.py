@@ -302,8 +302,10 @@ def _machine_kernel(state0, params, stiff, damp, f0, unb_c, unb_s, rows_probe, r
                     prev[c] = s[c]
                 _rk4_machine_step(t, s, p, h, *args, k1, k2, k3, k4, tmp, work)
                 if in_window:
+                    # the count at the step's end from the next step's index, as its start
+                    # will be (not ``t + h``): a mark on a step boundary is sampled once
                     rev_a = math.floor(omega * t / two_pi)
-                    rev_b = math.floor(omega * (t + h) / two_pi)
+                    rev_b = math.floor(omega * ((step + 1) * h) / two_pi)
                     if rev_b > rev_a and n_p < max_poincare:
                         u = (rev_b * two_pi / omega - t) / h
                         for k in range(min(n_probe, 2)):

@@ -275,3 +275,20 @@ def test_orbits_at_chosen_speeds():
         np.testing.assert_allclose(o.y, 0.5 * np.sin(o.angle), atol=1e-6)
     with pytest.raises(ValueError, match="is not reached"):
         orbits_at_speeds(x, y, FS, [200.0], speed_hz=sp)
+
+
+def test_half_power_speeds_from_the_vertex_when_the_peak_step_is_below_the_level():
+    """A jittery 1X curve whose peak step lies under the half-power level of the parabola's
+    vertex (a sharp resonance between two coarse steps): the half-power speeds are read from
+    the vertex, on the right side of the critical, and the amplification factor is finite."""
+    from rotorfault.features.order_tracking import _crossing, critical_speeds
+    sp = np.array([10.0, 18.0, 20.0, 20.2, 30.0, 40.0])
+    va = np.array([0.05, 0.2, 0.3, 1.0, 0.1, 0.05])
+    (crit,) = critical_speeds(sp, va)
+    assert crit.lower_hz < crit.speed_hz < crit.upper_hz
+    assert np.isfinite(crit.amplification_factor) and crit.amplification_factor > 0
+    # a level above every step on one side: interpolated from the vertex, between it and
+    # the first step below
+    x = _crossing(sp, va, 3, 0.9, +1, (20.5, 1.2))
+    assert 20.5 < x < 30.0
+    assert np.isnan(_crossing(sp, va, 3, 0.01, +1, (20.5, 1.2)))     # never falls below
