@@ -56,14 +56,11 @@ is run by `tests/features/test_transients_notebook.py`, which checks the numbers
 
 code(r"""
 import io
-import tempfile
 import time
-from pathlib import Path
 
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
 from IPython.display import Image, display
 
@@ -101,7 +98,6 @@ RPM = 60.0 / (2.0 * np.pi)                 # rad/s -> rpm
 FS = 2500.0                                # sample rate of the run-ups (Hz)
 DISK = [CHANNELS.index("disk_x"), CHANNELS.index("disk_y")]
 JOURNAL = [CHANNELS.index("journal_x"), CHANNELS.index("journal_y")]
-FIGURES = Path(tempfile.mkdtemp(prefix="transients-"))
 
 # The healthy linear model: first critical speed, and the damping of the two lowest modes
 # (horizontal and vertical) at that speed. For a lightly damped mode the half-power
@@ -123,13 +119,8 @@ def show(fig):
     # Render a matplotlib Figure with Agg and display it as a PNG.
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=72)
-    plt.close(fig)
     display(Image(data=buf.getvalue(), format="png"))
 
-
-def show_file(path):
-    # Display a PNG written by the campbell_plots functions.
-    display(Image(filename=str(path)))
 """)
 
 md(r"""
@@ -376,7 +367,7 @@ print(f"Campbell 2X crossings: {cd['critical_speeds_2x_rpm']} rpm")
 MIGRATION = {name: case["lowest_hz_change_percent"] for name, case in cd["migration"].items()}
 for name, change in MIGRATION.items():
     print(f"migration {name}: lowest natural frequency {change:+.1f} %")
-show_file(plot_campbell(campbell, FIGURES / "campbell.png", dpi=72))
+show(plot_campbell(campbell))
 """)
 
 md(r"""
@@ -401,7 +392,7 @@ for w, motion, facts in zip(sweep.speeds, sweep.motion, sweep.facts):
           f"{facts.get('subsync_order', float('nan')):.3f}X")
 ONSET = onset_speeds(sweep)
 print(f"first P2: {ONSET['P2']} rad/s, first QP: {ONSET['QP']} rad/s")
-show_file(plot_bifurcation(sweep, FIGURES / "bifurcation.png", dpi=72))
+show(plot_bifurcation(sweep))
 print(f"notebook time: {time.perf_counter() - START:.1f} s")
 """)
 

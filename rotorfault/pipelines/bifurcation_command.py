@@ -165,9 +165,9 @@ def cmd_bifurcation(args: argparse.Namespace) -> int:
     data = sweep.to_dict()
     data["options"] = dict(options)
     if fig_out is not None:
-        from .campbell_plots import plot_bifurcation
+        from .campbell_plots import plot_bifurcation, save_figure
 
-        plot_bifurcation(sweep, fig_out)
+        save_figure(plot_bifurcation(sweep), fig_out)
     write_json(data, args.json)
     info = sys.stderr if args.json == "-" else sys.stdout
     print(f"bifurcation, preset {args.preset}: {_runs(data['speed_rpm'], data['motion'])}",

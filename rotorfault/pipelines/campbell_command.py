@@ -144,9 +144,9 @@ def cmd_campbell(args: argparse.Namespace) -> int:
         diagram = machine_campbell(_load(args.machine), speeds)
     data = diagram.to_dict()
     if fig_out is not None:
-        from .campbell_plots import plot_campbell
+        from .campbell_plots import plot_campbell, save_figure
 
-        plot_campbell(diagram, fig_out)
+        save_figure(plot_campbell(diagram), fig_out)
     write_json(data, args.json)
     if args.json != "-":
         print(_summary(data))

@@ -1,8 +1,9 @@
-"""Figures of the rotordynamic diagrams: Campbell diagram and bifurcation diagram (PNG).
+"""Figures of the rotordynamic diagrams: Campbell diagram and bifurcation diagram.
 
-Matplotlib (Agg backend) is imported inside the functions, so importing this module costs
-nothing at command-line start-up.  Each figure is written atomically (a reader sees the old
-file or the new one).
+As :mod:`.rotordynamic_plots`: each function takes an optional matplotlib ``Axes`` and returns
+the ``Figure`` (drawn on an Agg canvas, no pyplot state); :func:`save_figure` writes one
+atomically (a reader sees the old file or the new one).  Matplotlib is imported inside the
+functions, so importing this module costs nothing at command-line start-up.
 """
 
 from __future__ import annotations
@@ -24,21 +25,40 @@ _MIGRATION_STYLE = {"looseness": ("tab:orange", "looseness (pedestal lifted)"),
                     "rub": ("tab:red", "rub (full stator contact)")}
 
 
-def _pyplot():  # noqa: ANN202  (matplotlib.pyplot, imported lazily)
-    import matplotlib
+def _figure_axes(ax, width_in: float, height_in: float):  # noqa: ANN001, ANN202
+    """``(figure, axes)``: a new Agg figure, or ``ax`` and its figure."""
+    if ax is not None:
+        if not hasattr(ax, "get_figure"):
+            raise ValueError(f"ax must be a matplotlib Axes, got {type(ax).__name__}")
+        return ax.get_figure(), ax
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg", force=True)
-    import matplotlib.pyplot as plt
+    fig = Figure(figsize=(width_in, height_in), layout="constrained")
+    FigureCanvasAgg(fig)
+    return fig, fig.add_subplot()
 
-    return plt
 
+def save_figure(fig, path: str | Path, *, dpi: int = 120) -> Path:  # noqa: ANN001
+    """Write ``fig`` to ``path`` as PNG, atomically.
 
-def _save(fig, path: str | Path, dpi: int) -> Path:  # noqa: ANN001
-    plt = _pyplot()
-    try:
-        return atomic_write(Path(path), lambda tmp: fig.savefig(tmp, format="png", dpi=dpi))
-    finally:
-        plt.close(fig)
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+    path : str or Path
+        Output ``.png``.
+    dpi : int, default 120
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
+    out = _check_out(path, dpi)
+    if not hasattr(fig, "savefig"):
+        raise ValueError(f"fig must be a matplotlib Figure, got {type(fig).__name__}")
+    return atomic_write(out, lambda tmp: fig.savefig(tmp, format="png", dpi=dpi,
+                                                     facecolor="white"))
 
 
 #: A natural frequency continues a line of the previous speed when it is within this fraction
@@ -105,7 +125,7 @@ def _check_out(path: str | Path, dpi: int) -> Path:
     return out
 
 
-def plot_campbell(diagram: CampbellDiagram, path: str | Path, *, dpi: int = 120) -> Path:
+def plot_campbell(diagram: CampbellDiagram, *, ax=None):  # noqa: ANN001, ANN201
     """Campbell diagram: natural frequencies (Hz) against speed (rpm) with the 1X and 2X
     lines, the critical speeds (filled circles on 1X) and the 2X crossings (open circles),
     and the natural frequencies under looseness and rub (dashed) when the diagram has them.
@@ -115,14 +135,13 @@ def plot_campbell(diagram: CampbellDiagram, path: str | Path, *, dpi: int = 120)
     diagram : CampbellDiagram
         From :func:`~rotorfault.simulate.campbell.preset_campbell` or
         :func:`~rotorfault.simulate.campbell.machine_campbell`.
-    path : str or Path
-        Output ``.png``.
-    dpi : int, default 120
+    ax : matplotlib.axes.Axes, optional
+        Draw here (default: a new figure).
 
     Returns
     -------
-    Path
-        ``path``.
+    matplotlib.figure.Figure
+        Write it with :func:`save_figure`.
     """
     import numpy as np
 
@@ -130,11 +149,9 @@ def plot_campbell(diagram: CampbellDiagram, path: str | Path, *, dpi: int = 120)
 
     if not isinstance(diagram, CampbellDiagram):
         raise ValueError(f"diagram must be a CampbellDiagram, got {type(diagram).__name__}")
-    out = _check_out(path, dpi)
-    plt = _pyplot()
     rpm = diagram.speeds * _RPM
     top = float(rpm[-1]) if rpm.size else 1.0
-    fig, ax = plt.subplots(figsize=(8.0, 5.5))
+    fig, ax = _figure_axes(ax, 8.0, 5.5)
     for k, (xs, fs) in enumerate(mode_lines(rpm, diagram.frequencies * _HZ)):
         ax.plot(xs, fs, color="tab:blue", lw=1.6, marker="." if xs.size == 1 else None,
                 label="natural frequencies" if k == 0 else None)
@@ -166,12 +183,11 @@ def plot_campbell(diagram: CampbellDiagram, path: str | Path, *, dpi: int = 120)
     ax.set_title(f"Campbell diagram, {diagram.source}")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="upper left")
-    fig.tight_layout()
-    return _save(fig, out, dpi)
+    return fig
 
 
-def plot_bifurcation(sweep: BifurcationSweep, path: str | Path, *, coordinate: str = "x",
-                     dpi: int = 120) -> Path:
+def plot_bifurcation(sweep: BifurcationSweep, *, coordinate: str = "x",
+                     ax=None):  # noqa: ANN001, ANN201
     """Bifurcation diagram: the Poincare samples (once per revolution) of the disk's
     ``coordinate`` (um) against speed (rpm, with rad/s on the top axis); the motion class is
     written along the bottom where it changes.
@@ -180,15 +196,15 @@ def plot_bifurcation(sweep: BifurcationSweep, path: str | Path, *, coordinate: s
     ----------
     sweep : BifurcationSweep
         From :func:`~rotorfault.simulate.bifurcation.bifurcation_sweep`.
-    path : str or Path
-        Output ``.png``.
     coordinate : {"x", "y"}
         Disk coordinate plotted (seed 001 Fig. 3 plots the horizontal one).
-    dpi : int, default 120
+    ax : matplotlib.axes.Axes, optional
+        Draw here (default: a new figure).
 
     Returns
     -------
-    Path
+    matplotlib.figure.Figure
+        Write it with :func:`save_figure`.
     """
     import numpy as np
 
@@ -198,11 +214,9 @@ def plot_bifurcation(sweep: BifurcationSweep, path: str | Path, *, coordinate: s
         raise ValueError(f"sweep must be a BifurcationSweep, got {type(sweep).__name__}")
     if coordinate not in ("x", "y"):
         raise ValueError(f"coordinate={coordinate!r} must be 'x' or 'y'")
-    out = _check_out(path, dpi)
-    plt = _pyplot()
     col = 0 if coordinate == "x" else 1
     rpm = sweep.speeds * _RPM
-    fig, ax = plt.subplots(figsize=(9.0, 5.0))
+    fig, ax = _figure_axes(ax, 9.0, 5.0)
     for w, pts in zip(rpm, sweep.poincare):
         v = pts[:, col]
         v = v[np.isfinite(v)] * 1e6
@@ -221,5 +235,4 @@ def plot_bifurcation(sweep: BifurcationSweep, path: str | Path, *, coordinate: s
     ax.set_ylabel(f"disk {coordinate} at the Poincare section (um)")
     ax.set_title(f"Bifurcation diagram, preset {sweep.preset}")
     ax.grid(alpha=0.3)
-    fig.tight_layout()
-    return _save(fig, out, dpi)
+    return fig

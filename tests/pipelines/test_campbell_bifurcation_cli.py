@@ -120,3 +120,28 @@ def test_help_imports_no_heavy_package():
                           timeout=120)
     assert done.returncode == 0, done.stderr
     assert json.loads(done.stdout.splitlines()[-1]) == {"rcs": [0, 0], "heavy": []}
+
+
+def test_campbell_plot_draws_into_given_axes_and_saves_png_only(tmp_path):
+    """The API figure functions follow rotordynamic_plots: an optional Axes, a Figure back
+    (its 1X line and a natural-frequency line per mode on the axes), save_figure writes PNG."""
+    import numpy as np
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    from rotorfault.pipelines.campbell_plots import plot_campbell, save_figure
+    from rotorfault.simulate.campbell import preset_campbell
+
+    diagram = preset_campbell("lab", np.linspace(100.0, 600.0, 12), migration=False)
+    fig = Figure()
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
+    assert plot_campbell(diagram, ax=ax) is fig
+    labels = [line.get_label() for line in ax.get_lines()]
+    assert "1X" in labels and "natural frequencies" in labels
+    out = save_figure(fig, tmp_path / "c.png")
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    with pytest.raises(ValueError, match="PNG"):
+        save_figure(fig, tmp_path / "c.jpg")
+    with pytest.raises(ValueError, match="Axes"):
+        plot_campbell(diagram, ax="not an axes")
