@@ -430,6 +430,13 @@ def cmd_score(args: argparse.Namespace) -> int:
         for r in good:
             if r.low_confidence_speed:         # the results may be for the wrong speed
                 print(f"note: {Path(r.file).name}: {r.speed_note()}")
+            if r.mode == "transient":
+                crit = ("no critical in the run" if r.critical_rpm != r.critical_rpm
+                        else f"first critical {r.critical_rpm:.0f} rpm")
+                print(f"note: {Path(r.file).name} was read as a transient (run-up/coast-down"
+                      f", {crit})")
+            elif r.mode_note:
+                print(f"note: {r.mode_note}")
     if out is not None:
         if out.suffix == ".csv":
             frame = results_frame(results, labels=read_card(args.model)["label_names"])
@@ -471,6 +478,9 @@ def cmd_run(args: argparse.Namespace) -> int:
           f"{'steps run: ' + ', '.join(ran) if ran else 'all steps cached'}"
           f"; {t['total']:.0f} s")
     print(f"model (for rotorfault score): {Path(metrics['run_dir']) / 'model'}")
+    if metrics.get("transient"):
+        print(f"transient model (run-ups, for rotorfault score): "
+              f"{Path(metrics['run_dir']) / 'model_transient'}")
     print(f"metrics: {Path(metrics['run_dir']) / 'metrics.json'}")
     print(f"report: {Path(metrics['report']).resolve()}")
     return 0

@@ -39,6 +39,12 @@ from .report_format import (
     _snr_value,
     _table,
 )
+from .report_transient import (
+    TRANSIENT_ID,
+    TRANSIENT_TITLE,
+    transient_section,
+    validate_transient,
+)
 from .report_visibility import validate_visibility, visibility_section
 
 #: The ``id`` of each section heading, in page order (the footer is ``<footer id="footer">``).
@@ -130,6 +136,8 @@ def _validate(metrics, examples) -> None:
             _check_kind(f"{where}[{stage!r}]", seconds, Real)
     if metrics.get("visibility") is not None:
         validate_visibility("metrics['visibility']", metrics["visibility"])
+    if metrics.get("transient") is not None:
+        validate_transient("metrics['transient']", metrics["transient"])
     for mname, model in metrics["models"].items():
         at = f"metrics['models'][{mname!r}]"
         _require(at, model, _MODEL_KEYS)
@@ -384,8 +392,11 @@ def _document(metrics: Mapping, examples: Mapping, title: str) -> str:
         _speed_preset(metrics),
         _examples(examples, labels),
         _top_features(metrics),
+        transient_section(metrics, labels),
     ]
     nav = "".join(f'<a href="#{sid}">{_esc(_TITLES[sid])}</a>' for sid in SECTION_IDS)
+    if metrics.get("transient"):
+        nav += f'<a href="#{TRANSIENT_ID}">{_esc(TRANSIENT_TITLE)}</a>'
     return "\n".join([
         "<!DOCTYPE html>", '<html lang="en">', "<head>", '<meta charset="utf-8">',
         '<meta name="viewport" content="width=device-width, initial-scale=1">',
@@ -406,8 +417,10 @@ def render_report(metrics: dict, examples: dict, out: str | Path, *,
     opens from the file system in any browser. Sections (heading ids in :data:`SECTION_IDS`):
     summary, per-label scores, exact match against SNR, probability of detection against
     fault visibility (d'), combination confusion, dry against immersed, speed band and
-    preset, typical spectrum and orbit per class, top features per label; the footer gives
-    the rotorfault version and the stage timings.
+    preset, typical spectrum and orbit per class, top features per label, and with a
+    ``transient`` entry (a run with a ``[transient]`` section) the run-up model beside the
+    steady one (:mod:`~rotorfault.pipelines.report_transient`); the footer gives the
+    rotorfault version and the stage timings.
 
     Parameters
     ----------

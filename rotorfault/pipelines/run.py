@@ -12,6 +12,9 @@ Layout of ``runs/<name>/``::
     features/train_denoised.parquet
     model/                      the feature model (what rotorfault score uses)
     model_denoised/  model_cnn/
+    data/transient_train/  data/transient_test/  model_transient/  eval/transient.json
+                                with a [transient] section: run-up datasets and the
+                                transient model (card kind "transient")
     eval/<model>.json           evaluation of each model on the test set
     metrics.json  report.html   the results
     steps.json                  cache keys of the finished steps
@@ -255,7 +258,8 @@ def resolve_run_config(config: str | Path | RunConfig | None, *,
         _check_stable(desc)
     if config is None:
         return load_run_config(None, machine=desc)
-    if not Path(config).exists() and str(config) in ("default", "study", "machine"):
+    if not Path(config).exists() and str(config) in ("default", "study", "machine",
+                                                            "transient"):
         return load_run_config(builtin_run_config_path(str(config)), machine=desc)
     return load_run_config(config, machine=desc)
 
@@ -411,6 +415,14 @@ def run_pipeline(config: str | Path | RunConfig | None = None, out: str | Path |
                                        cfg.section("evaluate")], [path], evaluate)
         evals[name] = json.loads(path.read_text())
 
+    # 4b. the transient model, when the config has a [transient] section ---------------------
+    transient = None
+    if cfg.transient is not None:
+        from .transient_run import run_transient
+
+        transient = run_transient(cfg, root, cache, executor=executor, bar=bar,
+                                  steady=evals["feature"])
+
     # 5. metrics.json and report.html -------------------------------------------------------
     models = {"feature": dict(evals["feature"])}
     if "feature_denoised" in evals:
@@ -439,6 +451,7 @@ def run_pipeline(config: str | Path | RunConfig | None = None, out: str | Path |
                             "hamming_loss": evals["feature_denoised"]["hamming_loss"],
                             "per_label": evals["feature_denoised"]["per_label"]}
                            if "feature_denoised" in evals else None),
+        "transient": transient,
         "timings_s": dict(cache.timings),
     })
     _atomic_json(root / "metrics.json", metrics)

@@ -25,13 +25,17 @@ PROBES = (*PROBE_CHANNELS, "both")
 #: Feature column sets: every column, or the machine-independent subset.
 COLUMN_SETS = ("relative", "all")
 
-_TOP = {"name", "seed", "generate", "test", "features", "train", "evaluate"}
+_TOP = {"name", "seed", "generate", "test", "features", "train", "evaluate", "transient"}
 _SECTIONS = {
     "test": {"seed", "n_records"},
     "features": {"probe", "columns", "train_snr_db", "denoise"},
     "train": {"models", "feature", "cnn"},
     "evaluate": {"snr_db", "top_features", "importance_repeats"},
+    "transient": {"n_records", "seed", "test_seed", "test_n_records", "shard_size", "presets",
+                  "profile", "speed_ratio", "ramp_s", "fs_hz"},
 }
+#: Keys of the run config's [transient] section that go to the generation's [transient].
+_TRANSIENT_PROFILE_KEYS = ("profile", "speed_ratio", "ramp_s", "fs_hz")
 _FEATURE_PARAMS = {"max_iter", "learning_rate", "max_leaf_nodes", "l2_regularization",
                    "calibration", "tune_thresholds", "threshold_metric",
                    "validation_fraction"}
@@ -58,6 +62,8 @@ class RunConfig:
     top_features: int = 8
     importance_repeats: int = 1
     source: str = "built-in default"
+    transient: GenerationConfig | None = None   #: transient training set ([transient])
+    transient_test: GenerationConfig | None = None   #: its held-out test set
 
     def section(self, name: str) -> dict[str, Any]:
         """The JSON-able inputs of a pipeline step (what its cache key is made of)."""
@@ -71,6 +77,9 @@ class RunConfig:
         if name == "evaluate":
             return {"snr_db": self.eval_snr_db, "top_features": self.top_features,
                     "importance_repeats": self.importance_repeats}
+        if name == "transient":
+            return {"params": self.feature_params, "seed": self.seed,
+                    "train_snr_db": self.train_snr_db}
         raise KeyError(name)
 
 
@@ -217,7 +226,9 @@ def parse_run_config(raw: dict[str, Any], *, source: str = "<table>",
                               "\"clean\"")
     if len(set(eval_snrs)) != len(eval_snrs):
         raise ConfigError("evaluate.snr_db has repeated values")
-    return RunConfig(name=name, seed=seed, generation=generation, test=test, probe=probe,
+    transient, transient_test = _transient_sets(raw, gen_table, name, seed, machine)
+    return RunConfig(transient=transient, transient_test=transient_test, name=name, seed=seed,
+                     generation=generation, test=test, probe=probe,
                      columns=columns, train_snr_db=train_snr, denoise=denoise,
                      models=tuple(models), feature_params=feature_params,
                      cnn_params=cnn_params, eval_snr_db=tuple(eval_snrs),
@@ -227,11 +238,43 @@ def parse_run_config(raw: dict[str, Any], *, source: str = "<table>",
                      source=source)
 
 
+def _transient_sets(raw: dict, gen_table: dict, name: str, seed: int,
+                    machine: MachineDescription | None
+                    ) -> tuple[GenerationConfig | None, GenerationConfig | None]:
+    """The transient training and test generation configs of a ``[transient]`` section (the
+    scenarios of ``[generate]``, the speed profile and sizes of ``[transient]``)."""
+    if "transient" not in raw:
+        return None, None
+    if machine is not None:
+        raise ConfigError("[transient] is not available for machine runs yet (presets only)")
+    tr = _table(raw, "transient")
+    n = _int("transient.n_records", tr.get("n_records", 256), 1)
+    t_seed = _int("transient.seed", tr.get("seed", seed + 10), 0)
+    test_seed = _int("transient.test_seed", tr.get("test_seed", t_seed + 1), 0)
+    if test_seed == t_seed:
+        raise ConfigError(f"transient.test_seed={test_seed} must differ from transient.seed "
+                          "(a held-out seed)")
+    test_n = _int("transient.test_n_records", tr.get("test_n_records", max(n // 2, 32)), 1)
+    base = {k: v for k, v in gen_table.items() if k not in ("n_records", "seed", "name")}
+    if "shard_size" in tr:
+        base["shard_size"] = _int("transient.shard_size", tr["shard_size"], 1)
+    if "presets" in tr:
+        base["presets"] = tr["presets"]
+        base.pop("speed", None)        # the ramp is set by [transient] alone
+    profile = {k: tr[k] for k in _TRANSIENT_PROFILE_KEYS if k in tr}
+    train = parse_config({**base, "name": f"{name}-transient", "seed": t_seed,
+                          "n_records": n, "transient": profile})
+    test = parse_config({**base, "name": f"{name}-transient-test", "seed": test_seed,
+                         "n_records": test_n, "transient": profile})
+    return train, test
+
+
 def builtin_run_config_path(name: str = "default") -> Path:
     """Path of a built-in run config (``default``, ``study`` or ``machine``)."""
     path = Path(str(resources.files("rotorfault.pipelines") / "configs" / f"{name}.toml"))
     if not path.exists():
-        raise ConfigError(f"no built-in run config {name!r}; valid: default, study, machine")
+        raise ConfigError(f"no built-in run config {name!r}; valid: default, study, machine, "
+                          "transient")
     return path
 
 

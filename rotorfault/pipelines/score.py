@@ -7,6 +7,11 @@ Hz), featurised at its own speed (given, from the keyphasor, or estimated), the 
 probabilities are averaged over the windows, and the decision is the average against the
 model's per-label threshold.  A bad file gives a :class:`ScoreResult` with ``error`` set; it
 never stops the batch.
+
+A file whose speed (``speed_rpm`` column or keyphasor) changes by more than 10 % over it is a
+transient (:mod:`~rotorfault.pipelines.score_transient`): a transient model (card ``kind:
+transient``) reads it whole as a run-up (``mode = transient``); a steady model scores its
+windows as usual and says so (``mode = steady-windows`` and a one-line ``mode_note``).
 """
 
 from __future__ import annotations
@@ -69,6 +74,13 @@ class ScoreResult:
     speed_alternative_rpm: float = math.nan
     #: The probe the file was read as (a machine model's probe name; None for a preset model).
     probe: str | None = None
+    #: How the file was read: ``steady`` (windows of a steady file), ``transient`` (a run-up
+    #: or coast-down read whole by a transient model) or ``steady-windows`` (a transient file
+    #: scored in windows by a steady model; ``mode_note`` says so in one line).
+    mode: str = "steady"
+    mode_note: str = ""
+    #: The first critical speed measured in a transient (rev/min; NaN otherwise).
+    critical_rpm: float = math.nan
 
     @property
     def ok(self) -> bool:
@@ -117,7 +129,9 @@ class ScoreResult:
                 "speed_alternative_rpm": (None if math.isnan(self.speed_alternative_rpm)
                                           else self.speed_alternative_rpm),
                 "low_confidence_speed": self.low_confidence_speed,
-                "speed_note": self.speed_note(), "probe": self.probe}
+                "speed_note": self.speed_note(), "probe": self.probe, "mode": self.mode,
+                "mode_note": self.mode_note,
+                "critical_rpm": None if math.isnan(self.critical_rpm) else self.critical_rpm}
 
 
 @dataclass(frozen=True)
@@ -135,6 +149,8 @@ class ScoringModel:
     machine: str | None = None
     probes: tuple[str, ...] = ()
     default_probe: str | None = None
+    #: ``steady`` or ``transient`` (a run-up model: its card's ``kind``).
+    kind: str = "steady"
 
     def resolve_probe(self, probe: str | None) -> str | None:
         """The probe a file is read as: ``probe`` or the model's default; ValueError (one line)
@@ -181,7 +197,8 @@ def load_scoring_model(path: str | Path) -> ScoringModel:
                         fs_hz=float(info["fs_hz"]) if info.get("fs_hz") else None,
                         sha256=str(card.get("sha256", "")), machine=info.get("machine"),
                         probes=tuple(info.get("probes") or ()),
-                        default_probe=info.get("default_probe"))
+                        default_probe=info.get("default_probe"),
+                        kind=str(card.get("kind", "steady")))
 
 
 def _check_options(rpm, fs, units, fluid, max_windows) -> None:
@@ -251,7 +268,8 @@ def score_file(model: ScoringModel, path: str | Path, *, rpm: float | None = Non
 
 
 def _failed(res: ScoreResult, message: str) -> ScoreResult:
-    return ScoreResult(file=res.file, labels=res.labels, error=message, probe=res.probe)
+    return ScoreResult(file=res.file, labels=res.labels, error=message, probe=res.probe,
+                       mode=res.mode)
 
 
 def _window_speed(w, rpm):
@@ -315,6 +333,23 @@ def model_rate_signals(signals: np.ndarray, fs: float, model_fs: float | None
 
 def _score_into(res: ScoreResult, sm: ScoringModel, path: Path, *, rpm, fs, units, fluid,
                 columns, max_windows, evidence, probe=None) -> None:
+    from .score_transient import (
+        MODE_STEADY_WINDOWS,
+        file_speed_profile,
+        score_transient_into,
+        transient_note,
+    )
+
+    if sm.kind == "transient":
+        res.mode = "transient"
+        score_transient_into(res, sm, path, columns=columns, fs=fs, units=units, fluid=fluid,
+                             evidence=evidence)
+        return
+    if rpm is None:                 # a given speed says the file is read as steady
+        profile = file_speed_profile(path, columns=columns, fs=fs)
+        if profile is not None and profile["transient"]:
+            res.mode = MODE_STEADY_WINDOWS
+            res.mode_note = transient_note(path, profile)
     clf = sm.model
     skip = ("keyphasor",) if rpm is not None else ()
     fs_probe = fs
@@ -497,7 +532,8 @@ def _score_on_dask(address: str, model_path: str, names: list[str], options: dic
 def results_frame(results: Iterable[ScoreResult], labels: Sequence[str] | None = None
                   ) -> pd.DataFrame:
     """Results as a table: ``file``, ``speed_rpm``, one 0/1 column per label, ``p_<label>``,
-    then ``speed_source``, ``n_windows``, ``evidence``, ``error``, ``speed_confidence`` (of an
+    ``mode`` (``steady``, ``transient`` or ``steady-windows``, see :class:`ScoreResult`), then
+    ``speed_source``, ``n_windows``, ``evidence``, ``error``, ``speed_confidence`` (of an
     estimated speed, empty otherwise) and ``speed_note`` (a low-confidence estimate; empty
     otherwise); the columns are the same when every file failed."""
     results = list(results)
@@ -513,9 +549,9 @@ def results_frame(results: Iterable[ScoreResult], labels: Sequence[str] | None =
                     "evidence": r.evidence_text(), "error": r.error or "",
                     "speed_confidence": (round(r.speed_confidence, 3) if r.ok
                                          else np.nan),
-                    "speed_note": r.speed_note()})
+                    "speed_note": r.speed_note(), "mode": r.mode})
         rows.append(row)
-    columns = (["file", "speed_rpm", *labels, *(f"p_{lab}" for lab in labels),
+    columns = (["file", "speed_rpm", *labels, *(f"p_{lab}" for lab in labels), "mode",
                 "speed_source", "n_windows", "evidence", "error", "speed_confidence",
                 "speed_note"])
     frame = pd.DataFrame(rows, columns=columns)

@@ -101,6 +101,37 @@ class SpeedRule:
         return None
 
 
+#: Transient profiles a ``[transient]`` section may ask for.
+TRANSIENT_PROFILES = ("run_up", "coast_down")
+#: Highest shaft order a transient record must keep in the anti-alias passband (the transient
+#: features read orders up to 5X, :mod:`~rotorfault.features.transient`).
+TRANSIENT_HIGHEST_ORDER = 5.0
+
+
+@dataclass(frozen=True)
+class TransientConfig:
+    """Speed profile of the records of a transient dataset (the ``[transient]`` section).
+
+    Every record runs a linear ramp between ``speed_ratio[0]`` and ``speed_ratio[1]`` times
+    its own first critical speed (``run_up``: low to high, ``coast_down``: high to low) in
+    ``ramp_s``, sampled at ``fs_hz``.  Its faults and severities are drawn as a steady
+    record's at the top speed of the ramp (the operating speed), so labels and the rules
+    that clear inactive faults are those of steady datasets.  The low end is raised to
+    1.1 times the lowest speed the record's oil film supports where it lies below
+    (``seed001``; the metadata column ``profile_ratio_low`` says where a ramp started).
+    """
+
+    profile: str = "run_up"
+    speed_ratio: tuple[float, float] = (0.3, 1.5)
+    ramp_s: float = 3.0
+    fs_hz: float = 2000.0
+
+    @property
+    def ratio_top(self) -> float:
+        """Speed ratio at which the record's severities are drawn (the ramp's top)."""
+        return self.speed_ratio[1]
+
+
 @dataclass(frozen=True)
 class GenerationConfig:
     """Validated scenario-sampling config of a generated dataset."""
@@ -132,14 +163,31 @@ class GenerationConfig:
     loose_min_lift_ratio: float = 1.2
     liquids: tuple[str, ...] = ("water", "oil")
     fluid_swirl: Interval = Interval(0.3, 0.5)
+    transient: TransientConfig | None = None
+
+    @property
+    def n_samples(self) -> int:
+        """Samples per record (a transient dataset: of the ramp)."""
+        if self.transient is not None:
+            return int(round(self.transient.ramp_s * self.transient.fs_hz))
+        return int(round(self.duration_s * self.fs_hz))
+
+    @property
+    def sample_rate(self) -> float:
+        """Sample rate of the stored records (Hz; a transient dataset: ``transient.fs_hz``)."""
+        return self.fs_hz if self.transient is None else self.transient.fs_hz
 
     def speed_rule(self, preset: str) -> SpeedRule:
         """Speed rule of ``preset`` (its own, else the default ``*`` rule)."""
         return self.speed.get(preset, self.speed["*"])
 
     def to_dict(self) -> dict[str, Any]:
-        """Plain-JSON form (stored with the dataset)."""
-        return json.loads(json.dumps(asdict(self), default=str))
+        """Plain-JSON form (stored with the dataset); a steady config has no ``transient``
+        key, so its fingerprint is the one it had before transient datasets existed."""
+        out = json.loads(json.dumps(asdict(self), default=str))
+        if out.get("transient") is None:
+            out.pop("transient", None)
+        return out
 
     def fingerprint(self) -> str:
         """SHA-256 of the canonical JSON form: two configs that generate the same data share it."""
@@ -155,7 +203,7 @@ SAMPLER_OWNED = frozenset({
 
 _TOP = {"name", "seed", "n_records", "shard_size", "presets", "balanced", "max_attempts",
         "record", "speed", "randomise", "overrides", "unbalance", "crack", "rub", "looseness",
-        "fluid"}
+        "fluid", "transient"}
 _SECTIONS = {
     "record": {"duration_s", "fs_hz"},
     "unbalance": {"healthy_grade_mm_s", "fault_grade_mm_s", "max_eccentricity_um"},
@@ -163,6 +211,7 @@ _SECTIONS = {
     "rub": {"clearance_ratio", "stiffness_factor", "friction"},
     "looseness": {"kappa", "gap_um", "min_lift_ratio"},
     "fluid": {"liquids", "swirl"},
+    "transient": {"profile", "speed_ratio", "ramp_s", "fs_hz"},
 }
 
 
@@ -414,10 +463,56 @@ def parse_config(table: dict[str, Any]) -> GenerationConfig:
         kw["liquids"] = tuple(liquids)
     if "swirl" in fl:
         kw["fluid_swirl"] = _interval("fluid.swirl", fl["swirl"], 0.0, 1.0)
+    if "transient" in table:
+        kw["transient"] = parse_transient(table["transient"])
     cfg = GenerationConfig(**kw)
     _check_preset_ranges(cfg)
     _check_sample_rate(cfg)
     return _resolve_bands(cfg)
+
+
+def parse_transient(table: Any, where: str = "transient") -> TransientConfig:
+    """Validate a ``[transient]`` table into a :class:`TransientConfig`.
+
+    Raises
+    ------
+    ConfigError
+        One line naming the bad key and what is allowed.
+
+    Examples
+    --------
+    >>> parse_transient({"speed_ratio": [0.3, 1.6], "ramp_s": 2.0}).speed_ratio
+    (0.3, 1.6)
+    >>> parse_transient({"ramp_s": -1})  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    rotorfault.simulate.config.ConfigError: transient.ramp_s=-1 is outside ... (0, 600]
+    """
+    if not isinstance(table, dict):
+        raise ConfigError(f"{where} must be a table")
+    _check_keys(f"{where}.", table, _SECTIONS["transient"])
+    kw: dict[str, Any] = {}
+    if "profile" in table:
+        if table["profile"] not in TRANSIENT_PROFILES:
+            raise ConfigError(f"{where}.profile={table['profile']!r} is not one of "
+                              f"{', '.join(TRANSIENT_PROFILES)}")
+        kw["profile"] = table["profile"]
+    if "speed_ratio" in table:
+        iv = _interval(f"{where}.speed_ratio", table["speed_ratio"], 0.0, 10.0, low_open=True)
+        if not iv.high > iv.low:
+            raise ConfigError(f"{where}.speed_ratio must span a range of speeds (low < high), "
+                              f"got {table['speed_ratio']!r}")
+        kw["speed_ratio"] = (float(iv.low), float(iv.high))
+    if "ramp_s" in table:
+        kw["ramp_s"] = float(_number(f"{where}.ramp_s", table["ramp_s"], 0.0, 600.0,
+                                     low_open=True))
+    if "fs_hz" in table:
+        kw["fs_hz"] = float(_number(f"{where}.fs_hz", table["fs_hz"], 0.0, 1e7, low_open=True))
+    cfg = TransientConfig(**kw)
+    if cfg.ramp_s * cfg.fs_hz < 64:
+        raise ConfigError(f"{where}.ramp_s * {where}.fs_hz must give at least 64 samples "
+                          f"(got {cfg.ramp_s * cfg.fs_hz:g})")
+    return cfg
 
 
 def _resolve_bands(cfg: GenerationConfig) -> GenerationConfig:
@@ -464,7 +559,18 @@ def _check_preset_ranges(cfg: GenerationConfig) -> None:
 def _check_sample_rate(cfg: GenerationConfig) -> None:
     from .records import check_sample_rate
 
+    tr = cfg.transient
     for preset in cfg.presets:
+        if tr is not None:
+            factor = max((iv.high for k, iv in cfg.randomise.items() if k == "k0"), default=1.0)
+            m2f = min((iv.low for k, iv in cfg.randomise.items() if k == "m2"), default=1.0)
+            top = tr.speed_ratio[1] * get_preset(preset).first_critical_speed * math.sqrt(
+                factor / m2f)
+            try:
+                check_sample_rate(top, tr.fs_hz, TRANSIENT_HIGHEST_ORDER)
+            except ValueError as exc:
+                raise ConfigError(f"transient.{exc} (preset {preset}, speed ratio "
+                                  f"{tr.speed_ratio[1]:g})") from None
         rule = cfg.speed_rule(preset)
         top = rule.interval.high
         if rule.kind == "ratio":

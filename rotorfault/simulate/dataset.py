@@ -90,6 +90,64 @@ def _metadata_row(cfg: GenerationConfig, scen, facts, inactive, shard, row) -> d
     return row_out
 
 
+def best_attempts(cfg: GenerationConfig, ids: list[int],
+                  simulate: Callable[[list[Any]], tuple[Any, list[dict[str, Any]]]],
+                  sample: Callable[..., Any] | None = None
+                  ) -> dict[int, tuple[int, Any, dict, list[str], np.ndarray]]:
+    """Draw, simulate and redraw the records ``ids`` (the attempt loop of
+    :func:`generate_shard`, shared with transient datasets).
+
+    Parameters
+    ----------
+    cfg : GenerationConfig
+        Config of the scenarios (``max_attempts``).
+    ids : list of int
+        Record ids.
+    simulate : callable
+        ``simulate(scenarios) -> (signals, facts)``: one signal array and one facts mapping
+        (``status``, ``contact_fraction``, ``liftoff_fraction``) per scenario.
+    sample : callable, optional
+        ``sample(record_id, attempt, rub_shrink, lift_boost) -> Scenario`` (default
+        :func:`~rotorfault.simulate.sampling.sample_scenario` of ``cfg``).
+
+    Returns
+    -------
+    dict
+        ``record_id -> (rank, scenario, facts, inactive faults, signals)`` of its best attempt.
+    """
+    if sample is None:
+        def sample(rid, attempt, shrink, boost):
+            return sample_scenario(cfg, rid, attempt, shrink, boost)
+    best: dict[int, tuple[int, Any, dict, list[str], np.ndarray]] = {}
+    pending = list(ids)
+    shrink = dict.fromkeys(ids, 0)
+    boost = dict.fromkeys(ids, 0)
+    for attempt in range(cfg.max_attempts):
+        if not pending:
+            break
+        scenarios = [sample(rid, attempt, shrink[rid], boost[rid]) for rid in pending]
+        sim_signals, sim_facts = simulate(scenarios)
+        still = []
+        for k, scen in enumerate(scenarios):
+            facts = sim_facts[k]
+            inactive = (inactive_faults(scen.labels, {**scen.info, **facts})
+                        if facts["status"] == "ok" else [])
+            rank = _rank(facts, inactive)
+            if scen.record_id not in best or rank > best[scen.record_id][0]:
+                best[scen.record_id] = (rank, scen, facts, inactive, sim_signals[k])
+            hopeless = set(filter(None, scen.info["precheck_failed"].split(","))) | (
+                {"unbalance"} if scen.info["unbalance_unreachable"] else set())
+            if rank < 2 and not (rank == 1 and set(inactive) <= hopeless):
+                still.append(scen.record_id)
+            if scen.labels["rub"]:
+                shrink[scen.record_id] += (1 if "rub" in inactive else
+                                           -1 if facts["status"] == "dry_whip" else 0)
+            if "looseness" in inactive and "looseness" not in hopeless:
+                boost[scen.record_id] += 1
+        pending = still
+    return best
+
+
 def generate_shard(cfg: GenerationConfig, shard: int, visibility: bool = False
                    ) -> tuple[np.ndarray, pd.DataFrame]:
     """Simulate one shard: signals of shape ``(n, n_channels, n_samples)`` (float32; NaN for
@@ -110,37 +168,19 @@ def generate_shard(cfg: GenerationConfig, shard: int, visibility: bool = False
     """
     if isinstance(cfg, MachineGenerationConfig):
         return generate_machine_shard(cfg, shard, visibility=visibility)
+    if cfg.transient is not None:
+        from .transient_dataset import generate_transient_shard
+
+        return generate_transient_shard(cfg, shard, visibility=visibility)
     start = shard * cfg.shard_size
     ids = list(range(start, min(start + cfg.shard_size, cfg.n_records)))
-    best: dict[int, tuple[int, Any, dict, list[str], np.ndarray]] = {}
-    pending = list(ids)
-    shrink = dict.fromkeys(ids, 0)
-    boost = dict.fromkeys(ids, 0)
-    for attempt in range(cfg.max_attempts):
-        if not pending:
-            break
-        scenarios = [sample_scenario(cfg, rid, attempt, shrink[rid], boost[rid])
-                     for rid in pending]
+
+    def simulate(scenarios):
         sim = simulate_records([s.record for s in scenarios], fs=cfg.fs_hz,
                                duration_s=cfg.duration_s)
-        still = []
-        for k, scen in enumerate(scenarios):
-            facts = sim.facts[k]
-            inactive = (inactive_faults(scen.labels, {**scen.info, **facts})
-                        if facts["status"] == "ok" else [])
-            rank = _rank(facts, inactive)
-            if scen.record_id not in best or rank > best[scen.record_id][0]:
-                best[scen.record_id] = (rank, scen, facts, inactive, sim.signals[k])
-            hopeless = set(filter(None, scen.info["precheck_failed"].split(","))) | (
-                {"unbalance"} if scen.info["unbalance_unreachable"] else set())
-            if rank < 2 and not (rank == 1 and set(inactive) <= hopeless):
-                still.append(scen.record_id)
-            if scen.labels["rub"]:
-                shrink[scen.record_id] += (1 if "rub" in inactive else
-                                           -1 if facts["status"] == "dry_whip" else 0)
-            if "looseness" in inactive and "looseness" not in hopeless:
-                boost[scen.record_id] += 1
-        pending = still
+        return sim.signals, sim.facts
+
+    best = best_attempts(cfg, ids, simulate)
     n_samples = int(round(cfg.duration_s * cfg.fs_hz))
     signals = np.empty((len(ids), len(CHANNELS), n_samples), dtype=np.float32)
     rows = []
@@ -175,12 +215,15 @@ def _info(cfg: GenerationConfig | MachineGenerationConfig, visibility: bool = Fa
         "kind": "machine" if machine else "preset",
         "machine": cfg.machine.name if machine else None,
         "probes": probes, "fault_labels": fault_labels,
-        "fs_hz": cfg.fs_hz, "n_samples": int(round(cfg.duration_s * cfg.fs_hz)),
+        "fs_hz": cfg.fs_hz if machine else cfg.sample_rate,
+        "n_samples": int(round(cfg.duration_s * cfg.fs_hz)) if machine else cfg.n_samples,
         "channels": channels, "units": "m", "dtype": "float32",
         "n_records": cfg.n_records, "shard_size": cfg.shard_size,
         "n_shards": math.ceil(cfg.n_records / cfg.shard_size),
         "frame": "bearing centre line, X horizontal, Y up; static sag included",
         "visibility": bool(visibility),
+        **({"transient": cfg.to_dict()["transient"]}
+           if not machine and cfg.transient is not None else {}),
     }
 
 
@@ -340,6 +383,27 @@ class Dataset:
         return _config_from_dict(raw)
 
     @property
+    def transient(self) -> bool:
+        """True for a transient (run-up or coast-down) dataset: use :meth:`speed_hz`."""
+        return bool(self.info.get("transient"))
+
+    def speed_hz(self, ids: int | Sequence[int] | np.ndarray) -> np.ndarray:
+        """Rotation frequency (Hz) at every sample of records, shape ``(n_ids, n_samples)``:
+        a steady record's constant speed, a transient record's speed profile recomputed
+        from its metadata (the same bits the integrator ran, :mod:`.speed_profile`)."""
+        arr = self._ids(ids)
+        meta = self.metadata.iloc[arr]
+        out = np.empty((arr.size, self.n_samples))
+        if not self.transient:
+            out[:] = meta["speed_hz"].to_numpy()[:, None]
+            return out
+        from .transient_dataset import record_speed
+
+        for k, (_, row) in enumerate(meta.iterrows()):
+            out[k] = record_speed(row, self.n_samples, self.fs) / (2 * math.pi)
+        return out
+
+    @property
     def good(self) -> np.ndarray:
         """Record ids of the records that are good data (not flagged)."""
         return self.metadata.loc[self.metadata["good"], "record_id"].to_numpy()
@@ -434,6 +498,11 @@ class Dataset:
         """Once-per-revolution keyphasor of a record (see
         :func:`~rotorfault.simulate.records.keyphasor_signal`), shape ``(n_samples,)``."""
         row = self.metadata.iloc[int(self._ids(record_id)[0])]
+        if self.transient:
+            from .records import keyphasor_from_angle
+            from .transient_dataset import record_angle
+
+            return keyphasor_from_angle(record_angle(row, self.n_samples, self.fs))
         return keyphasor_signal(row["omega"], row["t0_s"], self.n_samples, self.fs)
 
     def iter_batches(self, batch_size: int = 256, *, ids=None, **kwargs
@@ -467,6 +536,12 @@ def _config_from_dict(raw: dict[str, Any]) -> GenerationConfig:
     kw["randomise"] = {k: iv(v) for k, v in raw["randomise"].items()}
     kw["presets"] = tuple(raw["presets"])
     kw["liquids"] = tuple(raw["liquids"])
+    if raw.get("transient") is not None:
+        from .config import TransientConfig
+
+        tr = dict(raw["transient"])
+        tr["speed_ratio"] = tuple(float(v) for v in tr["speed_ratio"])
+        kw["transient"] = TransientConfig(**tr)
     return GenerationConfig(**kw)
 
 

@@ -183,54 +183,123 @@ def simulate_run_up(record: dict[str, Any], profile: SpeedProfile, *, fs: float 
     >>> res.signals.shape, res.facts["status"], res.speed_rpm[[0, -1]].round().tolist()
     ((5, 2500), 'ok', [1910.0, 2387.0])
     """
-    if not isinstance(profile, SpeedProfile):
-        raise ValueError(f"profile must be a SpeedProfile, got {type(profile).__name__}")
-    if not isinstance(record, dict):
-        raise ValueError("record must be a record mapping from make_record")
+    return simulate_run_ups([record], [profile], fs=fs, warm_start=warm_start)[0]
+
+
+def simulate_run_ups(records: list[dict[str, Any]], profiles: list[SpeedProfile], *,
+                     fs: float = 10_000.0, warm_start: bool = True,
+                     highest_order: float = 10.0) -> list[RunUpResult]:
+    """Integrate several records, each under its own speed profile, in one kernel call.
+
+    Each record gets the same integration as :func:`simulate_run_up` alone (its own step,
+    settling and start), so its result does not depend on the batch.
+
+    Parameters
+    ----------
+    records : list of dict
+        Record descriptions (:func:`~rotorfault.simulate.records.make_record`).
+    profiles : list of SpeedProfile
+        One per record, all of the same ``duration_s`` (one sample count per batch).
+    fs : float, default 10000
+        Sensor sample rate (Hz).
+    warm_start : bool, default True
+        As in :func:`simulate_run_up`.
+    highest_order : float, default 10
+        Shaft order that must lie in the anti-alias passband at every profile's top speed
+        (:func:`~rotorfault.simulate.records.check_sample_rate`).
+
+    Returns
+    -------
+    list of RunUpResult
+        In the order of ``records``.
+
+    Examples
+    --------
+    >>> from rotorfault.simulate import make_record
+    >>> from rotorfault.simulate.speed_profile import linear_ramp
+    >>> recs = [make_record("lab", omega=200.0, unbalance_e=e, transient_s=0.5)
+    ...         for e in (5e-6, 10e-6)]
+    >>> out = simulate_run_ups(recs, [linear_ramp(200.0, 250.0, 0.5)] * 2, fs=5000.0)
+    >>> [r.facts["status"] for r in out], out[0].signals.shape
+    (['ok', 'ok'], (5, 2500))
+    """
+    if not isinstance(records, list | tuple) or not records:
+        raise ValueError("records must be a non-empty list of record mappings")
+    if not isinstance(profiles, list | tuple) or len(profiles) != len(records):
+        raise ValueError(f"profiles must be a list of one SpeedProfile per record "
+                         f"({len(records)}), got {type(profiles).__name__}")
+    for profile in profiles:
+        if not isinstance(profile, SpeedProfile):
+            raise ValueError(f"profile must be a SpeedProfile, got {type(profile).__name__}")
+    for record in records:
+        if not isinstance(record, dict):
+            raise ValueError("record must be a record mapping from make_record")
     if not (isinstance(fs, (int, float)) and math.isfinite(fs) and fs > 0):
         raise ValueError(f"fs={fs!r} must be a positive number of Hz")
-    if profile.duration_s * fs < 16:
-        raise ValueError(f"the profile's {profile.duration_s:g} s must give at least 16 samples "
+    if not (isinstance(highest_order, (int, float)) and math.isfinite(highest_order)
+            and highest_order > 0):
+        raise ValueError(f"highest_order={highest_order!r} must be a positive number")
+    duration = profiles[0].duration_s
+    if any(pr.duration_s != duration for pr in profiles):
+        raise ValueError("every profile of a batch must last the same duration_s")
+    if duration * fs < 16:
+        raise ValueError(f"the profile's {duration:g} s must give at least 16 samples "
                          f"at fs={fs:g}")
-    check_profile_speeds(record, profile)
-    check_sample_rate(profile.omega_max, fs)
-    rec = {**record, "omega": profile.omega_start}
-    p = parameter_row(rec)
-    start = linear_start(p)
-    oil = p[m.OIL] > 0.5
-    max_dt = min(rec["max_dt"], rec["oil_film_max_dt"]) if oil else rec["max_dt"]
-    max_dt = min(max_dt, start.max_dt)
-    if profile.kind != "constant":
-        for w in np.geomspace(profile.omega_min, profile.omega_max, _STEP_CHECK_SPEEDS):
-            q = p.copy()
-            q[m.OMEGA] = w
-            max_dt = min(max_dt, stable_time_step(q))
-    transient = float(rec["transient_s"])
-    warm = bool(warm_start and start.clear)
-    settle = warm_settle_time(start, transient) if warm else transient
-    plan = plan_steps(np.array([profile.omega_max]), fs, profile.duration_s,
-                      np.array([transient]), steps_per_rev=np.array([float(rec["steps_per_rev"])]),
-                      max_dt=np.array([max_dt]), settle_s=np.array([settle]))
-    t_start = float(plan.t_start[0])
-    state0 = start.state(t_start) if warm else start.static
-    t0 = float(plan.n_transient[0] * plan.dt[0])
-    row = profile.kernel_row(t0)
-    res = integrate_batch(p[None], state0[None], plan, profiles=row[None])
-    n = plan.n_out
-    t_rel = np.arange(n) / plan.fs
-    omega, _, angle = evaluate_row(row, t0 + t_rel)
-    facts = {
-        "status": STATUS_NAMES[res.status[0]],
-        "contact_fraction": float(res.contact_fraction[0]),
-        "liftoff_fraction": float(res.liftoff_fraction[0]),
-        "max_eccentricity": float(res.max_eccentricity[0]),
-        "max_penetration_m": float(res.max_penetration[0]),
-        "max_displacement_m": float(res.max_displacement[0]),
-        "t0_s": t0,
-        "warm_start": warm,
-        "settle_s": t0 - t_start,
-        "dt_s": float(plan.dt[0]),
-        "q": int(plan.q[0]),
-    }
-    return RunUpResult(t=t_rel, signals=res.signals[0, _DOF_OF_CHANNEL], omega=omega,
-                       angle=angle, fs=plan.fs, profile=profile, facts=facts)
+    for record, profile in zip(records, profiles):
+        check_profile_speeds(record, profile)
+        check_sample_rate(profile.omega_max, fs, highest_order)
+    params, starts, state0, rows, t0s, t_starts, warms = [], [], [], [], [], [], []
+    max_dts, transients, settles, sprs, tops = [], [], [], [], []
+    for record, profile in zip(records, profiles):
+        rec = {**record, "omega": profile.omega_start}
+        p = parameter_row(rec)
+        start = linear_start(p)
+        oil = p[m.OIL] > 0.5
+        max_dt = min(rec["max_dt"], rec["oil_film_max_dt"]) if oil else rec["max_dt"]
+        max_dt = min(max_dt, start.max_dt)
+        if profile.kind != "constant":
+            for w in np.geomspace(profile.omega_min, profile.omega_max, _STEP_CHECK_SPEEDS):
+                q = p.copy()
+                q[m.OMEGA] = w
+                max_dt = min(max_dt, stable_time_step(q))
+        transient = float(rec["transient_s"])
+        warm = bool(warm_start and start.clear)
+        params.append(p)
+        starts.append(start)
+        warms.append(warm)
+        max_dts.append(max_dt)
+        transients.append(transient)
+        settles.append(warm_settle_time(start, transient) if warm else transient)
+        sprs.append(float(rec["steps_per_rev"]))
+        tops.append(profile.omega_max)
+    plan = plan_steps(np.array(tops), fs, duration, np.array(transients),
+                      steps_per_rev=np.array(sprs), max_dt=np.array(max_dts),
+                      settle_s=np.array(settles))
+    for b, profile in enumerate(profiles):
+        t_start = float(plan.t_start[b])
+        state0.append(starts[b].state(t_start) if warms[b] else starts[b].static)
+        t0 = float(plan.n_transient[b] * plan.dt[b])
+        rows.append(profile.kernel_row(t0))
+        t0s.append(t0)
+        t_starts.append(t_start)
+    res = integrate_batch(np.stack(params), np.stack(state0), plan, profiles=np.stack(rows))
+    t_rel = np.arange(plan.n_out) / plan.fs
+    out = []
+    for b, profile in enumerate(profiles):
+        omega, _, angle = evaluate_row(rows[b], t0s[b] + t_rel)
+        facts = {
+            "status": STATUS_NAMES[res.status[b]],
+            "contact_fraction": float(res.contact_fraction[b]),
+            "liftoff_fraction": float(res.liftoff_fraction[b]),
+            "max_eccentricity": float(res.max_eccentricity[b]),
+            "max_penetration_m": float(res.max_penetration[b]),
+            "max_displacement_m": float(res.max_displacement[b]),
+            "t0_s": t0s[b],
+            "warm_start": warms[b],
+            "settle_s": t0s[b] - t_starts[b],
+            "dt_s": float(plan.dt[b]),
+            "q": int(plan.q[b]),
+        }
+        out.append(RunUpResult(t=t_rel, signals=res.signals[b, _DOF_OF_CHANNEL], omega=omega,
+                               angle=angle, fs=plan.fs, profile=profile, facts=facts))
+    return out

@@ -1,0 +1,134 @@
+"""Transient features: fixed columns, argument checks, an analytic run-up, and the physics
+of cracked and rubbing lab run-ups against a healthy one."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from rotorfault.features.transient import (
+    MODEL_COLUMNS,
+    transient_feature_table,
+    transient_features,
+)
+from rotorfault.simulate import make_record
+from rotorfault.simulate.presets import get_preset
+from rotorfault.simulate.run_up import simulate_run_ups
+from rotorfault.simulate.speed_profile import linear_ramp
+
+FS = 2000.0
+WC = get_preset("lab").first_critical_speed          # rad/s
+
+
+def _chirp(critical_hz=40.0, zeta=0.05, n=12000, two_x=0.0):
+    sp = np.linspace(10.0, 60.0, n)
+    th = 2 * np.pi * np.cumsum(sp) / FS
+    amp = 1.0 / np.hypot(1 - (sp / critical_hz) ** 2, 2 * zeta * sp / critical_hz)
+    a2 = two_x / np.hypot(1 - (2 * sp / critical_hz) ** 2, 0.1)
+    x = amp * np.cos(th) + a2 * np.cos(2 * th)
+    y = amp * np.sin(th) + a2 * np.sin(2 * th)
+    return x, y, sp
+
+
+@pytest.fixture(scope="module")
+def run_ups():
+    """Lab run-ups from 0.3 to 1.5 times the critical in 3 s: healthy, cracked (a/R 0.5,
+    the issue's case) and rubbing (stator touched near the critical)."""
+    recs = {"healthy": make_record("lab", omega=WC, unbalance_e=20e-6),
+            "crack": make_record("lab", omega=WC, unbalance_e=20e-6, crack=True,
+                                 crack_depth=0.5),
+            "rub": make_record("lab", omega=WC, unbalance_e=20e-6, rub=True,
+                               rub_clearance=250e-6)}
+    out = simulate_run_ups(list(recs.values()), [linear_ramp(0.3 * WC, 1.5 * WC, 3.0)] * 3,
+                           fs=FS, highest_order=5.0)
+    feats = {}
+    for name, res in zip(recs, out):
+        assert res.facts["status"] == "ok", name
+        feats[name] = transient_features(res.signals[0], res.signals[1], FS,
+                                         res.omega / (2 * math.pi),
+                                         reference_critical_hz=WC / (2 * math.pi))
+    return feats, {n: r.facts for n, r in zip(recs, out)}
+
+
+def test_columns_are_fixed_and_named():
+    x, y, sp = _chirp()
+    f = transient_features(x, y, FS, sp)
+    assert list(f)[: len(MODEL_COLUMNS)] == list(MODEL_COLUMNS)
+    assert set(f) == {*MODEL_COLUMNS, "tr_critical_hz"}
+    g = transient_features(x, y, FS, sp, reference_critical_hz=40.0)
+    assert "tr_resonance_shift" in g and abs(g["tr_resonance_shift"]) < 0.02
+
+
+def test_analytic_run_up_gives_critical_and_amplification_factor():
+    x, y, sp = _chirp(critical_hz=40.0, zeta=0.05)
+    f = transient_features(x, y, FS, sp)
+    assert f["tr_critical_hz"] == pytest.approx(40.0, rel=0.01)
+    assert f["tr_af_1x"] == pytest.approx(1 / (2 * 0.05), rel=0.1)
+    assert f["tr_bwd_fwd_1x_b3"] < -2                  # a forward circular orbit
+    assert f["tr_crit_halfpower_asym"] == pytest.approx(1.0, abs=0.15)
+
+
+def test_half_critical_2x_line_is_read_relative_to_1x():
+    weak = transient_features(*_chirp(two_x=0.0005)[:2], FS, _chirp()[2])
+    strong = transient_features(*_chirp(two_x=0.05)[:2], FS, _chirp()[2])
+    assert strong["tr_2x_half_crit"] > weak["tr_2x_half_crit"] + 1.5
+    assert strong["tr_2x_half_vs_away"] > 0.5
+
+
+def test_cracked_run_up_has_larger_half_critical_2x_than_healthy(run_ups):
+    feats, _ = run_ups
+    h, c = feats["healthy"], feats["crack"]
+    # issue 12: at half the critical a/R 0.5 gives 2X/1X of order 1; healthy stays ~0.01
+    assert c["tr_2x_half_crit"] > h["tr_2x_half_crit"] + 1.0
+    assert c["tr_2x_half_crit"] > -0.6 and h["tr_2x_half_crit"] < -1.5
+    assert c["tr_2x_half_vs_away"] > 1.0 > h["tr_2x_half_vs_away"]
+    assert c["tr_2x_b1"] > h["tr_2x_b1"] + 1.0          # the 0.45-0.6 Nc speed bin
+    # the measured critical of both lies near the lab's linear one
+    for f in (h, c):
+        assert abs(f["tr_resonance_shift"]) < 0.1
+
+
+def test_rub_run_up_shows_subsynchronous_and_higher_harmonics(run_ups):
+    feats, facts = run_ups
+    h, r = feats["healthy"], feats["rub"]
+    assert facts["rub"]["contact_fraction"] > 0 and facts["healthy"]["contact_fraction"] == 0
+    assert r["tr_subsync_max"] > h["tr_subsync_max"] + 0.3
+    assert r["tr_3x_max"] > h["tr_3x_max"] + 0.2
+    assert r["tr_af_1x"] < h["tr_af_1x"]              # the stator limits the resonance
+
+
+def test_feature_table_is_one_row_per_record_in_order():
+    x, y, sp = _chirp()
+    x2, y2, _ = _chirp(critical_hz=30.0)
+    tab = transient_feature_table(np.stack([np.stack([x, y]), np.stack([x2, y2])]), FS,
+                                  np.stack([sp, sp]), reference_critical_hz=[40.0, 30.0])
+    assert tab.shape[0] == 2 and list(tab.columns[: len(MODEL_COLUMNS)]) == list(MODEL_COLUMNS)
+    assert tab["tr_critical_hz"].to_numpy() == pytest.approx([40.0, 30.0], rel=0.02)
+
+
+@pytest.mark.parametrize(("args", "says"), [
+    ((np.zeros(10), np.zeros(11), 2000.0, np.ones(10)), "one length"),
+    ((np.zeros(10), np.zeros(10), -1.0, np.ones(10)), "fs=-1.0 must be a positive"),
+    ((np.full(10, np.nan), np.zeros(10), 2000.0, np.ones(10)), "must be finite"),
+    ((np.zeros(10), np.zeros(10), 2000.0, np.zeros(10)), "speed_hz must be finite and pos"),
+])
+def test_bad_inputs_raise_one_line(args, says):
+    with pytest.raises(ValueError, match=says):
+        transient_features(*args)
+
+
+def test_table_checks_shapes():
+    with pytest.raises(ValueError, match="shape"):
+        transient_feature_table(np.zeros((2, 3, 100)), FS, np.ones((2, 100)))
+    with pytest.raises(ValueError, match="speed_hz must have shape"):
+        transient_feature_table(np.zeros((2, 2, 100)), FS, np.ones((2, 99)))
+
+
+def test_a_run_without_a_resonance_leaves_the_features_nan():
+    n = 6000
+    sp = np.linspace(10.0, 20.0, n)
+    th = 2 * np.pi * np.cumsum(sp) / FS
+    f = transient_features(np.cos(th), np.sin(th), FS, sp)     # flat 1X: no critical
+    assert math.isnan(f["tr_critical_hz"]) and math.isnan(f["tr_af_1x"])

@@ -1,0 +1,174 @@
+"""Transient datasets: the [transient] config section, determinism, labels like steady
+records, the stored speed, and the batched run-up kernel."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from rotorfault.simulate import make_record
+from rotorfault.simulate.config import ConfigError, parse_config
+from rotorfault.simulate.dataset import generate_dataset, generate_shard, load_dataset
+from rotorfault.simulate.labels import labels_of
+from rotorfault.simulate.run_up import simulate_run_up, simulate_run_ups
+from rotorfault.simulate.sampling import record_design, sample_scenario, target_class
+from rotorfault.simulate.speed_profile import linear_ramp
+from rotorfault.simulate.transient_dataset import (
+    record_speed,
+    sampling_config,
+    scenario_profile,
+)
+
+TABLE = {"n_records": 6, "shard_size": 3, "presets": ["lab"], "seed": 4, "max_attempts": 2,
+         "overrides": {"transient_s": 0.4}, "randomise": {"k0": [0.8, 1.25]},
+         "transient": {"ramp_s": 0.8, "fs_hz": 2000.0}}
+
+
+@pytest.fixture(scope="module")
+def dataset(tmp_path_factory):
+    root = tmp_path_factory.mktemp("tr") / "data"
+    return generate_dataset(root, parse_config(TABLE))
+
+
+@pytest.mark.parametrize(("section", "says"), [
+    ({"ramp": 2.0}, "unknown config key transient.'ramp'"),
+    ({"profile": "spin_up"}, "transient.profile='spin_up' is not one of run_up, coast_down"),
+    ({"speed_ratio": [1.5, 0.3]}, "transient.speed_ratio: low 1.5 exceeds high 0.3"),
+    ({"speed_ratio": [0.5, 0.5]}, "transient.speed_ratio must span a range"),
+    ({"speed_ratio": [0.3]}, "transient.speed_ratio must be a [low, high] pair"),
+    ({"ramp_s": 0.0}, "transient.ramp_s=0.0 is outside the allowed range (0, 600]"),
+    ({"fs_hz": "2k"}, "transient.fs_hz must be a number"),
+    ({"fs_hz": 500.0}, "transient.fs_hz=500 is too low: the 5X line"),
+    ({"ramp_s": 0.01, "fs_hz": 2000.0}, "must give at least 64 samples"),
+])
+def test_bad_transient_section_is_one_line_naming_the_key(section, says):
+    with pytest.raises(ConfigError) as err:
+        parse_config({"presets": ["lab"], "transient": section})
+    assert says in str(err.value) and "\n" not in str(err.value)
+
+
+def test_transient_must_be_a_table():
+    with pytest.raises(ConfigError, match="transient must be a table"):
+        parse_config({"transient": 3})
+
+
+def test_steady_config_keeps_its_fingerprint_form():
+    cfg = parse_config({"presets": ["lab"]})
+    assert cfg.transient is None and "transient" not in cfg.to_dict()
+    tr = parse_config({"presets": ["lab"], "transient": {}})
+    assert tr.to_dict()["transient"] == {"profile": "run_up", "speed_ratio": [0.3, 1.5],
+                                         "ramp_s": 3.0, "fs_hz": 2000.0}
+    assert tr.fingerprint() != cfg.fingerprint()
+    assert tr.n_samples == 6000 and tr.sample_rate == 2000.0
+
+
+def test_same_seed_and_config_give_bit_identical_data(dataset, tmp_path):
+    again = generate_dataset(tmp_path / "again", parse_config(TABLE))
+    for shard in range(2):
+        a = (dataset.path / "shards" / f"shard-{shard:05d}.npy").read_bytes()
+        b = (again.path / "shards" / f"shard-{shard:05d}.npy").read_bytes()
+        assert a == b
+    pd.testing.assert_frame_equal(dataset.metadata, again.metadata)
+    assert again.config == dataset.config and again.config.transient is not None
+
+
+def test_records_are_labelled_like_steady_ones(dataset):
+    cfg = dataset.config
+    steady = parse_config({k: v for k, v in TABLE.items() if k != "transient"})
+    scfg = sampling_config(cfg)
+    meta = dataset.metadata
+    for _, row in meta.iterrows():
+        rid = int(row["record_id"])
+        # the label combination drawn is the steady design's, seed for seed
+        assert row["target_class_id"] == target_class(steady, rid)
+        assert record_design(scfg, rid).preset == "lab"
+        drawn = labels_of(int(row["target_class_id"]))
+        cleared = set(filter(None, row["relabelled"].split(",")))
+        for name in ("unbalance", "crack", "rub", "looseness", "fluid"):
+            assert row[name] == (0 if name in cleared else drawn[name])
+        # severities are the steady sampler's at the top of the ramp
+        scen = sample_scenario(scfg, rid, int(row["attempts"]) - 1)
+        assert row["unbalance_e"] == scen.record["unbalance_e"]
+        assert math.isclose(row["profile_ratio_high"], 1.5, rel_tol=1e-12)
+        assert math.isclose(row["profile_ratio_low"], 0.3, rel_tol=1e-12)
+
+
+def test_speed_per_sample_is_the_profile_the_integrator_ran(dataset):
+    good = dataset.good
+    assert good.size >= 3
+    sp = dataset.speed_hz(good)
+    assert sp.shape == (good.size, dataset.n_samples) and dataset.transient
+    row = dataset.metadata.iloc[int(good[0])]
+    w = record_speed(row, dataset.n_samples, dataset.fs)
+    np.testing.assert_array_equal(sp[0], w / (2 * math.pi))
+    assert math.isclose(w[0], row["profile_omega_start"], rel_tol=1e-12)
+    assert np.all(np.diff(sp, axis=1) > 0)                     # a run-up
+    kp = dataset.keyphasor(int(good[0]))
+    revs = np.sum(w) / dataset.fs / (2 * math.pi)
+    assert abs(int((np.diff(kp) > 0).sum()) - revs) <= 2
+    sig = dataset.signals(good[:2], snr_db=10.0)
+    assert sig.shape == (2, 5, dataset.n_samples) and np.all(np.isfinite(sig))
+
+
+def test_scenario_profile_raises_the_low_end_for_an_oil_film():
+    cfg = parse_config({"presets": ["seed001"], "transient": {"ramp_s": 1.0,
+                                                               "fs_hz": 5000.0}})
+    scen = sample_scenario(sampling_config(cfg), 0)
+    prof = scenario_profile(cfg, scen)
+    omega_c = scen.info["first_critical_rad_s"]
+    assert prof.omega_start > 0.3 * omega_c            # 1.1 x the film's lowest speed
+    assert math.isclose(prof.omega_end, 1.5 * omega_c, rel_tol=1e-12)
+    down = parse_config({"presets": ["lab"], "transient": {"profile": "coast_down"}})
+    prof = scenario_profile(down, sample_scenario(sampling_config(down), 0))
+    assert prof.omega_start > prof.omega_end
+
+
+def test_visibility_is_refused_for_transient_datasets():
+    with pytest.raises(ValueError, match="not available for transient"):
+        generate_shard(parse_config(TABLE), 0, visibility=True)
+
+
+def test_batched_run_ups_equal_single_ones_bit_for_bit():
+    recs = [make_record("lab", omega=300.0, unbalance_e=e, transient_s=0.3, crack=c)
+            for e, c in ((5e-6, False), (20e-6, True))]
+    profs = [linear_ramp(200.0, 300.0, 0.4), linear_ramp(250.0, 150.0, 0.4)]
+    batch = simulate_run_ups(recs, profs, fs=4000.0)
+    for rec, prof, got in zip(recs, profs, batch):
+        one = simulate_run_up(rec, prof, fs=4000.0)
+        np.testing.assert_array_equal(one.signals, got.signals)
+        np.testing.assert_array_equal(one.omega, got.omega)
+        assert one.facts.keys() == got.facts.keys()
+        for key, value in one.facts.items():        # NaN == NaN (no rub: no penetration)
+            assert value == got.facts[key] or (value != value and got.facts[key] != value)
+
+
+@pytest.mark.parametrize(("kwargs", "says"), [
+    ({"profiles": []}, "one SpeedProfile per record"),
+    ({"highest_order": 0}, "highest_order=0 must be a positive number"),
+    ({"profiles": [linear_ramp(200.0, 300.0, 0.4), linear_ramp(200.0, 300.0, 0.5)]},
+     "same duration_s"),
+])
+def test_batched_run_ups_check_arguments(kwargs, says):
+    recs = [make_record("lab", omega=300.0)] * 2
+    args = {"profiles": [linear_ramp(200.0, 300.0, 0.4)] * 2, **kwargs}
+    with pytest.raises(ValueError, match=says):
+        simulate_run_ups(recs, args.pop("profiles"), fs=4000.0, **args)
+
+
+def test_loaded_dataset_reopens_its_transient_config(dataset):
+    again = load_dataset(dataset.path)
+    assert again.config.transient == dataset.config.transient
+    assert again.info["transient"]["ramp_s"] == 0.8
+
+
+def test_generate_cli_refuses_a_bad_transient_section_in_one_line(tmp_path, capsys):
+    from rotorfault.pipelines.cli import main
+
+    cfg = tmp_path / "bad.toml"
+    cfg.write_text('presets = ["lab"]\n[transient]\nprofile = "sweep"\n')
+    rc = main(["generate", "--out", str(tmp_path / "d"), "--config", str(cfg)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and "transient.profile='sweep'" in err[0]
