@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numbers
-from contextlib import nullcontext
 
 import numpy as np
 from sklearn.base import BaseEstimator, ClassifierMixin, MultiOutputMixin
@@ -18,9 +17,12 @@ from ..simulate.labels import FAULT_LABELS
 
 _CALIBRATIONS = ("isotonic", "sigmoid", None)
 _THRESHOLD_METRICS = ("accuracy", "f1")
-#: Up to this many rows, predictions run on one thread: the trees' OpenMP start-up per tree
-#: costs more than it saves on a few rows (15x slower on a busy 2-core machine).
-SMALL_BATCH_ROWS = 512
+#: OpenMP threads of the tree ensembles, in fit and predict.  Their per-node barriers stall
+#: whenever another process holds a core: one label of the default run's table (2,024 rows,
+#: 83 columns, 200 iterations) took 104.6 s with two threads on a loaded 2-core machine
+#: against 1.2 s with one, while on an idle machine two threads save under 10 % (1.12 s
+#: against 1.23 s).  The fitted model is the same.
+TREE_THREADS = 1
 
 
 class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
@@ -195,28 +197,29 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
                 random_state=split_seed).split(X, groups=g))
         self.estimators_, self.calibrators_ = [], []
         thresholds = np.full(n_labels, 0.5)
-        for k in range(n_labels):
-            yk = y[:, k]
-            est = HistGradientBoostingClassifier(
-                max_iter=self.max_iter, learning_rate=self.learning_rate,
-                max_leaf_nodes=self.max_leaf_nodes, l2_regularization=self.l2_regularization,
-                early_stopping=False, random_state=rng.randint(2**31 - 1))
-            if np.unique(yk[idx_fit]).size < 2 or np.unique(yk[idx_val]).size < 2:
-                # one class only in a split: fit on everything, no calibration possible
-                est.fit(X, yk) if np.unique(yk).size > 1 else None
-                self.estimators_.append(est if np.unique(yk).size > 1 else float(yk[0]))
-                self.calibrators_.append(None)
-                continue
-            est.fit(X[idx_fit], yk[idx_fit])
-            self.estimators_.append(est)
-            cal = None
-            if self.calibration is not None:
-                raw = est.predict_proba(X[idx_val])[:, 1]
-                cal = _fit_calibrator(self.calibration, raw, yk[idx_val])
-            self.calibrators_.append(cal)
-            if self.tune_thresholds:
-                p = self._proba_one(k, X[idx_val])
-                thresholds[k] = _best_threshold(p, yk[idx_val], self.threshold_metric)
+        with threadpool_limits(TREE_THREADS, user_api="openmp"):
+            for k in range(n_labels):
+                yk = y[:, k]
+                est = HistGradientBoostingClassifier(
+                    max_iter=self.max_iter, learning_rate=self.learning_rate,
+                    max_leaf_nodes=self.max_leaf_nodes, l2_regularization=self.l2_regularization,
+                    early_stopping=False, random_state=rng.randint(2**31 - 1))
+                if np.unique(yk[idx_fit]).size < 2 or np.unique(yk[idx_val]).size < 2:
+                    # one class only in a split: fit on everything, no calibration possible
+                    est.fit(X, yk) if np.unique(yk).size > 1 else None
+                    self.estimators_.append(est if np.unique(yk).size > 1 else float(yk[0]))
+                    self.calibrators_.append(None)
+                    continue
+                est.fit(X[idx_fit], yk[idx_fit])
+                self.estimators_.append(est)
+                cal = None
+                if self.calibration is not None:
+                    raw = est.predict_proba(X[idx_val])[:, 1]
+                    cal = _fit_calibrator(self.calibration, raw, yk[idx_val])
+                self.calibrators_.append(cal)
+                if self.tune_thresholds:
+                    p = self._proba_one(k, X[idx_val])
+                    thresholds[k] = _best_threshold(p, yk[idx_val], self.threshold_metric)
         self.thresholds_ = thresholds
         self.n_iter_ = np.array([e.n_iter_ if hasattr(e, "n_iter_") else 0
                                  for e in self.estimators_])
@@ -251,8 +254,7 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
         check_is_fitted(self, "thresholds_")
         X = validate_data(self, X, reset=False, dtype=np.float64,
                           ensure_all_finite="allow-nan" if self.allow_nan else True)
-        small = X.shape[0] <= SMALL_BATCH_ROWS
-        with threadpool_limits(1, user_api="openmp") if small else nullcontext():
+        with threadpool_limits(TREE_THREADS, user_api="openmp"):
             return np.column_stack([self._proba_one(k, X)
                                     for k in range(len(self.estimators_))])
 

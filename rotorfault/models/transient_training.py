@@ -9,7 +9,6 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from threadpoolctl import threadpool_limits
 
 from ..features.transient import MODEL_COLUMNS, dataset_transient_features
 from ..simulate.dataset import Dataset, load_dataset
@@ -21,12 +20,6 @@ from .training import draw_snrs, feature_design
 TRANSIENT_KIND = "transient"
 #: Columns the transient model reads: the transient features and the known medium.
 TRANSIENT_INPUTS = (*MODEL_COLUMNS, "fluid")
-#: OpenMP threads of the tree ensembles: a transient set has a few hundred rows, where the
-#: threads' synchronisation costs far more than it saves (measured on a loaded 2-core
-#: machine: 1 s with one thread, 80-280 s with two); the fitted model is the same.
-TREE_THREADS = 1
-
-
 def _transient_dataset(data: str | Path | Dataset) -> Dataset:
     ds = data if isinstance(data, Dataset) else load_dataset(data)
     if not ds.transient:
@@ -86,8 +79,7 @@ def train_transient_model(data: str | Path | Dataset, *, snr_range=(0.0, 40.0),
         X, Y, _ = feature_design(ds, features)
         X = X[list(TRANSIENT_INPUTS)]
     params.setdefault("label_names", list(ds.fault_labels))
-    with threadpool_limits(TREE_THREADS, user_api="openmp"):
-        model = FeatureClassifier(allow_nan=True, random_state=seed, **params).fit(X, Y)
+    model = FeatureClassifier(allow_nan=True, random_state=seed, **params).fit(X, Y)
     info = {"n_records": int(len(X)), "snr_range": list(snr_range) if snr_range else None,
             "data_fingerprint": ds.info["fingerprint"], "fs_hz": ds.fs, "probe": probe,
             "record_duration_s": ds.n_samples / ds.fs, "transient": ds.info["transient"]}
@@ -124,8 +116,7 @@ def evaluate_transient_model(model: FeatureClassifier, data: str | Path | Datase
     groups = {"snr_db": np.concatenate(snr_col),
               "medium": np.where(meta["fluid"].to_numpy() == 1, "fluid", "dry"),
               "preset": meta["preset"].to_numpy()}
-    with threadpool_limits(TREE_THREADS, user_api="openmp"):
-        pred, proba = model.predict(X), model.predict_proba(X)
+    pred, proba = model.predict(X), model.predict_proba(X)
     return multilabel_report(Y, pred, proba, label_names=model.label_names_, groups=groups)
 
 
