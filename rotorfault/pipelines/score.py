@@ -25,7 +25,6 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from scipy.signal import resample_poly
 
 from ..features.speed import estimate_speeds, speed_from_keyphasor
 from ..features.table import extract_features
@@ -326,6 +325,8 @@ def model_rate_signals(signals: np.ndarray, fs: float, model_fs: float | None
         raise ValueError(f"fs={fs} must be a positive number of Hz")
     if not model_fs or abs(fs / model_fs - 1.0) <= RATE_TOLERANCE:
         return sig, float(fs)
+    from scipy.signal import resample_poly  # here: scipy.signal costs ~0.5 s to import
+
     ratio = Fraction(model_fs / fs).limit_denominator(256)
     up, down = ratio.numerator, ratio.denominator
     return resample_poly(sig, up, down, axis=-1), float(fs) * up / down
