@@ -1,0 +1,299 @@
+"""Feature-model candidates of ``bench_models.py`` (issue 11 part 4: choose by measurement,
+keep what helps): the run's feature model (``rotorfault run``'s default design: both probe
+planes as rows, the machine-independent columns, its classifier parameters) against variants
+of its inputs and of its training rows, each fitted with several model seeds on the same
+training set and scored on the test set at 10 dB, so that a difference counts only where it
+is larger than the seed-to-seed spread.
+
+Variants: (a) the run's model; (b) + cos/sin of the phase columns; (c) + plane comparison
+(log y/x amplitude ratios at 0.5X, 1X, 2X, 3X); (d) every column, absolute amplitudes
+included; (e) half the training records; (f) three noise draws per training record (noise
+augmentation); (2x) twice the training records (a second training set of another seed);
+(g) wavelet-denoised features, with a90 per fault at 0 and 10 dB raw against denoised.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from models_data import DENOISE, TRAIN_SNR, cached_model, design, features, good_meta
+from models_report import Report, Stages, exact
+from models_visibility import a90_at, visible
+
+from rotorfault.features.dataset import PROBE_CHANNELS
+from rotorfault.features.table import relative_feature_names
+from rotorfault.models import FeatureClassifier
+from rotorfault.models.visibility import VISIBLE_DPRIME
+from rotorfault.pipelines.run_config import load_run_config
+from rotorfault.simulate.dataset import Dataset
+from rotorfault.simulate.labels import FAULT_LABELS
+from rotorfault.simulate.visibility import VISIBILITY_FAULTS, has_visibility
+
+#: The design of ``rotorfault run``'s feature model (built-in default run config).
+RUN = load_run_config(None)
+#: Test SNR (dB) of the comparison; a90 of the denoising comparison also at 0 dB.
+CANDIDATE_SNR = 10.0
+A90_SNRS = (0.0, 10.0)
+#: Seed-to-seed spread of the exact match on a 256-record test set; it scales as
+#: 1 / sqrt(test records).
+SEED_SPREAD_256 = 0.03
+#: Orders of the plane-comparison features.
+PLANE_ORDERS = ("0p5x", "1x", "2x", "3x")
+#: Noise draws per training record of the augmentation variant.
+NOISE_DRAWS = 3
+
+
+@dataclass(frozen=True)
+class Variant:
+    """One candidate: its columns (``relative``, ``phase``, ``planes`` or ``all``), its
+    training rows (``all``, ``half``, ``noise`` or ``more``) and whether its features are
+    wavelet-denoised (training and test alike)."""
+
+    key: str
+    what: str
+    columns: str = "relative"
+    rows: str = "all"
+    denoised: bool = False
+
+
+VARIANTS = (
+    Variant("a", "the run's model: relative columns, both planes"),
+    Variant("b", "+ cos/sin of the phase columns", columns="phase"),
+    Variant("c", "+ plane comparison: log y/x at 0.5X, 1X, 2X, 3X", columns="planes"),
+    Variant("d", "all columns (absolute amplitudes included)", columns="all"),
+    Variant("e", "half the training records", rows="half"),
+    Variant("f", f"{NOISE_DRAWS} noise draws per training record", rows="noise"),
+    Variant("2x", "2x training records (second training seed)", rows="more"),
+    Variant("g", f"wavelet-denoised features ({DENOISE})", denoised=True),
+)
+
+
+def run_planes() -> list[str]:
+    """Probe planes the run's feature model trains on (one row per record and plane)."""
+    return list(PROBE_CHANNELS) if RUN.probe == "both" else [RUN.probe]
+
+
+def phase_encoding(X: pd.DataFrame) -> pd.DataFrame:
+    """cos and sin of every ``*_phase_*_deg`` column (NaN stays NaN)."""
+    out = {}
+    for col in [c for c in X.columns if "_phase_" in c and c.endswith("_deg")]:
+        rad = np.deg2rad(X[col].to_numpy(dtype=float))
+        stem = col.removesuffix("_deg")
+        out[f"{stem}_cos"], out[f"{stem}_sin"] = np.cos(rad), np.sin(rad)
+    return pd.DataFrame(out, index=X.index)
+
+
+def plane_ratios(X: pd.DataFrame) -> pd.DataFrame:
+    """log(y / x) of the order amplitudes at :data:`PLANE_ORDERS` (NaN where either is not
+    positive): how the two directions of the probe plane compare."""
+    out = {}
+    for order in PLANE_ORDERS:
+        x = X[f"x_amp_{order}_um"].to_numpy(dtype=float)
+        y = X[f"y_amp_{order}_um"].to_numpy(dtype=float)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            out[f"log_yx_amp_{order}"] = np.where((x > 0) & (y > 0), np.log(y / x), np.nan)
+    return pd.DataFrame(out, index=X.index)
+
+
+def candidate_inputs(X_all: pd.DataFrame, columns: str) -> pd.DataFrame:
+    """Model inputs of a column set from the full design (every feature + ``fluid``)."""
+    if columns == "all":
+        return X_all
+    base = X_all[relative_feature_names() + ["fluid"]]
+    if columns == "relative":
+        return base
+    if columns == "phase":
+        return pd.concat([base, phase_encoding(X_all)], axis=1)
+    if columns == "planes":
+        return pd.concat([base, plane_ratios(X_all)], axis=1)
+    raise ValueError(f"columns={columns!r}; valid: relative, phase, planes, all")
+
+
+def drawn_snrs(ds: Dataset, seed: int, draw: int) -> np.ndarray:
+    """Training SNR per good record: draw 0 is the benchmark's (and the run's) draw."""
+    rng = np.random.default_rng(seed if draw == 0 else (seed, draw))
+    return rng.uniform(*TRAIN_SNR, ds.good.size)
+
+
+def training_rows(work: Path, ds: Dataset, meta: pd.DataFrame, seed: int, *, draws: int = 1,
+                  denoised: bool = False, id_offset: int = 0):
+    """Full design, labels and groups (record ids + ``id_offset``) of a training set: one row
+    per good record, plane and noise draw."""
+    Xs, Ys, groups = [], [], []
+    for draw in range(draws):
+        snrs = drawn_snrs(ds, seed, draw)
+        tag = "drawn0-40" + (f"-draw{draw}" if draw else "") + (f"-{DENOISE}" if denoised
+                                                                else "")
+        for plane in run_planes():
+            feats = features(work, ds, tag, snrs, DENOISE if denoised else None, probe=plane)
+            X, Y = design(meta, feats)
+            Xs.append(X)
+            Ys.append(Y)
+            groups.append(feats["record_id"].to_numpy() + id_offset)
+    return pd.concat(Xs, ignore_index=True), np.concatenate(Ys), np.concatenate(groups)
+
+
+def _mean_sd(values) -> str:
+    v = np.asarray(values, dtype=float)
+    if np.all(np.isnan(v)):
+        return "never"
+    if np.any(np.isnan(v)):
+        return f"{np.nanmean(v):.2f} ({int(np.isnan(v).sum())} of {v.size} seeds never)"
+    sd = v.std(ddof=1) if v.size > 1 else 0.0
+    return f"{v.mean():.3f} ± {sd:.3f}"
+
+
+def candidates_section(rep: Report, st: Stages, work: Path, args, train: Dataset,
+                       tr_meta: pd.DataFrame, te_meta: pd.DataFrame, test_raw: dict,
+                       test_den: dict, extra: Dataset | None) -> pd.DataFrame | None:
+    """Fit every variant with ``args.candidate_seeds`` model seeds, print the comparison
+    tables; returns the summary table (None when the test set has no visibilities)."""
+    rep.heading("Feature-model candidates (issue 11 part 4)")
+    if not has_visibility(te_meta):
+        rep.text("the test set carries no fault visibilities: candidates skipped")
+        return None
+    seeds = [args.train_seed + k for k in range(args.candidate_seeds)]
+    variants = [v for v in VARIANTS if v.rows != "more" or extra is not None]
+    params = json.dumps(RUN.feature_params, sort_keys=True)
+    fparams = json.dumps(FeatureClassifier().get_params(), sort_keys=True, default=str)
+    ids_all = tr_meta["record_id"].to_numpy()
+    half = ids_all[: len(ids_all) // 2]           # whole balanced blocks of the generator
+    vis = {snr: visible(te_meta, snr) for snr in A90_SNRS}
+    Y_te = te_meta[list(FAULT_LABELS)].to_numpy().astype(int)
+
+    def train_set(v: Variant):
+        X, Y, g = training_rows(work, train, tr_meta, args.train_seed,
+                                draws=NOISE_DRAWS if v.rows == "noise" else 1,
+                                denoised=v.denoised)
+        if v.rows == "half":
+            keep = np.isin(g, half)
+            X, Y, g = X[keep].reset_index(drop=True), Y[keep], g[keep]
+        if v.rows == "more":
+            X2, Y2, g2 = training_rows(work, extra, good_meta(extra), args.extra_train_seed,
+                                       id_offset=int(ids_all.max()) + 1)
+            X, Y, g = pd.concat([X, X2], ignore_index=True), np.vstack([Y, Y2]), \
+                np.concatenate([g, g2])
+        return candidate_inputs(X, v.columns), Y, g
+
+    def fit_all():
+        out, data = {}, {}
+        for v in variants:
+            key = (f"{train.info['fingerprint']}|{args.train_n}|{args.train_seed}|{TRAIN_SNR}|"
+                   f"{run_planes()}|{params}|{fparams}|{v}")
+            if v.rows == "more":
+                key += f"|{extra.info['fingerprint']}|{args.extra_train_seed}"
+            for seed in seeds:
+                def fit(v=v, seed=seed):
+                    if v.key not in data:             # built once, for the first seed
+                        data[v.key] = train_set(v)
+                    X, Y, g = data[v.key]
+                    model = FeatureClassifier(allow_nan=True, random_state=seed,
+                                              label_names=list(FAULT_LABELS),
+                                              **RUN.feature_params)
+                    model.fit(X, Y, groups=g)
+                    return model, {"n_rows": len(X), "n_records": int(np.unique(g).size)}
+                model, t_fit, _, card = cached_model(
+                    work, f"candidate-{v.key}-seed{seed}-n{args.train_n}", f"{key}|{seed}", fit)
+                out[v.key, seed] = (model, t_fit, card)
+        return out
+
+    fitted = st.run(f"feature-model candidates ({len(variants)} variants x {len(seeds)} "
+                    "model seeds)", fit_all)
+
+    def predict(v: Variant, seed: int, snr: float) -> np.ndarray:
+        model = fitted[v.key, seed][0]
+        table = (test_den if v.denoised else test_raw)[snr]
+        X, _ = design(te_meta, table)
+        return model.predict(candidate_inputs(X, v.columns)[list(model.feature_names_in_)])
+
+    preds = {(v.key, s, snr): predict(v, s, snr) for v in variants for s in seeds
+             for snr in A90_SNRS}
+    n_test = len(te_meta)
+    spread = SEED_SPREAD_256 * np.sqrt(256 / n_test)
+    vis10 = vis[CANDIDATE_SNR]
+    scores = {}
+    for v in variants:
+        ex = [exact(Y_te, preds[v.key, s, CANDIDATE_SNR]) for s in seeds]
+        exv = [exact(Y_te[vis10], preds[v.key, s, CANDIDATE_SNR][vis10]) for s in seeds]
+        scores[v.key] = (np.array(ex), np.array(exv))
+    base_ex, base_exv = scores["a"]
+
+    def needed(a: np.ndarray, b: np.ndarray) -> float:
+        """The change of a mean that counts: the seed-to-seed spread, or two standard errors
+        of the difference of the two means over the seeds where those are larger."""
+        if len(seeds) < 2:
+            return spread
+        return max(spread, 2.0 * np.sqrt((a.var(ddof=1) + b.var(ddof=1)) / len(seeds)))
+
+    def verdict(v_key: str) -> str:
+        words = []
+        for what, j in (("exact", 0), ("visible", 1)):
+            base, ours = scores["a"][j], scores[v_key][j]
+            d = ours.mean() - base.mean()
+            if d > needed(base, ours):
+                words.append(f"{what} better")
+            elif d < -needed(base, ours):
+                words.append(f"{what} worse")
+        return ", ".join(words) or "within seed noise"
+
+    rows, label_rows = [], []
+    for v in variants:
+        ex, exv = scores[v.key]
+        card = fitted[v.key, seeds[0]][2]
+        d_ex, d_exv = ex.mean() - base_ex.mean(), exv.mean() - base_exv.mean()
+        rows.append({"variant": v.key, "what": v.what,
+                     "train records": card.get("n_records"), "train rows": card.get("n_rows"),
+                     "fit s": float(np.mean([fitted[v.key, s][1] for s in seeds])),
+                     "exact": _mean_sd(ex), f"exact visible (n={int(vis10.sum())})":
+                         _mean_sd(exv),
+                     "Δ exact": d_ex if v.key != "a" else np.nan,
+                     "Δ visible": d_exv if v.key != "a" else np.nan,
+                     "needed": "-" if v.key == "a" else
+                         f"{needed(base_ex, ex):.3f} / {needed(base_exv, exv):.3f}",
+                     "verdict": "reference" if v.key == "a" else verdict(v.key)})
+        lrow = {"variant": v.key}
+        for k, lab in enumerate(FAULT_LABELS):
+            P = [preds[v.key, s, CANDIDATE_SNR][:, k] for s in seeds]
+            lrow[f"acc {lab}"] = _mean_sd([np.mean(p == Y_te[:, k]) for p in P])
+            lrow[f"FA {lab}"] = _mean_sd([np.mean(p[Y_te[:, k] == 0]) for p in P])
+        label_rows.append(lrow)
+    summary = pd.DataFrame(rows)
+    rep.table(summary, f"exact match at {CANDIDATE_SNR:g} dB ({n_test} test records; mean ± sd "
+              f"over {len(seeds)} model seeds)", note=(
+                  f"exact visible: over the test records whose present crack, rub and "
+                  f"looseness all reach d' >= {VISIBLE_DPRIME:g} at {CANDIDATE_SNR:g} dB (disk "
+                  f"probes; records without them included). Δ: mean against (a). A variant "
+                  f"counts only where it moves a mean by more than `needed` (exact / "
+                  f"visible): the seed-to-seed spread, ±{spread:.3f} here ({SEED_SPREAD_256} "
+                  f"on 256 test records, scaled by 1/sqrt(n)), or two standard errors of the "
+                  f"difference of the means over the seeds where that is larger. Model seeds "
+                  f"change the validation split and the boosting; "
+                  f"the training noise draws stay those of the training seed. Every variant "
+                  f"is scored on the disk-probe test features."))
+    rep.table(pd.DataFrame(label_rows), f"per-label accuracy and false-alarm rate at "
+              f"{CANDIDATE_SNR:g} dB (mean ± sd over model seeds)")
+    rows = []
+    den = next(v for v in variants if v.denoised)
+    for fault in VISIBILITY_FAULTS:
+        k = FAULT_LABELS.index(fault)
+        for snr in A90_SNRS:
+            row = {"fault": fault, "SNR": f"{snr:g} dB"}
+            for v, name in ((VARIANTS[0], "raw"), (den, "denoised")):
+                P = [preds[v.key, s, snr] for s in seeds]
+                row[f"a90 {name}"] = _mean_sd([a90_at(Y_te, p, te_meta, snr, fault) for p in P])
+                row[f"FA {name}"] = _mean_sd([np.mean(p[Y_te[:, k] == 0, k]) for p in P])
+                row[f"exact visible {name}"] = _mean_sd(
+                    [exact(Y_te[vis[snr]], p[vis[snr]]) for p in P])
+            rows.append(row)
+    rep.table(pd.DataFrame(rows), "wavelet denoising: a90 per fault, raw (a) against denoised "
+              "(g)", note=(
+                  "a90: d' (disk probes) where the recall over the fault's present test "
+                  "records at that SNR reaches 0.9 ('never': not reached); FA: false-alarm "
+                  "rate of the label; exact visible: exact match over the visible records at "
+                  "that SNR. Both models have the same design and training records, "
+                  "differing only in the denoising of training and test features."))
+    return summary

@@ -1,0 +1,110 @@
+"""Fault visibility in ``bench_models.py`` (issue 11 parts 1-2): the ideal observer's d' of
+each present crack, rub and looseness from the test records' one-fault-removed twins, and
+the models' probability of detection against it (a90, false alarms, the lowest-bin check)
+and exact match over the records whose faults are all visible (d' >= 10)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+from models_report import Report, snr_name
+
+from rotorfault.models.training import CNN_CHANNELS
+from rotorfault.models.visibility import (
+    VISIBLE_DPRIME,
+    a90,
+    blind_bin_check,
+    pod_curve,
+    visibility_report,
+)
+from rotorfault.simulate.labels import FAULT_LABELS
+from rotorfault.simulate.visibility import (
+    DEFAULT_READ_CHANNELS,
+    VISIBILITY_FAULTS,
+    fault_dprime,
+    has_visibility,
+)
+
+
+def read_channels(name: str) -> tuple[str, ...]:
+    """The probe channels a model of the benchmark reads (the CNN both planes, the feature
+    models the disk plane)."""
+    return CNN_CHANNELS if name.startswith("cnn") else DEFAULT_READ_CHANNELS
+
+
+def dprimes(meta: pd.DataFrame, snr, channels=DEFAULT_READ_CHANNELS) -> dict[str, np.ndarray]:
+    """label -> d' of each record at ``snr`` (None: clean, inf), NaN where absent."""
+    return {f: fault_dprime(meta, f, snr, channels=channels) for f in VISIBILITY_FAULTS}
+
+
+def visible(meta: pd.DataFrame, snr, channels=DEFAULT_READ_CHANNELS) -> np.ndarray:
+    """Records whose present faults all reach d' >= VISIBLE_DPRIME at ``snr`` (records
+    without any of them included; a present fault of unknown d' excludes its record)."""
+    ok = np.ones(len(meta), dtype=bool)
+    for f, d in dprimes(meta, snr, channels).items():
+        present = meta[f].to_numpy() == 1
+        ok &= ~present | (np.nan_to_num(d, nan=-1.0) >= VISIBLE_DPRIME)
+    return ok
+
+
+def a90_at(Y: np.ndarray, P: np.ndarray, meta: pd.DataFrame, snr, label: str,
+           channels=DEFAULT_READ_CHANNELS) -> float:
+    """a90 of one label at one SNR (NaN: the recall never reaches 0.9)."""
+    k = FAULT_LABELS.index(label)
+    d = fault_dprime(meta, label, snr, channels=channels)
+    rows = (Y[:, k] == 1) & ~np.isnan(d)
+    value = a90(pod_curve(d[rows], P[rows, k])) if rows.any() else None
+    return np.nan if value is None else value
+
+
+def visibility_tables(rep: Report, results: dict, names: list[str], te_meta: pd.DataFrame,
+                      snrs) -> None:
+    """The "Probability of detection against fault visibility" section."""
+    rep.heading("Probability of detection against fault visibility (test set)")
+    if not has_visibility(te_meta):
+        rep.text("the test set carries no fault visibilities (generated without twins)")
+        return
+    det_rows, em_rows = [], []
+    for name in names:
+        channels = read_channels(name)
+        Ys, Ps, ds, ss = [], [], {f: [] for f in VISIBILITY_FAULTS}, []
+        for snr in snrs:
+            Y, P, _ = results[name, snr]
+            Ys.append(Y)
+            Ps.append(P)
+            for f, d in dprimes(te_meta, snr, channels).items():
+                ds[f].append(d)
+            ss.append(np.full(len(Y), np.inf if snr is None else float(snr)))
+        vis = visibility_report(np.concatenate(Ys), np.concatenate(Ps), FAULT_LABELS,
+                                {f: np.concatenate(v) for f, v in ds.items()},
+                                np.concatenate(ss))
+        for lab, r in vis["labels"].items():
+            blind = blind_bin_check(r)
+            det_rows.append({"model": name, "label": lab, "a90": r["a90"] or np.nan,
+                             "ideal a90": r["ideal_a90"] or np.nan,
+                             "false alarms": r["false_alarm_rate"],
+                             "present (noisy rows)": r["n_present"],
+                             "d'<1: n": blind["n"], "d'<1: recall": blind["recall"],
+                             "d'<1: ideal": blind["ideal_recall"],
+                             "d'<1 check": "ok" if blind["ok"] else "ABOVE IDEAL"})
+        row = {"model": name}
+        for snr in snrs:
+            key = "clean" if snr is None else f"{snr:g}"
+            em = vis["exact_match_visible"].get(key, {"exact_match": np.nan, "n": 0})
+            row[f"{snr_name(snr)}"] = em["exact_match"]
+            row[f"{snr_name(snr)} share"] = vis["share_visible"].get(key, np.nan)
+        em_rows.append(row)
+    rep.table(pd.DataFrame(det_rows), "a90 and false alarms (the noisy test SNRs together)",
+              note="a90: the d' where the model's recall reaches 0.9 (interpolated over d' "
+                   "bins; '-': never); ideal a90: the ideal observer's at the model's "
+                   "false-alarm rate (about 2.9). d' of the channels each model reads (feature "
+                   "models: the disk probes; CNN: disk and journal). d'<1: in the lowest bin "
+                   "no detector sees the fault, so the recall there must not exceed the ideal "
+                   "observer's (beyond binomial noise): 'ABOVE IDEAL' would mean leaked labels "
+                   "or a wrong d'.")
+    rep.table(pd.DataFrame(em_rows), f"exact match on visible records (d' >= "
+              f"{VISIBLE_DPRIME:g}) and their share", note=(
+                  "records whose present crack, rub and looseness all reach the d' threshold "
+                  "at that SNR (and records with none of them); `share`: their share of the "
+                  "test set, so the model (exact match) and the physics (share) show side by "
+                  "side."))
