@@ -65,17 +65,14 @@ import numpy as np
 from IPython.display import Image, display
 
 from rotorfault.features import order_amplitudes
-from rotorfault.features.order_tracking import (
-    bode_table,
+from rotorfault.features.cascades import full_spectrum_cascade, orbits_at_speeds, waterfall
+from rotorfault.features.order_tracking import bode_table, order_spectra
+from rotorfault.features.resonance import (
     critical_speeds,
-    full_spectrum_cascade,
     half_critical_2x_peak,
-    orbits_at_speeds,
-    order_spectra,
     resonance_shift,
     subsynchronous_onset,
     subsynchronous_ratio,
-    waterfall,
 )
 from rotorfault.pipelines.campbell_plots import plot_bifurcation, plot_campbell
 from rotorfault.pipelines.rotordynamic_plots import (

@@ -9,10 +9,11 @@ Pure functions on arrays (time on the last axis by default, explicit ``fs``), re
 - full spectrum: :func:`full_spectrum`, :func:`order_whirl`, :func:`forward_backward`
 - orbits: :func:`orbit_metrics`, :func:`filtered_orbit`, :func:`ellipse_from_phasors`,
   :func:`inner_loops`
-- order tracking and transients: :func:`shaft_angle`, :func:`resample_to_angle`,
-  :func:`order_spectra`, :func:`bode_table`, :func:`critical_speeds`,
-  :func:`half_critical_2x_peak`, :func:`subsynchronous_ratio`, :func:`subsynchronous_onset`,
-  :func:`resonance_shift`, :func:`waterfall`, :func:`full_spectrum_cascade`,
+- order tracking: :func:`shaft_angle`, :func:`keyphasor_edges`, :func:`resample_to_angle`,
+  :func:`order_spectra`, :func:`bode_table`
+- resonances of run-ups and coast-downs: :func:`critical_speeds`, :func:`half_critical_2x_peak`,
+  :func:`subsynchronous_ratio`, :func:`subsynchronous_onset`, :func:`resonance_shift`
+- cascades and orbits at speeds: :func:`waterfall`, :func:`full_spectrum_cascade`,
   :func:`orbits_at_speeds`
 - time domain: :func:`time_statistics`
 - wavelets: :func:`wavelet_denoise`, :func:`denoise_records`, :func:`noise_sigma`,
@@ -31,30 +32,34 @@ from typing import TYPE_CHECKING, Any
 from .full_spectrum import full_spectrum
 
 if TYPE_CHECKING:  # the lazily imported names, for type checkers and IDEs
+    from .cascades import (
+        Cascade,
+        OrbitSlice,
+        full_spectrum_cascade,
+        orbits_at_speeds,
+        waterfall,
+    )
     from .full_spectrum import forward_backward, order_whirl
     from .orbit import ellipse_from_phasors, filtered_orbit, inner_loops, orbit_metrics
     from .order_tracking import (
         AngleSignals,
         BodeTable,
-        Cascade,
-        CriticalSpeed,
-        OrbitSlice,
         OrderSpectra,
         bode_table,
-        critical_speeds,
-        full_spectrum_cascade,
-        half_critical_2x_peak,
         keyphasor_edges,
-        orbits_at_speeds,
         order_spectra,
         resample_to_angle,
-        resonance_shift,
         shaft_angle,
-        subsynchronous_onset,
-        subsynchronous_ratio,
-        waterfall,
     )
     from .orders import order_amplitudes
+    from .resonance import (
+        CriticalSpeed,
+        critical_speeds,
+        half_critical_2x_peak,
+        resonance_shift,
+        subsynchronous_onset,
+        subsynchronous_ratio,
+    )
     from .spectrum import (
         DEFAULT_ORDERS,
         amplitude_spectrum,
@@ -81,23 +86,23 @@ _EXPORTS: dict[str, str] = {
     "order_amplitudes": "orders",
     "AngleSignals": "order_tracking",
     "BodeTable": "order_tracking",
-    "Cascade": "order_tracking",
-    "CriticalSpeed": "order_tracking",
-    "OrbitSlice": "order_tracking",
     "OrderSpectra": "order_tracking",
     "bode_table": "order_tracking",
-    "critical_speeds": "order_tracking",
-    "full_spectrum_cascade": "order_tracking",
-    "half_critical_2x_peak": "order_tracking",
     "keyphasor_edges": "order_tracking",
     "order_spectra": "order_tracking",
-    "orbits_at_speeds": "order_tracking",
     "resample_to_angle": "order_tracking",
-    "resonance_shift": "order_tracking",
     "shaft_angle": "order_tracking",
-    "subsynchronous_onset": "order_tracking",
-    "subsynchronous_ratio": "order_tracking",
-    "waterfall": "order_tracking",
+    "CriticalSpeed": "resonance",
+    "critical_speeds": "resonance",
+    "half_critical_2x_peak": "resonance",
+    "resonance_shift": "resonance",
+    "subsynchronous_onset": "resonance",
+    "subsynchronous_ratio": "resonance",
+    "Cascade": "cascades",
+    "OrbitSlice": "cascades",
+    "full_spectrum_cascade": "cascades",
+    "orbits_at_speeds": "cascades",
+    "waterfall": "cascades",
     "DEFAULT_ORDERS": "spectrum",
     "amplitude_spectrum": "spectrum",
     "band_energy_fractions": "spectrum",

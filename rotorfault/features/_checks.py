@@ -36,6 +36,23 @@ def check_fs(fs) -> float:
     return float(fs)
 
 
+def check_count(value, name: str, minimum: int = 1) -> int:
+    """An integer argument of at least ``minimum`` (a bool is refused)."""
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < minimum:
+        raise ValueError(f"{name}={value!r} must be an integer >= {minimum}")
+    return int(value)
+
+
+def check_positive(value, name: str) -> float:
+    """A positive, finite number argument as a float."""
+    if isinstance(value, bool | str) or not np.isscalar(value) or not np.isreal(value):
+        raise ValueError(f"{name}={value!r} must be a positive number")
+    value = float(value)
+    if not (np.isfinite(value) and value > 0):
+        raise ValueError(f"{name}={value!r} must be a positive number")
+    return value
+
+
 def check_speed(speed_hz, batch_shape: tuple[int, ...]) -> np.ndarray:
     """Rotation frequencies broadcast to ``batch_shape`` (Hz, > 0)."""
     try:

@@ -4,13 +4,13 @@ Each record's x/y signals of one probe plane are order tracked
 (:func:`~rotorfault.features.order_tracking.order_spectra`, blocks of 2 revolutions every
 revolution, so 0.5X, 1X, 2X and 3X fall on bins) and every feature is relative to the run's
 own measured first critical speed ``N_c`` (the largest 1X Bode peak,
-:func:`~rotorfault.features.order_tracking.critical_speeds`) and, but for the two 1X velocities,
+:func:`~rotorfault.features.resonance.critical_speeds`) and, but for the two 1X velocities,
 to the 1X amplitude, so it does not depend on the machine's size, speed or probe gain:
 
 - ``tr_af_1x``: API 684 amplification factor of the 1X peak (half-power method);
 - ``tr_2x_half_crit``: 2X/1X at the largest 2X peak near ``N_c / 2``
-  (:func:`~rotorfault.features.order_tracking.half_critical_2x_peak`, on 4-revolution blocks
-every revolution), the breathing crack's
+  (:func:`~rotorfault.features.resonance.half_critical_2x_peak`, on 4-revolution blocks
+  every revolution), the breathing crack's
   run-up signature (physics.md 3, 11.4); ``tr_2x_half_vs_away``: its log ratio to the median
   2X/1X away from ``N_c / 2``; ``tr_2x_peak_rel``: the 2X peak over the 1X peak at ``N_c``;
 - per speed bin of ``N / N_c`` (:data:`SPEED_BINS`): the median 0.5X/1X (``tr_half_x_<bin>``),
@@ -48,10 +48,10 @@ from collections.abc import Callable
 import numpy as np
 import pandas as pd
 
-from .order_tracking import (
+from .order_tracking import order_spectra
+from .resonance import (
     critical_speeds,
     half_critical_2x_peak,
-    order_spectra,
     resonance_shift,
     subsynchronous_onset,
     subsynchronous_ratio,

@@ -1,7 +1,8 @@
 """The transient plots vibration analysts read: waterfall and full-spectrum cascades, Bode,
 polar and orbits at chosen speeds (matplotlib, Agg canvas, no pyplot).
 
-Each function takes the data of :mod:`rotorfault.features.order_tracking` (a
+Each function takes the data of :mod:`rotorfault.features.order_tracking`,
+:mod:`~rotorfault.features.resonance` or :mod:`~rotorfault.features.cascades` (a
 :class:`~rotorfault.features.Cascade`, :class:`~rotorfault.features.BodeTable` or
 :class:`~rotorfault.features.OrbitSlice` sequence), draws on the given Axes or on a new Figure,
 and returns the Figure.  Amplitudes are taken to be in metres and drawn times ``scale``
@@ -14,7 +15,9 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from ..features.order_tracking import BodeTable, Cascade, CriticalSpeed, OrbitSlice
+from ..features.cascades import Cascade, OrbitSlice
+from ..features.order_tracking import BodeTable
+from ..features.resonance import CriticalSpeed
 
 _DPI = 100
 _CHANNELS = ("x", "y")
