@@ -498,7 +498,8 @@ def build_parser() -> argparse.ArgumentParser:
                        "cached by the hash of its inputs: a re-run redoes only what changed, "
                        "and an interrupted run resumes.")
     r.add_argument("--config", help="run config TOML, or a built-in name: default (the "
-                   "default), study; with --machine: machine (the default)")
+                   "default), study, transient (adds run-up records and a run-up model); "
+                   "with --machine: machine (the default)")
     r.add_argument("--machine", metavar="FILE", help="run on this machine description "
                    "(TOML, see `rotorfault machine`) or a built-in machine (two_disk_rig); "
                    "output runs/<machine name>/ by default")

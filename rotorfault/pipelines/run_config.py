@@ -270,7 +270,7 @@ def _transient_sets(raw: dict, gen_table: dict, name: str, seed: int,
 
 
 def builtin_run_config_path(name: str = "default") -> Path:
-    """Path of a built-in run config (``default``, ``study`` or ``machine``)."""
+    """Path of a built-in run config (``default``, ``study``, ``machine`` or ``transient``)."""
     path = Path(str(resources.files("rotorfault.pipelines") / "configs" / f"{name}.toml"))
     if not path.exists():
         raise ConfigError(f"no built-in run config {name!r}; valid: default, study, machine, "
