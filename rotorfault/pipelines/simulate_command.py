@@ -16,6 +16,8 @@ import argparse
 import math
 import sys
 
+from .fault_options import add_fault_arguments, fault_record_options, option_flag
+
 #: Residual unbalance of a rotor without ``--unbalance-um``: balance grade G1 (mm/s), at the
 #: highest speed of the record.
 RESIDUAL_GRADE_MM_S = 1.0
@@ -23,18 +25,9 @@ RESIDUAL_GRADE_MM_S = 1.0
 MAX_DURATION_S = 600.0
 _RPM = 2.0 * math.pi / 60.0
 
-#: Severity flags of ``simulate`` and the fault flag each one needs.
-_NEEDS = {
-    "crack_angle_deg": "crack_depth", "crack_model": "crack_depth",
-    "rub_stiffness": "rub_clearance_um", "rub_friction": "rub_clearance_um",
-    "looseness_kappa": "looseness_gap_um", "fluid_swirl": "fluid", "fluid_density": "fluid",
-    "fluid_viscosity_cst": "fluid",
-}
-
-
 def add_simulate_parser(sub: argparse._SubParsersAction) -> None:
     """Register the ``simulate`` sub-command on the CLI's sub-parsers."""
-    from .cli import _choices, _fluid_choices, _preset_choices, _probe_choices
+    from .cli import _choices, _preset_choices, _probe_choices
 
     s = sub.add_parser(
         "simulate", help="simulate one steady-state record, or a run-up or coast-down, to CSV",
@@ -51,23 +44,7 @@ def add_simulate_parser(sub: argparse._SubParsersAction) -> None:
     s.add_argument("--coast-down-tau-s", type=float, metavar="TAU",
                    help="with --run-up FROM:TO, FROM > TO: exponential coast-down "
                    "omega = FROM exp(-t / TAU) until TO, instead of a linear ramp")
-    s.add_argument("--unbalance-um", type=float,
-                   help="unbalance eccentricity (um); without it: residual grade G1")
-    s.add_argument("--unbalance-phase-deg", type=float)
-    s.add_argument("--crack-depth", type=float, help="breathing crack, depth ratio a/R")
-    s.add_argument("--crack-angle-deg", type=float, help="crack angle from the unbalance")
-    s.add_argument("--crack-model", choices=("cosine", "switching"))
-    s.add_argument("--rub-clearance-um", type=float,
-                   help="rub: radial clearance to a stator concentric with the bearings (um)")
-    s.add_argument("--rub-stiffness", type=float, help="stator contact stiffness (N/m)")
-    s.add_argument("--rub-friction", type=float, help="rub friction coefficient")
-    s.add_argument("--looseness-gap-um", type=float, help="pedestal looseness gap (um)")
-    s.add_argument("--looseness-kappa", type=float, help="stiffness ratio while lifted")
-    _choices(s.add_argument("--fluid", help="immerse the disk in this liquid"), _fluid_choices)
-    s.add_argument("--fluid-swirl", type=float, help="fluid swirl ratio (default 0.45)")
-    s.add_argument("--fluid-density", type=float, help="override liquid density (kg/m^3)")
-    s.add_argument("--fluid-viscosity-cst", type=float, help="override viscosity (cSt)")
-    s.add_argument("--bearing", choices=("oil_film", "linear"))
+    add_fault_arguments(s, unbalance_default="residual grade G1 at the top speed")
     s.add_argument("--duration", type=float,
                    help="with --speed-rpm: kept seconds (default 1)")
     s.add_argument("--transient", type=float, help="discarded seconds (default: preset); "
@@ -79,14 +56,6 @@ def add_simulate_parser(sub: argparse._SubParsersAction) -> None:
     s.add_argument("--keyphasor", action="store_true", help="add a keyphasor column")
     s.add_argument("--out", required=True, help="output CSV (t,x,y in s and m; speed_rpm)")
     s.set_defaults(func=cmd_simulate)
-
-
-def _um(value: float | None) -> float | None:
-    return None if value is None else value * 1e-6
-
-
-def _flag(name: str) -> str:
-    return "--" + name.replace("_", "-")
 
 
 def _run_up_speeds(text: str) -> tuple[float, float]:
@@ -116,13 +85,13 @@ def _check_arguments(args: argparse.Namespace) -> None:
     if args.speed_rpm is not None:
         for name in ("ramp_s", "coast_down_tau_s"):
             if getattr(args, name) is not None:
-                raise UsageError(f"{_flag(name)} needs --run-up")
+                raise UsageError(f"{option_flag(name)} needs --run-up")
         if args.duration is None:
             args.duration = 1.0
         for name in ("speed_rpm", "duration"):
             value = getattr(args, name)
             if not (math.isfinite(value) and value > 0):
-                raise UsageError(f"{_flag(name)}={value} must be a positive number")
+                raise UsageError(f"{option_flag(name)}={value} must be a positive number")
         if args.duration > MAX_DURATION_S:
             raise UsageError(f"--duration={args.duration} exceeds {MAX_DURATION_S:g} s")
     else:
@@ -154,52 +123,25 @@ def _check_arguments(args: argparse.Namespace) -> None:
         raise UsageError(f"--snr={args.snr} must be a finite number of dB")
     if args.seed < 0:
         raise UsageError(f"--seed={args.seed} must be >= 0")
-    for name, needed in _NEEDS.items():
-        if getattr(args, name) is not None and getattr(args, needed) is None:
-            raise UsageError(f"{_flag(name)} needs {_flag(needed)}")
     if args.probe == "housing" and args.looseness_gap_um is None:
         raise UsageError("--probe housing needs --looseness-gap-um (a bolted housing is rigid "
                          "in the model: its signal would be zero)")
 
 
 def _overrides(args: argparse.Namespace, omega_max: float) -> dict:
-    """Record overrides (SI) from the fault and model flags."""
-    over: dict = {}
-    if args.unbalance_um is not None:
-        over["unbalance_e"] = _um(args.unbalance_um)
-    else:
-        over["unbalance_e"] = RESIDUAL_GRADE_MM_S * 1e-3 / omega_max
-    if args.unbalance_phase_deg is not None:
-        over["unbalance_phase"] = math.radians(args.unbalance_phase_deg)
-    if args.crack_depth is not None:
-        over["crack_depth"] = args.crack_depth
-    if args.crack_angle_deg is not None:
-        over["crack_beta"] = math.radians(args.crack_angle_deg)
-    if args.crack_model is not None:
-        over["crack_model"] = args.crack_model
-    if args.rub_clearance_um is not None:
-        over["rub_clearance"] = _um(args.rub_clearance_um)
-    for flag, key in (("rub_stiffness", "rub_stiffness"), ("rub_friction", "rub_friction"),
-                      ("looseness_kappa", "loose_kappa"), ("fluid_swirl", "fluid_swirl"),
-                      ("fluid_density", "fluid_density"), ("transient", "transient_s")):
-        if getattr(args, flag) is not None:
-            over[key] = getattr(args, flag)
-    if args.fluid_viscosity_cst is not None:
-        over["fluid_viscosity"] = args.fluid_viscosity_cst * 1e-6
-    if args.looseness_gap_um is not None:
-        over["loose_gap"] = _um(args.looseness_gap_um)
-    if args.bearing is not None:
-        over["bearing_type"] = args.bearing
+    """``make_record`` keyword arguments (SI) of the fault and model flags; without
+    ``--unbalance-um`` a residual unbalance of grade G1 at ``omega_max``."""
+    over = fault_record_options(args)
+    over.setdefault("unbalance_e", RESIDUAL_GRADE_MM_S * 1e-3 / omega_max)
+    if args.transient is not None:
+        over["transient_s"] = args.transient
     return over
 
 
 def _make_record(args: argparse.Namespace, omega: float, omega_max: float) -> dict:
     from ..simulate.records import make_record
 
-    return make_record(args.preset, omega=omega, crack=args.crack_depth is not None,
-                       rub=args.rub_clearance_um is not None,
-                       looseness=args.looseness_gap_um is not None, fluid=args.fluid,
-                       **_overrides(args, omega_max))
+    return make_record(args.preset, omega=omega, **_overrides(args, omega_max))
 
 
 def _profile(args: argparse.Namespace, record: dict):  # noqa: ANN202  (SpeedProfile)
