@@ -58,7 +58,8 @@ def _edge_speeds(keyphasor: np.ndarray, fs: float) -> tuple[np.ndarray, np.ndarr
     return 0.5 * (edges[1:] + edges[:-1]), 1.0 / np.diff(edges)
 
 
-def _tenths_change(t: np.ndarray, speed: np.ndarray) -> float:
+def _tenths_change(speed: np.ndarray) -> float:
+    """Relative change of the median speed from the first to the last tenth of a file."""
     n = speed.size
     k = max(1, n // 10)
     first, last = float(np.median(speed[:k])), float(np.median(speed[-k:]))
@@ -121,7 +122,7 @@ def file_speed_profile(path: str | Path, *, columns: dict[str, str] | None = Non
         source, rpm = "keyphasor", 60.0 * hz
     else:
         return None
-    change = _tenths_change(t, rpm)
+    change = _tenths_change(rpm)
     k = max(1, rpm.size // 10)
     return {"source": source, "change": change, "first_rpm": float(np.median(rpm[:k])),
             "last_rpm": float(np.median(rpm[-k:])),

@@ -18,6 +18,7 @@ from typing import Any
 
 import pandas as pd
 
+from .._files import atomic_write
 from ..models.persistence import load, save
 from ..models.training import draw_snrs
 from ..models.transient_training import (
@@ -106,7 +107,7 @@ def run_transient(cfg: RunConfig, root: Path, cache: Any, *, executor: Any = Non
                                       probe=TRANSIENT_PROBE)
         table = X.drop(columns=["fluid"]).assign(record_id=meta.index.to_numpy())
         feat_path.parent.mkdir(parents=True, exist_ok=True)
-        table.to_parquet(feat_path, index=False)
+        atomic_write(feat_path, lambda tmp: table.to_parquet(tmp, index=False))
 
     keys["features"] = cache.run("features_transient",
                                  [keys["train"], cfg.section("features")], [feat_path], feats)
@@ -132,7 +133,9 @@ def run_transient(cfg: RunConfig, root: Path, cache: Any, *, executor: Any = Non
             at = evaluate_transient_model(load(mdir), test, snrs=[float(COMPARE_SNR)],
                                           probe=TRANSIENT_PROBE)
             tables["per_label_at_compare_snr"] = _per_label(at)
-        eval_path.write_text(json.dumps(tables, indent=2, sort_keys=True, default=float))
+        text = json.dumps(tables, indent=2, sort_keys=True, default=float)
+        eval_path.parent.mkdir(parents=True, exist_ok=True)
+        atomic_write(eval_path, lambda tmp: tmp.write_text(text))
 
     cache.run("evaluate_transient", [keys["train"], keys["test"], cfg.section("evaluate")],
               [eval_path], evaluate)

@@ -294,7 +294,7 @@ def bifurcation_sweep(preset: str, speeds_rad_s: object, *, revolutions: int = R
     speeds = as_float_array("speeds_rad_s", speeds_rad_s)
     if speeds.ndim != 1 or speeds.size == 0 or np.any(speeds <= 0):
         raise ValueError("speeds_rad_s must be a non-empty 1-D array of speeds > 0 (rad/s)")
-    revolutions = _check_count("revolutions", revolutions, 8)
+    revolutions = _check_count("revolutions", revolutions, 2 * MAX_PERIOD + 2)
     settle_revolutions = _check_count("settle_revolutions", settle_revolutions, 0)
     chunk = _check_count("chunk", chunk, 1)
     options = dict(record_options or {})

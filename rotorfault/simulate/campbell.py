@@ -50,6 +50,9 @@ DEFAULT_SPEED_RATIOS = (0.3, 2.2)
 DEFAULT_N_SPEEDS = 111
 #: Bisection steps refining a crossing between two grid speeds.
 _BISECTIONS = 40
+#: Halvings of a grid interval in which the count of modes above a line changes by more than
+#: one (two crossings between two grid speeds), before each part is bisected.
+_SPLITS = 16
 #: A crossing is kept only if a natural frequency matches the line this closely (relative):
 #: a change in the number of oscillatory modes between two grid speeds is not a crossing.
 _CROSSING_RTOL = 1e-3
@@ -286,10 +289,19 @@ def line_crossings(speeds: np.ndarray, freqs: Callable[[float], np.ndarray],
 
     counts = [above(w, None if rows is None else rows[i]) for i, w in enumerate(speeds)]
     found: list[float] = []
-    for i in range(speeds.size - 1):
-        if counts[i] == counts[i + 1]:
-            continue
-        lo, hi, n_lo = float(speeds[i]), float(speeds[i + 1]), counts[i]
+
+    def locate(lo: float, hi: float, n_lo: int, n_hi: int, depth: int) -> None:
+        """Crossings in ``(lo, hi)``, where the count goes from ``n_lo`` to ``n_hi``: an
+        interval holding several (two modes crossing the line between two grid speeds) is
+        halved until each part holds one, then bisected."""
+        if n_lo == n_hi:
+            return
+        if abs(n_hi - n_lo) > 1 and depth < _SPLITS:
+            mid = 0.5 * (lo + hi)
+            n_mid = above(mid)
+            locate(lo, mid, n_lo, n_mid, depth + 1)
+            locate(mid, hi, n_mid, n_hi, depth + 1)
+            return
         for _ in range(_BISECTIONS):
             mid = 0.5 * (lo + hi)
             if above(mid) == n_lo:
@@ -300,6 +312,9 @@ def line_crossings(speeds: np.ndarray, freqs: Callable[[float], np.ndarray],
         f = freqs(w)
         if f.size and np.min(np.abs(f - order * w)) <= _CROSSING_RTOL * order * max(w, 1e-9):
             found.append(w)
+
+    for i in range(speeds.size - 1):
+        locate(float(speeds[i]), float(speeds[i + 1]), counts[i], counts[i + 1], 0)
     return np.array(sorted(found))
 
 

@@ -300,6 +300,6 @@ def simulate_run_ups(records: list[dict[str, Any]], profiles: list[SpeedProfile]
             "dt_s": float(plan.dt[b]),
             "q": int(plan.q[b]),
         }
-        out.append(RunUpResult(t=t_rel, signals=res.signals[b, _DOF_OF_CHANNEL], omega=omega,
+        out.append(RunUpResult(t=t_rel.copy(), signals=res.signals[b, _DOF_OF_CHANNEL], omega=omega,
                                angle=angle, fs=plan.fs, profile=profile, facts=facts))
     return out

@@ -142,6 +142,23 @@ class SpeedProfile:
             _positive(name, getattr(self, name))
         if self.kind == "exponential":
             _positive("tau_s", self.tau_s)
+        # the fields must describe one profile: the speed at duration_s is omega_end
+        w0, w1 = float(self.omega_start), float(self.omega_end)
+        if self.kind == "constant" and w0 != w1:
+            raise ValueError(f"a constant profile has omega_start == omega_end, got {w0!r} and "
+                             f"{w1!r}")
+        if self.kind == "linear" and w0 == w1:
+            raise ValueError(f"a linear ramp needs omega_start != omega_end (both {w0!r}); use "
+                             "constant_speed")
+        if self.kind == "exponential":
+            if not w0 > w1:
+                raise ValueError(f"an exponential coast-down needs omega_start > omega_end, got "
+                                 f"{w0!r} and {w1!r}")
+            expected = float(self.tau_s) * math.log(w0 / w1)
+            if not math.isclose(float(self.duration_s), expected, rel_tol=1e-9):
+                raise ValueError(f"duration_s={self.duration_s!r} must be tau_s ln(omega_start / "
+                                 f"omega_end) = {expected!r} s: the time the coast-down takes "
+                                 "to reach omega_end")
 
     @property
     def omega_min(self) -> float:

@@ -62,7 +62,7 @@ def test_bifurcation_json_and_figure(tmp_path, capsys):
 def test_bifurcation_fault_options_reach_the_record(capsys):
     assert main(["bifurcation", "--preset", "lab", "--speeds-rpm", "3000:3000:1",
                  "--rub-clearance-um", "37", "--rub-stiffness", "2e6", "--unbalance-um", "30",
-                 "--revolutions", "24", "--settle-revolutions", "50", "--json"]) == 0
+                 "--revolutions", "34", "--settle-revolutions", "50", "--json"]) == 0
     d = json.loads(capsys.readouterr().out)
     assert d["options"] == {"unbalance_e": pytest.approx(30e-6), "rub": True,
                             "rub_clearance": pytest.approx(37e-6), "rub_stiffness": 2e6}

@@ -189,3 +189,13 @@ def test_seed001_bifurcation_p1_then_p2_near_600_700_then_oil_whip():
     assert calls[-1] == (7, 7)
     d = sweep.to_dict()
     assert d["motion"] == sweep.motion and len(d["poincare_x_um"][0]) == 96
+
+
+def test_two_crossings_between_two_grid_speeds_are_both_found():
+    """On a coarse grid both lab criticals (x and y directions, 190 rpm apart) and both 2X
+    crossings fall between two grid speeds: each is found, as on a fine grid."""
+    fine = preset_campbell("lab", np.linspace(100.0, 800.0, 111), migration=False)
+    coarse = preset_campbell("lab", np.linspace(100.0, 800.0, 8), migration=False)
+    assert fine.critical_speeds.size == 2 and fine.critical_speeds_2x.size == 2
+    np.testing.assert_allclose(coarse.critical_speeds, fine.critical_speeds, rtol=1e-6)
+    np.testing.assert_allclose(coarse.critical_speeds_2x, fine.critical_speeds_2x, rtol=1e-6)

@@ -271,3 +271,18 @@ def test_simulate_run_up_refuses_bad_arguments(kwargs, message):
     args = {"profile": linear_ramp(200.0, 250.0, 0.5), "fs": 4000.0, **kwargs}
     with pytest.raises(ValueError, match=message):
         simulate_run_up(rec, args.pop("profile"), **args)
+
+
+@pytest.mark.parametrize("fields, says", [
+    (("constant", 300.0, 310.0, 1.0), "omega_start == omega_end"),
+    (("linear", 300.0, 300.0, 1.0), "omega_start != omega_end"),
+    (("exponential", 300.0, 600.0, 1.0, 0.5), "omega_start > omega_end"),
+    (("exponential", 600.0, 300.0, 1.0, 0.1), "tau_s ln"),     # would reach 0.03 rad/s
+])
+def test_profile_fields_must_describe_one_profile(fields, says):
+    """A hand-built profile whose fields disagree (an exponential coast-down whose duration
+    overshoots omega_end would run far below the speeds checked) is refused."""
+    from rotorfault.simulate.speed_profile import SpeedProfile
+
+    with pytest.raises(ValueError, match=says):
+        SpeedProfile(*fields)
