@@ -133,9 +133,10 @@ def run_transient(cfg: RunConfig, root: Path, cache: Any, *, executor: Any = Non
             at = evaluate_transient_model(load(mdir), test, snrs=[float(COMPARE_SNR)],
                                           probe=TRANSIENT_PROBE)
             tables["per_label_at_compare_snr"] = _per_label(at)
-        text = json.dumps(tables, indent=2, sort_keys=True, default=float)
+        from .run import _atomic_json, _clean  # strict JSON (NaN -> null), atomically
+
         eval_path.parent.mkdir(parents=True, exist_ok=True)
-        atomic_write(eval_path, lambda tmp: tmp.write_text(text))
+        _atomic_json(eval_path, _clean(tables))
 
     cache.run("evaluate_transient", [keys["train"], keys["test"], cfg.section("evaluate")],
               [eval_path], evaluate)

@@ -111,6 +111,13 @@ def test_tiny_run_writes_the_transient_model_and_report_section(tiny_run):
     assert set(tr["steady_model"]["per_label"]) == set(tr["transient_model"]["per_label"])
     assert "10" in tr["transient_model"]["label_accuracy_by_snr"]
     assert json.loads((out / "metrics.json").read_text())["transient"]["ramp_s"] == 1.0
+
+    def refuse(name):
+        raise AssertionError(f"eval/transient.json holds {name}: not strict JSON")
+
+    evaluation = json.loads((out / "eval" / "transient.json").read_text(),
+                            parse_constant=refuse)
+    assert set(evaluation["per_label"]) == set(tr["transient_model"]["per_label"])
     html = (out / "report.html").read_text()
     assert 'id="transient"' in html and "transient model (run-ups)" in html
     assert (out / "data" / "transient_test" / "metadata.parquet").exists()
