@@ -159,7 +159,12 @@ def unbalance_response(p: np.ndarray) -> np.ndarray:
     """
     p = np.asarray(p, dtype=float)
     idx = _active_dofs(p)
-    a = state_matrix(p)[np.ix_(idx, idx)]
+    return response_from_matrix(p, state_matrix(p)[np.ix_(idx, idx)], idx)
+
+
+def response_from_matrix(p: np.ndarray, a: np.ndarray, idx: np.ndarray) -> np.ndarray:
+    """:func:`unbalance_response` from the state matrix ``a`` already restricted to the
+    active states ``idx`` (:func:`_active_dofs`), for a caller that needs the matrix too."""
     w = p[m.OMEGA]
     force = p[m.M2] * p[m.UNB_E] * w * w * np.exp(1j * p[m.UNB_PHASE]) / (p[m.M2] + p[m.FL_MA])
     b = np.zeros(m.N_STATE, dtype=complex)

@@ -30,7 +30,7 @@ import numpy as np
 
 from . import model as m
 from .build import static_state
-from .linear import RK4_STABILITY_MARGIN, _active_dofs, state_matrix
+from .linear import RK4_STABILITY_MARGIN, _active_dofs, response_from_matrix, state_matrix
 
 #: Largest journal eccentricity (oil film) the linear orbit of a warm-started record may
 #: reach; beyond it the linearised film misjudges the orbit (for the large unbalances of
@@ -125,15 +125,7 @@ def linear_start(p: np.ndarray) -> LinearStart:
     max_dt = float(RK4_STABILITY_MARGIN / lam_max) if lam_max > 0 else float("inf")
     decay = float(np.min(-lam.real)) if lam.size else float("inf")
     w = p[m.OMEGA]
-    # 1X response of the linear model (as linear.unbalance_response, same matrix)
-    force = p[m.M2] * p[m.UNB_E] * w * w * np.exp(1j * p[m.UNB_PHASE]) / (p[m.M2] + p[m.FL_MA])
-    b = np.zeros(m.N_STATE, dtype=complex)
-    b[m.N_DOF + 2] = force          # x2 acceleration:  cos -> 1
-    b[m.N_DOF + 3] = -1j * force    # y2 acceleration:  sin -> -i
-    sol = np.linalg.solve(1j * w * np.eye(idx.size) - a, b[idx])
-    z = np.zeros(m.N_DOF, dtype=complex)
-    n = idx.size // 2
-    z[idx[:n]] = sol[:n]
+    z = response_from_matrix(p, a, idx)      # 1X response of the linear model, same matrix
     static = static_state(p)
     clear = True
     if p[m.OIL] > 0.5:
