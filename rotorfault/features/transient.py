@@ -13,6 +13,14 @@ to the 1X amplitude, so it does not depend on the machine's size, speed or probe
   every revolution), the breathing crack's
   run-up signature (physics.md 3, 11.4); ``tr_2x_half_vs_away``: its log ratio to the median
   2X/1X away from ``N_c / 2``; ``tr_2x_peak_rel``: the 2X peak over the 1X peak at ``N_c``;
+- ``tr_2x_matched``: ``log10`` of the matched-filter (generalised likelihood ratio) statistic
+  of the 2X order track for the crack's half-critical resonance
+  (:func:`matched_2x_statistic`): the template is the run's own 1X Bode read at twice the
+  speed and divided by the squared frequency (the mode's receptance, which shapes the 1X
+  unbalance response and the crack's 2X alike), the statistic is whitened by each block's
+  noise floor, so it measures the 2X resonance against the noise rather than against 1X
+  (capped at :data:`MATCHED_CAP`); ``tr_2x_matched_rel``: the 2X energy the matched filter
+  explains over the 1X energy in the same blocks (``log10``), the noise-free counterpart;
 - per speed bin of ``N / N_c`` (:data:`SPEED_BINS`): the median 0.5X/1X (``tr_half_x_<bin>``),
   sub-synchronous/1X (0.1-0.95X, 4-revolution blocks; ``tr_subsync_<bin>``), 2X/1X, 3X/1X
   and the backward/forward ratio of the 1X whirl of the full spectrum
@@ -70,12 +78,24 @@ HALF_TOLERANCE = 0.15
 #: amplitude at both ends of the run (median of the first and of the last three steps).
 PEAK_OVER_ENDS = 1.05
 
+#: Speeds ``N / N_c`` over which the 2X order track is matched (the half-critical resonance
+#: and its flanks; the template needs twice these speeds inside the run).
+MATCHED_RATIO = (0.25, 0.8)
+#: The matched 2X statistic is capped here: beyond it (d' about 30) an ideal detector is
+#: certain, and an uncapped statistic of a noise-free record grows with the float32 floor of
+#: the stored signal, far outside what a model trained on noisy records has seen.
+MATCHED_CAP = 1e3
+#: Revolutions per block of the matched 2X statistic (non-overlapping blocks: independent
+#: noise; 4 revolutions put 0.25X-spaced noise bins between the harmonics).
+MATCHED_REVS = 4
+
 _BIN_FEATURES = ("half_x", "subsync", "2x", "3x", "bwd_fwd_1x")
 #: Feature columns of :func:`transient_features` that a model may read (every column but the
 #: resonance shift, which needs the machine's linear model).
 MODEL_COLUMNS = (
     "tr_af_1x", "tr_crit_halfpower_asym", "tr_2x_half_crit", "tr_2x_half_vs_away",
-    "tr_2x_peak_rel", "tr_subsync_max", "tr_3x_max", "tr_subsync_onset",
+    "tr_2x_peak_rel", "tr_2x_matched", "tr_2x_matched_rel", "tr_subsync_max", "tr_3x_max",
+    "tr_subsync_onset",
     "tr_1x_velocity_top_mm_s", "tr_1x_velocity_crit_mm_s",
     *(f"tr_{f}_{b}" for f in _BIN_FEATURES for b, _, _ in SPEED_BINS),
 )
@@ -109,6 +129,108 @@ def _check_inputs(x, y, fs, speed_hz) -> tuple[np.ndarray, np.ndarray, float, np
     if not (np.all(np.isfinite(sp)) and np.all(sp > 0)):
         raise ValueError("speed_hz must be finite and positive at every sample")
     return xa, ya, float(fs), sp
+
+
+def _matched_from_spectra(spec, critical_hz: float) -> tuple[float, float]:
+    s = spec.speed_hz
+    c = spec.spectrum                                      # (n_channels, n_steps, n_bins)
+    orders = spec.orders
+    i1 = int(np.argmin(np.abs(orders - 1.0)))
+    i2 = int(np.argmin(np.abs(orders - 2.0)))
+    # noise bins: orders off every multiple of 0.5X (sub-harmonics of a rub or a loose
+    # housing sit on 0.5X), above the slow drift of the lowest bin
+    off = ~np.isclose(2 * orders, np.round(2 * orders)) & (orders > 0.1)
+    if s.size < 3 or not np.any(off):
+        return math.nan, math.nan
+    power = np.abs(c[:, :, off]) ** 2
+    # complex white noise: |bin|^2 is exponential, its median is ln 2 times its mean
+    var = np.median(np.moveaxis(power, 1, 0).reshape(s.size, -1), axis=1) / math.log(2.0)
+    order = np.argsort(s, kind="stable")
+    ss = s[order]
+    lo, hi = MATCHED_RATIO
+    win = ((s >= lo * critical_hz) & (s <= hi * critical_hz) & (2 * s >= ss[0])
+           & (2 * s <= ss[-1]) & (var > 0))
+    if np.count_nonzero(win) < 3:
+        return math.nan, math.nan
+    w = 1.0 / var[win]
+    stat = 0.0
+    explained = 0.0
+    for ch in range(c.shape[0]):
+        c1 = c[ch, order, i1]
+        at = 2 * s[win]
+        h = (np.interp(at, ss, c1.real) + 1j * np.interp(at, ss, c1.imag)) / at ** 2
+        norm = float(np.sum(np.abs(h) ** 2 * w))
+        if not norm > 0:
+            return math.nan, math.nan
+        stat += abs(np.sum(np.conj(h) * c[ch, win, i2] * w)) ** 2 / norm
+        explained += (abs(np.sum(np.conj(h) * c[ch, win, i2])) ** 2
+                      / float(np.sum(np.abs(h) ** 2)))
+    one_x = float(np.sum(np.abs(c[:, win, i1]) ** 2))
+    return float(stat), explained / one_x if one_x > 0 else math.nan
+
+
+def matched_2x_statistic(x, y, fs: float, speed_hz, critical_hz: float) -> float:
+    """Matched-filter statistic of a run's 2X order track for a resonance at half the critical.
+
+    A breathing crack's 2X force (physics.md 3: the stiffness modulated at twice the spin
+    acting on the static deflection) has a fixed amplitude and a fixed phase to the shaft, so
+    its 2X response at speed ``N`` is the rotor's receptance at ``2N`` times one unknown
+    complex constant per channel.  The run measures that receptance itself: the 1X unbalance
+    response at speed ``M`` is the receptance at ``M`` times ``m e M^2``.  The template of the
+    2X phasor at ``N`` is therefore ``h(N) = c_1X(2N) / (2N)^2`` (the 1X Bode interpolated at
+    twice the speed), and the generalised likelihood-ratio statistic of a 2X track ``z`` in
+    white noise of per-block variance ``s^2`` is, summed over the two channels,
+
+    .. math::  T = \\sum_{ch} \\frac{|\\sum_k h_k^* z_k / s_k^2|^2}{\\sum_k |h_k|^2 / s_k^2}
+
+    over the non-overlapping :data:`MATCHED_REVS`-revolution blocks whose speed lies in
+    :data:`MATCHED_RATIO` times ``critical_hz`` and whose doubled speed the run reaches.  Each
+    block's noise variance is the median power of its order bins off the multiples of 0.5X
+    over ``ln 2``.  Under noise alone ``T`` is about ``chi^2_4 / 2`` (mean 2); a crack adds
+    ``|a|^2 ||h||^2 / s^2`` per channel.
+
+    Parameters
+    ----------
+    x, y : array_like of shape (n_samples,)
+        The two probe signals of one plane.
+    fs : float
+        Sample rate (Hz).
+    speed_hz : array_like of shape (n_samples,)
+        Rotation frequency at each sample (Hz, > 0).
+    critical_hz : float
+        The run's first critical speed (Hz), e.g. its largest 1X Bode peak.
+
+    Returns
+    -------
+    statistic : float
+        ``T`` (dimensionless); NaN when fewer than 3 blocks qualify (the run does not pass
+        half the critical with room to double the speed) or the run has no 1X response.
+
+    Examples
+    --------
+    >>> fs, n = 2000.0, 60000
+    >>> sp = np.linspace(10.0, 60.0, n)
+    >>> th = 2 * np.pi * np.cumsum(sp) / fs
+    >>> def receptance(f):                                   # one mode at 40 Hz, 2 % damping
+    ...     return 1.0 / (40.0**2 - f**2 + 2j * 0.02 * 40.0 * f)
+    >>> one_x = receptance(sp) * sp**2
+    >>> two_x = 20.0 * receptance(2 * sp)                     # the crack's 2X response
+    >>> noise = np.random.default_rng(0).normal(0, 0.05, (2, n))
+    >>> z1, z2 = one_x * np.exp(1j * th), two_x * np.exp(2j * th)
+    >>> sound = z1.real + noise[0], z1.imag + noise[1]
+    >>> cracked = sound[0] + z2.real, sound[1] + z2.imag
+    >>> t0 = matched_2x_statistic(*sound, fs, sp, 40.0)
+    >>> t1 = matched_2x_statistic(*cracked, fs, sp, 40.0)
+    >>> t0 < 20 < 1000 < t1
+    True
+    """
+    xa, ya, fs, sp = _check_inputs(x, y, fs, speed_hz)
+    if not (isinstance(critical_hz, int | float) and not isinstance(critical_hz, bool)
+            and math.isfinite(critical_hz) and critical_hz > 0):
+        raise ValueError(f"critical_hz={critical_hz!r} must be a positive number of Hz")
+    spec = order_spectra(np.stack([xa, ya]), fs, speed_hz=sp, revs_per_step=MATCHED_REVS,
+                         samples_per_rev=SAMPLES_PER_REV)
+    return _matched_from_spectra(spec, float(critical_hz))[0]
 
 
 def transient_features(x, y, fs: float, speed_hz, *,
@@ -217,6 +339,12 @@ def transient_features(x, y, fs: float, speed_hz, *,
         base = _median(r2, away)
         out["tr_2x_half_vs_away"] = half - base if math.isfinite(base) else math.nan
         out["tr_2x_peak_rel"] = float(_log_ratio(p2, crit.amplitude))
+    spec_m = order_spectra(np.stack([xa, ya]), fs, speed_hz=sp, revs_per_step=MATCHED_REVS,
+                           samples_per_rev=SAMPLES_PER_REV)
+    stat, rel = _matched_from_spectra(spec_m, nc)
+    if math.isfinite(stat):
+        out["tr_2x_matched"] = math.log10(min(max(stat, RATIO_FLOOR), MATCHED_CAP))
+        out["tr_2x_matched_rel"] = float(_log_ratio(rel, 1.0))
     if reference_critical_hz is not None:
         out["tr_resonance_shift"] = float(resonance_shift(nc, float(reference_critical_hz)))
     return out
@@ -312,5 +440,6 @@ def dataset_transient_features(dataset, *, probe: str = "disk", snr_db=None,
     return pd.concat(frames, ignore_index=True)
 
 
-__all__ = ["MODEL_COLUMNS", "SPEED_BINS", "dataset_transient_features",
+__all__ = ["MATCHED_CAP", "MATCHED_RATIO", "MATCHED_REVS", "MODEL_COLUMNS", "SPEED_BINS",
+           "dataset_transient_features", "matched_2x_statistic",
            "transient_feature_table", "transient_features"]

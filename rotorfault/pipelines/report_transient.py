@@ -7,6 +7,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 from .report_format import _esc, _int, _note, _num, _table
+from .report_visibility import _label_table
 
 #: Heading id and title of the section.
 TRANSIENT_ID = "transient"
@@ -60,7 +61,29 @@ def transient_section(metrics: Mapping, labels) -> str:
                  "critical speed, which every run-up passes and a steady snapshot under a "
                  "large unbalance hides.")
     return (f'<section>\n<h2 id="{TRANSIENT_ID}">{_esc(TRANSIENT_TITLE)}</h2>\n<p>{facts}</p>'
-            f"{_table(head, rows, groups, seps={1, 6})}{note}\n</section>")
+            f"{_table(head, rows, groups, seps={1, 6})}{note}{_visibility(model, labels)}"
+            "\n</section>")
+
+
+def _visibility(model: Mapping, labels) -> str:
+    """The run-up model against the ideal observer (d' from the run-up twins)."""
+    vis = model.get("visibility")
+    if not vis:
+        return ""
+    present = [lab for lab in labels if lab in vis.get("labels", {})]
+    note = _note("d' from each test run-up's twin without the fault, integrated under the same "
+                 "profile: the effect less its mean and 1X line in every shaft revolution (an "
+                 "unknown unbalance explains any slowly varying 1X), over the noise, on the "
+                 "probes the model reads. Ideal a90: the d' where an observer that knew both "
+                 "waveforms reaches recall 0.9 at the model's false-alarm rate.")
+    em = vis.get("exact_match_visible") or {}
+    share = vis.get("share_visible") or {}
+    rows = [[_esc(k), _num(v.get("exact_match")), _int(v.get("n")), _num(share.get(k))]
+            for k, v in em.items()]
+    em_table = _table(["SNR (dB)", "exact match, visible records", "n visible",
+                       "share visible"], rows) if rows else ""
+    return ("<h3>Run-ups against what the physics makes visible</h3>"
+            f"{note}{_label_table({'transient model': model}, present)}{em_table}")
 
 
 __all__ = ["TRANSIENT_ID", "TRANSIENT_TITLE", "transient_section", "validate_transient"]

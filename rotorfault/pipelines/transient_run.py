@@ -20,18 +20,23 @@ import pandas as pd
 
 from .._files import atomic_write
 from ..models.persistence import load, save
-from ..models.training import draw_snrs
 from ..models.transient_training import (
     TRANSIENT_KIND,
     evaluate_transient_model,
     train_transient_model,
-    transient_design,
+    transient_training_table,
 )
 from ..simulate.dataset import generate_dataset, load_dataset
 from .run_config import RunConfig
 
 #: Probe plane the transient model reads.
 TRANSIENT_PROBE = "disk"
+#: Version of the transient features (bump when :mod:`~rotorfault.features.transient`
+#: changes its columns: existing run directories recompute the transient features).
+TRANSIENT_FEATURES_VERSION = 2   # 2: the matched 2X statistic, SNR copies and a clean copy
+#: Version of the run-up fault visibility of the transient test set (twins, effect energies,
+#: :mod:`~rotorfault.simulate.transient_visibility`): part of its cache key only.
+TRANSIENT_VISIBILITY = 1
 #: SNR (dB) the report compares the transient and steady models at (the issue's 10 dB goal).
 COMPARE_SNR = "10"
 
@@ -46,9 +51,12 @@ def _per_label(report: dict) -> dict[str, dict[str, float]]:
 def _tables(report: dict) -> dict[str, Any]:
     acc = {str(g): {lab: float(v) for lab, v in row.items()}
            for g, row in report["label_accuracy_by_snr_db"].iterrows()}
-    return {"n": int(report["n"]), "exact_match": float(report["exact_match"]),
-            "hamming_loss": float(report["hamming_loss"]), "per_label": _per_label(report),
-            "label_accuracy_by_snr": acc}
+    out = {"n": int(report["n"]), "exact_match": float(report["exact_match"]),
+           "hamming_loss": float(report["hamming_loss"]), "per_label": _per_label(report),
+           "label_accuracy_by_snr": acc}
+    if "visibility" in report:
+        out["visibility"] = report["visibility"]
+    return out
 
 
 def run_transient(cfg: RunConfig, root: Path, cache: Any, *, executor: Any = None,
@@ -89,9 +97,12 @@ def run_transient(cfg: RunConfig, root: Path, cache: Any, *, executor: Any = Non
         def gen(gcfg=gcfg, path=path, split=split) -> None:
             generate_dataset(path, gcfg, overwrite=True, executor=executor,
                              progress=bar(gcfg.n_records, f"generate transient {split}")
-                             if bar else None)
+                             if bar else None,
+                             visibility=split == "test")   # run-up twins: test set only
 
-        keys[split] = cache.run(f"generate_transient_{split}", gcfg.fingerprint(),
+        inputs = (gcfg.fingerprint() if split == "train"
+                  else [gcfg.fingerprint(), {"visibility": TRANSIENT_VISIBILITY}])
+        keys[split] = cache.run(f"generate_transient_{split}", inputs,
                                 [path / "metadata.parquet"], gen)
         datasets[split] = load_dataset(path)
     train, test = datasets["train"], datasets["test"]
@@ -102,15 +113,15 @@ def run_transient(cfg: RunConfig, root: Path, cache: Any, *, executor: Any = Non
     feat_path = root / "features" / "transient_train.parquet"
 
     def feats() -> None:
-        X, _, meta = transient_design(train, snr_db=draw_snrs(train, cfg.train_snr_db,
-                                                              cfg.seed),
-                                      probe=TRANSIENT_PROBE)
-        table = X.drop(columns=["fluid"]).assign(record_id=meta.index.to_numpy())
+        table = transient_training_table(train, snr_range=cfg.train_snr_db, seed=cfg.seed,
+                                         probe=TRANSIENT_PROBE)
         feat_path.parent.mkdir(parents=True, exist_ok=True)
         atomic_write(feat_path, lambda tmp: table.to_parquet(tmp, index=False))
 
     keys["features"] = cache.run("features_transient",
-                                 [keys["train"], cfg.section("features")], [feat_path], feats)
+                                 [keys["train"], cfg.section("features"),
+                                  {"transient_features": TRANSIENT_FEATURES_VERSION}],
+                                 [feat_path], feats)
     mdir = root / "model_transient"
 
     def fit() -> None:

@@ -128,15 +128,14 @@ def generate_transient_shard(cfg: GenerationConfig, shard: int, visibility: bool
     shard : int
         Shard index (>= 0).
     visibility : bool
-        Not available for transient datasets (``ValueError``).
+        Also simulate each record's one-fault-removed twins under its profile and add the
+        fault-effect columns (:func:`~rotorfault.simulate.transient_visibility.
+        run_up_fault_effects`; test sets).
     """
     from .dataset import _metadata_row, best_attempts
 
     if not isinstance(cfg, GenerationConfig) or cfg.transient is None:
         raise ValueError("cfg must be a GenerationConfig with a [transient] section")
-    if visibility:
-        raise ValueError("fault visibility (one-fault-removed twins) is not available for "
-                         "transient datasets")
     if isinstance(shard, bool) or not isinstance(shard, int | np.integer) or shard < 0:
         raise ValueError(f"shard={shard!r} must be a non-negative integer")
     scfg = sampling_config(cfg)
@@ -161,7 +160,22 @@ def generate_transient_shard(cfg: GenerationConfig, shard: int, visibility: bool
                    profile_ratio_low=min(w0, w1) / omega_c,
                    profile_ratio_high=max(w0, w1) / omega_c)
         rows.append(out)
-    return signals, pd.DataFrame(rows)
+    frame = pd.DataFrame(rows)
+    if visibility:
+        from .transient_visibility import run_up_fault_effects
+
+        kept = [best[rid] for rid in ids]
+        ok = [b[2]["status"] == "ok" for b in kept]
+        effects = run_up_fault_effects(
+            [b[1].record for b in kept],
+            [scenario_profile(cfg, b[1]) if good else None for b, good in zip(kept, ok)],
+            [{k: 0 if k in b[3] else int(v) for k, v in b[1].labels.items()} for b in kept],
+            [b[2] for b in kept], np.stack([b[4] for b in kept]),
+            [record_angle(row, cfg.n_samples, cfg.transient.fs_hz) if good else None
+             for row, good in zip(rows, ok)],
+            fs=cfg.transient.fs_hz, highest_order=TRANSIENT_HIGHEST_ORDER)
+        frame = pd.concat([frame, effects.set_axis(frame.index)], axis=1)
+    return signals, frame
 
 
 def record_profile(row: Any) -> SpeedProfile:

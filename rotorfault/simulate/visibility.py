@@ -201,6 +201,74 @@ def noise_sigma(signal_power, snr_db) -> np.ndarray:
     return np.sqrt(p / 10.0 ** (snr / 10.0))
 
 
+def simulate_twins(jobs: Sequence[tuple[int, str]], records: Sequence[dict[str, Any]],
+                   facts: Sequence[dict[str, Any]], reference: dict[int, np.ndarray],
+                   simulate) -> tuple[dict[int, np.ndarray], dict[tuple[int, str], tuple]]:
+    """Integrate the twins ``jobs`` (``(record index, fault)``) at their records' steps.
+
+    ``simulate(items)`` integrates ``items``, a list of ``(record index, record)``, and returns
+    ``(signals, facts)`` one per item.  Each twin gets its record's step (``max_dt`` = the
+    record's ``dt_s``); where a twin needs a smaller stable step, its record is integrated
+    again with its twins at that step, so that every effect is a difference of two runs at
+    one step.  Returns the reference signal of each record (``reference``, updated where a
+    record was integrated again) and ``(signals, facts)`` of each twin.
+    """
+    sig, fac = simulate([(b, {**twin_record(records[b], f), "max_dt": facts[b]["dt_s"]})
+                         for b, f in jobs])
+    twin = {job: (sig[j], fac[j]) for j, job in enumerate(jobs)}
+    reference = dict(reference)
+    redo = sorted({b for b, f in jobs if twin[(b, f)][1]["dt_s"] != facts[b]["dt_s"]})
+    if redo:               # a twin needs a smaller step: rerun its record and twins at it
+        group = {b: [job for job in jobs if job[0] == b] for b in redo}
+        step = {b: min(twin[job][1]["dt_s"] for job in group[b]) for b in redo}
+        items = [(b, {**records[b], "max_dt": step[b]}) for b in redo]
+        items += [(b, {**twin_record(records[b], f), "max_dt": step[b]}) for b in redo
+                  for _, f in group[b]]
+        sig2, fac2 = simulate(items)
+        for k, b in enumerate(redo):
+            reference[b] = sig2[k]
+        k = len(redo)
+        for b in redo:
+            for job in group[b]:
+                twin[job] = (sig2[k], fac2[k])
+                k += 1
+    return reference, twin
+
+
+def measure_effects(records: Sequence[dict[str, Any]], labels: Sequence[dict[str, int]],
+                    facts: Sequence[dict[str, Any]], signals: np.ndarray, ok: Sequence[int],
+                    simulate, energy) -> pd.DataFrame:
+    """The :func:`visibility_columns` of records: powers of the ``ok`` records, twins of their
+    present faults (:func:`simulate_twins` with ``simulate``) and each effect's energy per
+    channel, ``energy(record index, difference)`` of the twin - record difference of shape
+    ``(len(EFFECT_CHANNELS), n_samples)`` (steady: :func:`effect_energy`; run-ups:
+    :func:`~rotorfault.simulate.transient_visibility.block_effect_energy`)."""
+    cidx = [CHANNELS.index(c) for c in EFFECT_CHANNELS]
+    out = pd.DataFrame(np.nan, index=range(len(records)), columns=visibility_columns()[:-1])
+    out[TWIN_FLAGGED_COLUMN] = ""
+    for b in ok:
+        stored = signals[b, cidx].astype(np.float32).astype(np.float64)
+        for c, p in zip(EFFECT_CHANNELS, stored.var(axis=-1)):
+            out.loc[b, power_column(c)] = p
+    jobs = [(b, f) for b in ok for f in VISIBILITY_FAULTS if int(labels[b][f])]
+    if not jobs:
+        return out
+    reference, twin = simulate_twins(jobs, records, facts, {b: signals[b] for b in ok},
+                                     simulate)
+    for b, f in jobs:
+        t_sig, t_facts = twin[(b, f)]
+        if t_facts["status"] != "ok" or not np.all(np.isfinite(reference[b])):
+            flagged = out.loc[b, TWIN_FLAGGED_COLUMN]
+            out.loc[b, TWIN_FLAGGED_COLUMN] = f if not flagged else f"{flagged},{f}"
+            continue
+        e = energy(b, t_sig[cidx] - reference[b][cidx])
+        for c, value in zip(EFFECT_CHANNELS, e):
+            out.loc[b, effect_column(f, c)] = value
+        out.loc[b, effect_column(f)] = sum(e[EFFECT_CHANNELS.index(c)]
+                                           for c in DEFAULT_READ_CHANNELS)
+    return out
+
+
 def fault_effects(records: Sequence[dict[str, Any]], labels: Sequence[dict[str, int]],
                   facts: Sequence[dict[str, Any]], signals: np.ndarray, *, fs: float,
                   duration_s: float) -> pd.DataFrame:
@@ -246,49 +314,16 @@ def fault_effects(records: Sequence[dict[str, Any]], labels: Sequence[dict[str, 
     if sig.ndim != 3 or sig.shape[:2] != (n_rec, len(CHANNELS)):
         raise ValueError(f"signals must have shape ({n_rec}, {len(CHANNELS)}, n_samples), "
                          f"got {sig.shape}")
-    cidx = [CHANNELS.index(c) for c in EFFECT_CHANNELS]
-    out = pd.DataFrame(np.nan, index=range(n_rec), columns=visibility_columns()[:-1])
-    out[TWIN_FLAGGED_COLUMN] = ""
     ok = [b for b in range(n_rec) if facts[b]["status"] == "ok"]
-    for b in ok:
-        stored = sig[b, cidx].astype(np.float32).astype(np.float64)
-        for c, p in zip(EFFECT_CHANNELS, stored.var(axis=-1)):
-            out.loc[b, power_column(c)] = p
-    jobs = [(b, f) for b in ok for f in VISIBILITY_FAULTS if int(labels[b][f])]
-    if not jobs:
-        return out
-    twins = [{**twin_record(records[b], f), "max_dt": facts[b]["dt_s"]} for b, f in jobs]
-    sim = simulate_records(twins, fs=fs, duration_s=duration_s)
-    twin_sig = {job: sim.signals[j] for j, job in enumerate(jobs)}
-    twin_facts = {job: sim.facts[j] for j, job in enumerate(jobs)}
-    reference = {b: sig[b] for b in ok}
-    redo = sorted({b for b, f in jobs if twin_facts[(b, f)]["dt_s"] != facts[b]["dt_s"]})
-    if redo:               # a twin needs a smaller step: rerun its record and twins at it
-        group = {b: [job for job in jobs if job[0] == b] for b in redo}
-        step = {b: min(twin_facts[job]["dt_s"] for job in group[b]) for b in redo}
-        again = [{**records[b], "max_dt": step[b]} for b in redo]
-        again += [{**twin_record(records[b], f), "max_dt": step[b]} for b in redo
-                  for _, f in group[b]]
-        sim2 = simulate_records(again, fs=fs, duration_s=duration_s)
-        for k, b in enumerate(redo):
-            reference[b] = sim2.signals[k]
-        k = len(redo)
-        for b in redo:
-            for job in group[b]:
-                twin_sig[job], twin_facts[job] = sim2.signals[k], sim2.facts[k]
-                k += 1
-    for b, f in jobs:
-        if twin_facts[(b, f)]["status"] != "ok" or not np.all(np.isfinite(reference[b])):
-            flagged = out.loc[b, TWIN_FLAGGED_COLUMN]
-            out.loc[b, TWIN_FLAGGED_COLUMN] = f if not flagged else f"{flagged},{f}"
-            continue
-        diff = twin_sig[(b, f)][cidx] - reference[b][cidx]
-        energy = effect_energy(diff, fs, records[b]["omega"] / (2 * math.pi))
-        for c, e in zip(EFFECT_CHANNELS, energy):
-            out.loc[b, effect_column(f, c)] = e
-        out.loc[b, effect_column(f)] = sum(energy[EFFECT_CHANNELS.index(c)]
-                                           for c in DEFAULT_READ_CHANNELS)
-    return out
+
+    def simulate(items):
+        sim = simulate_records([rec for _, rec in items], fs=fs, duration_s=duration_s)
+        return sim.signals, sim.facts
+
+    def energy(b, diff):
+        return effect_energy(diff, fs, records[b]["omega"] / (2 * math.pi))
+
+    return measure_effects(records, labels, facts, sig, ok, simulate, energy)
 
 
 def fault_dprime(metadata: pd.DataFrame, fault: str, snr_db=None, *,
@@ -345,5 +380,5 @@ def fault_dprime(metadata: pd.DataFrame, fault: str, snr_db=None, *,
 
 __all__ = ["DEFAULT_READ_CHANNELS", "EFFECT_CHANNELS", "TWIN_FLAGGED_COLUMN",
            "VISIBILITY_FAULTS", "effect_column", "effect_energy", "fault_dprime",
-           "fault_effects", "has_visibility", "noise_sigma", "power_column", "twin_record",
-           "visibility_columns"]
+           "fault_effects", "has_visibility", "measure_effects", "noise_sigma", "power_column",
+           "simulate_twins", "twin_record", "visibility_columns"]

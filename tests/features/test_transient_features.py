@@ -9,7 +9,9 @@ import numpy as np
 import pytest
 
 from rotorfault.features.transient import (
+    MATCHED_CAP,
     MODEL_COLUMNS,
+    matched_2x_statistic,
     transient_feature_table,
     transient_features,
 )
@@ -132,3 +134,62 @@ def test_a_run_without_a_resonance_leaves_the_features_nan():
     th = 2 * np.pi * np.cumsum(sp) / FS
     f = transient_features(np.cos(th), np.sin(th), FS, sp)     # flat 1X: no critical
     assert math.isnan(f["tr_critical_hz"]) and math.isnan(f["tr_af_1x"])
+
+
+def _mode_run_up(two_x: float, seed: int, sigma: float = 0.05, n: int = 60000):
+    """A run-up through one mode at 40 Hz (2 % damping): 1X unbalance response, a crack-like
+    2X force of amplitude ``two_x`` through the same receptance, white noise."""
+    sp = np.linspace(10.0, 60.0, n)
+    th = 2 * np.pi * np.cumsum(sp) / FS
+
+    def receptance(f):
+        return 1.0 / (40.0 ** 2 - f ** 2 + 2j * 0.02 * 40.0 * f)
+
+    z = receptance(sp) * sp ** 2 * np.exp(1j * th) + two_x * receptance(2 * sp) * np.exp(2j * th)
+    noise = np.random.default_rng(seed).normal(0.0, sigma, (2, n))
+    return z.real + noise[0], z.imag + noise[1], sp
+
+
+def _matched(two_x: float, seed: int) -> float:
+    x, y, sp = _mode_run_up(two_x, seed)
+    return matched_2x_statistic(x, y, FS, sp, 40.0)
+
+
+def test_matched_2x_statistic_is_chi_square_under_noise_and_grows_with_the_crack():
+    null = [_matched(0.0, seed) for seed in range(12)]
+    # two channels, one complex amplitude each: chi^2 with 4 degrees of freedom over 2
+    assert 1.0 < np.mean(null) < 3.5 and max(null) < 12.0
+    weak = np.median([_matched(2.0, s) for s in range(5)])
+    strong = np.median([_matched(8.0, s) for s in range(5)])
+    assert 20.0 < weak < strong
+    assert 8.0 < strong / weak < 24.0            # energy: 16 times for 4 times the force
+
+
+def test_matched_2x_statistic_ignores_a_2x_that_does_not_resonate_at_half_critical():
+    x, y, sp = _mode_run_up(0.0, 0)
+    th = 2 * np.pi * np.cumsum(sp) / FS
+    flat = 2e-3 * np.cos(2 * th), 2e-3 * np.sin(2 * th)       # same energy, no resonance
+    resonant = _mode_run_up(1.0, 0)
+    t_flat = matched_2x_statistic(x + flat[0], y + flat[1], FS, sp, 40.0)
+    t_res = matched_2x_statistic(resonant[0], resonant[1], FS, sp, 40.0)
+    assert t_res > 3 * t_flat
+
+
+def test_matched_2x_feature_is_capped_and_read_in_the_half_critical_window():
+    x, y, sp = _mode_run_up(50.0, 0, sigma=1e-4)
+    f = transient_features(x, y, FS, sp)
+    assert f["tr_2x_matched"] == pytest.approx(math.log10(MATCHED_CAP))
+    assert np.isfinite(f["tr_2x_matched_rel"])
+    x, y, sp = _mode_run_up(50.0, 0, n=60000)
+    keep = sp > 33.0                     # the run starts above the matched window (0.8 N_c)
+    f = transient_features(x[keep], y[keep], FS, sp[keep])
+    assert math.isnan(f["tr_2x_matched"]) and math.isnan(f["tr_2x_matched_rel"])
+
+
+@pytest.mark.parametrize(("critical", "says"), [(0.0, "critical_hz=0.0 must be a positive"),
+                                                (math.nan, "critical_hz=nan"),
+                                                (True, "critical_hz=True")])
+def test_matched_2x_statistic_checks_the_critical(critical, says):
+    x, y, sp = _mode_run_up(0.0, 0, n=6000)
+    with pytest.raises(ValueError, match=says):
+        matched_2x_statistic(x, y, FS, sp, critical)

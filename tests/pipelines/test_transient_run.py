@@ -12,6 +12,7 @@ import pandas as pd
 import pytest
 
 from rotorfault.models.persistence import read_card
+from rotorfault.models.transient_training import TRAIN_SNR_DRAWS
 from rotorfault.pipelines.cli import main
 from rotorfault.pipelines.run import run_pipeline
 from rotorfault.pipelines.run_config import (
@@ -118,8 +119,20 @@ def test_tiny_run_writes_the_transient_model_and_report_section(tiny_run):
     evaluation = json.loads((out / "eval" / "transient.json").read_text(),
                             parse_constant=refuse)
     assert set(evaluation["per_label"]) == set(tr["transient_model"]["per_label"])
+    # the run-up test set carries its twins: d' of each present fault, PoD and a90
+    vis = evaluation["visibility"]
+    assert vis["labels"] and set(vis["labels"]) <= {"crack", "rub", "looseness"}
+    for res in vis["labels"].values():
+        assert {"a90", "false_alarm_rate", "pod_curve"} <= set(res)
+        assert sum(b["n"] for b in res["pod_curve"]) == res["n_present"]
+    assert {"10", "clean"} <= set(vis["exact_match_visible"])
+    # every training run-up at TRAIN_SNR_DRAWS SNRs and once clean, grouped by record
+    trained = card["trained_on"]
+    assert trained["n_rows"] == trained["n_records"] * (TRAIN_SNR_DRAWS + 1)
+    assert trained["n_records"] == tr["n_train"]
     html = (out / "report.html").read_text()
     assert 'id="transient"' in html and "transient model (run-ups)" in html
+    assert "Run-ups against what the physics makes visible" in html
     assert (out / "data" / "transient_test" / "metadata.parquet").exists()
     assert {"generate_transient_train", "train_transient"} <= set(metrics["timings_s"])
 

@@ -9,10 +9,13 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from rotorfault.features.order_tracking import order_spectra
 from rotorfault.simulate import make_record
+from rotorfault.simulate.build import parameter_row
 from rotorfault.simulate.config import ConfigError, parse_config
 from rotorfault.simulate.dataset import generate_dataset, generate_shard, load_dataset
 from rotorfault.simulate.labels import labels_of
+from rotorfault.simulate.linear import first_critical_speed
 from rotorfault.simulate.run_up import simulate_run_up, simulate_run_ups
 from rotorfault.simulate.sampling import record_design, sample_scenario, target_class
 from rotorfault.simulate.speed_profile import linear_ramp
@@ -20,6 +23,13 @@ from rotorfault.simulate.transient_dataset import (
     record_speed,
     sampling_config,
     scenario_profile,
+)
+from rotorfault.simulate.transient_visibility import run_up_fault_effects
+from rotorfault.simulate.visibility import (
+    VISIBILITY_FAULTS,
+    effect_column,
+    fault_dprime,
+    has_visibility,
 )
 
 TABLE = {"n_records": 6, "shard_size": 3, "presets": ["lab"], "seed": 4, "max_attempts": 2,
@@ -126,9 +136,51 @@ def test_scenario_profile_raises_the_low_end_for_an_oil_film():
     assert prof.omega_start > prof.omega_end
 
 
-def test_visibility_is_refused_for_transient_datasets():
-    with pytest.raises(ValueError, match="not available for transient"):
-        generate_shard(parse_config(TABLE), 0, visibility=True)
+def test_transient_visibility_twins_measure_each_present_fault(dataset):
+    cfg = parse_config(TABLE)
+    plain_sig, plain = generate_shard(cfg, 0)
+    sig, meta = generate_shard(cfg, 0, visibility=True)
+    np.testing.assert_array_equal(sig, plain_sig)          # twins do not touch the records
+    assert has_visibility(meta)
+    pd.testing.assert_frame_equal(meta[plain.columns], plain)
+    ok = meta["status"] == "ok"
+    measured = 0
+    for fault in VISIBILITY_FAULTS:
+        energy = meta[effect_column(fault)]
+        present = ok & (meta[fault] == 1)
+        assert energy[~present].isna().all()
+        assert (energy[present] > 0).all()
+        measured += int(present.sum())
+        if present.any():                   # d' is a division: sqrt(10) per 10 dB
+            d10 = fault_dprime(meta[present], fault, 10.0)
+            d20 = fault_dprime(meta[present], fault, 20.0)
+            np.testing.assert_allclose(d20 / d10, math.sqrt(10.0), rtol=1e-12)
+    assert measured >= 1
+
+
+def test_a_run_up_crack_effect_is_its_2x_resonance_near_half_the_critical():
+    rec = make_record("lab", omega=300.0, unbalance_e=20e-6, transient_s=0.5, crack=True,
+                      crack_depth=0.5)
+    omega_c = first_critical_speed(parameter_row(rec))
+    prof = linear_ramp(0.3 * omega_c, 1.2 * omega_c, 4.0)
+    fs = 2000.0
+    run = simulate_run_ups([rec], [prof], fs=fs, highest_order=5.0)[0]
+    facts = {**run.facts}
+    labels = {"unbalance": 1, "crack": 1, "rub": 0, "looseness": 0}
+    eff = run_up_fault_effects([rec], [prof], [labels], [facts], run.signals[None],
+                               [run.angle], fs=fs, highest_order=5.0)
+    twin = simulate_run_ups([{**rec, "crack_depth": 0.0, "max_dt": facts["dt_s"]}], [prof],
+                            fs=fs, highest_order=5.0)[0]
+    diff = (twin.signals - run.signals)[:2]                  # disk x, y
+    spec = order_spectra(diff, run.fs, speed_hz=run.omega / (2 * math.pi), revs_per_step=4,
+                         samples_per_rev=16)
+    a2 = np.sqrt(np.sum(np.abs(spec.spectrum[:, :, 8]) ** 2, axis=0))
+    peak = spec.speed_hz[int(np.argmax(a2))] * 2 * math.pi
+    assert abs(peak / (omega_c / 2) - 1) < 0.1      # at half the critical (a 4 s ramp lags it)
+    total = float(np.sum(diff ** 2))
+    kept = float(eff.loc[0, effect_column("crack")])
+    assert 0 < kept < total                            # the 1X the crack also changes is cut
+    assert math.isnan(eff.loc[0, effect_column("rub")])
 
 
 def test_batched_run_ups_equal_single_ones_bit_for_bit():
