@@ -131,6 +131,13 @@ def _check_inputs(x, y, fs, speed_hz) -> tuple[np.ndarray, np.ndarray, float, np
     return xa, ya, float(fs), sp
 
 
+def _matched_spectra(x: np.ndarray, y: np.ndarray, fs: float, speed_hz: np.ndarray):
+    """Order spectra of the matched 2X statistic: non-overlapping :data:`MATCHED_REVS`-
+    revolution blocks (independent noise)."""
+    return order_spectra(np.stack([x, y]), fs, speed_hz=speed_hz, revs_per_step=MATCHED_REVS,
+                         samples_per_rev=SAMPLES_PER_REV)
+
+
 def _matched_from_spectra(spec, critical_hz: float) -> tuple[float, float]:
     s = spec.speed_hz
     c = spec.spectrum                                      # (n_channels, n_steps, n_bins)
@@ -228,9 +235,7 @@ def matched_2x_statistic(x, y, fs: float, speed_hz, critical_hz: float) -> float
     if not (isinstance(critical_hz, int | float) and not isinstance(critical_hz, bool)
             and math.isfinite(critical_hz) and critical_hz > 0):
         raise ValueError(f"critical_hz={critical_hz!r} must be a positive number of Hz")
-    spec = order_spectra(np.stack([xa, ya]), fs, speed_hz=sp, revs_per_step=MATCHED_REVS,
-                         samples_per_rev=SAMPLES_PER_REV)
-    return _matched_from_spectra(spec, float(critical_hz))[0]
+    return _matched_from_spectra(_matched_spectra(xa, ya, fs, sp), float(critical_hz))[0]
 
 
 def transient_features(x, y, fs: float, speed_hz, *,
@@ -339,9 +344,7 @@ def transient_features(x, y, fs: float, speed_hz, *,
         base = _median(r2, away)
         out["tr_2x_half_vs_away"] = half - base if math.isfinite(base) else math.nan
         out["tr_2x_peak_rel"] = float(_log_ratio(p2, crit.amplitude))
-    spec_m = order_spectra(np.stack([xa, ya]), fs, speed_hz=sp, revs_per_step=MATCHED_REVS,
-                           samples_per_rev=SAMPLES_PER_REV)
-    stat, rel = _matched_from_spectra(spec_m, nc)
+    stat, rel = _matched_from_spectra(_matched_spectra(xa, ya, fs, sp), nc)
     if math.isfinite(stat):
         out["tr_2x_matched"] = math.log10(min(max(stat, RATIO_FLOOR), MATCHED_CAP))
         out["tr_2x_matched_rel"] = float(_log_ratio(rel, 1.0))

@@ -60,8 +60,8 @@ def transient_training_table(ds: Dataset, *, snr_range=(0.0, 40.0), seed: int = 
     (:func:`~rotorfault.features.transient.matched_2x_statistic`) reads the noise, so a model
     that sees each run-up at several noise levels learns how the same crack looks at each: on
     the lab run-ups of ``rotorfault run --config transient`` two draws and a clean copy raised
-    the held-out crack ROC AUC at 10 dB from 0.79 (one draw) to 0.82 and cut its false alarms
-    on clean records from 0.37 to 0.00.
+    the crack ROC AUC at 10 dB on 325 held-out run-ups from 0.79 (one draw) to 0.81 and cut
+    its false alarms on clean records from 0.37 to 0.01 (mean of two model seeds).
 
     Returns
     -------

@@ -167,9 +167,10 @@ def test_matched_2x_statistic_is_chi_square_under_noise_and_grows_with_the_crack
 
 def test_matched_2x_statistic_ignores_a_2x_that_does_not_resonate_at_half_critical():
     x, y, sp = _mode_run_up(0.0, 0)
-    th = 2 * np.pi * np.cumsum(sp) / FS
-    flat = 2e-3 * np.cos(2 * th), 2e-3 * np.sin(2 * th)       # same energy, no resonance
     resonant = _mode_run_up(1.0, 0)
+    th = 2 * np.pi * np.cumsum(sp) / FS
+    amp = math.sqrt(np.sum((resonant[0] - x) ** 2 + (resonant[1] - y) ** 2) / sp.size)
+    flat = amp * np.cos(2 * th), amp * np.sin(2 * th)         # same energy, no resonance
     t_flat = matched_2x_statistic(x + flat[0], y + flat[1], FS, sp, 40.0)
     t_res = matched_2x_statistic(resonant[0], resonant[1], FS, sp, 40.0)
     assert t_res > 3 * t_flat
@@ -180,7 +181,7 @@ def test_matched_2x_feature_is_capped_and_read_in_the_half_critical_window():
     f = transient_features(x, y, FS, sp)
     assert f["tr_2x_matched"] == pytest.approx(math.log10(MATCHED_CAP))
     assert np.isfinite(f["tr_2x_matched_rel"])
-    x, y, sp = _mode_run_up(50.0, 0, n=60000)
+    x, y, sp = _mode_run_up(50.0, 0)
     keep = sp > 33.0                     # the run starts above the matched window (0.8 N_c)
     f = transient_features(x[keep], y[keep], FS, sp[keep])
     assert math.isnan(f["tr_2x_matched"]) and math.isnan(f["tr_2x_matched_rel"])

@@ -165,7 +165,7 @@ def test_a_run_up_crack_effect_is_its_2x_resonance_near_half_the_critical():
     prof = linear_ramp(0.3 * omega_c, 1.2 * omega_c, 4.0)
     fs = 2000.0
     run = simulate_run_ups([rec], [prof], fs=fs, highest_order=5.0)[0]
-    facts = {**run.facts}
+    facts = run.facts
     labels = {"unbalance": 1, "crack": 1, "rub": 0, "looseness": 0}
     eff = run_up_fault_effects([rec], [prof], [labels], [facts], run.signals[None],
                                [run.angle], fs=fs, highest_order=5.0)
