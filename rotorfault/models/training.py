@@ -61,6 +61,32 @@ def draw_snrs(ds: Dataset, snr_range, seed: int) -> np.ndarray | None:
     return np.random.default_rng(seed).uniform(lo, hi, ds.good.size)
 
 
+#: Whether a feature model's training table also holds every record noise-free.  Measured on
+#: the default run (1,012 training records, both probes, 2 model seeds): exact match over all
+#: test SNRs 0.326 -> 0.384, on clean test records 0.34-0.39 -> 0.51-0.53, at 10 dB unchanged
+#: (0.33-0.38 -> 0.36-0.37); a second SNR draw instead of the clean copy changed nothing.  A
+#: model trained only on noisy features has never seen a noise-free one, and treats its empty
+#: noise floor as a signature.
+TRAIN_CLEAN_COPY = True
+
+
+def training_snrs(ds: Dataset, snr_range, seed: int, *, draws: int = 1,
+                  clean: bool = TRAIN_CLEAN_COPY) -> list[np.ndarray | None]:
+    """The SNRs of a training table: ``draws`` sets of one SNR (dB) per good record, uniform
+    in ``snr_range`` (set ``k`` from seed ``seed + k``), then, with ``clean``, None (the
+    records noise-free).  ``snr_range`` None: ``[None]``."""
+    if isinstance(draws, bool) or not isinstance(draws, int | np.integer) or draws < 0:
+        raise ValueError(f"draws={draws!r} must be a non-negative integer")
+    if snr_range is None:
+        return [None]
+    if draws == 0 and not clean:
+        raise ValueError("a training table needs at least one SNR draw or the clean copy")
+    snrs: list[np.ndarray | None] = [draw_snrs(ds, snr_range, seed + k) for k in range(draws)]
+    if clean:
+        snrs.append(None)
+    return snrs
+
+
 #: Points per revolution of the CNN inputs.
 CNN_SAMPLES_PER_REV = 64
 
@@ -127,9 +153,12 @@ def train_cnn_model(data: str | Path | Dataset, *, snr_range=(0.0, 40.0), seed: 
 def train_feature_model(data: str | Path | Dataset, *, snr_range=(0.0, 40.0),
                         seed: int = 0, progress: Callable[[int, int], None] | None = None,
                         features: pd.DataFrame | None = None, denoise: str | None = None,
-                        columns=None, **params) -> tuple[FeatureClassifier, dict]:
+                        columns=None, clean_copy: bool = TRAIN_CLEAN_COPY,
+                        **params) -> tuple[FeatureClassifier, dict]:
     """Fit a :class:`FeatureClassifier` on every good record of a dataset, each record at an
-    SNR drawn uniformly from ``snr_range`` (dB; None: clean).
+    SNR drawn uniformly from ``snr_range`` (dB; None: clean) and, with ``clean_copy``, once
+    more noise-free (:data:`TRAIN_CLEAN_COPY`; the copies of a record stay on one side of
+    the calibration split).
 
     ``features``: a precomputed feature table of the dataset (``rotorfault features``), used
     instead of computing one (``snr_range`` and ``denoise`` are then ignored); a record may
@@ -143,8 +172,10 @@ def train_feature_model(data: str | Path | Dataset, *, snr_range=(0.0, 40.0),
     -------
     model : FeatureClassifier
     info : dict
-        ``n_records``, ``snr_range``, ``data_fingerprint``, ``record_duration_s``, ``fs_hz``,
-        ``min_revolutions`` (the fewest revolutions in a training record), ``denoise``.
+        ``n_records`` (distinct records), ``n_rows`` (rows of the training table),
+        ``snr_range``, ``clean_copy``, ``data_fingerprint``, ``record_duration_s``,
+        ``fs_hz``, ``min_revolutions`` (the fewest revolutions in a training record),
+        ``denoise``.
     """
     ds = data if isinstance(data, Dataset) else load_dataset(data)
     if features is not None:
@@ -152,10 +183,20 @@ def train_feature_model(data: str | Path | Dataset, *, snr_range=(0.0, 40.0),
             raise ValueError("the feature table does not belong to this dataset (record_id "
                              "column missing or naming records it does not have)")
         feats = features
-        snr_range = denoise = None
+        snr_range = denoise = clean_copy = None
     else:
-        feats = dataset_features(ds, snr_db=draw_snrs(ds, snr_range, seed), denoise=denoise,
-                                 progress=progress)
+        snrs = training_snrs(ds, snr_range, seed, clean=bool(clean_copy))
+        done = 0
+
+        def step(d: int, n: int) -> None:      # one bar over every copy
+            if progress is not None:
+                progress(done + d, len(snrs) * n)
+
+        tables = []
+        for snr in snrs:
+            tables.append(dataset_features(ds, snr_db=snr, denoise=denoise, progress=step))
+            done += ds.good.size
+        feats = pd.concat(tables, ignore_index=True)
     X, Y, meta = feature_design(ds, feats)
     if columns is not None:
         unknown = [c for c in columns if c not in X.columns]
@@ -166,7 +207,9 @@ def train_feature_model(data: str | Path | Dataset, *, snr_range=(0.0, 40.0),
     params.setdefault("label_names", list(ds.fault_labels))
     model = FeatureClassifier(allow_nan=True, random_state=seed, **params).fit(
         X, Y, groups=groups if groups.size != np.unique(groups).size else None)
-    return model, _training_info(ds, meta, snr_range, denoise, len(X))
+    info = _training_info(ds, meta, snr_range, denoise, int(np.unique(groups).size))
+    info.update(n_rows=int(len(X)), clean_copy=clean_copy)
+    return model, info
 
 
 def _training_info(ds: Dataset, meta: pd.DataFrame, snr_range, denoise, n: int) -> dict:
@@ -306,4 +349,5 @@ def write_report(report: dict, out: str | Path) -> Path:
     return target
 
 
-__all__ = ["evaluate_model", "save", "train_cnn_model", "train_feature_model", "write_report"]
+__all__ = ["TRAIN_CLEAN_COPY", "evaluate_model", "save", "train_cnn_model", "train_feature_model",
+           "training_snrs", "write_report"]

@@ -16,7 +16,7 @@ from ..simulate.dataset import Dataset, load_dataset
 from ..simulate.visibility import VISIBILITY_FAULTS, fault_dprime, has_visibility
 from .feature_classifier import FeatureClassifier
 from .metrics import multilabel_report
-from .training import draw_snrs, feature_design
+from .training import feature_design, training_snrs
 from .visibility import visibility_report
 
 #: Card ``kind`` of a transient model (``rotorfault score`` reads run-ups with it).
@@ -71,17 +71,8 @@ def transient_training_table(ds: Dataset, *, snr_range=(0.0, 40.0), seed: int = 
         side of the calibration split).
     """
     ds = _transient_dataset(ds)
-    if isinstance(draws, bool) or not isinstance(draws, int | np.integer) or draws < 0:
-        raise ValueError(f"draws={draws!r} must be a non-negative integer")
-    if snr_range is None:
-        draws = 0
-    if draws == 0 and not clean:
-        raise ValueError("the table needs at least one SNR draw or the clean copy")
-    snrs = [draw_snrs(ds, snr_range, seed + k) for k in range(draws)]
-    if clean:
-        snrs.append(None)
     frames = []
-    for snr in snrs:
+    for snr in training_snrs(ds, snr_range, seed, draws=draws, clean=clean):
         feats = dataset_transient_features(ds, probe=probe, snr_db=snr)
         keep = ["record_id", *(c for c in TRANSIENT_INPUTS if c in feats)]
         frames.append(feats[keep].assign(

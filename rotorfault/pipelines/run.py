@@ -41,11 +41,11 @@ from ..features.table import relative_feature_names
 from ..models.importance import feature_ranking
 from ..models.persistence import load, save
 from ..models.training import (
-    draw_snrs,
     evaluate_model,
     feature_design,
     train_cnn_model,
     train_feature_model,
+    training_snrs,
 )
 from ..simulate.dataset import Dataset, generate_dataset, load_dataset
 from ..simulate.machine_description import MachineDescription
@@ -340,11 +340,13 @@ def run_pipeline(config: str | Path | RunConfig | None = None, out: str | Path |
         feature_paths[variant] = path
 
         def feats(rule=rule, path=path, variant=variant) -> None:
-            snrs = draw_snrs(train, cfg.train_snr_db, cfg.seed)
+            copies = training_snrs(train, cfg.train_snr_db, cfg.seed,
+                                   clean=cfg.train_clean_copy)
             tables = [dataset_features(train, probe=probe, denoise=rule, snr_db=snrs,
-                                       progress=bar(len(train.good),
-                                                    f"features {variant} {probe}"))
-                      for probe in _train_probes(cfg)]
+                                       progress=bar(len(train.good), f"features {variant} "
+                                                    f"{probe}" + (" clean" if snrs is None and
+                                                                  cfg.train_snr_db else "")))
+                      for snrs in copies for probe in _train_probes(cfg)]
             _write_parquet(pd.concat(tables, ignore_index=True), path)
 
         keys[f"features_{variant}"] = cache.run(

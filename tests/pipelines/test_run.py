@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from rotorfault.models.persistence import read_card
@@ -66,8 +67,12 @@ def test_tiny_run_writes_report_metrics_and_the_scoring_model(tiny_run):
     assert feat["per_label"]["unbalance"]["roc_auc"] > 0.7
     card = read_card(root / "model")
     assert card["trained_on"]["probe"] == "both" and saved["other_probe"]["probe"] == "journal"
-    # trained on both planes: every record appears twice in the training features
-    assert card["trained_on"]["n_records"] == 2 * saved["n_train"]
+    # trained on both planes, at a drawn SNR and once clean: every record appears four times
+    assert card["trained_on"]["n_records"] == saved["n_train"]
+    assert card["trained_on"]["n_rows"] == 4 * saved["n_train"]
+    table = pd.read_parquet(root / "features" / "train.parquet")
+    assert table["record_id"].value_counts().eq(4).all()
+    assert table.groupby("record_id")["snr_db"].apply(lambda s: s.isna().sum()).eq(2).all()
     assert card["trained_on"]["columns"] == "relative"
     assert read_card(root / "model_cnn")["trained_on"]["denoise"] == "universal"
     assert "x_amp_1x_um" not in card["feature_columns"]      # machine-independent columns
