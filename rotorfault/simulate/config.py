@@ -102,7 +102,7 @@ class SpeedRule:
 
 
 #: Transient profiles a ``[transient]`` section may ask for.
-TRANSIENT_PROFILES = ("run_up", "coast_down")
+TRANSIENT_PROFILES = ("run_up", "coast_down", "coast_down_exponential")
 #: Highest shaft order a transient record must keep in the anti-alias passband (the transient
 #: features read orders up to 5X, :mod:`~rotorfault.features.transient`).
 TRANSIENT_HIGHEST_ORDER = 5.0
@@ -112,9 +112,12 @@ TRANSIENT_HIGHEST_ORDER = 5.0
 class TransientConfig:
     """Speed profile of the records of a transient dataset (the ``[transient]`` section).
 
-    Every record runs a linear ramp between ``speed_ratio[0]`` and ``speed_ratio[1]`` times
-    its own first critical speed (``run_up``: low to high, ``coast_down``: high to low) in
-    ``ramp_s``, sampled at ``fs_hz``.  Its faults and severities are drawn as a steady
+    Every record runs between ``speed_ratio[0]`` and ``speed_ratio[1]`` times its own first
+    critical speed in ``ramp_s``, sampled at ``fs_hz``: a linear ramp (``run_up``: low to
+    high, ``coast_down``: high to low) or an exponential coast-down from high to low
+    (``coast_down_exponential``: a machine left to drag, ``omega = omega_top exp(-t / tau)``
+    with ``tau = ramp_s / ln(top / low)``, so every record is ``ramp_s`` long and spends
+    more time at low speed).  Its faults and severities are drawn as a steady
     record's at the top speed of the ramp (the operating speed), so labels and the rules
     that clear inactive faults are those of steady datasets.  The low end is raised to
     1.1 times the lowest speed the record's oil film supports where it lies below

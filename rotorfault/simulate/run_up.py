@@ -240,7 +240,8 @@ def simulate_run_ups(records: list[dict[str, Any]], profiles: list[SpeedProfile]
             and highest_order > 0):
         raise ValueError(f"highest_order={highest_order!r} must be a positive number")
     duration = profiles[0].duration_s
-    if any(pr.duration_s != duration for pr in profiles):
+    # exponential coast-downs of one dataset last tau ln(w0 / w1): equal to rounding only
+    if any(not math.isclose(pr.duration_s, duration, rel_tol=1e-9) for pr in profiles):
         raise ValueError("every profile of a batch must last the same duration_s")
     if duration * fs < 16:
         raise ValueError(f"the profile's {duration:g} s must give at least 16 samples "

@@ -1,8 +1,9 @@
 """Transient datasets: run-ups and coast-downs labelled like steady records.
 
 A generation config with a ``[transient]`` section (:class:`~rotorfault.simulate.config.
-TransientConfig`) makes every record a linear speed ramp between ``speed_ratio[0]`` and
-``speed_ratio[1]`` times the record's own first critical speed.  The record's scenario (preset,
+TransientConfig`) makes every record a speed ramp (linear up or down, or an exponential
+coast-down) between ``speed_ratio[0]`` and ``speed_ratio[1]`` times the record's own first
+critical speed.  The record's scenario (preset,
 rotor, label combination, severities, redraws) is drawn by the steady sampler
 (:func:`~rotorfault.simulate.sampling.sample_scenario`) from the same config with its speed
 pinned to the ramp's top speed (:func:`sampling_config`): the operating speed of a machine
@@ -12,8 +13,9 @@ faults (no rub contact, no housing lift-off anywhere in the ramp) are the steady
 (:func:`~rotorfault.simulate.dataset.best_attempts`); the records of a shard run through the
 batched kernel in one call (:func:`~rotorfault.simulate.run_up.simulate_run_ups`).
 
-Each record's profile is stored in its metadata (``profile_omega_start``,
-``profile_omega_end``, ``profile_ramp_s``, ``t0_s``), so the speed at every sample is
+Each record's profile is stored in its metadata (``transient_profile``,
+``profile_omega_start``, ``profile_omega_end``, ``profile_ramp_s``, ``profile_tau_s``,
+``t0_s``), so the speed at every sample is
 recomputed exactly (:func:`record_speed`, :meth:`~rotorfault.simulate.dataset.Dataset.speed_hz`).
 """
 
@@ -36,7 +38,7 @@ from .config import (
 from .records import CHANNELS
 from .run_up import min_supported_speed, simulate_run_ups
 from .sampling import Scenario, sample_scenario
-from .speed_profile import SpeedProfile, evaluate_row, linear_ramp
+from .speed_profile import SpeedProfile, evaluate_row, exponential_coast_down, linear_ramp
 
 #: The lowest speed of a ramp is at least this many times the lowest speed the record's oil
 #: film supports (:func:`~rotorfault.simulate.run_up.min_supported_speed`).
@@ -81,6 +83,8 @@ def scenario_profile(cfg: GenerationConfig, scenario: Scenario) -> SpeedProfile 
         return None
     if tr.profile == "run_up":
         return linear_ramp(low, top, tr.ramp_s)
+    if tr.profile == "coast_down_exponential":
+        return exponential_coast_down(top, low, tr.ramp_s / math.log(top / low))
     return linear_ramp(top, low, tr.ramp_s)
 
 
@@ -108,7 +112,8 @@ def _simulator(cfg: GenerationConfig):
                 signals[k] = res.signals
                 pr = profiles[k]
                 facts[k] = {**res.facts, "profile_omega_start": pr.omega_start,
-                            "profile_omega_end": pr.omega_end, "profile_ramp_s": pr.duration_s}
+                            "profile_omega_end": pr.omega_end, "profile_ramp_s": pr.duration_s,
+                            "profile_tau_s": pr.tau_s if pr.kind == "exponential" else math.nan}
         return signals, facts
 
     return simulate
@@ -157,6 +162,7 @@ def generate_transient_shard(cfg: GenerationConfig, shard: int, visibility: bool
         w1 = facts.get("profile_omega_end", math.nan)
         out.update(transient_profile=cfg.transient.profile, profile_omega_start=w0,
                    profile_omega_end=w1, profile_ramp_s=facts.get("profile_ramp_s", math.nan),
+                   profile_tau_s=facts.get("profile_tau_s", math.nan),
                    profile_ratio_low=min(w0, w1) / omega_c,
                    profile_ratio_high=max(w0, w1) / omega_c)
         rows.append(out)
@@ -179,10 +185,13 @@ def generate_transient_shard(cfg: GenerationConfig, shard: int, visibility: bool
 
 
 def record_profile(row: Any) -> SpeedProfile:
-    """The speed profile of a transient record from its metadata row."""
+    """The speed profile of a transient record from its metadata row (a linear ramp, or an
+    exponential coast-down where ``transient_profile`` says so)."""
     try:
-        return linear_ramp(float(row["profile_omega_start"]), float(row["profile_omega_end"]),
-                           float(row["profile_ramp_s"]))
+        w0, w1 = float(row["profile_omega_start"]), float(row["profile_omega_end"])
+        if row.get("transient_profile") == "coast_down_exponential":
+            return exponential_coast_down(w0, w1, float(row["profile_tau_s"]))
+        return linear_ramp(w0, w1, float(row["profile_ramp_s"]))
     except (KeyError, ValueError) as exc:
         raise ValueError(f"the metadata row holds no valid speed profile ({exc})") from None
 

@@ -45,7 +45,8 @@ def dataset(tmp_path_factory):
 
 @pytest.mark.parametrize(("section", "says"), [
     ({"ramp": 2.0}, "unknown config key transient.'ramp'"),
-    ({"profile": "spin_up"}, "transient.profile='spin_up' is not one of run_up, coast_down"),
+    ({"profile": "spin_up"}, "transient.profile='spin_up' is not one of run_up, coast_down, "
+                             "coast_down_exponential"),
     ({"speed_ratio": [1.5, 0.3]}, "transient.speed_ratio: low 1.5 exceeds high 0.3"),
     ({"speed_ratio": [0.5, 0.5]}, "transient.speed_ratio must span a range"),
     ({"speed_ratio": [0.3]}, "transient.speed_ratio must be a [low, high] pair"),
@@ -134,6 +135,29 @@ def test_scenario_profile_raises_the_low_end_for_an_oil_film():
     down = parse_config({"presets": ["lab"], "transient": {"profile": "coast_down"}})
     prof = scenario_profile(down, sample_scenario(sampling_config(down), 0))
     assert prof.omega_start > prof.omega_end
+
+
+def test_exponential_coast_down_dataset_decays_from_the_top_in_ramp_s(tmp_path):
+    table = {**TABLE, "n_records": 3, "transient": {**TABLE["transient"],
+                                                     "profile": "coast_down_exponential"}}
+    ds = generate_dataset(tmp_path / "down", parse_config(table))
+    good = ds.good
+    assert good.size >= 2
+    for k, rid in enumerate(good):
+        row = ds.metadata.iloc[int(rid)]
+        w = 2 * math.pi * ds.speed_hz(good)[k]
+        t = np.arange(ds.n_samples) / ds.fs           # the profile starts at the first sample
+        top, low = row["profile_omega_start"], row["profile_omega_end"]
+        assert top > low and math.isclose(row["profile_ratio_high"], 1.5, rel_tol=1e-12)
+        tau = row["profile_tau_s"]                          # every record lasts ramp_s
+        assert math.isclose(tau * math.log(top / low), 0.8, rel_tol=1e-9)
+        # omega = top exp(-t / tau): the log speed falls on a straight line of slope -1/tau
+        np.testing.assert_allclose(np.log(w), math.log(top) - t / tau, rtol=0, atol=1e-9)
+        assert ds.metadata.iloc[int(rid)]["transient_profile"] == "coast_down_exponential"
+    # the half-speed point lies past the middle: an exponential spends longer at low speed
+    w = ds.speed_hz(good)[0]
+    half = 0.5 * (w[0] + w[-1])
+    assert np.argmax(w < half) < 0.5 * w.size
 
 
 def test_transient_visibility_twins_measure_each_present_fault(dataset):
