@@ -14,113 +14,35 @@ import json
 import math
 import os
 import sys
-from collections.abc import Callable, Iterable, Iterator, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 
 from .. import __version__
 from .._files import atomic_write, replacing_directory
 from .bifurcation_command import add_bifurcation_parser
 from .campbell_command import add_campbell_parser
+from .cli_args import (
+    FEATURE_TABLE_ATTR,
+    UsageError,
+    check_output_file,
+    denoise_choices,
+    lazy_choices,
+    probe_choices,
+    set_workers,
+)
 from .dask_cluster import executor
 from .machine_command import add_machine_parser
+from .model_commands import add_model_parsers
 from .plot_command import add_plot_parser
 from .progress import ProgressBar
 from .simulate_command import add_simulate_parser
-
-#: Key of the ``DataFrame.attrs`` (kept in the parquet metadata) that says how a
-#: ``rotorfault features`` table was made.
-FEATURE_TABLE_ATTR = "rotorfault_features"
-
-
-class UsageError(ValueError):
-    """Bad command-line input (exit code 2)."""
-
-
-class _Choices(Sequence[str]):
-    """The ``choices`` of an argument, computed the first time argparse reads them.
-
-    Building the parser then imports nothing: the stage that defines the choices is imported
-    when a value of the argument is checked or its help is shown. Set by :func:`_choices`.
-
-    Parameters
-    ----------
-    load : callable
-        Returns the choices, in the order shown.
-    """
-
-    def __init__(self, load: Callable[[], Iterable[str]]) -> None:
-        self._load = load
-        self._items: tuple[str, ...] | None = None
-
-    def _get(self) -> tuple[str, ...]:
-        if self._items is None:
-            self._items = tuple(self._load())
-        return self._items
-
-    def __getitem__(self, index):  # type: ignore[override]
-        return self._get()[index]
-
-    def __len__(self) -> int:
-        return len(self._get())
-
-    def __iter__(self) -> Iterator[str]:
-        return iter(self._get())
-
-    def __contains__(self, value: object) -> bool:
-        return value in self._get()
-
-    def __repr__(self) -> str:
-        return f"_Choices({list(self._get())!r})"
-
-
-def _choices(action: argparse.Action, load: Callable[[], Iterable[str]]) -> argparse.Action:
-    """Give ``action`` the choices that ``load`` returns, looked up when first needed.
-
-    Set after ``add_argument``, which formats the argument once (and so would read them).
-    """
-    action.choices = _Choices(load)
-    return action
-
-
-def _preset_choices() -> list[str]:
-    from ..simulate.presets import preset_names
-
-    return preset_names()
-
-
-def _fluid_choices() -> list[str]:
-    from ..simulate.fluid import FLUIDS
-
-    return sorted(FLUIDS)
-
-
-def _probe_choices() -> tuple[str, ...]:
-    from .csv_io import PROBES
-
-    return PROBES
-
-
-def _denoise_choices() -> tuple[str, ...]:
-    from ..features.wavelet import RULES
-
-    return tuple(RULES)
-
-
-def _set_workers(workers: int | None) -> None:
-    if workers is None:
-        return
-    if workers < 1:
-        raise UsageError(f"--workers={workers} must be >= 1")
-    import numba
-
-    numba.set_num_threads(min(workers, numba.config.NUMBA_NUM_THREADS))
 
 
 def cmd_generate(args: argparse.Namespace) -> int:
     from ..simulate.config import load_config
     from ..simulate.dataset import generate_dataset, inactive_summary, summarize
 
-    _set_workers(args.workers)
+    set_workers(args.workers)
     if Path(args.out).exists() and not Path(args.out).is_dir():
         raise UsageError(f"--out {args.out} exists and is not a directory")
     cfg = load_config(args.config, n_records=args.n, seed=args.seed)
@@ -143,14 +65,6 @@ def cmd_generate(args: argparse.Namespace) -> int:
               .to_string(index=False, float_format=lambda v: f"{v:.2f}"))
     print(f"dataset: {Path(args.out).resolve()}")
     return 0
-
-
-def _check_output_file(path: str) -> None:
-    out = Path(path)
-    if out.is_dir():
-        raise UsageError(f"--out {path} is a directory; give a file name")
-    if not out.parent.exists():
-        raise UsageError(f"--out {path}: directory {out.parent} does not exist")
 
 
 def cmd_presets(args: argparse.Namespace) -> int:
@@ -253,107 +167,6 @@ def cmd_features(args: argparse.Namespace) -> int:
     return 0
 
 
-def _snr_range(text: str) -> tuple[float, float] | None:
-    if text.lower() == "clean":
-        return None
-    try:
-        lo, hi = (float(v) for v in text.split(","))
-    except ValueError:
-        raise UsageError(f"--snr-range={text!r} must be LOW,HIGH in dB (or 'clean')") from None
-    return lo, hi
-
-
-def cmd_train(args: argparse.Namespace) -> int:
-    import pandas as pd
-
-    from ..models.persistence import save
-    from ..models.splits import holdout_split
-    from ..models.training import train_cnn_model, train_feature_model
-    from ..simulate.dataset import load_dataset
-
-    out = Path(args.out)
-    if out.exists() and not (out / "card.json").exists():
-        raise UsageError(f"--out {out} exists and is not a rotorfault model")
-    if args.features and args.model != "feature":
-        raise UsageError("--features needs --model feature")
-    if args.features and args.denoise:
-        raise UsageError("--denoise applies when features are computed; a --features table "
-                         "keeps the denoising it was made with (rotorfault features --denoise)")
-    if not 0 < args.test_fraction < 1:
-        raise UsageError(f"--test-fraction={args.test_fraction} must lie in (0, 1)")
-    ds = load_dataset(args.data)
-    holdout = None
-    if args.holdout:
-        train_ids, test_ids = holdout_split(ds.metadata, args.holdout,
-                                            test_fraction=args.test_fraction, seed=args.seed,
-                                            parameter=args.holdout_parameter)
-        ds = ds.subset(train_ids)
-        holdout = {"by": args.holdout, "test_fraction": args.test_fraction,
-                   "parameter": args.holdout_parameter if args.holdout == "rotor" else None,
-                   "test_ids": [int(i) for i in test_ids]}
-        print(f"holding out {len(test_ids)} records ({args.holdout} split); training on "
-              f"{len(train_ids)}", file=sys.stderr)
-    if args.model == "cnn":
-        model, info = train_cnn_model(ds, snr_range=_snr_range(args.snr_range), seed=args.seed,
-                                      denoise=args.denoise, progress=True)
-    else:
-        table = pd.read_parquet(args.features) if args.features else None
-        made = dict(table.attrs.get(FEATURE_TABLE_ATTR, {})) if table is not None else {}
-        if table is not None and "record_id" in table:
-            table = table[table["record_id"].isin(ds.good)]
-        bar = ProgressBar(len(ds.good), label="features")
-        model, info = train_feature_model(ds, snr_range=_snr_range(args.snr_range),
-                                          seed=args.seed, features=table, denoise=args.denoise,
-                                          progress=lambda d, n: bar.update(d))
-        if table is not None:     # evaluate and score featurise as the table was made
-            info.update(denoise=made.get("denoise"), probe=made.get("probe", "disk"))
-    save(model, out, data_fingerprint=info["data_fingerprint"],
-         extra={"trained_on": info, "holdout": holdout})
-    print(f"trained the {args.model} model on {info['n_records']} records "
-          f"(SNR {args.snr_range} dB" + (f", denoised ({args.denoise})" if args.denoise else "")
-          + f"); saved to {out}"
-          + (f"; {len(holdout['test_ids'])} held-out records for evaluate" if holdout else ""))
-    return 0
-
-
-def cmd_evaluate(args: argparse.Namespace) -> int:
-    from ..models.persistence import read_card
-    from ..models.training import evaluate_model, write_report
-    from ..simulate.dataset import load_dataset
-
-    snrs = [None] if not args.snr else [float(s) for s in args.snr]
-    ds = load_dataset(args.data)
-    card = read_card(args.model)
-    same_data = card.get("training_data_fingerprint") == ds.info.get("fingerprint")
-    holdout = card.get("holdout")
-    ids = None
-    if same_data and holdout and not args.all_records:
-        ids = holdout["test_ids"]
-        print(f"evaluating the {len(ids)} records held out in training ({holdout['by']} "
-              "split)", file=sys.stderr)
-    elif same_data:
-        print("warning: the model was trained on this dataset; these scores are optimistic "
-              "(train with --holdout, or evaluate on a dataset with another seed)",
-              file=sys.stderr)
-    n_eval = len(ids) if ids is not None else len(ds.good)
-    bar = ProgressBar(n_eval * len(snrs), label="evaluate")
-    done = {"n": 0}
-
-    def tick(d: int, n: int) -> None:
-        bar.update(done["n"] + d)
-        if d == n:
-            done["n"] += n
-
-    report = evaluate_model(args.model, ds, snrs=snrs, progress=tick, ids=ids)
-    write_report(report, args.out)
-    print(report["per_label"].to_string(index=False))
-    print(f"\nexact match {report['exact_match']:.3f}, Hamming loss "
-          f"{report['hamming_loss']:.3f} over {report['n']} record-SNR pairs")
-    print(report["by_snr"].to_string())
-    print(f"report: {Path(args.out).resolve()}")
-    return 0
-
-
 def _score_inputs(items: Sequence[str]) -> tuple[list[Path], list[str]]:
     """Files to score and problems with the arguments: each argument a CSV file, or a
     directory whose ``*.csv`` files (any case, not in subdirectories) are all taken, except the
@@ -387,7 +200,7 @@ def cmd_score(args: argparse.Namespace) -> int:
     if out is not None:
         if out.suffix not in (".csv", ".json"):
             raise UsageError(f"--out {args.out} must end in .csv or .json")
-        _check_output_file(args.out)
+        check_output_file(args.out)
     if args.workers < 1:
         raise UsageError(f"--workers={args.workers} must be >= 1")
     if args.max_windows < 1:
@@ -454,7 +267,7 @@ def cmd_score(args: argparse.Namespace) -> int:
 def cmd_run(args: argparse.Namespace) -> int:
     from .run import resolve_run_config, run_pipeline, summary_table
 
-    _set_workers(args.workers)
+    set_workers(args.workers)
     cfg = resolve_run_config(args.config, machine=args.machine)
     out = Path(args.out) if args.out else Path("runs") / cfg.name
     what = (f"machine {cfg.generation.machine.name!r}, " if args.machine else "")
@@ -530,7 +343,7 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("dir", help="dataset directory")
     e.add_argument("--out", required=True, help="output directory")
     e.add_argument("--snr", type=float, help="add white noise at this SNR (dB)")
-    _choices(e.add_argument("--probe", default="disk"), _probe_choices)
+    lazy_choices(e.add_argument("--probe", default="disk"), probe_choices)
     e.add_argument("--keyphasor", action="store_true", help="add a keyphasor column")
     e.add_argument("--overwrite", action="store_true", help="replace a non-empty --out")
     e.set_defaults(func=cmd_export_csv)
@@ -539,43 +352,15 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("dir", help="dataset directory")
     f.add_argument("--out", required=True, help="output .parquet file")
     f.add_argument("--snr", type=float, help="add white noise at this SNR (dB) first")
-    _choices(f.add_argument("--denoise", help="wavelet-denoise the signals first with this "
-                            "threshold rule"), _denoise_choices)
+    lazy_choices(f.add_argument("--denoise", help="wavelet-denoise the signals first with this "
+                            "threshold rule"), denoise_choices)
     f.add_argument("--probe", help="probe plane: disk (default) or journal; for a machine "
                    "dataset one of its probes (default: the first)")
     f.add_argument("--speed", choices=("keyphasor", "estimate"), default="keyphasor",
                    help="speed from the keyphasor (default) or estimated from the signals")
     f.set_defaults(func=cmd_features)
 
-    t = sub.add_parser("train", help="train a fault classifier on a dataset")
-    t.add_argument("--data", required=True, help="dataset directory")
-    t.add_argument("--model", choices=("feature", "cnn"), default="feature",
-                   help="tree ensemble on the feature table, or 1-D CNN on the waveforms")
-    t.add_argument("--features", help="precomputed feature table (rotorfault features)")
-    t.add_argument("--out", required=True, help="model directory")
-    t.add_argument("--snr-range", default="0,40",
-                   help="SNR range (dB) drawn per record, LOW,HIGH or 'clean' (default 0,40)")
-    t.add_argument("--seed", type=int, default=0)
-    _choices(t.add_argument("--denoise", help="wavelet-denoise the noisy training signals first "
-                            "with this threshold rule (stored on the model; evaluate and score "
-                            "apply it again)"), _denoise_choices)
-    t.add_argument("--holdout", choices=("record", "speed", "rotor"),
-                   help="hold out part of the dataset for evaluate: random records, the "
-                   "fastest speed ratios, or the top of a rotor parameter's range")
-    t.add_argument("--test-fraction", type=float, default=0.3,
-                   help="share held out (default 0.3)")
-    t.add_argument("--holdout-parameter", default="factor_k0",
-                   help="metadata column of the rotor split (default factor_k0)")
-    t.set_defaults(func=cmd_train)
-
-    v = sub.add_parser("evaluate", help="evaluate a model on a dataset")
-    v.add_argument("--model", required=True, help="model directory")
-    v.add_argument("--data", required=True, help="dataset directory")
-    v.add_argument("--out", required=True, help="report directory (metrics.json and CSV)")
-    v.add_argument("--snr", nargs="*", help="SNRs (dB) to evaluate at (default: clean)")
-    v.add_argument("--all-records", action="store_true",
-                   help="evaluate every record even when the model holds some out")
-    v.set_defaults(func=cmd_evaluate)
+    add_model_parsers(sub)
 
     c = sub.add_parser("score", help="score vibration CSV files with a trained model",
                        description="Fault probabilities, decisions, speed and evidence for "

@@ -31,7 +31,8 @@ def add_fault_arguments(p: argparse.ArgumentParser, *, unbalance_default: str,
     :data:`rotorfault.simulate.fluid.FLUIDS`, imported when a value is checked or the help is
     shown; without, :func:`fault_record_options`' caller (``make_record``) refuses an unknown
     liquid and ``--help`` imports nothing."""
-    from .cli import _choices, _fluid_choices
+    from .cli_args import fluid_choices as liquids
+    from .cli_args import lazy_choices
 
     p.add_argument("--unbalance-um", type=float,
                    help=f"unbalance eccentricity (um); without it: {unbalance_default}")
@@ -48,7 +49,7 @@ def add_fault_arguments(p: argparse.ArgumentParser, *, unbalance_default: str,
     fluid = p.add_argument("--fluid", help="immerse the disk in this liquid"
                            + ("" if fluid_choices else " (water, oil, glycerol)"))
     if fluid_choices:
-        _choices(fluid, _fluid_choices)
+        lazy_choices(fluid, liquids)
     p.add_argument("--fluid-swirl", type=float, help="fluid swirl ratio (default 0.45)")
     p.add_argument("--fluid-density", type=float, help="override liquid density (kg/m^3)")
     p.add_argument("--fluid-viscosity-cst", type=float, help="override viscosity (cSt)")

@@ -27,7 +27,7 @@ _RPM = 2.0 * math.pi / 60.0
 
 def add_simulate_parser(sub: argparse._SubParsersAction) -> None:
     """Register the ``simulate`` sub-command on the CLI's sub-parsers."""
-    from .cli import _choices, _preset_choices, _probe_choices
+    from .cli_args import lazy_choices, preset_choices, probe_choices
 
     s = sub.add_parser(
         "simulate", help="simulate one steady-state record, or a run-up or coast-down, to CSV",
@@ -36,7 +36,7 @@ def add_simulate_parser(sub: argparse._SubParsersAction) -> None:
         "(columns t,x,y,speed_rpm), a linear ramp in --ramp-s seconds or an exponential "
         "coast-down with time constant --coast-down-tau-s. Give exactly one of --speed-rpm "
         "and --run-up.")
-    _choices(s.add_argument("--preset", required=True), _preset_choices)
+    lazy_choices(s.add_argument("--preset", required=True), preset_choices)
     s.add_argument("--speed-rpm", type=float, help="steady speed (rpm)")
     s.add_argument("--run-up", metavar="FROM:TO", help="run-up (FROM < TO) or coast-down "
                    "(FROM > TO) between two speeds (rpm); the record settles at FROM first")
@@ -52,7 +52,7 @@ def add_simulate_parser(sub: argparse._SubParsersAction) -> None:
     s.add_argument("--fs", type=float, default=10_000.0, help="sample rate, Hz (default 10000)")
     s.add_argument("--snr", type=float, help="add white noise at this SNR (dB)")
     s.add_argument("--seed", type=int, default=0, help="noise seed")
-    _choices(s.add_argument("--probe", default="disk"), _probe_choices)
+    lazy_choices(s.add_argument("--probe", default="disk"), probe_choices)
     s.add_argument("--keyphasor", action="store_true", help="add a keyphasor column")
     s.add_argument("--out", required=True, help="output CSV (t,x,y in s and m; speed_rpm)")
     s.set_defaults(func=cmd_simulate)
@@ -60,7 +60,7 @@ def add_simulate_parser(sub: argparse._SubParsersAction) -> None:
 
 def _run_up_speeds(text: str) -> tuple[float, float]:
     """``FROM:TO`` (rpm) as two finite positive, different numbers."""
-    from .cli import UsageError
+    from .cli_args import UsageError
 
     parts = text.split(":")
     try:
@@ -78,7 +78,7 @@ def _run_up_speeds(text: str) -> tuple[float, float]:
 
 
 def _check_arguments(args: argparse.Namespace) -> None:
-    from .cli import UsageError
+    from .cli_args import UsageError
 
     if (args.speed_rpm is None) == (args.run_up is None):
         raise UsageError("give exactly one of --speed-rpm RPM (steady) or --run-up FROM:TO")
@@ -148,7 +148,7 @@ def _profile(args: argparse.Namespace, record: dict):  # noqa: ANN202  (SpeedPro
     """The speed profile of ``--run-up``, checked against the speeds the preset supports."""
     from ..simulate.run_up import min_supported_speed
     from ..simulate.speed_profile import exponential_coast_down, linear_ramp
-    from .cli import UsageError
+    from .cli_args import UsageError
 
     rpm_from, rpm_to = _run_up_speeds(args.run_up)
     low = min_supported_speed(record)
@@ -178,9 +178,9 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     """Run the ``simulate`` command; exit 2 with one line for bad input, 1 if the record is
     flagged."""
     _check_arguments(args)
-    from .cli import _check_output_file
+    from .cli_args import check_output_file
 
-    _check_output_file(args.out)
+    check_output_file(args.out)
     if args.run_up is not None:
         return _simulate_run_up(args)
 

@@ -315,3 +315,24 @@ def test_a_valid_late_choice_is_accepted(tmp_path):
     assert main(["simulate", "--preset", "seed001", "--speed-rpm", "6000", "--fluid", "water",
                  "--probe", "journal", "--duration", "0.1", "--out", str(out)]) == 0
     assert out.exists()
+
+
+def test_train_adds_a_noise_free_copy_unless_told_not_to(tmp_path, capsys, tiny_table,
+                                                         write_toml):
+    tiny_table.update(n_records=24, shard_size=24)
+    tiny_table["record"]["duration_s"] = 0.5
+    tiny_table["speed"] = {"ratio": [0.5, 1.5]}
+    data = tmp_path / "data"
+    assert main(["generate", "--out", str(data), "--config",
+                 str(write_toml(tmp_path / "tiny.toml", tiny_table))]) == 0
+    n_good = len(load_dataset(data).good)
+    for flags, rows in (([], 2 * n_good), (["--no-clean-copy"], n_good)):
+        out = tmp_path / f"model{len(flags)}"
+        assert main(["train", "--data", str(data), "--out", str(out), *flags]) == 0
+        trained = json.loads((out / "card.json").read_text())["trained_on"]
+        assert trained["n_records"] == n_good and trained["n_rows"] == rows
+        assert trained["clean_copy"] is (not flags)
+    capsys.readouterr()
+    assert main(["train", "--data", str(data), "--model", "cnn", "--no-clean-copy",
+                 "--out", str(tmp_path / "x")]) == 2
+    assert "--no-clean-copy applies when the feature model" in capsys.readouterr().err
