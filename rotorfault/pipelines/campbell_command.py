@@ -1,5 +1,5 @@
 """``rotorfault campbell --preset P | --machine FILE``: natural frequencies against speed, the
-critical speeds, and (for a preset) their migration under looseness and rub.
+critical speeds, and their migration under looseness and rub.
 
 Kept out of ``cli.py`` so that the command line's start-up imports only argparse: NumPy and the
 models load when the command runs.  rpm and Hz live here, at the edge; the API
@@ -65,10 +65,10 @@ def add_campbell_parser(sub: argparse._SubParsersAction) -> None:
         "campbell", help="Campbell diagram: natural frequencies against speed, critical speeds",
         description="Damped natural frequencies of the linearised rotor at each speed (oil "
         "films linearised at that speed), the critical speeds (a natural frequency crossing "
-        "1X) and the 2X crossings. For a preset also the migration of seed 002: the natural "
-        "frequencies with the pedestal lifted (looseness lowers them) and with the disk in "
-        "full stator contact (rub raises them), from the preset's looseness and rub "
-        "parameters.")
+        "1X) and the 2X crossings, and the migration of seed 002: the natural frequencies "
+        "with the pedestal lifted (looseness lowers them) and with the disk in full stator "
+        "contact (rub raises them), from the preset's looseness and rub parameters or the "
+        "machine's fault tables.")
     src = c.add_mutually_exclusive_group(required=True)
     src.add_argument("--preset", help="rotor preset (see `rotorfault presets`)")
     src.add_argument("--machine", metavar="FILE", help="machine description (.toml), or a "
@@ -77,7 +77,7 @@ def add_campbell_parser(sub: argparse._SubParsersAction) -> None:
                    "the preset's supported range, or a machine's standstill to twice its "
                    "top operating speed)")
     c.add_argument("--no-migration", action="store_true",
-                   help="skip the looseness and rub cases (preset)")
+                   help="skip the looseness and rub cases")
     c.add_argument("--json", nargs="?", const="-", metavar="OUT",
                    help="write the diagram as JSON: to stdout, or to the file OUT")
     c.add_argument("--out", metavar="FIG.png", help="write the figure (PNG)")
@@ -141,7 +141,7 @@ def cmd_campbell(args: argparse.Namespace) -> int:
     else:
         from .machine_command import _load
 
-        diagram = machine_campbell(_load(args.machine), speeds)
+        diagram = machine_campbell(_load(args.machine), speeds, migration=not args.no_migration)
     data = diagram.to_dict()
     if fig_out is not None:
         from .campbell_plots import plot_campbell, save_figure

@@ -381,9 +381,51 @@ def default_machine_speeds(machine: Any, n: int = DEFAULT_N_SPEEDS) -> np.ndarra
     return np.linspace(lo, hi, int(n))
 
 
+#: Stiffness ratio of a lifted loose pedestal in a machine's migration diagram: the geometric
+#: middle of the machine generation's default range (0.05-0.3).
+MACHINE_LIFTED_KAPPA = math.sqrt(0.05 * 0.3)
+
+
+def migrated_machines(machine: Any) -> dict[str, Any]:
+    """The machine in the two linear states of seed 002's natural-frequency migration, for
+    the fault tables its description has: ``looseness`` (the loose bearing's pedestal lifted
+    off its base: its vertical stiffness times :data:`MACHINE_LIFTED_KAPPA`, the stiffness
+    of the lifted state of :func:`.looseness.pedestal_force`) and ``rub`` (the stator in full
+    contact: an isotropic ground spring of the geometric middle of the rub's ``stiffness``
+    range at the rub's node, added as a linear bearing).
+
+    Examples
+    --------
+    >>> from rotorfault.simulate.machine_file import builtin_machine
+    >>> cases = migrated_machines(builtin_machine())
+    >>> sorted(cases), len(cases["rub"].bearings) - len(builtin_machine().bearings)
+    (['looseness', 'rub'], 1)
+    """
+    from dataclasses import replace
+
+    from .machine_description import Bearing
+
+    out: dict[str, Any] = {}
+    faults = machine.faults
+    if faults.looseness is not None:
+        bearings = tuple(
+            replace(b, pedestal=replace(b.pedestal, ky=b.pedestal.ky * MACHINE_LIFTED_KAPPA))
+            if b.name == faults.looseness.bearing else b for b in machine.bearings)
+        out["looseness"] = replace(machine, bearings=bearings)
+    if faults.rub is not None:
+        at = faults.rub.at
+        position = machine.disk(at).position if isinstance(at, str) else float(at)
+        k = math.sqrt(faults.rub.stiffness[0] * faults.rub.stiffness[1])
+        stator = Bearing(name="stator (rub in full contact)", position=position,
+                         stiffness=((k, 0.0), (0.0, k)))
+        out["rub"] = replace(machine, bearings=(*machine.bearings, stator))
+    return out
+
+
 def machine_campbell(machine: Any, speeds_rad_s: object | None = None, *,
-                     n_modes: int | None = None) -> CampbellDiagram:
-    """Campbell diagram of a machine description (finite-element model).
+                     n_modes: int | None = None, migration: bool = True) -> CampbellDiagram:
+    """Campbell diagram of a machine description (finite-element model), with its migration
+    under looseness and rub.
 
     The critical speeds are :func:`.fe_linear.critical_speeds` up to the top speed of the
     grid (the search ``rotorfault machine`` runs), kept where they lie in the grid's range.
@@ -398,11 +440,14 @@ def machine_campbell(machine: Any, speeds_rad_s: object | None = None, *,
         :func:`default_machine_speeds`.
     n_modes : int, optional
         Modes per speed (default the machine summary's, 8).
+    migration : bool, default True
+        Also the diagram of each :func:`migrated_machines` state (the fault tables the
+        description has: a lifted loose pedestal lowers, a stator in full contact raises the
+        natural frequencies).
 
     Returns
     -------
     CampbellDiagram
-        ``migration`` is empty (the machine model has no linear looseness or rub state).
 
     Examples
     --------
@@ -423,6 +468,8 @@ def machine_campbell(machine: Any, speeds_rad_s: object | None = None, *,
     n_modes = N_MODES if n_modes is None else n_modes
     if isinstance(n_modes, bool) or not isinstance(n_modes, int) or n_modes < 1:
         raise ValueError(f"n_modes={n_modes!r} must be a positive integer")
+    if not isinstance(migration, bool):
+        raise ValueError(f"migration={migration!r} must be True or False")
     rotor = build_fe_rotor(machine)
     films = bool(rotor.oil_film_bearings())
     speeds = (default_machine_speeds(machine) if speeds_rad_s is None
@@ -438,5 +485,7 @@ def machine_campbell(machine: Any, speeds_rad_s: object | None = None, *,
             return row[np.isfinite(row)]
 
         crit2 = line_crossings(speeds, fn, 2.0, rows=freqs)
+        cases = {name: np.sort(campbell(build_fe_rotor(changed), speeds, n_modes), axis=1)
+                 for name, changed in (migrated_machines(machine) if migration else {}).items()}
     crit = crit[(crit >= speeds[0]) & (crit <= hi)] if crit.size else crit
-    return CampbellDiagram(f"machine {machine.name}", speeds, freqs, crit, crit2, {})
+    return CampbellDiagram(f"machine {machine.name}", speeds, freqs, crit, crit2, cases)

@@ -43,7 +43,12 @@ def test_campbell_machine_criticals_equal_machine_command(capsys):
                  "--json"]) == 0
     d = json.loads(capsys.readouterr().out)
     assert d["critical_speeds_rpm"] == summary["critical_speeds_rpm"]
-    assert len(d["natural_frequencies_hz"][0]) == 8 and "migration" not in d
+    assert len(d["natural_frequencies_hz"][0]) == 8
+    assert set(d["migration"]) == {"looseness", "rub"}            # its fault tables
+    assert d["migration"]["rub"]["lowest_hz_change_percent"] > 0
+    assert main(["campbell", "--machine", "two_disk_rig", "--speeds-rpm", "0:600:300",
+                 "--json", "--no-migration"]) == 0
+    assert "migration" not in json.loads(capsys.readouterr().out)
 
 
 def test_bifurcation_json_and_figure(tmp_path, capsys):

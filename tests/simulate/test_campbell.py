@@ -3,6 +3,9 @@ looseness and rub) and bifurcation sweeps (steady motion over speed, seed 001)."
 
 from __future__ import annotations
 
+from dataclasses import replace
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -18,16 +21,19 @@ from rotorfault.simulate.bifurcation import (
 )
 from rotorfault.simulate.build import parameter_row
 from rotorfault.simulate.campbell import (
+    MACHINE_LIFTED_KAPPA,
     RPM,
     contact_coefficients,
     default_preset_speeds,
     line_crossings,
     machine_campbell,
+    migrated_machines,
     preset_campbell,
 )
 from rotorfault.simulate.linear import first_critical_speed
 from rotorfault.simulate.machine_analysis import analyse_machine
-from rotorfault.simulate.machine_file import builtin_machine
+from rotorfault.simulate.machine_description import Faults
+from rotorfault.simulate.machine_file import builtin_machine, load_machine
 from rotorfault.simulate.records import make_record
 
 
@@ -123,10 +129,39 @@ class TestMachineCampbell:
     def test_criticals_equal_the_machine_summary(self):
         machine = builtin_machine()
         top = 2.0 * machine.operation.max_service_rpm      # the summary's search range
-        d = machine_campbell(machine, np.linspace(0.0, top / RPM, 25))
+        d = machine_campbell(machine, np.linspace(0.0, top / RPM, 25), migration=False)
         summary = analyse_machine(machine)
         assert d.to_dict()["critical_speeds_rpm"] == summary["critical_speeds_rpm"]
         assert d.frequencies.shape == (25, 8) and not d.migration
+
+    @pytest.mark.parametrize("name", ["two_disk_rig", "lab_rig"])
+    def test_migration_lifted_pedestal_lowers_full_contact_raises(self, name):
+        """Seed 002's migration on a machine: softening a support can only lower each
+        natural frequency at standstill, and the stator spring of a full rub raises the
+        lowest one (Rayleigh's monotonicity of the undamped eigenvalues)."""
+        machine = (builtin_machine() if name == "two_disk_rig" else
+                   load_machine(Path(__file__).parents[2] / "examples" / "lab_rig.toml"))
+        d = machine_campbell(machine, np.linspace(0.0, 1000.0, 5))
+        assert set(d.migration) == {"looseness", "rub"}
+        healthy, loose, rub = d.frequencies[0], d.migration["looseness"][0], d.migration["rub"][0]
+        assert np.all(loose <= healthy * (1 + 1e-9))
+        assert np.min(loose / healthy) < 0.99              # the loose support's mode drops
+        assert rub[0] > 1.01 * healthy[0]
+        migrated = migrated_machines(machine)
+        loose_bearing = machine.bearing(machine.faults.looseness.bearing)
+        lifted = migrated["looseness"].bearing(loose_bearing.name).pedestal
+        assert lifted.ky == pytest.approx(loose_bearing.pedestal.ky * MACHINE_LIFTED_KAPPA)
+        assert lifted.kx == loose_bearing.pedestal.kx       # only the vertical contact opens
+        data = d.to_dict()
+        assert data["migration"]["looseness"]["lowest_hz_change_percent"] <= 0
+        assert data["migration"]["rub"]["lowest_hz_change_percent"] > 0
+
+    def test_a_machine_without_fault_tables_has_no_migration(self):
+        bare = replace(builtin_machine(), faults=Faults())
+        assert migrated_machines(bare) == {}
+        assert not machine_campbell(bare, np.linspace(0.0, 500.0, 3)).migration
+        with pytest.raises(ValueError, match="True or False"):
+            machine_campbell(bare, np.linspace(0.0, 500.0, 3), migration=1)
 
     def test_bad_machine_argument(self):
         with pytest.raises(ValueError, match="MachineDescription"):
