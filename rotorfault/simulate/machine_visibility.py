@@ -23,14 +23,7 @@ import pandas as pd
 from .machine_description import MachineDescription
 from .machine_records import simulate_machine_records
 from .machine_reduction import MachineRecord
-from .visibility import (
-    TWIN_FLAGGED_COLUMN,
-    VISIBILITY_FAULTS,
-    effect_column,
-    effect_energy,
-    power_column,
-    visibility_columns,
-)
+from .visibility import VISIBILITY_FAULTS, effect_energy, measure_effects
 
 
 def machine_twin(record: MachineRecord, fault: str) -> MachineRecord:
@@ -86,57 +79,23 @@ def machine_fault_effects(machine: MachineDescription, records: Sequence[Machine
         ``effect_energy_<fault>`` sums the first probe's channels (the default probe).
     """
     channels = machine_channels(machine)
-    read = channels[:2]
     n_rec = len(records)
     sig = np.asarray(signals, dtype=np.float64)
     if sig.shape[:2] != (n_rec, len(channels)):
         raise ValueError(f"signals must have shape ({n_rec}, {len(channels)}, n_samples)")
-    cols = visibility_columns(channels)
-    out = pd.DataFrame(np.nan, index=range(n_rec), columns=cols[:-1])
-    out[TWIN_FLAGGED_COLUMN] = ""
     ok = [b for b in range(n_rec) if facts[b]["status"] == "ok"]
-    for b in ok:
-        stored = sig[b].astype(np.float32).astype(np.float64)
-        for c, p in zip(channels, stored.var(axis=-1)):
-            out.loc[b, power_column(c)] = p
-    jobs = [(b, f) for b in ok for f in VISIBILITY_FAULTS if int(labels[b].get(f, 0))]
-    if not jobs:
-        return out
-    reference = {b: sig[b] for b in ok}
 
-    def run(items: list[tuple[MachineRecord, float, float]]):
-        return simulate_machine_records(
-            machine, [r for r, _, _ in items], fs=fs, duration_s=duration_s,
-            transient_s=np.array([t for _, t, _ in items]),
-            max_dt=np.array([d for _, _, d in items]), n_modes=n_modes)
+    def simulate(items):
+        sim = simulate_machine_records(
+            machine, [records[b] if f is None else machine_twin(records[b], f)
+                      for b, f, _ in items],
+            fs=fs, duration_s=duration_s,
+            transient_s=np.array([facts[b]["transient_s"] for b, _, _ in items]),
+            max_dt=np.array([dt for _, _, dt in items]), n_modes=n_modes)
+        return sim.signals, sim.facts
 
-    sim = run([(machine_twin(records[b], f), facts[b]["transient_s"], facts[b]["dt_s"])
-               for b, f in jobs])
-    twin_sig = {job: sim.signals[j] for j, job in enumerate(jobs)}
-    twin_facts = {job: sim.facts[j] for j, job in enumerate(jobs)}
-    redo = sorted({b for b, f in jobs if twin_facts[(b, f)]["dt_s"] != facts[b]["dt_s"]})
-    if redo:               # a twin needs a smaller step: rerun its record and twins at it
-        group = {b: [job for job in jobs if job[0] == b] for b in redo}
-        step = {b: min(twin_facts[job]["dt_s"] for job in group[b]) for b in redo}
-        items = [(records[b], facts[b]["transient_s"], step[b]) for b in redo]
-        items += [(machine_twin(records[b], f), facts[b]["transient_s"], step[b])
-                  for b in redo for _, f in group[b]]
-        sim2 = run(items)
-        for k, b in enumerate(redo):
-            reference[b] = sim2.signals[k]
-        k = len(redo)
-        for b in redo:
-            for job in group[b]:
-                twin_sig[job], twin_facts[job] = sim2.signals[k], sim2.facts[k]
-                k += 1
-    for b, f in jobs:
-        if twin_facts[(b, f)]["status"] != "ok" or not np.all(np.isfinite(reference[b])):
-            flagged = out.loc[b, TWIN_FLAGGED_COLUMN]
-            out.loc[b, TWIN_FLAGGED_COLUMN] = f if not flagged else f"{flagged},{f}"
-            continue
-        energy = effect_energy(twin_sig[(b, f)] - reference[b], fs,
-                               records[b].omega / (2 * math.pi))
-        for c, e in zip(channels, energy):
-            out.loc[b, effect_column(f, c)] = e
-        out.loc[b, effect_column(f)] = sum(energy[channels.index(c)] for c in read)
-    return out
+    def energy(b, diff):
+        return effect_energy(diff, fs, records[b].omega / (2 * math.pi))
+
+    return measure_effects(labels, facts, sig, ok, simulate, energy, channels=channels,
+                           stored=channels, read=channels[:2])

@@ -29,7 +29,7 @@ import pandas as pd
 from .records import CHANNELS
 from .run_up import simulate_run_ups
 from .speed_profile import SpeedProfile
-from .visibility import measure_effects
+from .visibility import measure_effects, twin_record
 
 #: Revolutions per block over which a run-up effect's mean and 1X line are removed.
 EFFECT_BLOCK_REVS = 1
@@ -136,14 +136,16 @@ def run_up_fault_effects(records: Sequence[dict[str, Any]], profiles: Sequence[S
     ok = [b for b in range(n_rec) if facts[b]["status"] == "ok" and profiles[b] is not None]
 
     def simulate(items):
-        res = simulate_run_ups([rec for _, rec in items], [profiles[b] for b, _ in items],
-                               fs=fs, highest_order=highest_order)
+        recs = [{**(records[b] if f is None else twin_record(records[b], f)), "max_dt": dt}
+                for b, f, dt in items]
+        res = simulate_run_ups(recs, [profiles[b] for b, _, _ in items], fs=fs,
+                               highest_order=highest_order)
         return [r.signals for r in res], [r.facts for r in res]
 
     def energy(b, diff):
         return block_effect_energy(diff, angles[b])
 
-    return measure_effects(records, labels, facts, sig, ok, simulate, energy)
+    return measure_effects(labels, facts, sig, ok, simulate, energy)
 
 
 __all__ = ["EFFECT_BLOCK_REVS", "block_effect_energy", "run_up_fault_effects"]

@@ -201,29 +201,29 @@ def noise_sigma(signal_power, snr_db) -> np.ndarray:
     return np.sqrt(p / 10.0 ** (snr / 10.0))
 
 
-def simulate_twins(jobs: Sequence[tuple[int, str]], records: Sequence[dict[str, Any]],
-                   facts: Sequence[dict[str, Any]], reference: dict[int, np.ndarray],
-                   simulate) -> tuple[dict[int, np.ndarray], dict[tuple[int, str], tuple]]:
+def simulate_twins(jobs: Sequence[tuple[int, str]], facts: Sequence[dict[str, Any]],
+                   reference: dict[int, np.ndarray], simulate
+                   ) -> tuple[dict[int, np.ndarray], dict[tuple[int, str], tuple]]:
     """Integrate the twins ``jobs`` (``(record index, fault)``) at their records' steps.
 
-    ``simulate(items)`` integrates ``items``, a list of ``(record index, record)``, and returns
-    ``(signals, facts)`` one per item.  Each twin gets its record's step (``max_dt`` = the
-    record's ``dt_s``); where a twin needs a smaller stable step, its record is integrated
-    again with its twins at that step, so that every effect is a difference of two runs at
-    one step.  Returns the reference signal of each record (``reference``, updated where a
-    record was integrated again) and ``(signals, facts)`` of each twin.
+    ``simulate(items)`` integrates ``items``, a list of ``(record index, fault, max_dt)``:
+    the record with that fault removed (``fault`` None: the record itself), with its step
+    capped at ``max_dt``; it returns ``(signals, facts)``, one per item.  Each twin gets its
+    record's step (``facts[b]["dt_s"]``); where a twin needs a smaller stable step, its
+    record is integrated again with its twins at that step, so that every effect is a
+    difference of two runs at one step.  Returns the reference signal of each record
+    (``reference``, updated where a record was integrated again) and ``(signals, facts)`` of
+    each twin.
     """
-    sig, fac = simulate([(b, {**twin_record(records[b], f), "max_dt": facts[b]["dt_s"]})
-                         for b, f in jobs])
+    sig, fac = simulate([(b, f, facts[b]["dt_s"]) for b, f in jobs])
     twin = {job: (sig[j], fac[j]) for j, job in enumerate(jobs)}
     reference = dict(reference)
     redo = sorted({b for b, f in jobs if twin[(b, f)][1]["dt_s"] != facts[b]["dt_s"]})
     if redo:               # a twin needs a smaller step: rerun its record and twins at it
         group = {b: [job for job in jobs if job[0] == b] for b in redo}
         step = {b: min(twin[job][1]["dt_s"] for job in group[b]) for b in redo}
-        items = [(b, {**records[b], "max_dt": step[b]}) for b in redo]
-        items += [(b, {**twin_record(records[b], f), "max_dt": step[b]}) for b in redo
-                  for _, f in group[b]]
+        items = [(b, None, step[b]) for b in redo]
+        items += [(b, f, step[b]) for b in redo for _, f in group[b]]
         sig2, fac2 = simulate(items)
         for k, b in enumerate(redo):
             reference[b] = sig2[k]
@@ -235,26 +235,34 @@ def simulate_twins(jobs: Sequence[tuple[int, str]], records: Sequence[dict[str, 
     return reference, twin
 
 
-def measure_effects(records: Sequence[dict[str, Any]], labels: Sequence[dict[str, int]],
-                    facts: Sequence[dict[str, Any]], signals: np.ndarray, ok: Sequence[int],
-                    simulate, energy) -> pd.DataFrame:
+def measure_effects(labels: Sequence[dict[str, int]], facts: Sequence[dict[str, Any]],
+                    signals: np.ndarray, ok: Sequence[int], simulate, energy, *,
+                    channels: Sequence[str] = CHANNELS,
+                    stored: Sequence[str] = EFFECT_CHANNELS,
+                    read: Sequence[str] = DEFAULT_READ_CHANNELS) -> pd.DataFrame:
     """The :func:`visibility_columns` of records: powers of the ``ok`` records, twins of their
     present faults (:func:`simulate_twins` with ``simulate``) and each effect's energy per
-    channel, ``energy(record index, difference)`` of the twin - record difference of shape
-    ``(len(EFFECT_CHANNELS), n_samples)`` (steady: :func:`effect_energy`; run-ups:
-    :func:`~rotorfault.simulate.transient_visibility.block_effect_energy`)."""
-    cidx = [CHANNELS.index(c) for c in EFFECT_CHANNELS]
-    out = pd.DataFrame(np.nan, index=range(len(records)), columns=visibility_columns()[:-1])
+    channel.
+
+    ``signals`` (records, ``channels``, samples) are the records' clean signals; the powers
+    and energies are stored for the ``stored`` channels, and ``effect_energy_<fault>`` sums
+    the ``read`` ones.  ``energy(record index, difference)`` measures the twin - record
+    difference of shape ``(len(stored), n_samples)`` (steady: :func:`effect_energy`;
+    run-ups: :func:`~rotorfault.simulate.transient_visibility.block_effect_energy`).  The
+    presets, their run-ups and the machines (:mod:`.machine_visibility`) all measure
+    through this one function."""
+    cidx = [list(channels).index(c) for c in stored]
+    out = pd.DataFrame(np.nan, index=range(len(labels)),
+                       columns=visibility_columns(stored)[:-1])
     out[TWIN_FLAGGED_COLUMN] = ""
     for b in ok:
-        stored = signals[b, cidx].astype(np.float32).astype(np.float64)
-        for c, p in zip(EFFECT_CHANNELS, stored.var(axis=-1)):
+        kept = signals[b, cidx].astype(np.float32).astype(np.float64)   # as stored
+        for c, p in zip(stored, kept.var(axis=-1)):
             out.loc[b, power_column(c)] = p
-    jobs = [(b, f) for b in ok for f in VISIBILITY_FAULTS if int(labels[b][f])]
+    jobs = [(b, f) for b in ok for f in VISIBILITY_FAULTS if int(labels[b].get(f, 0))]
     if not jobs:
         return out
-    reference, twin = simulate_twins(jobs, records, facts, {b: signals[b] for b in ok},
-                                     simulate)
+    reference, twin = simulate_twins(jobs, facts, {b: signals[b] for b in ok}, simulate)
     for b, f in jobs:
         t_sig, t_facts = twin[(b, f)]
         if t_facts["status"] != "ok" or not np.all(np.isfinite(reference[b])):
@@ -262,10 +270,9 @@ def measure_effects(records: Sequence[dict[str, Any]], labels: Sequence[dict[str
             out.loc[b, TWIN_FLAGGED_COLUMN] = f if not flagged else f"{flagged},{f}"
             continue
         e = energy(b, t_sig[cidx] - reference[b][cidx])
-        for c, value in zip(EFFECT_CHANNELS, e):
+        for c, value in zip(stored, e):
             out.loc[b, effect_column(f, c)] = value
-        out.loc[b, effect_column(f)] = sum(e[EFFECT_CHANNELS.index(c)]
-                                           for c in DEFAULT_READ_CHANNELS)
+        out.loc[b, effect_column(f)] = sum(e[list(stored).index(c)] for c in read)
     return out
 
 
@@ -317,13 +324,15 @@ def fault_effects(records: Sequence[dict[str, Any]], labels: Sequence[dict[str, 
     ok = [b for b in range(n_rec) if facts[b]["status"] == "ok"]
 
     def simulate(items):
-        sim = simulate_records([rec for _, rec in items], fs=fs, duration_s=duration_s)
+        recs = [{**(records[b] if f is None else twin_record(records[b], f)), "max_dt": dt}
+                for b, f, dt in items]
+        sim = simulate_records(recs, fs=fs, duration_s=duration_s)
         return sim.signals, sim.facts
 
     def energy(b, diff):
         return effect_energy(diff, fs, records[b]["omega"] / (2 * math.pi))
 
-    return measure_effects(records, labels, facts, sig, ok, simulate, energy)
+    return measure_effects(labels, facts, sig, ok, simulate, energy)
 
 
 def fault_dprime(metadata: pd.DataFrame, fault: str, snr_db=None, *,
