@@ -5,11 +5,13 @@ of its inputs and of its training rows, each fitted with several model seeds on 
 training set and scored on the test set at 10 dB, so that a difference counts only where it
 is larger than the seed-to-seed spread.
 
-Variants: (a) the run's model; (b) + cos/sin of the phase columns; (c) + plane comparison
+Variants: (a) the run's model (each training record at its drawn SNR and once noise-free,
+``features.train_clean_copy``); (b) + cos/sin of the phase columns; (c) + plane comparison
 (log y/x amplitude ratios at 0.5X, 1X, 2X, 3X); (d) every column, absolute amplitudes
 included; (e) half the training records; (f) three noise draws per training record (noise
 augmentation); (2x) twice the training records (a second training set of another seed);
-(g) wavelet-denoised features, with a90 per fault at 0 and 10 dB raw against denoised.
+(g) wavelet-denoised features, with a90 per fault at 0 and 10 dB raw against denoised;
+(h) without the noise-free copy.
 """
 
 from __future__ import annotations
@@ -50,7 +52,8 @@ NOISE_DRAWS = 3
 @dataclass(frozen=True)
 class Variant:
     """One candidate: its columns (``relative``, ``phase``, ``planes`` or ``all``), its
-    training rows (``all``, ``half``, ``noise`` or ``more``) and whether its features are
+    training rows (``all``, ``half``, ``noise``, ``more`` or ``noclean``: without the
+    noise-free copy every other variant has, as the run does) and whether its features are
     wavelet-denoised (training and test alike)."""
 
     key: str
@@ -69,6 +72,7 @@ VARIANTS = (
     Variant("f", f"{NOISE_DRAWS} noise draws per training record", rows="noise"),
     Variant("2x", "2x training records (second training seed)", rows="more"),
     Variant("g", f"wavelet-denoised features ({DENOISE})", denoised=True),
+    Variant("h", "without the noise-free copy of each training record", rows="noclean"),
 )
 
 
@@ -120,14 +124,16 @@ def drawn_snrs(ds: Dataset, seed: int, draw: int) -> np.ndarray:
 
 
 def training_rows(work: Path, ds: Dataset, meta: pd.DataFrame, seed: int, *, draws: int = 1,
-                  denoised: bool = False, id_offset: int = 0):
+                  denoised: bool = False, id_offset: int = 0,
+                  clean: bool = RUN.train_clean_copy):
     """Full design, labels and groups (record ids + ``id_offset``) of a training set: one row
-    per good record, plane and noise draw."""
+    per good record, plane and noise draw, and with ``clean`` (the run's default) one more
+    noise-free row per record and plane."""
     Xs, Ys, groups = [], [], []
-    for draw in range(draws):
-        snrs = drawn_snrs(ds, seed, draw)
-        tag = "drawn0-40" + (f"-draw{draw}" if draw else "") + (f"-{DENOISE}" if denoised
-                                                                else "")
+    for draw in range(draws + int(clean)):
+        snrs = drawn_snrs(ds, seed, draw) if draw < draws else None
+        tag = ("clean" if snrs is None else "drawn0-40" + (f"-draw{draw}" if draw else "")) + (
+            f"-{DENOISE}" if denoised else "")
         for plane in run_planes():
             feats = features(work, ds, tag, snrs, DENOISE if denoised else None, probe=plane)
             X, Y = design(meta, feats)
@@ -168,7 +174,8 @@ def candidates_section(rep: Report, st: Stages, work: Path, args, train: Dataset
     def train_set(v: Variant):
         X, Y, g = training_rows(work, train, tr_meta, args.train_seed,
                                 draws=NOISE_DRAWS if v.rows == "noise" else 1,
-                                denoised=v.denoised)
+                                denoised=v.denoised,
+                                clean=RUN.train_clean_copy and v.rows != "noclean")
         if v.rows == "half":
             keep = np.isin(g, half)
             X, Y, g = X[keep].reset_index(drop=True), Y[keep], g[keep]
