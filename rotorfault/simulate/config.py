@@ -16,31 +16,18 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from .config_values import ConfigError, Interval, check_interval, check_keys, check_number
 from .crack import BREATHING_MODELS, BREATHING_REFERENCES
 from .fluid import FLUIDS
 from .parameters import CHOICES, PARAMETERS
 from .presets import get_preset, preset_names
-
-
-class ConfigError(ValueError):
-    """A config value is missing, unknown or out of range."""
-
-
-@dataclass(frozen=True)
-class Interval:
-    """Closed interval ``[low, high]`` drawn uniformly (``log=True``: log-uniformly)."""
-
-    low: float
-    high: float
-    log: bool = False
-
-    def draw(self, rng) -> float:
-        if self.low == self.high:
-            return self.low
-        if self.log:
-            return float(math.exp(rng.uniform(math.log(self.low), math.log(self.high))))
-        return float(rng.uniform(self.low, self.high))
-
+from .transient_config import (
+    TRANSIENT_HIGHEST_ORDER,
+    TRANSIENT_KEYS,
+    TRANSIENT_PROFILES,
+    TransientConfig,
+    parse_transient,
+)
 
 #: Speed bands by running speed / the record's own first critical speed: ``(low, high, name)``,
 #: ``low <= ratio < high``.  The sampler draws each record's band as part of the balanced
@@ -99,40 +86,6 @@ class SpeedRule:
         if lo < hi or (a == b and low * omega_c <= a < high * omega_c):
             return lo, hi
         return None
-
-
-#: Transient profiles a ``[transient]`` section may ask for.
-TRANSIENT_PROFILES = ("run_up", "coast_down", "coast_down_exponential")
-#: Highest shaft order a transient record must keep in the anti-alias passband (the transient
-#: features read orders up to 5X, :mod:`~rotorfault.features.transient`).
-TRANSIENT_HIGHEST_ORDER = 5.0
-
-
-@dataclass(frozen=True)
-class TransientConfig:
-    """Speed profile of the records of a transient dataset (the ``[transient]`` section).
-
-    Every record runs between ``speed_ratio[0]`` and ``speed_ratio[1]`` times its own first
-    critical speed in ``ramp_s``, sampled at ``fs_hz``: a linear ramp (``run_up``: low to
-    high, ``coast_down``: high to low) or an exponential coast-down from high to low
-    (``coast_down_exponential``: a machine left to drag, ``omega = omega_top exp(-t / tau)``
-    with ``tau = ramp_s / ln(top / low)``, so every record is ``ramp_s`` long and spends
-    more time at low speed).  Its faults and severities are drawn as a steady
-    record's at the top speed of the ramp (the operating speed), so labels and the rules
-    that clear inactive faults are those of steady datasets.  The low end is raised to
-    1.1 times the lowest speed the record's oil film supports where it lies below
-    (``seed001``; the metadata column ``profile_ratio_low`` says where a ramp started).
-    """
-
-    profile: str = "run_up"
-    speed_ratio: tuple[float, float] = (0.3, 1.5)
-    ramp_s: float = 3.0
-    fs_hz: float = 2000.0
-
-    @property
-    def ratio_top(self) -> float:
-        """Speed ratio at which the record's severities are drawn (the ramp's top)."""
-        return self.speed_ratio[1]
 
 
 @dataclass(frozen=True)
@@ -214,45 +167,8 @@ _SECTIONS = {
     "rub": {"clearance_ratio", "stiffness_factor", "friction"},
     "looseness": {"kappa", "gap_um", "min_lift_ratio"},
     "fluid": {"liquids", "swirl"},
-    "transient": {"profile", "speed_ratio", "ramp_s", "fs_hz"},
+    "transient": TRANSIENT_KEYS,
 }
-
-
-def _number(key: str, value: Any, low=None, high=None, *, low_open=False, integer=False):
-    if isinstance(value, bool) or not isinstance(value, int | float) or (
-            integer and not isinstance(value, int)):
-        kind = "an integer" if integer else "a number"
-        raise ConfigError(f"{key} must be {kind}, got {value!r}")
-    ok = math.isfinite(value)
-    if low is not None:
-        ok &= value > low if low_open else value >= low
-    if high is not None:
-        ok &= value <= high
-    if not ok:
-        lo = "-inf" if low is None else f"{low:g}"
-        hi = "inf" if high is None else f"{high:g}"
-        raise ConfigError(f"{key}={value!r} is outside the allowed range "
-                          f"{'(' if low_open or low is None else '['}{lo}, {hi}"
-                          f"{']' if high is not None else ')'}")
-    return value
-
-
-def _interval(key: str, value: Any, low=None, high=None, *, low_open=False, log=False,
-              scale=1.0) -> Interval:
-    if not (isinstance(value, list) and len(value) == 2):
-        raise ConfigError(f"{key} must be a [low, high] pair, got {value!r}")
-    lo = _number(f"{key}[0]", value[0], low, high, low_open=low_open or log)
-    hi = _number(f"{key}[1]", value[1], low, high, low_open=low_open or log)
-    if hi < lo:
-        raise ConfigError(f"{key}: low {lo:g} exceeds high {hi:g}")
-    return Interval(lo * scale, hi * scale, log)
-
-
-def _check_keys(where: str, table: dict, allowed: set[str]) -> None:
-    for key in table:
-        if key not in allowed:
-            raise ConfigError(f"unknown config key {where}{key!r}; valid: "
-                              f"{', '.join(sorted(allowed))}")
 
 
 def _speed(table: Any, where: str) -> SpeedRule:
@@ -262,7 +178,7 @@ def _speed(table: Any, where: str) -> SpeedRule:
     if len(kinds) != 1:
         raise ConfigError(f"{where} needs exactly one of ratio, rpm, rad_s")
     kind = kinds[0]
-    interval = _interval(f"{where}.{kind}", table[kind], 0.0, 1e6, low_open=True)
+    interval = check_interval(f"{where}.{kind}", table[kind], 0.0, 1e6, low_open=True)
     bands: tuple[str, ...] = ()
     if "bands" in table:
         raw = table["bands"]
@@ -316,27 +232,27 @@ def parse_config(table: dict[str, Any]) -> GenerationConfig:
     >>> parse_config({"crack": {"depth": [0.2, 1.5]}})
     Traceback (most recent call last):
     ...
-    rotorfault.simulate.config.ConfigError: crack.depth[1]=1.5 is outside the allowed range (0, 1]
+    rotorfault.simulate.config_values.ConfigError: crack.depth[1]=1.5 is outside the allowed range (0, 1]
     """
-    _check_keys("", table, _TOP)
+    check_keys("", table, _TOP)
     for sec, allowed in _SECTIONS.items():
         if sec in table:
             if not isinstance(table[sec], dict):
                 raise ConfigError(f"{sec} must be a table")
-            _check_keys(f"{sec}.", table[sec], allowed)
+            check_keys(f"{sec}.", table[sec], allowed)
     kw: dict[str, Any] = {}
     if "name" in table:
         if not isinstance(table["name"], str) or not table["name"].strip():
             raise ConfigError("name must be a non-empty string")
         kw["name"] = table["name"]
     if "seed" in table:
-        kw["seed"] = _number("seed", table["seed"], 0, 2**63 - 1, integer=True)
+        kw["seed"] = check_number("seed", table["seed"], 0, 2**63 - 1, integer=True)
     if "n_records" in table:
-        kw["n_records"] = _number("n_records", table["n_records"], 1, 10**8, integer=True)
+        kw["n_records"] = check_number("n_records", table["n_records"], 1, 10**8, integer=True)
     if "shard_size" in table:
-        kw["shard_size"] = _number("shard_size", table["shard_size"], 1, 10**6, integer=True)
+        kw["shard_size"] = check_number("shard_size", table["shard_size"], 1, 10**6, integer=True)
     if "max_attempts" in table:
-        kw["max_attempts"] = _number("max_attempts", table["max_attempts"], 1, 100,
+        kw["max_attempts"] = check_number("max_attempts", table["max_attempts"], 1, 100,
                                      integer=True)
     if "balanced" in table:
         if not isinstance(table["balanced"], bool):
@@ -352,24 +268,24 @@ def parse_config(table: dict[str, Any]) -> GenerationConfig:
     kw["presets"] = tuple(presets)
     rec = table.get("record", {})
     if "duration_s" in rec:
-        kw["duration_s"] = _number("record.duration_s", rec["duration_s"], 0.0, 600.0,
+        kw["duration_s"] = check_number("record.duration_s", rec["duration_s"], 0.0, 600.0,
                                    low_open=True)
     if "fs_hz" in rec:
-        kw["fs_hz"] = _number("record.fs_hz", rec["fs_hz"], 0.0, 1e7, low_open=True)
+        kw["fs_hz"] = check_number("record.fs_hz", rec["fs_hz"], 0.0, 1e7, low_open=True)
 
     speed_table = table.get("speed", {"ratio": [0.3, 2.2]})
     if not isinstance(speed_table, dict):
         raise ConfigError("speed must be a table")
     nested = {k: v for k, v in speed_table.items() if isinstance(v, dict)}
     flat = {k: v for k, v in speed_table.items() if not isinstance(v, dict)}
-    _check_keys("speed.", flat, {"ratio", "rpm", "rad_s", "bands"})
+    check_keys("speed.", flat, {"ratio", "rpm", "rad_s", "bands"})
     if set(flat) == {"bands"}:
         flat = {**flat, "ratio": [0.3, 2.2]}
     speed = {"*": _speed(flat or {"ratio": [0.3, 2.2]}, "speed")}
     for name, sub in nested.items():
         if name not in preset_names():
             raise ConfigError(f"speed.{name}: unknown preset; valid: {', '.join(preset_names())}")
-        _check_keys(f"speed.{name}.", sub, {"ratio", "rpm", "rad_s", "bands"})
+        check_keys(f"speed.{name}.", sub, {"ratio", "rpm", "rad_s", "bands"})
         speed[name] = _speed(sub, f"speed.{name}")
     kw["speed"] = speed
 
@@ -380,7 +296,7 @@ def parse_config(table: dict[str, Any]) -> GenerationConfig:
                               + (" (the sampler draws it from its own section)"
                                  if key in SAMPLER_OWNED else
                                  f"; valid: {', '.join(sorted(set(PARAMETERS) - SAMPLER_OWNED))}"))
-        randomise[key] = _interval(f"randomise.{key}", value, 0.0, 100.0, log=True)
+        randomise[key] = check_interval(f"randomise.{key}", value, 0.0, 100.0, log=True)
     kw["randomise"] = randomise
     overrides: dict[str, Any] = {}
     for key, value in table.get("overrides", {}).items():
@@ -405,13 +321,13 @@ def parse_config(table: dict[str, Any]) -> GenerationConfig:
 
     unb = table.get("unbalance", {})
     if "healthy_grade_mm_s" in unb:
-        kw["unbalance_healthy_grade"] = _interval("unbalance.healthy_grade_mm_s",
+        kw["unbalance_healthy_grade"] = check_interval("unbalance.healthy_grade_mm_s",
                                                   unb["healthy_grade_mm_s"], 0.0, 1e4, log=True)
     if "fault_grade_mm_s" in unb:
-        kw["unbalance_fault_grade"] = _interval("unbalance.fault_grade_mm_s",
+        kw["unbalance_fault_grade"] = check_interval("unbalance.fault_grade_mm_s",
                                                 unb["fault_grade_mm_s"], 0.0, 1e4, log=True)
     if "max_eccentricity_um" in unb:
-        kw["max_unbalance_e"] = 1e-6 * _number("unbalance.max_eccentricity_um",
+        kw["max_unbalance_e"] = 1e-6 * check_number("unbalance.max_eccentricity_um",
                                                 unb["max_eccentricity_um"], 0.0, 1e4,
                                                 low_open=True)
     healthy = kw.get("unbalance_healthy_grade", GenerationConfig.unbalance_healthy_grade)
@@ -421,9 +337,9 @@ def parse_config(table: dict[str, Any]) -> GenerationConfig:
                           f"(got healthy up to {healthy.high:g}, fault from {fault.low:g})")
     crack = table.get("crack", {})
     if "depth" in crack:
-        kw["crack_depth"] = _interval("crack.depth", crack["depth"], 0.0, 1.0, low_open=True)
+        kw["crack_depth"] = check_interval("crack.depth", crack["depth"], 0.0, 1.0, low_open=True)
     if "beta_deg" in crack:
-        kw["crack_beta"] = _interval("crack.beta_deg", crack["beta_deg"], -720.0, 720.0,
+        kw["crack_beta"] = check_interval("crack.beta_deg", crack["beta_deg"], -720.0, 720.0,
                                      scale=math.pi / 180.0)
     if "model" in crack:
         if crack["model"] not in BREATHING_MODELS:
@@ -437,22 +353,22 @@ def parse_config(table: dict[str, Any]) -> GenerationConfig:
         kw["crack_reference"] = crack["reference"]
     rub = table.get("rub", {})
     if "clearance_ratio" in rub:
-        kw["rub_clearance_ratio"] = _interval("rub.clearance_ratio", rub["clearance_ratio"],
+        kw["rub_clearance_ratio"] = check_interval("rub.clearance_ratio", rub["clearance_ratio"],
                                               0.0, 1.0, low_open=True)
     if "stiffness_factor" in rub:
-        kw["rub_stiffness_factor"] = _interval("rub.stiffness_factor", rub["stiffness_factor"],
+        kw["rub_stiffness_factor"] = check_interval("rub.stiffness_factor", rub["stiffness_factor"],
                                                0.0, 100.0, log=True)
     if "friction" in rub:
-        kw["rub_friction"] = _interval("rub.friction", rub["friction"], 0.0, 2.0)
+        kw["rub_friction"] = check_interval("rub.friction", rub["friction"], 0.0, 2.0)
     loose = table.get("looseness", {})
     if "kappa" in loose:
-        kw["loose_kappa"] = _interval("looseness.kappa", loose["kappa"], 0.0, 1.0,
+        kw["loose_kappa"] = check_interval("looseness.kappa", loose["kappa"], 0.0, 1.0,
                                       low_open=True)
     if "gap_um" in loose:
-        kw["loose_gap"] = _interval("looseness.gap_um", loose["gap_um"], 0.0, 1e4,
+        kw["loose_gap"] = check_interval("looseness.gap_um", loose["gap_um"], 0.0, 1e4,
                                     low_open=True, scale=1e-6)
     if "min_lift_ratio" in loose:
-        kw["loose_min_lift_ratio"] = _number("looseness.min_lift_ratio",
+        kw["loose_min_lift_ratio"] = check_number("looseness.min_lift_ratio",
                                              loose["min_lift_ratio"], 0.0, 100.0)
     fl = table.get("fluid", {})
     if "liquids" in fl:
@@ -465,57 +381,13 @@ def parse_config(table: dict[str, Any]) -> GenerationConfig:
                                   f"{', '.join(FLUIDS)}")
         kw["liquids"] = tuple(liquids)
     if "swirl" in fl:
-        kw["fluid_swirl"] = _interval("fluid.swirl", fl["swirl"], 0.0, 1.0)
+        kw["fluid_swirl"] = check_interval("fluid.swirl", fl["swirl"], 0.0, 1.0)
     if "transient" in table:
         kw["transient"] = parse_transient(table["transient"])
     cfg = GenerationConfig(**kw)
     _check_preset_ranges(cfg)
     _check_sample_rate(cfg)
     return _resolve_bands(cfg)
-
-
-def parse_transient(table: Any, where: str = "transient") -> TransientConfig:
-    """Validate a ``[transient]`` table into a :class:`TransientConfig`.
-
-    Raises
-    ------
-    ConfigError
-        One line naming the bad key and what is allowed.
-
-    Examples
-    --------
-    >>> parse_transient({"speed_ratio": [0.3, 1.6], "ramp_s": 2.0}).speed_ratio
-    (0.3, 1.6)
-    >>> parse_transient({"ramp_s": -1})  # doctest: +ELLIPSIS
-    Traceback (most recent call last):
-    ...
-    rotorfault.simulate.config.ConfigError: transient.ramp_s=-1 is outside ... (0, 600]
-    """
-    if not isinstance(table, dict):
-        raise ConfigError(f"{where} must be a table")
-    _check_keys(f"{where}.", table, _SECTIONS["transient"])
-    kw: dict[str, Any] = {}
-    if "profile" in table:
-        if table["profile"] not in TRANSIENT_PROFILES:
-            raise ConfigError(f"{where}.profile={table['profile']!r} is not one of "
-                              f"{', '.join(TRANSIENT_PROFILES)}")
-        kw["profile"] = table["profile"]
-    if "speed_ratio" in table:
-        iv = _interval(f"{where}.speed_ratio", table["speed_ratio"], 0.0, 10.0, low_open=True)
-        if not iv.high > iv.low:
-            raise ConfigError(f"{where}.speed_ratio must span a range of speeds (low < high), "
-                              f"got {table['speed_ratio']!r}")
-        kw["speed_ratio"] = (float(iv.low), float(iv.high))
-    if "ramp_s" in table:
-        kw["ramp_s"] = float(_number(f"{where}.ramp_s", table["ramp_s"], 0.0, 600.0,
-                                     low_open=True))
-    if "fs_hz" in table:
-        kw["fs_hz"] = float(_number(f"{where}.fs_hz", table["fs_hz"], 0.0, 1e7, low_open=True))
-    cfg = TransientConfig(**kw)
-    if cfg.ramp_s * cfg.fs_hz < 64:
-        raise ConfigError(f"{where}.ramp_s * {where}.fs_hz must give at least 64 samples "
-                          f"(got {cfg.ramp_s * cfg.fs_hz:g})")
-    return cfg
 
 
 def _resolve_bands(cfg: GenerationConfig) -> GenerationConfig:
@@ -614,3 +486,9 @@ def load_config(path: str | Path | None = None, **overrides: Any) -> GenerationC
         raise ConfigError(f"config file {p} is not valid TOML: {exc}") from None
     table.update({k: v for k, v in overrides.items() if v is not None})
     return parse_config(table)
+
+
+__all__ = ["BAND_NAMES", "SAMPLER_OWNED", "SPEED_BANDS", "TRANSIENT_HIGHEST_ORDER",
+           "TRANSIENT_PROFILES", "ConfigError", "GenerationConfig", "Interval", "SpeedRule",
+           "TransientConfig", "band_limits", "default_bands", "default_config_path",
+           "load_config", "parse_config", "parse_transient", "speed_band"]
