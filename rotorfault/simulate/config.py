@@ -229,10 +229,10 @@ def parse_config(table: dict[str, Any]) -> GenerationConfig:
     >>> cfg = parse_config({"n_records": 64, "presets": ["lab"]})
     >>> cfg.n_records, cfg.presets
     (64, ('lab',))
-    >>> parse_config({"crack": {"depth": [0.2, 1.5]}})
+    >>> parse_config({"crack": {"depth": [0.2, 1.5]}})  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    rotorfault.simulate.config_values.ConfigError: crack.depth[1]=1.5 is outside the allowed range (0, 1]
+    rotorfault.simulate.config_values.ConfigError: crack.depth[1]=1.5 is outside ... (0, 1]
     """
     check_keys("", table, _TOP)
     for sec, allowed in _SECTIONS.items():

@@ -28,7 +28,6 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 from numba import njit
-from scipy.signal import firwin
 
 from ._jit import jit, jit_parallel, prange
 from .model import (
@@ -64,18 +63,19 @@ from .speed_profile import (
     PR_W0,
     profile_at,
 )
+from .step_plan import (
+    FIR_HALF_TAPS_PER_Q,
+    StepPlan,
+    anti_alias_taps,
+)
 
 #: Record status codes written by the kernel.
 STATUS_NAMES = ("ok", "non_finite", "diverged", "bearing_eccentricity", "dry_whip")
 STATUS_OK, STATUS_NONFINITE, STATUS_DIVERGED, STATUS_ECCENTRICITY, STATUS_DRY_WHIP = range(5)
 
-#: Half-length of the anti-alias FIR in output samples: ``M = FIR_HALF_TAPS_PER_Q * q`` steps.
-FIR_HALF_TAPS_PER_Q = 16
 #: Dry whip: at least this contact fraction with at least this share of it whirling backwards.
 DRY_WHIP_CONTACT = 0.5
 DRY_WHIP_BACKWARD = 0.5
-#: Passband edge of the anti-alias filter as a fraction of the output rate ``fs``.
-PASSBAND_FRACTION = 0.38
 
 # columns of the per-record statistics array
 (ST_STATUS, ST_CONTACT, ST_LIFTOFF, ST_MAX_ECC, ST_MAX_PEN, ST_N_POINCARE, ST_FAIL_TIME,
@@ -415,128 +415,6 @@ def _integrate_kernel(state0, params, dt, n_transient, n_lead, q, taps_bank, n_o
         for i in range(k, n_rec, n_threads):
             _integrate_record(order[i], state0, params, dt, n_transient, n_lead, q,
                               taps_bank, n_out, signals, poincare, stats, profiles)
-
-
-def anti_alias_taps(q: int) -> np.ndarray:
-    """Zero-phase low-pass FIR for decimation by ``q``: ``32 q + 1`` Kaiser taps (beta 8), flat
-    to 0.01 dB up to ``0.37 fs`` (0.02 dB at ``0.38 fs``) and at least 80 dB down from
-    ``0.6 fs`` (``fs`` = output rate, so nothing above ``0.6 fs`` folds below ``0.4 fs``), unit
-    DC gain.
-
-    Examples
-    --------
-    >>> taps = anti_alias_taps(5)
-    >>> taps.size, round(float(taps.sum()), 12)
-    (161, 1.0)
-    """
-    if int(q) != q or q < 2:
-        raise ValueError(f"q={q} must be an integer >= 2")
-    taps = firwin(2 * FIR_HALF_TAPS_PER_Q * q + 1, 0.9 / q, window=("kaiser", 8.0))
-    return taps / taps.sum()
-
-
-@dataclass(frozen=True)
-class StepPlan:
-    """Integration plan of a batch: per-record step (s), decimation factor and step counts.
-
-    The kept window of record ``b`` starts at ``t0 = n_transient[b] dt[b]``; its integration
-    starts ``n_lead[b]`` steps before ``t = 0`` (negative: after ``t = 0``), i.e.
-    ``n_transient + n_lead`` steps before the window, so a record can settle for longer or
-    shorter than ``t0`` while the window keeps its times and phase; None means no lead (the
-    integration starts at ``t = 0``).
-    """
-
-    dt: np.ndarray
-    q: np.ndarray
-    n_transient: np.ndarray
-    n_out: int
-    fs: float
-    n_lead: np.ndarray | None = None
-
-    @property
-    def lead(self) -> np.ndarray:
-        """Steps integrated before ``t = 0`` (negative: the start is after ``t = 0``), shape
-        ``(B,)`` (zeros without a lead)."""
-        if self.n_lead is None:
-            return np.zeros(np.shape(self.dt), dtype=np.int64)
-        return np.asarray(self.n_lead, dtype=np.int64)
-
-    @property
-    def t_start(self) -> np.ndarray:
-        """Time (s) of each record's initial state (``-n_lead dt``, 0 without a lead)."""
-        return -self.lead * self.dt
-
-    @property
-    def n_settle(self) -> np.ndarray:
-        """Steps integrated before the kept window (``n_transient + n_lead``)."""
-        return self.n_transient + self.lead
-
-
-def plan_steps(omega, fs: float, duration_s: float, transient_s, *, steps_per_rev,
-               max_dt, settle_s=None) -> StepPlan:
-    """Choose per-record steps: ``dt = 1 / (q fs)`` with the smallest integer ``q`` such that
-    ``dt <= min(2 pi / (steps_per_rev omega), max_dt)`` (physics.md 8.1 and 8.5).
-
-    Parameters
-    ----------
-    omega : ndarray of shape (B,)
-        Spin speeds (rad/s), > 0.
-    fs : float
-        Output (sensor) sample rate (Hz).
-    duration_s : float
-        Kept record length (s); ``n_out = round(duration_s * fs)`` samples.
-    transient_s : float or ndarray of shape (B,)
-        Discarded start (s).
-    steps_per_rev : float or ndarray of shape (B,)
-        Minimum integration steps per revolution.
-    max_dt : float or ndarray of shape (B,)
-        Largest step allowed by the stiffness of the model (s).
-    settle_s : float or ndarray of shape (B,), optional
-        Integrated time before the kept window (s; at least the filter's half-length): the
-        integration starts at ``t = transient_s - settle_s`` (``n_lead`` steps before
-        ``t = 0``), so the window keeps its times.  Default: ``transient_s`` (start at 0).
-
-    Returns
-    -------
-    StepPlan
-
-    Examples
-    --------
-    >>> plan = plan_steps(np.array([700.0, 1500.0]), 10_000.0, 1.0, 0.3, steps_per_rev=200,
-    ...                   max_dt=2e-5)
-    >>> plan.q.tolist(), plan.dt.tolist(), plan.n_out
-    ([5, 5], [2e-05, 2e-05], 10000)
-    """
-    omega = np.asarray(omega, dtype=float)
-    if omega.ndim != 1 or omega.size == 0 or not np.all(np.isfinite(omega)) or np.any(omega <= 0):
-        raise ValueError("omega must be a non-empty 1-D array of positive speeds (rad/s)")
-    if not (np.isfinite(fs) and fs > 0 and np.isfinite(duration_s) and duration_s * fs >= 1):
-        raise ValueError(f"fs={fs} and duration_s={duration_s} must give at least one sample")
-    for name, val in (("transient_s", transient_s), ("steps_per_rev", steps_per_rev),
-                      ("max_dt", max_dt)):
-        arr = np.asarray(val, dtype=float)
-        if not np.all(np.isfinite(arr)) or np.any(arr < 0) or (name != "transient_s"
-                                                               and np.any(arr == 0)):
-            raise ValueError(f"{name} must be finite and positive")
-    dt_rule = np.minimum(2.0 * np.pi / (np.asarray(steps_per_rev, float) * omega),
-                         np.asarray(max_dt, float))
-    # q >= 2: the output is always anti-alias filtered (physics.md 8.5)
-    q = np.maximum(np.ceil(1.0 / (fs * dt_rule) - 1e-9), 2).astype(np.int64)
-    dt = 1.0 / (q * fs)
-    n_out = int(round(duration_s * fs))
-    half = FIR_HALF_TAPS_PER_Q * q
-    n_transient = np.maximum(np.round(np.asarray(transient_s, float) / dt).astype(np.int64),
-                             half)
-    n_lead = None
-    if settle_s is not None:
-        settle = np.asarray(settle_s, dtype=float)
-        if not np.all(np.isfinite(settle)):
-            raise ValueError("settle_s must be finite")
-        n_settle = np.maximum(np.round(settle / dt).astype(np.int64), half)
-        n_lead = np.broadcast_to(n_settle - n_transient, dt.shape).copy()
-    n_transient = np.broadcast_to(n_transient, dt.shape).copy()
-    return StepPlan(dt=dt, q=q, n_transient=n_transient, n_out=n_out, fs=float(fs),
-                    n_lead=n_lead)
 
 
 @dataclass

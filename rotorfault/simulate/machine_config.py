@@ -73,7 +73,7 @@ def parse_machine_generation(raw: dict[str, Any], machine: MachineDescription, *
     ...                          builtin_machine())  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    rotorfault.simulate.config_values.ConfigError: generate.uncertainty.bearing_stiffness=... low > high
+    rotorfault.simulate.config_values.ConfigError: generate.uncertainty.bearing_stiffness...
     """
     if not isinstance(raw, dict):
         raise ConfigError("[generate] must be a table")

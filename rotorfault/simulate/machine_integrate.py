@@ -1,6 +1,6 @@
 """Batched RK4 of reduced machine records (the finite-element counterpart of :mod:`.integrate`).
 
-The step plan (:func:`.integrate.plan_steps`), the anti-alias filter and decimation
+The step plan (:func:`.step_plan.plan_steps`), the anti-alias filter and decimation
 (:func:`.integrate.fir_decimate`), the keyphasor-synchronous Poincare sampling
 (:func:`.integrate.hermite`) and the record status codes are those of the 4-DOF integrator;
 so are the force laws, called at their physical nodes through the mode-shape rows of
@@ -21,14 +21,11 @@ from .fluid import fluid_force
 from .integrate import (
     DRY_WHIP_BACKWARD,
     DRY_WHIP_CONTACT,
-    FIR_HALF_TAPS_PER_Q,
     STATUS_DIVERGED,
     STATUS_DRY_WHIP,
     STATUS_ECCENTRICITY,
     STATUS_NONFINITE,
     STATUS_OK,
-    StepPlan,
-    anti_alias_taps,
     fir_decimate,
     hermite,
 )
@@ -36,6 +33,7 @@ from .looseness import pedestal_force
 from .machine_reduction import ReducedRecord
 from .oil_film import capone_force
 from .rub import rub_force
+from .step_plan import FIR_HALF_TAPS_PER_Q, StepPlan, anti_alias_taps
 
 #: Scalar parameters of a machine record, in kernel order.
 MACHINE_PARAM_NAMES = (
@@ -370,7 +368,7 @@ def integrate_machine_batch(records: list[ReducedRecord], params: np.ndarray, pl
     records : list of ReducedRecord
     params : ndarray of shape (B, len(MACHINE_PARAM_NAMES))
     plan : StepPlan
-        From :func:`.integrate.plan_steps` for these records.
+        From :func:`.step_plan.plan_steps` for these records.
     """
     n_rec = len(records)
     if n_rec == 0:

@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from .integrate import PASSBAND_FRACTION, STATUS_NAMES, plan_steps
+from .integrate import STATUS_NAMES
 from .linear import RK4_STABILITY_MARGIN
 from .machine_description import MachineDescription
 from .machine_integrate import (
@@ -34,6 +34,7 @@ from .machine_integrate import (
 )
 from .machine_reduction import MachineRecord, count_modes, reduce_record
 from .motion import classify_motion, poincare_drift
+from .step_plan import PASSBAND_FRACTION, plan_steps
 
 #: Integration defaults of machine records.
 STEPS_PER_REV = 128

@@ -11,10 +11,11 @@ import numpy as np
 from . import model as m
 from .build import parameter_row
 from .fluid import FLUIDS, Fluid, get_fluid
-from .integrate import PASSBAND_FRACTION, STATUS_NAMES, integrate_batch, plan_steps
+from .integrate import STATUS_NAMES, integrate_batch
 from .motion import classify_motion, poincare_drift
 from .parameters import validate_record
 from .presets import get_preset
+from .step_plan import PASSBAND_FRACTION, plan_steps
 from .warm_start import LinearStart, linear_start
 
 #: Stored signal channels, in storage order (metres, bearing-centre-line frame).

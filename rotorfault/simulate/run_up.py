@@ -21,7 +21,7 @@ from scipy.optimize import brentq
 
 from . import model as m
 from .build import parameter_row, static_state
-from .integrate import STATUS_NAMES, integrate_batch, plan_steps
+from .integrate import STATUS_NAMES, integrate_batch
 from .linear import stable_time_step
 from .records import (
     _DOF_OF_CHANNEL,
@@ -32,6 +32,7 @@ from .records import (
     warm_settle_time,
 )
 from .speed_profile import SpeedProfile, evaluate_row
+from .step_plan import plan_steps
 from .warm_start import linear_start
 
 #: Largest static journal eccentricity (oil film) at the lowest speed of a run-up: below the

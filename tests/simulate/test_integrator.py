@@ -13,9 +13,9 @@ from rotorfault.features import order_amplitudes
 from rotorfault.simulate import CHANNELS, get_preset, make_record, simulate_records
 from rotorfault.simulate import model as m
 from rotorfault.simulate.build import parameter_row, static_state
-from rotorfault.simulate.integrate import PASSBAND_FRACTION, anti_alias_taps, plan_steps
 from rotorfault.simulate.linear import unbalance_response
 from rotorfault.simulate.records import check_sample_rate
+from rotorfault.simulate.step_plan import PASSBAND_FRACTION, anti_alias_taps, plan_steps
 from rotorfault.simulate.warm_start import linear_steady_state
 
 WC = get_preset("lab").first_critical_speed

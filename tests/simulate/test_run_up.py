@@ -11,7 +11,7 @@ import pytest
 from rotorfault.simulate import make_record, simulate_records
 from rotorfault.simulate import model as m
 from rotorfault.simulate.build import parameter_row, static_state
-from rotorfault.simulate.integrate import integrate_batch, plan_steps
+from rotorfault.simulate.integrate import integrate_batch
 from rotorfault.simulate.linear import first_critical_speed
 from rotorfault.simulate.records import keyphasor_from_angle, keyphasor_signal
 from rotorfault.simulate.run_up import min_supported_speed, simulate_run_up
@@ -23,6 +23,7 @@ from rotorfault.simulate.speed_profile import (
     exponential_coast_down,
     linear_ramp,
 )
+from rotorfault.simulate.step_plan import plan_steps
 
 
 def per_revolution_order(angle: np.ndarray, x: np.ndarray, omega: np.ndarray, order: float
