@@ -15,7 +15,13 @@ from ..features.dataset import dataset_features, probe_channels
 from ..features.wavelet import RULES, denoise_records
 from ..simulate.config import SPEED_BANDS  # speed bands of the design and the breakdown
 from ..simulate.dataset import Dataset, load_dataset
-from ..simulate.visibility import VISIBILITY_FAULTS, fault_dprime, has_visibility
+from ..simulate.visibility import (
+    VISIBILITY_FAULTS,
+    fault_dprime,
+    fault_dprime_orbit,
+    has_orbit_visibility,
+    has_visibility,
+)
 from .feature_classifier import FeatureClassifier
 from .metrics import multilabel_report
 from .persistence import load, read_card, save
@@ -244,7 +250,11 @@ def evaluate_model(model: FeatureClassifier | str | Path, data: str | Path | Dat
         :func:`~rotorfault.models.visibility.visibility_report` with d' over the channels
         the model reads (the feature model's probe plane, the CNN's four probes) and
         ``channels`` naming them.  d' is over the whole record; the CNN reads only its last
-        ``n_revs`` revolutions, resampled, so for it d' is an upper bound.
+        ``n_revs`` revolutions, resampled, so for it d' is an upper bound.  Where the test
+        set has the orbit-aware effects
+        (:func:`~rotorfault.simulate.visibility.orbit_effect_energy`), also
+        ``visibility_orbit``: the same report with the d' that counts a change of the 1X
+        orbit's shape (which an unknown unbalance cannot make).
     """
     if isinstance(model, str | Path):
         clf = load(model)
@@ -305,6 +315,11 @@ def evaluate_model(model: FeatureClassifier | str | Path, data: str | Path | Dat
                   for f in VISIBILITY_FAULTS if f in names}
         report["visibility"] = {**visibility_report(Y, pred, names, dprime, snr),
                                 "channels": list(channels)}
+        if has_orbit_visibility(meta, channels):    # the 1X orbit's shape counted too
+            orbit = {f: fault_dprime_orbit(meta, f, snr, channels=channels)
+                     for f in VISIBILITY_FAULTS if f in names}
+            report["visibility_orbit"] = {**visibility_report(Y, pred, names, orbit, snr),
+                                          "channels": list(channels)}
     return report
 
 

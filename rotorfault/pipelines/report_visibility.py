@@ -123,7 +123,45 @@ def visibility_section(metrics: Mapping) -> str:
         f"Exact match over the records whose present crack, rub and looseness all have d' "
         f"&ge; {threshold:g} (records with none of them included), against over all records.")
     return (note + _pod_figure(models, labels) + _label_table(models, labels)
-            + "<h3>Exact match over visible records</h3>" + em_note + _snr_table(models))
+            + "<h3>Exact match over visible records</h3>" + em_note + _snr_table(models)
+            + _orbit_section(metrics, labels))
+
+
+def _orbit_section(metrics: Mapping, labels: list[str]) -> str:
+    """The feature model against the orbit-aware d' (a change of the 1X orbit's shape
+    counts), beside the per-channel d' above; empty where the metrics have none."""
+    orbit = metrics.get("visibility_orbit")
+    plain = metrics.get("visibility")
+    if not orbit or not plain:
+        return ""
+    head = ["fault", "a90", "a90 (orbit)", "recall d'&lt;1", "recall d'&lt;1 (orbit)",
+            "false alarms"]
+    rows = []
+    for lab in labels:
+        a, b = plain["labels"].get(lab), orbit["labels"].get(lab)
+        if not a or not b:
+            continue
+        ba, bb = a.get("blind") or {}, b.get("blind") or {}
+        rows.append([f"<b>{_esc(lab)}</b>",
+                     "never" if a["a90"] is None else _num(a["a90"], 1),
+                     "never" if b["a90"] is None else _num(b["a90"], 1),
+                     f"{_num(ba.get('recall'))} <small>(n {_int(ba.get('n'))})</small>",
+                     f"{_num(bb.get('recall'))} <small>(n {_int(bb.get('n'))})</small>",
+                     _num(a["false_alarm_rate"])])
+    em = orbit.get("exact_match_visible") or {}
+    note = _note(
+        "The d' above removes a 1X line from each channel on its own, and with it any change a "
+        "fault makes to the shape of the 1X orbit. An unknown unbalance of a rotor with one "
+        "unbalance plane scales and turns its 1X orbit but cannot change that shape; the "
+        "orbit-aware d' removes only that (one complex factor times the twin's 1X orbit) and a "
+        "mean per channel. A model that 'sees' a fault below d' = 1 of the first kind but not "
+        "of the second reads the orbit's shape, a physical signature. Exact match over the "
+        "records visible by the orbit-aware d': "
+        + ", ".join(f"{_esc(k)} dB {_num(v['exact_match'])} (n {_int(v['n'])})"
+                    if k != "clean" else f"clean {_num(v['exact_match'])} (n {_int(v['n'])})"
+                    for k, v in em.items()) + ".")
+    return ("<h3>With the 1X orbit's shape counted (feature model)</h3>" + note
+            + _table(head, rows))
 
 
 __all__ = ["validate_visibility", "visibility_section"]

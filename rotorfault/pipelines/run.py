@@ -59,7 +59,7 @@ STEPS_FILE = "steps.json"
 STEP_SCHEMA = {"generate": 1, "features": 2, "train": 3, "evaluate": 6}
 #: Version of the fault-visibility measurement of the test set (twins, effect energies): part
 #: of the test set's cache key only, so that the training set is not made again.
-TEST_VISIBILITY = 1
+TEST_VISIBILITY = 2      # 2: with the orbit-aware effects
 
 
 def _hash(obj: Any) -> str:
@@ -192,7 +192,7 @@ def _report_tables(report: dict) -> dict[str, Any]:
     reliability = {label: {"mean_proba": curve["mean_proba"].tolist(),
                            "observed": curve["observed"].tolist(), "n": curve["n"].tolist()}
                    for label, curve in report.get("reliability", {}).items()}
-    extra = {"visibility": report["visibility"]} if "visibility" in report else {}
+    extra = {k: report[k] for k in ("visibility", "visibility_orbit") if k in report}
     return _clean({**extra,
         "n": report["n"], "exact_match": report["exact_match"],
         "hamming_loss": report["hamming_loss"], "per_label": per_label,
@@ -448,6 +448,8 @@ def run_pipeline(config: str | Path | RunConfig | None = None, out: str | Path |
         "models": models,
         "visibility": ({"model": "feature", **evals["feature"]["visibility"]}
                        if "visibility" in evals["feature"] else None),
+        "visibility_orbit": ({"model": "feature", **evals["feature"]["visibility_orbit"]}
+                             if "visibility_orbit" in evals["feature"] else None),
         "other_probe": evals["feature"].get("other_probe"),
         "denoised_model": ({"exact_match": evals["feature_denoised"]["exact_match"],
                             "hamming_loss": evals["feature_denoised"]["hamming_loss"],

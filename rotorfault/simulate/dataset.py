@@ -44,7 +44,7 @@ from .labels import FAULT_LABELS, LABELS, PRESET_PROBES, class_id, class_name
 from .machine_sampling import MachineGenerationConfig, generate_machine_shard
 from .records import CHANNELS, simulate_records
 from .sampling import inactive_faults, sample_scenario
-from .visibility import fault_effects
+from .visibility import VISIBILITY_VERSION, fault_effects
 
 
 def _write_json(path: Path, obj: Any) -> None:
@@ -217,6 +217,7 @@ def _info(cfg: GenerationConfig | MachineGenerationConfig, visibility: bool = Fa
         "n_shards": math.ceil(cfg.n_records / cfg.shard_size),
         "frame": "bearing centre line, X horizontal, Y up; static sag included",
         "visibility": bool(visibility),
+        "visibility_version": VISIBILITY_VERSION if visibility else None,
         **({"transient": cfg.to_dict()["transient"]}
            if not machine and cfg.transient is not None else {}),
     }
@@ -266,13 +267,16 @@ def generate_dataset(out: str | Path, config: GenerationConfig, *,
             raise DatasetError(f"{info_path} is corrupt; pass --overwrite to start again") from None
         same = (old.get("fingerprint") == info["fingerprint"]
                 and old.get("rotorfault_version") == info["rotorfault_version"]
-                and bool(old.get("visibility", False)) == info["visibility"])
+                and bool(old.get("visibility", False)) == info["visibility"]
+                and old.get("visibility_version") == info["visibility_version"])
         if not same:
             if not overwrite:
                 what = ("a different config" if old.get("fingerprint") != info["fingerprint"]
                         else f"rotorfault {old.get('rotorfault_version')}"
                         if old.get("rotorfault_version") != info["rotorfault_version"]
-                        else "fault visibility " + ("on" if old.get("visibility") else "off"))
+                        else "fault visibility " + ("off" if not old.get("visibility") else
+                                                    f"version {old.get('visibility_version')}"
+                                                    if info["visibility"] else "on"))
                 raise DatasetError(f"{root} holds a dataset made with {what}; choose another "
                                    "--out or pass --overwrite")
             shutil.rmtree(root / "shards", ignore_errors=True)

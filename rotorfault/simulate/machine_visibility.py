@@ -97,5 +97,12 @@ def machine_fault_effects(machine: MachineDescription, records: Sequence[Machine
     def energy(b, diff):
         return effect_energy(diff, fs, records[b].omega / (2 * math.pi))
 
+    planes = (machine.faults.unbalance.planes if machine.faults.unbalance is not None
+              else machine.disks)                   # the sampler's unbalance planes
+    one_plane = len(planes) < 2
+
+    def orbit(b):
+        return fs, records[b].omega / (2 * math.pi), one_plane
+
     return measure_effects(labels, facts, sig, ok, simulate, energy, channels=channels,
-                           stored=channels, read=channels[:2])
+                           stored=channels, read=channels[:2], orbit=orbit)

@@ -37,6 +37,9 @@ import pandas as pd
 
 from .records import CHANNELS, simulate_records
 
+#: Version of what a test set's twins measure, kept in its ``dataset.json``: a dataset made
+#: with another version is made again (1: per-channel effects; 2: also the orbit-aware ones).
+VISIBILITY_VERSION = 2
 #: Faults whose visibility is measured (unbalance is a 1X fault: its effect is removed by
 #: construction; the medium is not a fault).
 VISIBILITY_FAULTS = ("crack", "rub", "looseness")
@@ -90,6 +93,33 @@ def has_visibility(metadata: pd.DataFrame, channels: Sequence[str] | None = None
         channels = [c.removeprefix("signal_power_") for c in metadata.columns
                     if c.startswith("signal_power_")] or list(EFFECT_CHANNELS)
     return all(c in metadata.columns for c in visibility_columns(channels))
+
+
+def probe_pairs(channels: Sequence[str]) -> list[str]:
+    """Probes whose x and y are both among ``channels``, in order.
+
+    Examples
+    --------
+    >>> probe_pairs(["disk_x", "disk_y", "journal_x", "journal_y"])
+    ['disk', 'journal']
+    """
+    out = []
+    for c in channels:
+        probe = c[:-2]
+        if probe not in out and f"{probe}_x" in channels and f"{probe}_y" in channels:
+            out.append(probe)
+    return out
+
+
+def orbit_columns(probes: Sequence[str]) -> list[str]:
+    """The orbit-aware effect columns (:func:`orbit_column`) of every fault at ``probes``."""
+    return [orbit_column(f, p) for f in VISIBILITY_FAULTS for p in probes]
+
+
+def has_orbit_visibility(metadata: pd.DataFrame, channels: Sequence[str]) -> bool:
+    """Whether the metadata carries the orbit-aware effects of the probes of ``channels``."""
+    probes = probe_pairs(channels)
+    return bool(probes) and all(c in metadata.columns for c in orbit_columns(probes))
 
 
 def _check_fault(fault: str) -> None:
@@ -182,6 +212,98 @@ def effect_energy(difference: np.ndarray, fs: float, speed_hz: float) -> np.ndar
     return np.einsum("...i,...i->...", resid, resid)
 
 
+def orbit_column(fault: str, probe: str) -> str:
+    """Metadata column of a fault's orbit-aware effect at one probe (dimensionless: d'^2 at
+    0 dB SNR, :func:`orbit_effect_energy`).
+
+    Examples
+    --------
+    >>> orbit_column("looseness", "disk")
+    'effect_orbit_looseness_disk'
+    """
+    _check_fault(fault)
+    if not (isinstance(probe, str) and probe):
+        raise ValueError(f"probe={probe!r} must be a probe name")
+    return f"effect_orbit_{fault}_{probe}"
+
+
+def orbit_effect_energy(difference, twin, fs: float, speed_hz: float, power) -> float:
+    """Whitened energy of an x/y effect after removing what an unknown unbalance and sag could
+    produce on a rotor with one unbalance plane: a mean per channel and *one* 1X line of the
+    orbit shape the twin has (its x and y 1X phasors scaled and turned by one complex factor).
+
+    The contract d' (:func:`effect_energy`) removes a 1X line from each channel on its own,
+    and with it any change a fault makes to the *shape* of the 1X orbit (its ellipticity, its
+    tilt, the x/y ratio); an unknown unbalance scales and turns a one-plane rotor's 1X orbit
+    but cannot change its shape.  This is the ideal observer's d' when that is all that is
+    unknown; the twin's own 1X orbit stands for the machine's unbalance response shape.
+
+    Parameters
+    ----------
+    difference, twin : array_like of shape (2, n_samples)
+        The effect (twin - record) and the twin, x and y of one probe (m), noise-free.
+    fs, speed_hz : float
+        Sample rate and rotation frequency (Hz).
+    power : array_like of shape (2,)
+        Variance of the record's stored x and y (m^2): the noise model's scale, whose inverse
+        square root whitens the two channels before the joint fit.
+
+    Returns
+    -------
+    energy : float
+        ``sum_c r_c^2 / P_c`` of the residual ``r`` of the joint least-squares fit: d'^2 at an
+        SNR of 0 dB (times ``10^(SNR/10)`` at another).  Where the twin has no 1X line, or a
+        channel no variation, the per-channel removal of :func:`effect_energy` is used.
+
+    Examples
+    --------
+    >>> t = np.arange(2000) / 1000.0
+    >>> twin = np.stack([np.cos(2 * np.pi * 10 * t), np.sin(2 * np.pi * 10 * t)])  # circle
+    >>> same = 0.1 * np.stack([np.cos(2 * np.pi * 10 * t + 1), np.sin(2 * np.pi * 10 * t + 1)])
+    >>> round(orbit_effect_energy(same, twin, 1000.0, 10.0, [0.5, 0.5]), 9)   # unbalance-like
+    0.0
+    >>> flat = 0.1 * np.stack([np.cos(2 * np.pi * 10 * t), 0 * t])            # shape change
+    >>> round(orbit_effect_energy(flat, twin, 1000.0, 10.0, [0.5, 0.5]), 6)   # half of it left
+    10.0
+    >>> round(float(effect_energy(flat, 1000.0, 10.0).sum()), 9)              # the contract's
+    0.0
+    """
+    d = np.asarray(difference, dtype=np.float64)
+    tw = np.asarray(twin, dtype=np.float64)
+    pw = np.asarray(power, dtype=np.float64)
+    if d.shape != tw.shape or d.ndim != 2 or d.shape[0] != 2 or pw.shape != (2,):
+        raise ValueError("difference and twin must have shape (2, n_samples), power (2,)")
+    if not (np.all(np.isfinite(d)) and np.all(np.isfinite(tw)) and np.all(np.isfinite(pw))):
+        raise ValueError("difference, twin and power must be finite")
+    per_channel = effect_energy(d, fs, speed_hz)           # checks fs, speed, length
+    if np.any(pw <= 0):
+        return float(np.sum(np.where(pw > 0, per_channel / np.where(pw > 0, pw, 1.0),
+                                     np.where(per_channel > 0, np.inf, 0.0))))
+    n = d.shape[1]
+    t = np.arange(n) / fs
+    c, s = np.cos(2 * np.pi * speed_hz * t), np.sin(2 * np.pi * speed_hz * t)
+    q, _ = np.linalg.qr(np.stack([np.ones(n), c, s], axis=1))
+    coef = (tw @ q) @ q.T                                  # the twin's mean + 1X per channel
+    one_x = coef - coef.mean(axis=1, keepdims=True)
+    w = 1.0 / np.sqrt(pw)
+    if not np.any(np.abs(one_x) * w[:, None] > 1e-9 * np.abs(tw * w[:, None]).max()):
+        return float(np.sum(per_channel / pw))
+    # the twin's 1X orbit and its quarter-turn (the complex factor's real and imaginary parts)
+    a_c = 2.0 / n * (tw @ c)
+    a_s = 2.0 / n * (tw @ s)
+    u1 = np.outer(a_c, c) + np.outer(a_s, s)
+    u2 = np.outer(a_s, c) - np.outer(a_c, s)
+    dc_x = np.zeros((2, n))
+    dc_x[0] = 1.0
+    dc_y = np.zeros((2, n))
+    dc_y[1] = 1.0
+    basis = np.stack([(b * w[:, None]).ravel() for b in (dc_x, dc_y, u1, u2)], axis=1)
+    qb, _ = np.linalg.qr(basis)
+    v = (d * w[:, None]).ravel()
+    r = v - qb @ (qb.T @ v)
+    return float(r @ r)
+
+
 def noise_sigma(signal_power, snr_db) -> np.ndarray:
     """Standard deviation (m) of the white noise that
     :func:`~rotorfault.simulate.noise.add_measurement_noise` adds to a channel of clean
@@ -239,7 +361,7 @@ def measure_effects(labels: Sequence[dict[str, int]], facts: Sequence[dict[str, 
                     signals: np.ndarray, ok: Sequence[int], simulate, energy, *,
                     channels: Sequence[str] = CHANNELS,
                     stored: Sequence[str] = EFFECT_CHANNELS,
-                    read: Sequence[str] = DEFAULT_READ_CHANNELS) -> pd.DataFrame:
+                    read: Sequence[str] = DEFAULT_READ_CHANNELS, orbit=None) -> pd.DataFrame:
     """The :func:`visibility_columns` of records: powers of the ``ok`` records, twins of their
     present faults (:func:`simulate_twins` with ``simulate``) and each effect's energy per
     channel.
@@ -250,10 +372,15 @@ def measure_effects(labels: Sequence[dict[str, int]], facts: Sequence[dict[str, 
     difference of shape ``(len(stored), n_samples)`` (steady: :func:`effect_energy`;
     run-ups: :func:`~rotorfault.simulate.transient_visibility.block_effect_energy`).  The
     presets, their run-ups and the machines (:mod:`.machine_visibility`) all measure
-    through this one function."""
+    through this one function.  With ``orbit`` (``orbit(record index)`` -> ``(fs,
+    speed_hz, one_plane)``) also the orbit-aware effect of each probe
+    (:func:`orbit_columns`: :func:`orbit_effect_energy` where the rotor has one unbalance
+    plane, else the contract's per-channel removal, whitened alike)."""
     cidx = [list(channels).index(c) for c in stored]
+    probes = probe_pairs(stored)
     out = pd.DataFrame(np.nan, index=range(len(labels)),
-                       columns=visibility_columns(stored)[:-1])
+                       columns=visibility_columns(stored)[:-1]
+                       + (orbit_columns(probes) if orbit is not None else []))
     out[TWIN_FLAGGED_COLUMN] = ""
     for b in ok:
         kept = signals[b, cidx].astype(np.float32).astype(np.float64)   # as stored
@@ -269,10 +396,22 @@ def measure_effects(labels: Sequence[dict[str, int]], facts: Sequence[dict[str, 
             flagged = out.loc[b, TWIN_FLAGGED_COLUMN]
             out.loc[b, TWIN_FLAGGED_COLUMN] = f if not flagged else f"{flagged},{f}"
             continue
-        e = energy(b, t_sig[cidx] - reference[b][cidx])
+        diff = t_sig[cidx] - reference[b][cidx]
+        e = energy(b, diff)
         for c, value in zip(stored, e):
             out.loc[b, effect_column(f, c)] = value
         out.loc[b, effect_column(f)] = sum(e[list(stored).index(c)] for c in read)
+        if orbit is not None:
+            fs, speed_hz, one_plane = orbit(b)
+            for probe in probes:
+                pair = [list(stored).index(f"{probe}_{a}") for a in "xy"]
+                power = out.loc[b, [power_column(stored[k]) for k in pair]].to_numpy(float)
+                if one_plane:
+                    value = orbit_effect_energy(diff[pair], t_sig[cidx][pair], fs, speed_hz,
+                                                power)
+                else:                  # two planes: any x/y 1X is an unbalance's
+                    value = float(np.sum(e[pair] / power))
+                out.loc[b, orbit_column(f, probe)] = value
     return out
 
 
@@ -332,7 +471,42 @@ def fault_effects(records: Sequence[dict[str, Any]], labels: Sequence[dict[str, 
     def energy(b, diff):
         return effect_energy(diff, fs, records[b]["omega"] / (2 * math.pi))
 
-    return measure_effects(labels, facts, sig, ok, simulate, energy)
+    def orbit(b):                      # the presets have one unbalance plane: the disk
+        return fs, records[b]["omega"] / (2 * math.pi), True
+
+    return measure_effects(labels, facts, sig, ok, simulate, energy, orbit=orbit)
+
+
+def fault_dprime_orbit(metadata: pd.DataFrame, fault: str, snr_db=None, *,
+                       channels: Sequence[str] = DEFAULT_READ_CHANNELS) -> np.ndarray:
+    """The orbit-aware d' of a fault in each record (:func:`orbit_effect_energy`: the 1X
+    orbit's shape counts, its size and phase do not), summed over the probes of ``channels``.
+
+    Parameters and returns as :func:`fault_dprime`.
+
+    Examples
+    --------
+    >>> meta = pd.DataFrame({"effect_orbit_crack_disk": [4.0, 0.0, np.nan]})
+    >>> fault_dprime_orbit(meta, "crack", 20.0).tolist()        # sqrt(100 * 4)
+    [20.0, 0.0, nan]
+    """
+    _check_fault(fault)
+    _check_channels(channels)
+    probes = probe_pairs(channels)
+    need = [orbit_column(fault, p) for p in probes]
+    missing = [c for c in need if c not in metadata.columns] or ([] if probes else ["a probe"])
+    if missing:
+        raise ValueError(f"metadata lacks {', '.join(missing[:3])}: the orbit-aware effects "
+                         "are measured for the test sets of `rotorfault run` (steady twins)")
+    n = len(metadata)
+    energy = metadata[need].to_numpy(dtype=float).sum(axis=1)
+    raw = np.full(n, np.inf) if snr_db is None else np.asarray(snr_db, dtype=float)
+    snr = np.broadcast_to(raw, (n,)) if raw.ndim == 0 else raw
+    if snr.shape != (n,) or np.any(np.isnan(snr)) or np.any(snr == -np.inf):
+        raise ValueError(f"snr_db must be one value or one per row ({n}), not NaN or -inf")
+    with np.errstate(invalid="ignore", over="ignore"):
+        d2 = np.where(energy == 0.0, 0.0, 10.0 ** (snr / 10.0) * energy)
+    return np.sqrt(d2)
 
 
 def fault_dprime(metadata: pd.DataFrame, fault: str, snr_db=None, *,
@@ -388,6 +562,9 @@ def fault_dprime(metadata: pd.DataFrame, fault: str, snr_db=None, *,
 
 
 __all__ = ["DEFAULT_READ_CHANNELS", "EFFECT_CHANNELS", "TWIN_FLAGGED_COLUMN",
-           "VISIBILITY_FAULTS", "effect_column", "effect_energy", "fault_dprime",
+           "VISIBILITY_FAULTS", "VISIBILITY_VERSION", "effect_column", "effect_energy",
+           "fault_dprime",
+           "fault_dprime_orbit", "has_orbit_visibility", "orbit_column", "orbit_columns",
+           "orbit_effect_energy", "probe_pairs",
            "fault_effects", "has_visibility", "measure_effects", "noise_sigma", "power_column",
            "simulate_twins", "twin_record", "visibility_columns"]

@@ -108,6 +108,12 @@ def test_metrics_json_keeps_the_visibility_contract(tiny_run):
     assert not has_visibility(load_dataset(root / "data" / "train").metadata)
     html = (root / "report.html").read_text()
     assert 'alt="probability of detection against d&#x27;"' in html
+    # beside it, the orbit-aware d' (the 1X orbit's shape counted): never fewer visible
+    orbit = saved["visibility_orbit"]
+    assert set(orbit["labels"]) == set(vis["labels"]) and orbit["channels"] == vis["channels"]
+    for key, row in orbit["exact_match_visible"].items():
+        assert row["n"] >= vis["exact_match_visible"][key]["n"]
+    assert "With the 1X orbit" in html
 
 
 def test_lowest_dprime_bin_recall_stays_at_chance(tiny_run):

@@ -18,9 +18,13 @@ from rotorfault.simulate.visibility import (
     effect_column,
     effect_energy,
     fault_dprime,
+    fault_dprime_orbit,
     fault_effects,
+    has_orbit_visibility,
     has_visibility,
     noise_sigma,
+    orbit_columns,
+    orbit_effect_energy,
     power_column,
     twin_record,
     visibility_columns,
@@ -138,7 +142,9 @@ def simulated():
 
 def test_effects_have_the_documented_columns_and_nan_where_the_fault_is_absent(simulated):
     _, res, eff = simulated
-    assert list(eff.columns) == visibility_columns() and has_visibility(eff)
+    assert list(eff.columns) == (visibility_columns()[:-1] + orbit_columns(["disk", "journal"])
+                                 + ["twin_flagged"])
+    assert has_visibility(eff) and has_orbit_visibility(eff, ["disk_x", "disk_y"])
     assert eff[effect_column("crack")].notna().tolist() == [True, True, False, False, False]
     assert eff[effect_column("looseness")].notna().tolist() == [False] * 4 + [True]
     total = eff[[effect_column("crack", c) for c in ("disk_x", "disk_y")]].sum(axis=1)
@@ -228,3 +234,43 @@ def test_test_set_generation_stores_effects_deterministically(tiny_table, tmp_pa
     np.testing.assert_array_equal(plain.signals(plain.good), a.signals(a.good))
     with pytest.raises(ValueError, match="fault visibility off"):
         generate_dataset(tmp_path / "plain", cfg, visibility=True)
+
+
+def test_orbit_aware_dprime_counts_more_than_the_per_channel_one(simulated):
+    """The orbit-aware fit removes a subspace of what the per-channel fit removes (a mean per
+    channel and one 1X orbit of the twin's shape, against a 1X line per channel), so its
+    d' is never smaller; where the twin's 1X orbit shape is unchanged by the fault, the two
+    differ by what the fault did to that shape."""
+    _, _, eff = simulated
+    for fault in ("crack", "rub", "looseness"):
+        present = eff[effect_column(fault)].notna()
+        if not present.any():
+            continue
+        rows = eff[present]
+        for channels in (["disk_x", "disk_y"], ["journal_x", "journal_y"]):
+            plain = fault_dprime(rows, fault, 10.0, channels=channels)
+            orbit = fault_dprime_orbit(rows, fault, 10.0, channels=channels)
+            assert np.all(orbit >= plain * (1 - 1e-9))
+            np.testing.assert_allclose(fault_dprime_orbit(rows, fault, 20.0, channels=channels)
+                                       / np.where(orbit > 0, orbit, 1.0),
+                                       np.where(orbit > 0, np.sqrt(10.0), 0.0), rtol=1e-12)
+    with pytest.raises(ValueError, match="orbit-aware"):
+        fault_dprime_orbit(eff.drop(columns=orbit_columns(["disk"])), "crack", 10.0)
+
+
+def test_orbit_effect_energy_removes_an_unbalance_but_not_a_shape_change():
+    t = np.arange(4000) / 2000.0
+    w = 2 * np.pi * 25.0
+    twin = np.stack([2.0 * np.cos(w * t + 0.3), 1.0 * np.sin(w * t + 0.3)])   # an ellipse
+    power = twin.var(axis=1)
+    scaled = 0.2 * np.stack([2.0 * np.cos(w * t + 1.1), np.sin(w * t + 1.1)]) + 0.5
+    assert orbit_effect_energy(scaled, twin, 2000.0, 25.0, power) < 1e-18
+    rounder = np.stack([0.0 * t, 0.3 * np.sin(w * t + 0.3)])                 # y 1X only
+    e = orbit_effect_energy(rounder, twin, 2000.0, 25.0, power)
+    assert e > 0.1 * np.sum(rounder ** 2 / power[:, None])
+    assert effect_energy(rounder, 2000.0, 25.0).sum() < 1e-18             # the contract's: 0
+    harmonic = np.stack([0.1 * np.cos(2 * w * t), 0.0 * t])                 # a 2X is kept whole
+    np.testing.assert_allclose(orbit_effect_energy(harmonic, twin, 2000.0, 25.0, power),
+                               np.sum(harmonic ** 2 / power[:, None]), rtol=1e-9)
+    with pytest.raises(ValueError, match="shape"):
+        orbit_effect_energy(harmonic[:1], twin, 2000.0, 25.0, power)
