@@ -56,7 +56,7 @@ from .run_config import RunConfig, load_run_config
 STEPS_FILE = "steps.json"
 #: Version of what each step writes; bump it when a step's code changes its output, so that
 #: existing run directories redo that step (the package version covers releases).
-STEP_SCHEMA = {"generate": 1, "features": 2, "train": 3, "evaluate": 6}
+STEP_SCHEMA = {"generate": 1, "features": 2, "train": 3, "evaluate": 7}
 #: Version of the fault-visibility measurement of the test set (twins, effect energies): part
 #: of the test set's cache key only, so that the training set is not made again.
 TEST_VISIBILITY = 2      # 2: with the orbit-aware effects
