@@ -22,6 +22,8 @@ from rotorfault.simulate.visibility import (
     DEFAULT_READ_CHANNELS,
     VISIBILITY_FAULTS,
     fault_dprime,
+    fault_dprime_orbit,
+    has_orbit_visibility,
     has_visibility,
 )
 
@@ -32,9 +34,12 @@ def read_channels(name: str) -> tuple[str, ...]:
     return CNN_CHANNELS if name.startswith("cnn") else DEFAULT_READ_CHANNELS
 
 
-def dprimes(meta: pd.DataFrame, snr, channels=DEFAULT_READ_CHANNELS) -> dict[str, np.ndarray]:
-    """label -> d' of each record at ``snr`` (None: clean, inf), NaN where absent."""
-    return {f: fault_dprime(meta, f, snr, channels=channels) for f in VISIBILITY_FAULTS}
+def dprimes(meta: pd.DataFrame, snr, channels=DEFAULT_READ_CHANNELS, *, orbit: bool = False
+            ) -> dict[str, np.ndarray]:
+    """label -> d' of each record at ``snr`` (None: clean, inf), NaN where absent; with
+    ``orbit`` the orbit-aware d' (a change of the 1X orbit's shape counts)."""
+    fn = fault_dprime_orbit if orbit else fault_dprime
+    return {f: fn(meta, f, snr, channels=channels) for f in VISIBILITY_FAULTS}
 
 
 def visible(meta: pd.DataFrame, snr, channels=DEFAULT_READ_CHANNELS) -> np.ndarray:
@@ -59,11 +64,20 @@ def a90_at(Y: np.ndarray, P: np.ndarray, meta: pd.DataFrame, snr, label: str,
 
 def visibility_tables(rep: Report, results: dict, names: list[str], te_meta: pd.DataFrame,
                       snrs) -> None:
-    """The "Probability of detection against fault visibility" section."""
+    """The "Probability of detection against fault visibility" section: against the
+    per-channel d' of issue 11, then (where the test set has it) the orbit-aware d'."""
     rep.heading("Probability of detection against fault visibility (test set)")
     if not has_visibility(te_meta):
         rep.text("the test set carries no fault visibilities (generated without twins)")
         return
+    _visibility_pass(rep, results, names, te_meta, snrs, orbit=False)
+    if has_orbit_visibility(te_meta, CNN_CHANNELS):
+        rep.heading("The same against the orbit-aware d' (the 1X orbit's shape counted)")
+        _visibility_pass(rep, results, names, te_meta, snrs, orbit=True)
+
+
+def _visibility_pass(rep: Report, results: dict, names: list[str], te_meta: pd.DataFrame,
+                     snrs, *, orbit: bool) -> None:
     det_rows, em_rows = [], []
     for name in names:
         channels = read_channels(name)
@@ -72,7 +86,7 @@ def visibility_tables(rep: Report, results: dict, names: list[str], te_meta: pd.
             Y, P, _ = results[name, snr]
             Ys.append(Y)
             Ps.append(P)
-            for f, d in dprimes(te_meta, snr, channels).items():
+            for f, d in dprimes(te_meta, snr, channels, orbit=orbit).items():
                 ds[f].append(d)
             ss.append(np.full(len(Y), np.inf if snr is None else float(snr)))
         vis = visibility_report(np.concatenate(Ys), np.concatenate(Ps), FAULT_LABELS,

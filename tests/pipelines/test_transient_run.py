@@ -75,8 +75,10 @@ def test_transient_sets_have_their_own_seeds_and_the_scenarios_of_generate():
 
 def test_builtin_transient_config_is_small_and_valid():
     cfg = load_run_config(builtin_run_config_path("transient"))
-    assert cfg.transient is not None and cfg.transient.n_records <= 320   # ~1.5 min on 2 cores
-    assert cfg.transient.transient.fs_hz <= 2000.0 and cfg.transient.transient.ramp_s <= 3.0
+    assert cfg.transient is not None and cfg.transient.n_records <= 320   # ~2.5 min on 2 cores
+    # run-up samples per record bound the transient part's cost (9 s at 2 kHz measured 2.5 min)
+    tr = cfg.transient.transient
+    assert tr.fs_hz <= 2000.0 and tr.ramp_s * tr.fs_hz <= 18_000
 
 
 @pytest.fixture(scope="module")
