@@ -16,7 +16,14 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from .config_values import ConfigError, Interval, check_interval, check_keys, check_number
+from .config_values import (
+    ConfigError,
+    Interval,
+    check_choice,
+    check_interval,
+    check_keys,
+    check_number,
+)
 from .crack import BREATHING_MODELS, BREATHING_REFERENCES
 from .fluid import FLUIDS
 from .parameters import CHOICES, PARAMETERS
@@ -253,7 +260,7 @@ def parse_config(table: dict[str, Any]) -> GenerationConfig:
         kw["shard_size"] = check_number("shard_size", table["shard_size"], 1, 10**6, integer=True)
     if "max_attempts" in table:
         kw["max_attempts"] = check_number("max_attempts", table["max_attempts"], 1, 100,
-                                     integer=True)
+                                          integer=True)
     if "balanced" in table:
         if not isinstance(table["balanced"], bool):
             raise ConfigError("balanced must be true or false")
@@ -269,7 +276,7 @@ def parse_config(table: dict[str, Any]) -> GenerationConfig:
     rec = table.get("record", {})
     if "duration_s" in rec:
         kw["duration_s"] = check_number("record.duration_s", rec["duration_s"], 0.0, 600.0,
-                                   low_open=True)
+                                        low_open=True)
     if "fs_hz" in rec:
         kw["fs_hz"] = check_number("record.fs_hz", rec["fs_hz"], 0.0, 1e7, low_open=True)
 
@@ -321,15 +328,15 @@ def parse_config(table: dict[str, Any]) -> GenerationConfig:
 
     unb = table.get("unbalance", {})
     if "healthy_grade_mm_s" in unb:
-        kw["unbalance_healthy_grade"] = check_interval("unbalance.healthy_grade_mm_s",
-                                                  unb["healthy_grade_mm_s"], 0.0, 1e4, log=True)
+        kw["unbalance_healthy_grade"] = check_interval(
+            "unbalance.healthy_grade_mm_s", unb["healthy_grade_mm_s"], 0.0, 1e4, log=True)
     if "fault_grade_mm_s" in unb:
         kw["unbalance_fault_grade"] = check_interval("unbalance.fault_grade_mm_s",
-                                                unb["fault_grade_mm_s"], 0.0, 1e4, log=True)
+                                                     unb["fault_grade_mm_s"], 0.0, 1e4, log=True)
     if "max_eccentricity_um" in unb:
         kw["max_unbalance_e"] = 1e-6 * check_number("unbalance.max_eccentricity_um",
-                                                unb["max_eccentricity_um"], 0.0, 1e4,
-                                                low_open=True)
+                                                     unb["max_eccentricity_um"], 0.0, 1e4,
+                                                     low_open=True)
     healthy = kw.get("unbalance_healthy_grade", GenerationConfig.unbalance_healthy_grade)
     fault = kw.get("unbalance_fault_grade", GenerationConfig.unbalance_fault_grade)
     if healthy.high >= fault.low:
@@ -340,36 +347,31 @@ def parse_config(table: dict[str, Any]) -> GenerationConfig:
         kw["crack_depth"] = check_interval("crack.depth", crack["depth"], 0.0, 1.0, low_open=True)
     if "beta_deg" in crack:
         kw["crack_beta"] = check_interval("crack.beta_deg", crack["beta_deg"], -720.0, 720.0,
-                                     scale=math.pi / 180.0)
+                                          scale=math.pi / 180.0)
     if "model" in crack:
-        if crack["model"] not in BREATHING_MODELS:
-            raise ConfigError(f"crack.model={crack['model']!r} is not one of "
-                              f"{', '.join(BREATHING_MODELS)}")
-        kw["crack_model"] = crack["model"]
+        kw["crack_model"] = check_choice("crack.model", crack["model"], BREATHING_MODELS)
     if "reference" in crack:
-        if crack["reference"] not in BREATHING_REFERENCES:
-            raise ConfigError(f"crack.reference={crack['reference']!r} is not one of "
-                              f"{', '.join(BREATHING_REFERENCES)}")
-        kw["crack_reference"] = crack["reference"]
+        kw["crack_reference"] = check_choice("crack.reference", crack["reference"],
+                                             BREATHING_REFERENCES)
     rub = table.get("rub", {})
     if "clearance_ratio" in rub:
         kw["rub_clearance_ratio"] = check_interval("rub.clearance_ratio", rub["clearance_ratio"],
-                                              0.0, 1.0, low_open=True)
+                                                   0.0, 1.0, low_open=True)
     if "stiffness_factor" in rub:
         kw["rub_stiffness_factor"] = check_interval("rub.stiffness_factor", rub["stiffness_factor"],
-                                               0.0, 100.0, log=True)
+                                                    0.0, 100.0, log=True)
     if "friction" in rub:
         kw["rub_friction"] = check_interval("rub.friction", rub["friction"], 0.0, 2.0)
     loose = table.get("looseness", {})
     if "kappa" in loose:
         kw["loose_kappa"] = check_interval("looseness.kappa", loose["kappa"], 0.0, 1.0,
-                                      low_open=True)
+                                           low_open=True)
     if "gap_um" in loose:
         kw["loose_gap"] = check_interval("looseness.gap_um", loose["gap_um"], 0.0, 1e4,
-                                    low_open=True, scale=1e-6)
+                                         low_open=True, scale=1e-6)
     if "min_lift_ratio" in loose:
         kw["loose_min_lift_ratio"] = check_number("looseness.min_lift_ratio",
-                                             loose["min_lift_ratio"], 0.0, 100.0)
+                                                  loose["min_lift_ratio"], 0.0, 100.0)
     fl = table.get("fluid", {})
     if "liquids" in fl:
         liquids = fl["liquids"]

@@ -48,7 +48,7 @@ def check_number(key: str, value: Any, low=None, high=None, *, low_open=False, i
 
 
 def check_interval(key: str, value: Any, low=None, high=None, *, low_open=False, log=False,
-              scale=1.0) -> Interval:
+                   scale=1.0) -> Interval:
     if not (isinstance(value, list) and len(value) == 2):
         raise ConfigError(f"{key} must be a [low, high] pair, got {value!r}")
     lo = check_number(f"{key}[0]", value[0], low, high, low_open=low_open or log)
@@ -58,6 +58,13 @@ def check_interval(key: str, value: Any, low=None, high=None, *, low_open=False,
     return Interval(lo * scale, hi * scale, log)
 
 
+def check_choice(key: str, value: Any, choices) -> Any:
+    """``value`` if it is one of ``choices``, else a :class:`ConfigError` naming them."""
+    if value not in choices:
+        raise ConfigError(f"{key}={value!r} is not one of {', '.join(choices)}")
+    return value
+
+
 def check_keys(where: str, table: dict, allowed: set[str]) -> None:
     for key in table:
         if key not in allowed:
@@ -65,4 +72,5 @@ def check_keys(where: str, table: dict, allowed: set[str]) -> None:
                               f"{', '.join(sorted(allowed))}")
 
 
-__all__ = ["ConfigError", "Interval", "check_interval", "check_keys", "check_number"]
+__all__ = ["ConfigError", "Interval", "check_choice", "check_interval", "check_keys",
+           "check_number"]

@@ -6,7 +6,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from .config_values import ConfigError, check_interval, check_keys, check_number
+from .config_values import ConfigError, check_choice, check_interval, check_keys, check_number
 
 #: Keys of a ``[transient]`` section.
 TRANSIENT_KEYS = {"profile", "speed_ratio", "ramp_s", "fs_hz"}
@@ -66,10 +66,7 @@ def parse_transient(table: Any, where: str = "transient") -> TransientConfig:
     check_keys(f"{where}.", table, TRANSIENT_KEYS)
     kw: dict[str, Any] = {}
     if "profile" in table:
-        if table["profile"] not in TRANSIENT_PROFILES:
-            raise ConfigError(f"{where}.profile={table['profile']!r} is not one of "
-                              f"{', '.join(TRANSIENT_PROFILES)}")
-        kw["profile"] = table["profile"]
+        kw["profile"] = check_choice(f"{where}.profile", table["profile"], TRANSIENT_PROFILES)
     if "speed_ratio" in table:
         iv = check_interval(f"{where}.speed_ratio", table["speed_ratio"], 0.0, 10.0, low_open=True)
         if not iv.high > iv.low:
@@ -78,7 +75,7 @@ def parse_transient(table: Any, where: str = "transient") -> TransientConfig:
         kw["speed_ratio"] = (float(iv.low), float(iv.high))
     if "ramp_s" in table:
         kw["ramp_s"] = float(check_number(f"{where}.ramp_s", table["ramp_s"], 0.0, 600.0,
-                                     low_open=True))
+                                          low_open=True))
     if "fs_hz" in table:
         kw["fs_hz"] = float(check_number(f"{where}.fs_hz", table["fs_hz"], 0.0, 1e7, low_open=True))
     cfg = TransientConfig(**kw)
