@@ -352,8 +352,8 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("dir", help="dataset directory")
     f.add_argument("--out", required=True, help="output .parquet file")
     f.add_argument("--snr", type=float, help="add white noise at this SNR (dB) first")
-    lazy_choices(f.add_argument("--denoise", help="wavelet-denoise the signals first with this "
-                            "threshold rule"), denoise_choices)
+    lazy_choices(f.add_argument("--denoise", help="wavelet-denoise the signals first with "
+                                "this threshold rule"), denoise_choices)
     f.add_argument("--probe", help="probe plane: disk (default) or journal; for a machine "
                    "dataset one of its probes (default: the first)")
     f.add_argument("--speed", choices=("keyphasor", "estimate"), default="keyphasor",
