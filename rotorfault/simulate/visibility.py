@@ -282,15 +282,15 @@ def orbit_effect_energy(difference, twin, fs: float, speed_hz: float, power) -> 
     n = d.shape[1]
     t = np.arange(n) / fs
     c, s = np.cos(2 * np.pi * speed_hz * t), np.sin(2 * np.pi * speed_hz * t)
-    q, _ = np.linalg.qr(np.stack([np.ones(n), c, s], axis=1))
-    coef = (tw @ q) @ q.T                                  # the twin's mean + 1X per channel
-    one_x = coef - coef.mean(axis=1, keepdims=True)
+    # the twin's mean and 1X line per channel by least squares (a record need not hold whole
+    # revolutions, and a static sag far above the 1X would leak into a plain projection)
+    coef = np.linalg.lstsq(np.stack([np.ones(n), c, s], axis=1), tw.T, rcond=None)[0]
+    a_c, a_s = coef[1], coef[2]                            # x, y: a_c cos + a_s sin
     w = 1.0 / np.sqrt(pw)
-    if not np.any(np.abs(one_x) * w[:, None] > 1e-9 * np.abs(tw * w[:, None]).max()):
+    one_x = np.hypot(a_c, a_s) * w
+    if not np.any(one_x > 1e-9 * np.abs(tw * w[:, None]).max()):
         return float(np.sum(per_channel / pw))
     # the twin's 1X orbit and its quarter-turn (the complex factor's real and imaginary parts)
-    a_c = 2.0 / n * (tw @ c)
-    a_s = 2.0 / n * (tw @ s)
     u1 = np.outer(a_c, c) + np.outer(a_s, s)
     u2 = np.outer(a_s, c) - np.outer(a_c, s)
     dc_x = np.zeros((2, n))

@@ -274,3 +274,9 @@ def test_orbit_effect_energy_removes_an_unbalance_but_not_a_shape_change():
                                np.sum(harmonic ** 2 / power[:, None]), rtol=1e-9)
     with pytest.raises(ValueError, match="shape"):
         orbit_effect_energy(harmonic[:1], twin, 2000.0, 25.0, power)
+    # a static sag far above the 1X and a record of 23.7 revolutions: the twin's 1X orbit is
+    # still found exactly, so an unbalance-like change leaves nothing
+    t = np.arange(1896) / 2000.0
+    sagged = twin[:, :1896] + np.array([[3.0], [-80.0]])
+    scaled = 0.3 * np.stack([2.0 * np.cos(w * t - 0.5), np.sin(w * t - 0.5)]) + 1.0
+    assert orbit_effect_energy(scaled, sagged, 2000.0, 25.0, power) < 1e-16
