@@ -52,7 +52,9 @@ def make_dataset(work: Path, role: str, n: int, seed: int, *, visibility: bool =
             print(f"  {role}: {done}/{total} records ({flagged} flagged), {now:.0f} s, "
                   f"{rate:.1f} records/s incl. resumed shards", flush=True)
 
-    return generate_dataset(path, cfg, progress=progress, visibility=visibility)
+    # the work dir is the benchmark's cache: a dataset an older rotorfault made (or one of
+    # another visibility version) is made again, a matching one resumes
+    return generate_dataset(path, cfg, progress=progress, visibility=visibility, overwrite=True)
 
 
 def good_meta(ds: Dataset) -> pd.DataFrame:
