@@ -341,7 +341,7 @@ def run_pipeline(config: str | Path | RunConfig | None = None, out: str | Path |
 
         def feats(rule=rule, path=path, variant=variant) -> None:
             copies = training_snrs(train, cfg.train_snr_db, cfg.seed,
-                                   clean=cfg.train_clean_copy)
+                                   draws=cfg.train_snr_draws, clean=cfg.train_clean_copy)
             tables = [dataset_features(train, probe=probe, denoise=rule, snr_db=snrs,
                                        progress=bar(len(train.good), f"features {variant} "
                                                     f"{probe}" + (" clean" if snrs is None and

@@ -28,7 +28,8 @@ COLUMN_SETS = ("relative", "all")
 _TOP = {"name", "seed", "generate", "test", "features", "train", "evaluate", "transient"}
 _SECTIONS = {
     "test": {"seed", "n_records"},
-    "features": {"probe", "columns", "train_snr_db", "denoise", "train_clean_copy"},
+    "features": {"probe", "columns", "train_snr_db", "denoise", "train_clean_copy",
+                 "train_snr_draws"},
     "train": {"models", "feature", "cnn"},
     "evaluate": {"snr_db", "top_features", "importance_repeats"},
     "transient": {"n_records", "seed", "test_seed", "test_n_records", "shard_size", "presets",
@@ -56,6 +57,7 @@ class RunConfig:
     train_snr_db: tuple[float, float] | None = (0.0, 40.0)
     denoise: str | None = "universal"
     train_clean_copy: bool = True   #: the feature models also train on every record noise-free
+    train_snr_draws: int = 1   #: SNR draws of every training record (the feature models)
     models: tuple[str, ...] = MODELS
     feature_params: dict[str, Any] = field(default_factory=dict)
     cnn_params: dict[str, Any] = field(default_factory=dict)
@@ -70,7 +72,9 @@ class RunConfig:
         """The JSON-able inputs of a pipeline step (what its cache key is made of)."""
         if name == "features":
             return {"probe": self.probe, "train_snr_db": self.train_snr_db, "seed": self.seed,
-                    "train_clean_copy": self.train_clean_copy}
+                    "train_clean_copy": self.train_clean_copy,
+                    **({"train_snr_draws": self.train_snr_draws}
+                       if self.train_snr_draws != 1 else {})}
         if name == "feature":
             return {"params": self.feature_params, "seed": self.seed}
         if name == "cnn":
@@ -197,6 +201,9 @@ def parse_run_config(raw: dict[str, Any], *, source: str = "<table>",
     clean_copy = feat.get("train_clean_copy", True)
     if not isinstance(clean_copy, bool):
         raise ConfigError(f"features.train_clean_copy={clean_copy!r} must be true or false")
+    draws = _int("features.train_snr_draws", feat.get("train_snr_draws", 1), 1)
+    if draws > 10:
+        raise ConfigError(f"features.train_snr_draws={draws} must be at most 10")
     train = _table(raw, "train")
     models = train.get("models", list(MODELS))
     if (not isinstance(models, list) or not models or any(m not in MODELS for m in models)
@@ -235,7 +242,8 @@ def parse_run_config(raw: dict[str, Any], *, source: str = "<table>",
     return RunConfig(transient=transient, transient_test=transient_test, name=name, seed=seed,
                      generation=generation, test=test, probe=probe,
                      columns=columns, train_snr_db=train_snr, denoise=denoise,
-                     train_clean_copy=clean_copy, models=tuple(models),
+                     train_clean_copy=clean_copy, train_snr_draws=draws,
+                     models=tuple(models),
                      feature_params=feature_params,
                      cnn_params=cnn_params, eval_snr_db=tuple(eval_snrs),
                      top_features=_int("evaluate.top_features", ev.get("top_features", 8), 1),

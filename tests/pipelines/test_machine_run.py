@@ -26,6 +26,7 @@ transient_s = 0.2
 n_records = 16
 [features]
 train_snr_db = [20.0, 40.0]
+train_snr_draws = 2
 [train.feature]
 max_iter = 30
 [evaluate]
@@ -48,6 +49,7 @@ def test_machine_run_writes_a_model_of_that_machine(machine_run):
     trained = card["trained_on"]
     assert trained["machine"] == "lab rig" and trained["probes"] == ["disk"]
     assert trained["default_probe"] == "disk" and len(trained["machine_hash"]) == 16
+    assert trained["n_rows"] == 3 * trained["n_records"]       # two SNR draws and a clean copy
     assert card["label_names"] == ["unbalance", "crack", "rub", "looseness"]
     assert "probe_disk" in card["feature_columns"] and "fluid" in card["feature_columns"]
     metrics = json.loads((machine_run / "metrics.json").read_text())
