@@ -256,6 +256,8 @@ def sample_scenario(cfg: GenerationConfig, record_id: int, attempt: int = 0,
                     and lift_max < min_lift)
         k = MAX_PRECHECK_DRAWS // 2 if hopeless else k + 1
     _, record, info, failed = best
+    # checked once, the draw kept (the pre-checks read the drawn values, never the checked)
+    record = validate_record(record, where=f"preset {record['preset']}")
     info.update(rotor_info)
     info["speed_ratio"] = record["omega"] / info["first_critical_rad_s"]
     info["speed_band"] = speed_band(info["speed_ratio"])
@@ -272,8 +274,9 @@ def sample_scenario(cfg: GenerationConfig, record_id: int, attempt: int = 0,
 def _draw(cfg: GenerationConfig, rng: np.random.Generator, rotor: dict[str, Any],
           omega: float, labels: dict[str, int], rub_shrink: int, min_lift: float
           ) -> tuple[dict[str, Any], dict[str, Any], list[str]]:
-    """Severities of one draw at speed ``omega``; returns the record, its sampling facts and
-    the faults whose linear pre-check failed (``min_lift``: lift ratio it asks for)."""
+    """Severities of one draw at speed ``omega``; returns the record (unchecked:
+    :func:`sample_scenario` validates the draw it keeps), its sampling facts and the faults
+    whose linear pre-check failed (``min_lift``: lift ratio it asks for)."""
     rec = dict(rotor)
     rec["omega"] = omega
     failed = []
@@ -319,7 +322,7 @@ def _draw(cfg: GenerationConfig, rng: np.random.Generator, rotor: dict[str, Any]
         info["rub_clearance_ratio"] = clearance_ratio
         if not r_free - r_static > 0.5e-6:
             failed.append("rub")
-    return validate_record(rec, where=f"preset {rec['preset']}"), info, failed
+    return rec, info, failed
 
 
 def active_labels(labels: dict[str, int], facts: dict[str, Any]) -> dict[str, int]:
