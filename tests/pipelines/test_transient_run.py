@@ -75,8 +75,9 @@ def test_transient_sets_have_their_own_seeds_and_the_scenarios_of_generate():
 
 def test_builtin_transient_config_is_small_and_valid():
     cfg = load_run_config(builtin_run_config_path("transient"))
-    assert cfg.transient is not None and cfg.transient.n_records <= 320   # ~2.5 min on 2 cores
-    # run-up samples per record bound the transient part's cost (9 s at 2 kHz measured 2.5 min)
+    assert cfg.transient is not None and cfg.transient.n_records <= 320
+    # run-up samples per record bound the transient part's cost (9 s at 2 kHz: 243 s of steps
+    # on 2 cores beside a benchmark)
     tr = cfg.transient.transient
     assert tr.fs_hz <= 2000.0 and tr.ramp_s * tr.fs_hz <= 18_000
 
