@@ -381,15 +381,26 @@ def default_machine_speeds(machine: Any, n: int = DEFAULT_N_SPEEDS) -> np.ndarra
     return np.linspace(lo, hi, int(n))
 
 
-#: Stiffness ratio of a lifted loose pedestal in a machine's migration diagram: the geometric
-#: middle of the machine generation's default range (0.05-0.3).
-MACHINE_LIFTED_KAPPA = math.sqrt(0.05 * 0.3)
+def lifted_kappa() -> float:
+    """Stiffness ratio of a lifted loose pedestal in a machine's migration diagram: the
+    geometric middle of the machine generation's default range
+    (:attr:`~.machine_sampling.MachineGenerationConfig.loose_kappa`).
+
+    Examples
+    --------
+    >>> round(lifted_kappa(), 4)
+    0.1225
+    """
+    from .machine_sampling import MachineGenerationConfig
+
+    lo, hi = MachineGenerationConfig.loose_kappa
+    return math.sqrt(lo * hi)
 
 
 def migrated_machines(machine: Any) -> dict[str, Any]:
     """The machine in the two linear states of seed 002's natural-frequency migration, for
     the fault tables its description has: ``looseness`` (the loose bearing's pedestal lifted
-    off its base: its vertical stiffness times :data:`MACHINE_LIFTED_KAPPA`, the stiffness
+    off its base: its vertical stiffness times :func:`lifted_kappa`, the stiffness
     of the lifted state of :func:`.looseness.pedestal_force`) and ``rub`` (the stator in full
     contact: an isotropic ground spring of the geometric middle of the rub's ``stiffness``
     range at the rub's node, added as a linear bearing).
@@ -408,8 +419,9 @@ def migrated_machines(machine: Any) -> dict[str, Any]:
     out: dict[str, Any] = {}
     faults = machine.faults
     if faults.looseness is not None:
+        kappa = lifted_kappa()
         bearings = tuple(
-            replace(b, pedestal=replace(b.pedestal, ky=b.pedestal.ky * MACHINE_LIFTED_KAPPA))
+            replace(b, pedestal=replace(b.pedestal, ky=b.pedestal.ky * kappa))
             if b.name == faults.looseness.bearing else b for b in machine.bearings)
         out["looseness"] = replace(machine, bearings=bearings)
     if faults.rub is not None:

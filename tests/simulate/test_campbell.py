@@ -21,10 +21,10 @@ from rotorfault.simulate.bifurcation import (
 )
 from rotorfault.simulate.build import parameter_row
 from rotorfault.simulate.campbell import (
-    MACHINE_LIFTED_KAPPA,
     RPM,
     contact_coefficients,
     default_preset_speeds,
+    lifted_kappa,
     line_crossings,
     machine_campbell,
     migrated_machines,
@@ -150,7 +150,7 @@ class TestMachineCampbell:
         migrated = migrated_machines(machine)
         loose_bearing = machine.bearing(machine.faults.looseness.bearing)
         lifted = migrated["looseness"].bearing(loose_bearing.name).pedestal
-        assert lifted.ky == pytest.approx(loose_bearing.pedestal.ky * MACHINE_LIFTED_KAPPA)
+        assert lifted.ky == pytest.approx(loose_bearing.pedestal.ky * lifted_kappa())
         assert lifted.kx == loose_bearing.pedestal.kx       # only the vertical contact opens
         data = d.to_dict()
         assert data["migration"]["looseness"]["lowest_hz_change_percent"] <= 0
