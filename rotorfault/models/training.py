@@ -311,15 +311,14 @@ def evaluate_model(model: FeatureClassifier | str | Path, data: str | Path | Dat
     if has_visibility(meta):
         channels = cnn_channels(ds) if cnn else probe_channels(ds, probe)
         names = list(clf.label_names_)
-        dprime = {f: fault_dprime(meta, f, snr, channels=channels)
-                  for f in VISIBILITY_FAULTS if f in names}
-        report["visibility"] = {**visibility_report(Y, pred, names, dprime, snr),
-                                "channels": list(channels)}
+        measures = {"visibility": fault_dprime}
         if has_orbit_visibility(meta, channels):    # the 1X orbit's shape counted too
-            orbit = {f: fault_dprime_orbit(meta, f, snr, channels=channels)
-                     for f in VISIBILITY_FAULTS if f in names}
-            report["visibility_orbit"] = {**visibility_report(Y, pred, names, orbit, snr),
-                                          "channels": list(channels)}
+            measures["visibility_orbit"] = fault_dprime_orbit
+        for key, measure in measures.items():
+            dprime = {f: measure(meta, f, snr, channels=channels)
+                      for f in VISIBILITY_FAULTS if f in names}
+            report[key] = {**visibility_report(Y, pred, names, dprime, snr),
+                           "channels": list(channels)}
     return report
 
 

@@ -58,7 +58,7 @@ def cmd_train(args: argparse.Namespace) -> int:
 
     from ..models.persistence import save
     from ..models.splits import holdout_split
-    from ..models.training import train_cnn_model, train_feature_model
+    from ..models.training import train_cnn_model, train_feature_model, training_snrs
     from ..simulate.dataset import load_dataset
 
     out = Path(args.out)
@@ -94,8 +94,8 @@ def cmd_train(args: argparse.Namespace) -> int:
         if table is not None and "record_id" in table:
             table = table[table["record_id"].isin(ds.good)]
         snr_range = snr_range_argument(args.snr_range)
-        copies = 1 if snr_range is None or args.no_clean_copy else 2
-        bar = ProgressBar(copies * len(ds.good), label="features")
+        copies = training_snrs(ds, snr_range, args.seed, clean=not args.no_clean_copy)
+        bar = ProgressBar(len(copies) * len(ds.good), label="features")
         model, info = train_feature_model(ds, snr_range=snr_range, seed=args.seed,
                                           features=table, denoise=args.denoise,
                                           clean_copy=not args.no_clean_copy,

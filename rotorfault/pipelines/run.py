@@ -50,6 +50,7 @@ from ..models.training import (
 from ..simulate.dataset import Dataset, generate_dataset, load_dataset
 from ..simulate.machine_description import MachineDescription
 from ..simulate.machine_sampling import MachineGenerationConfig
+from ..simulate.visibility import VISIBILITY_VERSION  # the test set's key: not the train set's
 from .progress import ProgressBar
 from .run_config import RunConfig, load_run_config
 
@@ -57,9 +58,6 @@ STEPS_FILE = "steps.json"
 #: Version of what each step writes; bump it when a step's code changes its output, so that
 #: existing run directories redo that step (the package version covers releases).
 STEP_SCHEMA = {"generate": 1, "features": 2, "train": 3, "evaluate": 7}
-#: Version of the fault-visibility measurement of the test set (twins, effect energies): part
-#: of the test set's cache key only, so that the training set is not made again.
-TEST_VISIBILITY = 2      # 2: with the orbit-aware effects
 
 
 def _hash(obj: Any) -> str:
@@ -322,7 +320,7 @@ def run_pipeline(config: str | Path | RunConfig | None = None, out: str | Path |
                              visibility=split == "test")   # twins for the test set only
 
         inputs = (gcfg.fingerprint() if split == "train"
-                  else [gcfg.fingerprint(), {"visibility": TEST_VISIBILITY}])
+                  else [gcfg.fingerprint(), {"visibility": VISIBILITY_VERSION}])
         keys[f"generate_{split}"] = cache.run(f"generate_{split}", inputs,
                                               [path / "metadata.parquet"], gen)
         datasets[split] = load_dataset(path)

@@ -27,6 +27,7 @@ from ..models.transient_training import (
     transient_training_table,
 )
 from ..simulate.dataset import generate_dataset, load_dataset
+from ..simulate.visibility import VISIBILITY_VERSION
 from .run_config import RunConfig
 
 #: Probe plane the transient model reads.
@@ -34,9 +35,6 @@ TRANSIENT_PROBE = "disk"
 #: Version of the transient features (bump when :mod:`~rotorfault.features.transient`
 #: changes its columns: existing run directories recompute the transient features).
 TRANSIENT_FEATURES_VERSION = 2   # 2: the matched 2X statistic, SNR copies and a clean copy
-#: Version of the run-up fault visibility of the transient test set (twins, effect energies,
-#: :mod:`~rotorfault.simulate.transient_visibility`): part of its cache key only.
-TRANSIENT_VISIBILITY = 1
 #: SNR (dB) the report compares the transient and steady models at (the issue's 10 dB goal).
 COMPARE_SNR = "10"
 
@@ -101,7 +99,7 @@ def run_transient(cfg: RunConfig, root: Path, cache: Any, *, executor: Any = Non
                              visibility=split == "test")   # run-up twins: test set only
 
         inputs = (gcfg.fingerprint() if split == "train"
-                  else [gcfg.fingerprint(), {"visibility": TRANSIENT_VISIBILITY}])
+                  else [gcfg.fingerprint(), {"visibility": VISIBILITY_VERSION}])
         keys[split] = cache.run(f"generate_transient_{split}", inputs,
                                 [path / "metadata.parquet"], gen)
         datasets[split] = load_dataset(path)
