@@ -33,6 +33,7 @@ from .looseness import pedestal_force
 from .machine_reduction import ReducedRecord
 from .oil_film import capone_force
 from .rub import rub_force
+from .speed_profile import KIND_CONSTANT, N_PROFILE, PR_KIND, PR_W0, profile_at
 from .step_plan import FIR_HALF_TAPS_PER_Q, StepPlan, anti_alias_taps
 
 #: Scalar parameters of a machine record, in kernel order.
@@ -89,24 +90,32 @@ def crack_opening_at(s, p, rows_crack, cos_u, sin_u, r):
 
 
 @jit
-def machine_derivatives(t, s, p, stiff, damp, f0, unb_c, unb_s, rows_film, film, rows_rub,
-                        rows_loose, rows_crack, crack_k, rows_fluid, fluid, out, work):
-    """``d(eta, eta_dot)/dt`` of one reduced record (``work``: scratch of length >= 16).
+def machine_derivatives_speed(s, p, w, alpha, cos_u, sin_u, stiff, damp, gyro, f0, unb_c,
+                              unb_s, rows_film, film, rows_rub, rows_loose, rows_crack, crack_k,
+                              rows_fluid, fluid, out, work):
+    """``d(eta, eta_dot)/dt`` of one reduced record at the spin speed ``w`` (rad/s), angular
+    acceleration ``alpha`` (rad/s^2) and shaft angle ``phi`` given as ``cos_u, sin_u``
+    (``work``: scratch of length >= 16).
 
-    ``stiff`` and ``damp`` are the *transposed* reduced stiffness and ``C + omega G`` of the
-    record (row ``j`` holds column ``j``); the unbalance force is
-    ``omega^2 (unb_c cos(omega t) + unb_s sin(omega t))``.
+    ``stiff`` and ``damp`` are the *transposed* reduced stiffness and ``C + omega_0 G`` of the
+    record at its parameter speed ``omega_0 = p[P_OMEGA]`` (row ``j`` holds column ``j``), and
+    ``gyro`` the transposed ``G``: at another speed the gyroscopic moments gain
+    ``(w - omega_0) G eta_dot``.  The unbalance force is ``w^2 (unb_c cos phi + unb_s sin phi)
+    + alpha (unb_c sin phi - unb_s cos phi)`` (the tangential term of the angular acceleration,
+    physics.md 1.2); the oil film, rub and fluid see ``w``.  With ``w = omega_0`` and
+    ``alpha = 0`` the arithmetic is exactly that of a steady record.  The fluid's added mass and
+    damping stay those of ``omega_0`` (as the presets', physics.md 11.3).
     """
     r = stiff.shape[0]
-    w = p[P_OMEGA]
-    cos_u = math.cos(w * t)
-    sin_u = math.sin(w * t)
     vel = s[r:]
     w2 = w * w
     acc = out[r:]
     for i in range(r):
         out[i] = vel[i]
         acc[i] = f0[i] + w2 * (unb_c[i] * cos_u + unb_s[i] * sin_u)
+    if alpha != 0.0:
+        for i in range(r):
+            acc[i] += alpha * (unb_c[i] * sin_u - unb_s[i] * cos_u)
     # column sweeps over transposed matrices: independent rows, SIMD without reassociation
     for j in range(r):
         sj = s[j]
@@ -115,6 +124,13 @@ def machine_derivatives(t, s, p, stiff, damp, f0, unb_c, unb_s, rows_film, film,
         dt = damp[j]
         for i in range(r):
             acc[i] -= kt[i] * sj + dt[i] * vj
+    dw = w - p[P_OMEGA]
+    if dw != 0.0:
+        for j in range(r):
+            vj = dw * vel[j]
+            gt = gyro[j]
+            for i in range(r):
+                acc[i] -= gt[i] * vj
     for k in range(rows_film.shape[0]):
         c = film[k, 1]
         cw = c * w
@@ -169,24 +185,51 @@ def machine_derivatives(t, s, p, stiff, damp, f0, unb_c, unb_s, rows_film, film,
 
 
 @jit
-def _rk4_machine_step(t, s, p, h, stiff, damp, f0, unb_c, unb_s, rows_film, film, rows_rub,
-                      rows_loose, rows_crack, crack_k, rows_fluid, fluid, k1, k2, k3, k4, tmp,
-                      work):
+def machine_derivatives(t, s, p, stiff, damp, f0, unb_c, unb_s, rows_film, film, rows_rub,
+                        rows_loose, rows_crack, crack_k, rows_fluid, fluid, out, work):
+    """``d(eta, eta_dot)/dt`` of one reduced record at its steady speed ``p[P_OMEGA]`` and time
+    ``t`` (shaft angle ``omega t``): :func:`machine_derivatives_speed` with ``alpha = 0``.
+
+    ``stiff`` and ``damp`` are the *transposed* reduced stiffness and ``C + omega G`` of the
+    record (row ``j`` holds column ``j``); the unbalance force is
+    ``omega^2 (unb_c cos(omega t) + unb_s sin(omega t))``.
+    """
+    w = p[P_OMEGA]
+    machine_derivatives_speed(s, p, w, 0.0, math.cos(w * t), math.sin(w * t), stiff, damp,
+                              damp, f0, unb_c, unb_s, rows_film, film, rows_rub, rows_loose,
+                              rows_crack, crack_k, rows_fluid, fluid, out, work)
+
+
+@jit
+def _rk4_machine_step(t, s, p, h, prof, stiff, damp, gyro, f0, unb_c, unb_s, rows_film, film,
+                      rows_rub, rows_loose, rows_crack, crack_k, rows_fluid, fluid, k1, k2, k3,
+                      k4, tmp, work):
+    """One RK4 step of a record under the speed profile ``prof``
+    (:func:`~.speed_profile.profile_at`; a constant row gives the steady ``omega t``)."""
     n = s.shape[0]
-    machine_derivatives(t, s, p, stiff, damp, f0, unb_c, unb_s, rows_film, film, rows_rub,
-                        rows_loose, rows_crack, crack_k, rows_fluid, fluid, k1, work)
+    w0, a0, ph0 = profile_at(prof, t)
+    wh, ah, phh = profile_at(prof, t + 0.5 * h)
+    w1, a1, ph1 = profile_at(prof, t + h)
+    ch = math.cos(phh)
+    sh = math.sin(phh)
+    machine_derivatives_speed(s, p, w0, a0, math.cos(ph0), math.sin(ph0), stiff, damp, gyro,
+                              f0, unb_c, unb_s, rows_film, film, rows_rub, rows_loose,
+                              rows_crack, crack_k, rows_fluid, fluid, k1, work)
     for i in range(n):
         tmp[i] = s[i] + 0.5 * h * k1[i]
-    machine_derivatives(t + 0.5 * h, tmp, p, stiff, damp, f0, unb_c, unb_s, rows_film, film,
-                        rows_rub, rows_loose, rows_crack, crack_k, rows_fluid, fluid, k2, work)
+    machine_derivatives_speed(tmp, p, wh, ah, ch, sh, stiff, damp, gyro, f0, unb_c, unb_s,
+                              rows_film, film, rows_rub, rows_loose, rows_crack, crack_k,
+                              rows_fluid, fluid, k2, work)
     for i in range(n):
         tmp[i] = s[i] + 0.5 * h * k2[i]
-    machine_derivatives(t + 0.5 * h, tmp, p, stiff, damp, f0, unb_c, unb_s, rows_film, film,
-                        rows_rub, rows_loose, rows_crack, crack_k, rows_fluid, fluid, k3, work)
+    machine_derivatives_speed(tmp, p, wh, ah, ch, sh, stiff, damp, gyro, f0, unb_c, unb_s,
+                              rows_film, film, rows_rub, rows_loose, rows_crack, crack_k,
+                              rows_fluid, fluid, k3, work)
     for i in range(n):
         tmp[i] = s[i] + h * k3[i]
-    machine_derivatives(t + h, tmp, p, stiff, damp, f0, unb_c, unb_s, rows_film, film, rows_rub,
-                        rows_loose, rows_crack, crack_k, rows_fluid, fluid, k4, work)
+    machine_derivatives_speed(tmp, p, w1, a1, math.cos(ph1), math.sin(ph1), stiff, damp, gyro,
+                              f0, unb_c, unb_s, rows_film, film, rows_rub, rows_loose,
+                              rows_crack, crack_k, rows_fluid, fluid, k4, work)
     for i in range(n):
         s[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
@@ -203,17 +246,20 @@ def _machine_state_bad(s, rows_probe, limit, r):
 
 
 @jit_parallel
-def _machine_kernel(state0, params, stiff, damp, f0, unb_c, unb_s, rows_probe, rows_film,
-                    film, rows_rub, rows_loose, rows_crack, crack_k, rows_fluid, fluid, dt,
-                    n_transient, q, taps_bank, n_out, signals, poincare, stats):
+def _machine_kernel(state0, params, stiff, damp, gyro, f0, unb_c, unb_s, rows_probe,
+                    rows_film, film, rows_rub, rows_loose, rows_crack, crack_k, rows_fluid,
+                    fluid, dt, n_transient, q, taps_bank, n_out, signals, poincare, stats,
+                    profiles):
     n_rec = state0.shape[0]
     r = stiff.shape[1]
     n_probe = rows_probe.shape[1]
     n_ch = 2 * n_probe
-    max_poincare = poincare.shape[1]
     two_pi = 2.0 * math.pi
     for b in prange(n_rec):
         p = params[b]
+        prof = profiles[b]
+        # once-per-revolution samples at steady speed only
+        max_poincare = poincare.shape[1] if int(prof[PR_KIND]) == KIND_CONSTANT else 0
         s = state0[b].copy()
         h = dt[b]
         qb = q[b]
@@ -229,7 +275,7 @@ def _machine_kernel(state0, params, stiff, damp, f0, unb_c, unb_s, rows_probe, r
         tmp = np.empty(2 * r)
         prev = np.empty(2 * r)
         work = np.empty(16)
-        args = (stiff[b], damp[b], f0[b], unb_c[b], unb_s[b], rows_film[b], film[b],
+        args = (stiff[b], damp[b], gyro[b], f0[b], unb_c[b], unb_s[b], rows_film[b], film[b],
                 rows_rub[b], rows_loose[b], rows_crack[b], crack_k[b], rows_fluid[b], fluid[b])
         omega = p[P_OMEGA]
         limit = p[P_LIM_DISP]
@@ -237,7 +283,7 @@ def _machine_kernel(state0, params, stiff, damp, f0, unb_c, unb_s, rows_probe, r
         fail_time = -1.0
         n_pre = n_transient[b] - half
         for i in range(n_pre):
-            _rk4_machine_step(i * h, s, p, h, *args, k1, k2, k3, k4, tmp, work)
+            _rk4_machine_step(i * h, s, p, h, prof, *args, k1, k2, k3, k4, tmp, work)
             if i % 64 == 0:
                 status = _machine_state_bad(s, rows_probe[b], limit, r)
                 if status != STATUS_OK:
@@ -287,8 +333,9 @@ def _machine_kernel(state0, params, stiff, damp, f0, unb_c, unb_s, rows_probe, r
                     if p[P_LOOSE] > 0.5 and _dot(rows_loose[b], s, r) > 0.0:
                         n_lift += 1
                     if p[P_CRACK] > 0.5:
-                        f_open = crack_opening_at(s, p, rows_crack[b], math.cos(omega * t),
-                                                  math.sin(omega * t), r)
+                        _, _, angle = profile_at(prof, t)
+                        f_open = crack_opening_at(s, p, rows_crack[b], math.cos(angle),
+                                                  math.sin(angle), r)
                         open_sum += f_open
                         open_sq += f_open * f_open
                     if status != STATUS_OK:
@@ -298,8 +345,8 @@ def _machine_kernel(state0, params, stiff, damp, f0, unb_c, unb_s, rows_probe, r
                     break
                 for c in range(2 * r):
                     prev[c] = s[c]
-                _rk4_machine_step(t, s, p, h, *args, k1, k2, k3, k4, tmp, work)
-                if in_window:
+                _rk4_machine_step(t, s, p, h, prof, *args, k1, k2, k3, k4, tmp, work)
+                if in_window and max_poincare > 0:
                     # the count at the step's end from the next step's index, as its start
                     # will be (not ``t + h``): a mark on a step boundary is sampled once
                     rev_a = math.floor(omega * t / two_pi)
@@ -359,8 +406,8 @@ def _stack(records: list[ReducedRecord], name: str) -> np.ndarray:
     return np.ascontiguousarray(np.stack([getattr(r, name) for r in records]), dtype=np.float64)
 
 
-def integrate_machine_batch(records: list[ReducedRecord], params: np.ndarray, plan: StepPlan
-                            ) -> MachineBatchResult:
+def integrate_machine_batch(records: list[ReducedRecord], params: np.ndarray, plan: StepPlan,
+                            profiles: np.ndarray | None = None) -> MachineBatchResult:
     """Integrate reduced records (same machine, same number of modes) with fixed-step RK4.
 
     Parameters
@@ -368,7 +415,14 @@ def integrate_machine_batch(records: list[ReducedRecord], params: np.ndarray, pl
     records : list of ReducedRecord
     params : ndarray of shape (B, len(MACHINE_PARAM_NAMES))
     plan : StepPlan
-        From :func:`.step_plan.plan_steps` for these records.
+        From :func:`.step_plan.plan_steps` for these records (for the highest speed of each
+        profile).
+    profiles : ndarray of shape (B, N_PROFILE), optional
+        Speed profile of each record
+        (:meth:`~rotorfault.simulate.speed_profile.SpeedProfile.kernel_row` on the integrator's
+        clock, starting at ``params``' ``omega``); default: every record at its constant
+        ``omega``, bit for bit the steady arithmetic.  A record under another profile has no
+        Poincare samples.
     """
     n_rec = len(records)
     if n_rec == 0:
@@ -382,8 +436,17 @@ def integrate_machine_batch(records: list[ReducedRecord], params: np.ndarray, pl
     if not np.all(np.isfinite(params)):
         raise ValueError("params must be finite")
     omega = params[:, P_OMEGA]
+    if profiles is None:
+        profiles = np.zeros((n_rec, N_PROFILE))
+        profiles[:, PR_W0] = omega
+    profiles = np.ascontiguousarray(profiles, dtype=np.float64)
+    if profiles.shape != (n_rec, N_PROFILE) or not np.all(np.isfinite(profiles)):
+        raise ValueError(f"profiles must be finite, of shape ({n_rec}, {N_PROFILE})")
+    if not np.array_equal(profiles[:, PR_W0], omega):
+        raise ValueError("each profile must start at its record's omega")
     damp = np.stack([(r.damping + w * r.gyroscopic).T for r, w in zip(records, omega)])
     stiff = np.stack([r.stiffness.T for r in records])
+    gyro = np.stack([r.gyroscopic.T for r in records])
     q_max = int(plan.q.max())
     bank = np.zeros((q_max + 1, 2 * FIR_HALF_TAPS_PER_Q * q_max + 1))
     for qq in np.unique(plan.q):
@@ -397,11 +460,13 @@ def integrate_machine_batch(records: list[ReducedRecord], params: np.ndarray, pl
     stats = np.zeros((n_rec, N_MACHINE_STATS))
     state0 = _stack(records, "state0")
     _machine_kernel(state0, params, np.ascontiguousarray(stiff), np.ascontiguousarray(damp),
-                    _stack(records, "constant_force"), _stack(records, "unbalance_cos"),
-                    _stack(records, "unbalance_sin"), _stack(records, "rows_probe"),
+                    np.ascontiguousarray(gyro), _stack(records, "constant_force"),
+                    _stack(records, "unbalance_cos"), _stack(records, "unbalance_sin"),
+                    _stack(records, "rows_probe"),
                     _stack(records, "rows_film"), _stack(records, "film"),
                     _stack(records, "rows_rub"), _stack(records, "rows_loose"),
                     _stack(records, "rows_crack"), _stack(records, "crack_element"),
                     _stack(records, "rows_fluid"), _stack(records, "fluid"), plan.dt,
-                    plan.n_transient, plan.q, bank, plan.n_out, signals, poincare, stats)
+                    plan.n_transient, plan.q, bank, plan.n_out, signals, poincare, stats,
+                    profiles)
     return MachineBatchResult(signals, poincare, stats, plan.n_transient * plan.dt, plan)

@@ -10,7 +10,7 @@ records (status, motion, settling, contact and lift-off fractions, crack breathi
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -32,9 +32,10 @@ from .machine_integrate import (
     MS_STATUS,
     integrate_machine_batch,
 )
-from .machine_reduction import MachineRecord, count_modes, reduce_record
+from .machine_reduction import MachineRecord, ReducedRecord, count_modes, reduce_record
 from .motion import classify_motion, poincare_drift
-from .step_plan import PASSBAND_FRACTION, plan_steps
+from .records import check_sample_rate
+from .step_plan import plan_steps
 
 #: Integration defaults of machine records.
 STEPS_PER_REV = 128
@@ -87,6 +88,53 @@ def _param_row(red_params: dict[str, float], rec: MachineRecord) -> np.ndarray:
     row[MACHINE_PARAM_NAMES.index("limit_penetration")] = pen
     row[MACHINE_PARAM_NAMES.index("limit_displacement")] = LIMIT_DISPLACEMENT_M
     return row
+
+
+def reduce_records(machine: MachineDescription, records: list[MachineRecord], n_modes: int, *,
+                   outputs: str = "probes", rate_speeds: list[tuple[float, ...]] | None = None
+                   ) -> tuple[list[ReducedRecord], np.ndarray, np.ndarray]:
+    """Reduced arrays, kernel parameter rows and the RK4-stable step of each record.
+
+    ``rate_speeds`` (one tuple per record) are further speeds (rad/s) at which the record's
+    linearised reduced model must stay within RK4's stability limit (a run-up's range); the
+    step is the smallest.  ``outputs="rub"`` samples the rub node instead of the probes.
+    """
+    with threadpool_limits(limits=1, user_api="blas"):   # small dense problems: one thread
+        reduced = [reduce_record(machine, r, n_modes) for r in records]
+        rates = np.array([red.max_rate for red in reduced])
+        for b, speeds in enumerate(rate_speeds or []):
+            for w in speeds:
+                if w != records[b].omega:
+                    red_w = reduce_record(machine, replace(records[b], omega=float(w)), n_modes)
+                    rates[b] = max(rates[b], red_w.max_rate)
+    if outputs == "rub":
+        for red in reduced:
+            red.rows_probe = red.rows_rub[None].copy()
+    params = np.stack([_param_row(red.params, r) for red, r in zip(reduced, records)])
+    return reduced, params, RK4_STABILITY_MARGIN / rates
+
+
+def machine_channels(machine: MachineDescription, outputs: str = "probes") -> tuple[str, ...]:
+    """``"<probe>_x", "<probe>_y", ...`` of the sampled nodes (``"rub_x", "rub_y"``)."""
+    names = [p.name for p in machine.probes] if outputs == "probes" else ["rub"]
+    return tuple(f"{name}_{c}" for name in names for c in "xy")
+
+
+def record_facts(stats: np.ndarray, record: MachineRecord) -> dict[str, Any]:
+    """Status and window statistics of one record from its kernel statistics row."""
+    mean_open = float(stats[MS_OPEN_MEAN])
+    cracked = record.crack_depth > 0
+    return {
+        "status": STATUS_NAMES[int(stats[MS_STATUS])],
+        "contact_fraction": float(stats[MS_CONTACT]),
+        "liftoff_fraction": float(stats[MS_LIFTOFF]),
+        "max_eccentricity": float(stats[MS_MAX_ECC]),
+        "max_penetration_m": float(stats[MS_MAX_PEN]),
+        "max_displacement_m": float(stats[MS_MAX_DISP]),
+        "crack_open_mean": mean_open if cracked else float("nan"),
+        "crack_breathing": (math.sqrt(max(float(stats[MS_OPEN_SQ]) - mean_open**2, 0.0))
+                            if cracked else float("nan")),
+    }
 
 
 def simulate_machine_records(machine: MachineDescription, records: list[MachineRecord], *,
@@ -144,53 +192,35 @@ def simulate_machine_records(machine: MachineDescription, records: list[MachineR
     if not np.all(np.isfinite(step_cap) & (step_cap > 0)):
         raise ValueError(f"max_dt={max_dt} must be > 0 s (one value or one per record)")
     omega = np.array([r.omega for r in records], dtype=float)
-    f_line = 10.0 * omega.max() / (2 * math.pi)
-    if f_line > PASSBAND_FRACTION * fs:
-        raise ValueError(f"fs_hz={fs:g} is too low for the 10X line ({f_line:.0f} Hz) of the "
-                         f"fastest record; use fs_hz >= {math.ceil(f_line / PASSBAND_FRACTION)}")
+    check_sample_rate(float(omega.max()), fs)
     n = count_modes(machine) if n_modes is None else int(n_modes)
     if outputs not in ("probes", "rub"):
         raise ValueError(f"outputs={outputs!r}; valid: probes, rub")
     if outputs == "rub" and machine.faults.rub is None:
         raise ValueError(f"machine {machine.name!r} has no [faults.rub] node to sample")
-    with threadpool_limits(limits=1, user_api="blas"):   # small dense problems: one thread
-        reduced = [reduce_record(machine, r, n) for r in records]
-    if outputs == "rub":
-        for red in reduced:
-            red.rows_probe = red.rows_rub[None].copy()
-    params = np.stack([_param_row(red.params, r) for red, r in zip(reduced, records)])
-    stable = np.array([RK4_STABILITY_MARGIN / red.max_rate for red in reduced])
+    reduced, params, stable = reduce_records(machine, records, n, outputs=outputs)
     plan = plan_steps(omega, fs, duration_s, transient, steps_per_rev=steps_per_rev,
                       max_dt=np.minimum(step_cap, stable))
     res = integrate_machine_batch(reduced, params, plan)
-    names = [p.name for p in machine.probes] if outputs == "probes" else ["rub"]
-    n_probe = len(names)
-    channels = tuple(f"{name}_{c}" for name in names for c in "xy")
+    channels = machine_channels(machine, outputs)
+    n_probe = len(channels) // 2
     facts = []
     for b in range(len(records)):
         st = res.stats[b]
-        status = STATUS_NAMES[int(st[MS_STATUS])]
+        fact = record_facts(st, records[b])
         motion, dispersion, drift = "unknown", float("nan"), float("nan")
-        if status == "ok":
+        if fact["status"] == "ok":
             sig = res.signals[b]
             scale = max(float(np.ptp(sig[0]) + np.ptp(sig[1])), 1e-12)
             pts = res.poincare[b, : int(st[MS_N_POINCARE]), : 2 * min(n_probe, 2)]
             motion, dispersion = classify_motion(pts, scale)
             drift = poincare_drift(pts, scale)
-        mean_open = float(st[MS_OPEN_MEAN])
         facts.append({
-            "status": status,
+            "status": fact.pop("status"),
             "motion": motion,
             "poincare_dispersion": dispersion,
             "poincare_drift": drift,
-            "contact_fraction": float(st[MS_CONTACT]),
-            "liftoff_fraction": float(st[MS_LIFTOFF]),
-            "max_eccentricity": float(st[MS_MAX_ECC]),
-            "max_penetration_m": float(st[MS_MAX_PEN]),
-            "max_displacement_m": float(st[MS_MAX_DISP]),
-            "crack_open_mean": mean_open if records[b].crack_depth > 0 else float("nan"),
-            "crack_breathing": (math.sqrt(max(float(st[MS_OPEN_SQ]) - mean_open**2, 0.0))
-                                if records[b].crack_depth > 0 else float("nan")),
+            **fact,
             "t0_s": float(res.t0[b]),
             "omega": float(omega[b]),
             "dt_s": float(plan.dt[b]),
