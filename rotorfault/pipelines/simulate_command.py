@@ -1,4 +1,5 @@
-"""``rotorfault simulate``: one steady record, or a run-up / coast-down, of a preset to CSV.
+"""``rotorfault simulate``: one steady record, or a run-up / coast-down, of a preset or a
+described machine (``--machine FILE``, :mod:`.machine_simulate`) to CSV.
 
 ``--speed-rpm RPM`` writes a steady record (``t,x,y``); ``--run-up FROM:TO --ramp-s S``
 (rev/min) writes a linear run-up (``FROM < TO``) or coast-down (``FROM > TO``), and
@@ -27,16 +28,20 @@ _RPM = 2.0 * math.pi / 60.0
 
 def add_simulate_parser(sub: argparse._SubParsersAction) -> None:
     """Register the ``simulate`` sub-command on the CLI's sub-parsers."""
-    from .cli_args import lazy_choices, preset_choices, probe_choices
+    from .cli_args import lazy_choices, preset_choices
 
     s = sub.add_parser(
         "simulate", help="simulate one steady-state record, or a run-up or coast-down, to CSV",
-        description="Simulate one record of a preset and write it as CSV: a steady record at "
+        description="Simulate one record of a preset (--preset) or of a described machine "
+        "(--machine FILE) and write it as CSV: a steady record at "
         "--speed-rpm (columns t,x,y), or a run-up or coast-down through --run-up FROM:TO "
         "(columns t,x,y,speed_rpm), a linear ramp in --ramp-s seconds or an exponential "
         "coast-down with time constant --coast-down-tau-s. Give exactly one of --speed-rpm "
         "and --run-up.")
-    lazy_choices(s.add_argument("--preset", required=True), preset_choices)
+    lazy_choices(s.add_argument("--preset"), preset_choices)
+    s.add_argument("--machine", metavar="FILE", help="a machine description (.toml) or a "
+                   "built-in machine's name, instead of --preset; the fault flags act on its "
+                   "fault tables")
     s.add_argument("--speed-rpm", type=float, help="steady speed (rpm)")
     s.add_argument("--run-up", metavar="FROM:TO", help="run-up (FROM < TO) or coast-down "
                    "(FROM > TO) between two speeds (rpm); the record settles at FROM first")
@@ -45,6 +50,9 @@ def add_simulate_parser(sub: argparse._SubParsersAction) -> None:
                    help="with --run-up FROM:TO, FROM > TO: exponential coast-down "
                    "omega = FROM exp(-t / TAU) until TO, instead of a linear ramp")
     add_fault_arguments(s, unbalance_default="residual grade G1 at the top speed")
+    s.add_argument("--crack-position-m", type=float,
+                   help="with --machine: axial position of the crack (m; default the middle "
+                   "of the description's [faults.crack] position)")
     s.add_argument("--duration", type=float,
                    help="with --speed-rpm: kept seconds (default 1)")
     s.add_argument("--transient", type=float, help="discarded seconds (default: preset); "
@@ -52,13 +60,14 @@ def add_simulate_parser(sub: argparse._SubParsersAction) -> None:
     s.add_argument("--fs", type=float, default=10_000.0, help="sample rate, Hz (default 10000)")
     s.add_argument("--snr", type=float, help="add white noise at this SNR (dB)")
     s.add_argument("--seed", type=int, default=0, help="noise seed")
-    lazy_choices(s.add_argument("--probe", default="disk"), probe_choices)
+    s.add_argument("--probe", help="probe plane: disk, journal or housing of a preset "
+                   "(default disk), a probe name of a machine (default its first)")
     s.add_argument("--keyphasor", action="store_true", help="add a keyphasor column")
     s.add_argument("--out", required=True, help="output CSV (t,x,y in s and m; speed_rpm)")
     s.set_defaults(func=cmd_simulate)
 
 
-def _run_up_speeds(text: str) -> tuple[float, float]:
+def run_up_speeds(text: str) -> tuple[float, float]:
     """``FROM:TO`` (rpm) as two finite positive, different numbers."""
     from .cli_args import UsageError
 
@@ -80,6 +89,19 @@ def _run_up_speeds(text: str) -> tuple[float, float]:
 def _check_arguments(args: argparse.Namespace) -> None:
     from .cli_args import UsageError
 
+    if (args.preset is None) == (args.machine is None):
+        raise UsageError("give exactly one of --preset NAME or --machine FILE")
+    if args.preset is not None:
+        if args.crack_position_m is not None:
+            raise UsageError("--crack-position-m applies to --machine (a preset's crack sits "
+                             "in its shaft)")
+        if args.probe is None:
+            args.probe = "disk"
+        from .csv_io import PROBES
+
+        if args.probe not in PROBES:
+            raise UsageError(f"--probe {args.probe!r} is not a probe plane of a preset; "
+                             f"valid: {', '.join(PROBES)}")
     if (args.speed_rpm is None) == (args.run_up is None):
         raise UsageError("give exactly one of --speed-rpm RPM (steady) or --run-up FROM:TO")
     if args.speed_rpm is not None:
@@ -95,7 +117,7 @@ def _check_arguments(args: argparse.Namespace) -> None:
         if args.duration > MAX_DURATION_S:
             raise UsageError(f"--duration={args.duration} exceeds {MAX_DURATION_S:g} s")
     else:
-        rpm_from, rpm_to = _run_up_speeds(args.run_up)
+        rpm_from, rpm_to = run_up_speeds(args.run_up)
         if args.duration is not None:
             raise UsageError("--duration applies to --speed-rpm; a run-up lasts --ramp-s")
         if args.coast_down_tau_s is not None:
@@ -123,7 +145,7 @@ def _check_arguments(args: argparse.Namespace) -> None:
         raise UsageError(f"--snr={args.snr} must be a finite number of dB")
     if args.seed < 0:
         raise UsageError(f"--seed={args.seed} must be >= 0")
-    if args.probe == "housing" and args.looseness_gap_um is None:
+    if args.preset is not None and args.probe == "housing" and args.looseness_gap_um is None:
         raise UsageError("--probe housing needs --looseness-gap-um (a bolted housing is rigid "
                          "in the model: its signal would be zero)")
 
@@ -144,21 +166,28 @@ def _make_record(args: argparse.Namespace, omega: float, omega_max: float) -> di
     return make_record(args.preset, omega=omega, **_overrides(args, omega_max))
 
 
+def profile_of(args: argparse.Namespace):  # noqa: ANN201  (SpeedProfile)
+    """The speed profile of ``--run-up`` with ``--ramp-s`` or ``--coast-down-tau-s`` (SI)."""
+    from ..simulate.speed_profile import exponential_coast_down, linear_ramp
+
+    rpm_from, rpm_to = run_up_speeds(args.run_up)
+    if args.coast_down_tau_s is not None:
+        return exponential_coast_down(rpm_from * _RPM, rpm_to * _RPM, args.coast_down_tau_s)
+    return linear_ramp(rpm_from * _RPM, rpm_to * _RPM, args.ramp_s)
+
+
 def _profile(args: argparse.Namespace, record: dict):  # noqa: ANN202  (SpeedProfile)
     """The speed profile of ``--run-up``, checked against the speeds the preset supports."""
     from ..simulate.run_up import min_supported_speed
-    from ..simulate.speed_profile import exponential_coast_down, linear_ramp
     from .cli_args import UsageError
 
-    rpm_from, rpm_to = _run_up_speeds(args.run_up)
+    rpm_from, rpm_to = run_up_speeds(args.run_up)
     low = min_supported_speed(record)
     if min(rpm_from, rpm_to) * _RPM < low:
         raise UsageError(
             f"--run-up={args.run_up} goes below {low / _RPM:.0f} rpm ({low:.0f} rad/s), the "
             f"lowest speed the {args.preset} preset's oil-film bearings support")
-    if args.coast_down_tau_s is not None:
-        return exponential_coast_down(rpm_from * _RPM, rpm_to * _RPM, args.coast_down_tau_s)
-    return linear_ramp(rpm_from * _RPM, rpm_to * _RPM, args.ramp_s)
+    return profile_of(args)
 
 
 def _write_csv(path: str, columns: dict) -> None:
@@ -181,6 +210,10 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     from .cli_args import check_output_file
 
     check_output_file(args.out)
+    if args.machine is not None:
+        from .machine_simulate import simulate_machine_csv
+
+        return simulate_machine_csv(args, _write_csv)
     if args.run_up is not None:
         return _simulate_run_up(args)
 
@@ -216,7 +249,7 @@ def _simulate_run_up(args: argparse.Namespace) -> int:
     from ..simulate.run_up import simulate_run_up
     from .csv_io import probe_xy
 
-    rpm_from, rpm_to = _run_up_speeds(args.run_up)
+    rpm_from, rpm_to = run_up_speeds(args.run_up)
     record = _make_record(args, rpm_from * _RPM, max(rpm_from, rpm_to) * _RPM)
     profile = _profile(args, record)
     res = simulate_run_up(record, profile, fs=args.fs)

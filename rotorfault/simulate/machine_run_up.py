@@ -110,8 +110,10 @@ def simulate_machine_run_ups(machine: MachineDescription, records: list[MachineR
     ...                     unbalance_phase=(0.0, 0.0))
     >>> res = simulate_machine_run_ups(m, [rec], [linear_ramp(100.0, 200.0, 0.5)],
     ...                                fs=5000.0, transient_s=0.1)[0]
-    >>> res.signals.shape, res.channels, res.facts["status"], res.speed_rpm[[0, -1]].round().tolist()
-    ((2, 2500), ('disk1_x', 'disk1_y'), 'ok', [955.0, 1909.0])
+    >>> res.signals.shape, res.channels, res.facts["status"]
+    ((2, 2500), ('disk1_x', 'disk1_y'), 'ok')
+    >>> res.speed_rpm[[0, -1]].round().tolist()
+    [955.0, 1909.0]
     """
     if not isinstance(machine, MachineDescription):
         raise ValueError(f"machine must be a MachineDescription, got {type(machine).__name__}")

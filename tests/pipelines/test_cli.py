@@ -294,8 +294,6 @@ def _stage_choices(name: str) -> tuple[str, ...]:
     (["simulate", "--speed-rpm", "1", "--out", "x.csv", "--preset", "nope"], "preset"),
     (["simulate", "--preset", "lab", "--speed-rpm", "1", "--out", "x.csv", "--fluid", "mud"],
      "fluid"),
-    (["simulate", "--preset", "lab", "--speed-rpm", "1", "--out", "x.csv", "--probe", "z"],
-     "probe"),
     (["export-csv", "d", "--out", "o", "--probe", "z"], "probe"),
     (["features", "d", "--out", "f.parquet", "--denoise", "hard"], "denoise"),
     (["train", "--data", "d", "--out", "m", "--denoise", "hard"], "denoise"),

@@ -1,0 +1,110 @@
+"""``rotorfault simulate --machine FILE``: steady records and run-ups of a described machine to
+CSV, the flags on the machine's fault tables, and clear refusals."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from rotorfault.features import bode_table
+from rotorfault.pipelines.cli import main
+from rotorfault.simulate.fe_linear import critical_speeds
+from rotorfault.simulate.fe_rotor import build_fe_rotor
+from rotorfault.simulate.machine_file import load_machine
+
+LAB_FILE = str(Path(__file__).resolve().parents[2] / "examples" / "lab_rig.toml")
+
+
+def test_machine_run_up_csv_peaks_at_the_machines_critical(tmp_path, capsys):
+    """A slow run-up of the lab rig's description through its first critical: the CSV's 1X
+    Bode peak (read back from the file's speed column) lies within 2 % of the machine's
+    linear critical speed."""
+    crit_rpm = critical_speeds(build_fe_rotor(load_machine(LAB_FILE)), 600.0,
+                               n_modes=2)[0].rpm
+    lo, hi = round(0.8 * crit_rpm), round(1.2 * crit_rpm)
+    out = tmp_path / "run.csv"
+    rc = main(["simulate", "--machine", LAB_FILE, "--run-up", f"{lo}:{hi}", "--ramp-s", "6",
+               "--unbalance-um", "5", "--fs", "2000", "--keyphasor", "--transient", "0.3",
+               "--out", str(out)])
+    assert rc == 0
+    assert f"machine 'lab rig', probe disk, run-up {lo} -> {hi} rpm" in capsys.readouterr().out
+    df = pd.read_csv(out)
+    assert list(df.columns) == ["t", "x", "y", "speed_rpm", "keyphasor"]
+    np.testing.assert_allclose(df["speed_rpm"], lo + (hi - lo) / 6.0 * df["t"], rtol=1e-9)
+    table = bode_table(df["x"].to_numpy(), 2000.0, speed_hz=df["speed_rpm"].to_numpy() / 60,
+                       orders=[1])
+    peak_rpm = 60 * table.speed_hz[np.argmax(table.amplitude[:, 0])]
+    assert abs(peak_rpm - crit_rpm) / crit_rpm < 0.02
+    assert df["y"].mean() < -20e-6                     # the disk hangs below the bearing line
+
+
+def test_machine_steady_record_with_faults_and_noise(tmp_path, capsys):
+    clean, noisy = tmp_path / "c.csv", tmp_path / "n.csv"
+    base = ["simulate", "--machine", LAB_FILE, "--speed-rpm", "3000", "--duration", "0.2",
+            "--fs", "5000", "--crack-depth", "0.6", "--rub-clearance-um", "100"]
+    assert main([*base, "--out", str(clean)]) == 0
+    assert "contact fraction 0.0" in capsys.readouterr().out
+    assert main([*base, "--snr", "10", "--seed", "3", "--out", str(noisy)]) == 0
+    c, n = pd.read_csv(clean), pd.read_csv(noisy)
+    assert list(c.columns) == ["t", "x", "y"] and len(c) == 1000
+    ratio = np.var(c["x"] - c["x"].mean()) / np.var(n["x"] - c["x"])
+    assert 5 < ratio < 20                              # 10 dB of white noise on the probe
+    # a crack makes 2X: the faulty record carries more 2X than a healthy one
+    healthy = tmp_path / "h.csv"
+    assert main(["simulate", "--machine", LAB_FILE, "--speed-rpm", "3000", "--duration",
+                 "0.2", "--fs", "5000", "--out", str(healthy)]) == 0
+    h = pd.read_csv(healthy)
+
+    def two_x(x):
+        spec = np.abs(np.fft.rfft(x - x.mean()))
+        return spec[2 * 10]                            # 0.2 s: bin k is 5 k Hz; 2X = 100 Hz
+
+    assert two_x(c["x"].to_numpy()) > 10 * two_x(h["x"].to_numpy())
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["--preset", "lab"], "exactly one of --preset NAME or --machine FILE"),
+    (["--bearing", "linear"], "--bearing describes a preset's rotor"),
+    (["--fluid-density", "900", "--fluid", "water"], "--fluid-density describes a preset"),
+    (["--probe", "journal"], "--probe 'journal' is not a probe of 'lab rig'; valid: disk"),
+    (["--crack-position-m", "0.1"], "--crack-position-m needs --crack-depth"),
+    (["--crack-depth", "1.5"], "--crack-depth=1.5 (a/R) must lie in (0, 1]"),
+    (["--crack-depth", "0.5", "--crack-position-m", "9"], "crack_position=9.0 m must lie"),
+    (["--rub-stiffness", "1e6"], "--rub-stiffness needs --rub-clearance-um"),
+    (["--unbalance-um", "-3"], "--unbalance-um=-3.0 must be >= 0"),
+    (["--fluid", "glycerol"], "--fluid 'glycerol' is not a medium of 'lab rig'"),
+])
+def test_bad_machine_input_exits_2_with_one_line(tmp_path, capsys, args, message):
+    out = tmp_path / "x.csv"
+    rc = main(["simulate", "--machine", LAB_FILE, "--speed-rpm", "3000", *args,
+               "--out", str(out)])
+    err = capsys.readouterr().err
+    assert rc == 2
+    assert message in err and err.count("\n") == 1, err
+    assert not out.exists()
+
+
+def test_machine_without_a_fault_table_refuses_its_flag(tmp_path, capsys):
+    bare = tmp_path / "bare.toml"
+    text = Path(LAB_FILE).read_text()
+    start = text.index("[faults.looseness]")
+    end = text.index("[faults.fluid]")
+    bare.write_text(text[:start] + text[end:])
+    rc = main(["simulate", "--machine", str(bare), "--speed-rpm", "3000",
+               "--looseness-gap-um", "20", "--out", str(tmp_path / "x.csv")])
+    assert rc == 2
+    assert "--looseness-gap-um needs a [faults.looseness] table" in capsys.readouterr().err
+
+
+def test_preset_probe_and_crack_position_are_checked(tmp_path, capsys):
+    rc = main(["simulate", "--preset", "lab", "--speed-rpm", "3000", "--probe", "z",
+               "--out", str(tmp_path / "x.csv")])
+    assert rc == 2
+    assert "--probe 'z' is not a probe plane of a preset; valid: disk, journal, housing" in (
+        capsys.readouterr().err)
+    rc = main(["simulate", "--preset", "lab", "--speed-rpm", "3000", "--crack-depth", "0.3",
+               "--crack-position-m", "0.2", "--out", str(tmp_path / "x.csv")])
+    assert rc == 2 and "--crack-position-m applies to --machine" in capsys.readouterr().err
