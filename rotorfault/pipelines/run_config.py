@@ -259,8 +259,6 @@ def _transient_sets(raw: dict, gen_table: dict, name: str, seed: int,
     scenarios of ``[generate]``, the speed profile and sizes of ``[transient]``)."""
     if "transient" not in raw:
         return None, None
-    if machine is not None:
-        raise ConfigError("[transient] is not available for machine runs yet (presets only)")
     tr = _table(raw, "transient")
     n = _int("transient.n_records", tr.get("n_records", 256), 1)
     t_seed = _int("transient.seed", tr.get("seed", seed + 10), 0)
@@ -269,17 +267,44 @@ def _transient_sets(raw: dict, gen_table: dict, name: str, seed: int,
         raise ConfigError(f"transient.test_seed={test_seed} must differ from transient.seed "
                           "(a held-out seed)")
     test_n = _int("transient.test_n_records", tr.get("test_n_records", max(n // 2, 32)), 1)
+    profile = {k: tr[k] for k in _TRANSIENT_PROFILE_KEYS if k in tr}
+    if machine is not None:
+        return _machine_transient_sets(tr, profile, gen_table, name, machine, n, t_seed,
+                                       test_n, test_seed)
     base = {k: v for k, v in gen_table.items() if k not in ("n_records", "seed", "name")}
     if "shard_size" in tr:
         base["shard_size"] = _int("transient.shard_size", tr["shard_size"], 1)
     if "presets" in tr:
         base["presets"] = tr["presets"]
         base.pop("speed", None)        # the ramp is set by [transient] alone
-    profile = {k: tr[k] for k in _TRANSIENT_PROFILE_KEYS if k in tr}
     train = parse_config({**base, "name": f"{name}-transient", "seed": t_seed,
                           "n_records": n, "transient": profile})
     test = parse_config({**base, "name": f"{name}-transient-test", "seed": test_seed,
                          "n_records": test_n, "transient": profile})
+    return train, test
+
+
+def _machine_transient_sets(tr: dict, profile: dict, gen_table: dict, name: str,
+                            machine: MachineDescription, n: int, seed: int, test_n: int,
+                            test_seed: int
+                            ) -> tuple[MachineGenerationConfig, MachineGenerationConfig]:
+    """A machine run's transient sets: its ``[generate]`` scenarios, each record a ramp
+    between ``speed_ratio`` times the nominal machine's first critical
+    (:mod:`rotorfault.simulate.machine_transient`)."""
+    from ..simulate.machine_transient import check_machine_transient
+    from ..simulate.transient_config import parse_transient
+
+    if "presets" in tr:
+        raise ConfigError("transient.presets applies to preset runs; a machine run's "
+                          "run-ups are of its machine")
+    base = {k: v for k, v in gen_table.items() if k not in ("n_records", "seed", "name")}
+    if "shard_size" in tr:
+        base["shard_size"] = _int("transient.shard_size", tr["shard_size"], 1)
+    gen = parse_machine_generation(base, machine, name=f"{name}-transient")
+    transient = parse_transient(profile)
+    train = replace(gen, seed=seed, n_records=n, transient=transient)
+    check_machine_transient(train)
+    test = replace(train, name=f"{name}-transient-test", seed=test_seed, n_records=test_n)
     return train, test
 
 

@@ -30,7 +30,8 @@ from ..simulate.dataset import generate_dataset, load_dataset
 from ..simulate.visibility import VISIBILITY_VERSION
 from .run_config import RunConfig
 
-#: Probe plane the transient model reads.
+#: Probe plane the transient model of a preset run reads (a machine run's reads the probe its
+#: headline steady model is evaluated on: the first probe unless ``features.probe`` names one).
 TRANSIENT_PROBE = "disk"
 #: Version of the transient features (bump when :mod:`~rotorfault.features.transient`
 #: changes its columns: existing run directories recompute the transient features).
@@ -87,6 +88,9 @@ def run_transient(cfg: RunConfig, root: Path, cache: Any, *, executor: Any = Non
     """
     if cfg.transient is None or cfg.transient_test is None:
         raise ValueError("the run config has no [transient] section")
+    from .run import _eval_probe, _is_machine, _machine_card
+
+    probe = _eval_probe(cfg) if _is_machine(cfg) else TRANSIENT_PROBE
     keys: dict[str, str] = {}
     datasets = {}
     for split, gcfg in (("train", cfg.transient), ("test", cfg.transient_test)):
@@ -112,7 +116,7 @@ def run_transient(cfg: RunConfig, root: Path, cache: Any, *, executor: Any = Non
 
     def feats() -> None:
         table = transient_training_table(train, snr_range=cfg.train_snr_db, seed=cfg.seed,
-                                         probe=TRANSIENT_PROBE)
+                                         probe=probe)
         feat_path.parent.mkdir(parents=True, exist_ok=True)
         atomic_write(feat_path, lambda tmp: table.to_parquet(tmp, index=False))
 
@@ -124,9 +128,10 @@ def run_transient(cfg: RunConfig, root: Path, cache: Any, *, executor: Any = Non
 
     def fit() -> None:
         model, info = train_transient_model(train, features=pd.read_parquet(feat_path),
-                                            seed=cfg.seed, probe=TRANSIENT_PROBE,
+                                            seed=cfg.seed, probe=probe,
                                             **cfg.feature_params)
         info["snr_range"] = list(cfg.train_snr_db) if cfg.train_snr_db else None
+        info.update(_machine_card(cfg))        # a machine run's: the machine and its probes
         save(model, mdir, data_fingerprint=info["data_fingerprint"],
              extra={"kind": TRANSIENT_KIND, "trained_on": info})
 
@@ -136,11 +141,11 @@ def run_transient(cfg: RunConfig, root: Path, cache: Any, *, executor: Any = Non
 
     def evaluate() -> None:
         report = evaluate_transient_model(load(mdir), test, snrs=list(cfg.eval_snr_db),
-                                          probe=TRANSIENT_PROBE)
+                                          probe=probe)
         tables = _tables(report)
         if any(s is not None and f"{s:g}" == COMPARE_SNR for s in cfg.eval_snr_db):
             at = evaluate_transient_model(load(mdir), test, snrs=[float(COMPARE_SNR)],
-                                          probe=TRANSIENT_PROBE)
+                                          probe=probe)
             tables["per_label_at_compare_snr"] = _per_label(at)
         from .run import _atomic_json, _clean  # strict JSON (NaN -> null), atomically
 
@@ -153,9 +158,10 @@ def run_transient(cfg: RunConfig, root: Path, cache: Any, *, executor: Any = Non
     tr = cfg.transient.transient
     meta = train.metadata[train.metadata["good"]]
     return {
-        "model": str(mdir), "probe": TRANSIENT_PROBE,
+        "model": str(mdir), "probe": probe,
         "profile": tr.profile, "speed_ratio": list(tr.speed_ratio), "ramp_s": tr.ramp_s,
-        "fs_hz": tr.fs_hz, "presets": list(cfg.transient.presets),
+        "fs_hz": tr.fs_hz, "presets": (list(cfg.transient.presets) if not _is_machine(cfg)
+                                     else [cfg.transient.machine.name]),
         "n_train": int(len(train.good)), "n_test": int(len(test.good)),
         "train_seed": cfg.transient.seed, "test_seed": cfg.transient_test.seed,
         "start_ratio_min": float(meta["profile_ratio_low"].min()),

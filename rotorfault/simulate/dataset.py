@@ -210,16 +210,14 @@ def _info(cfg: GenerationConfig | MachineGenerationConfig, visibility: bool = Fa
         "kind": "machine" if machine else "preset",
         "machine": cfg.machine.name if machine else None,
         "probes": probes, "fault_labels": fault_labels,
-        "fs_hz": cfg.fs_hz if machine else cfg.sample_rate,
-        "n_samples": int(round(cfg.duration_s * cfg.fs_hz)) if machine else cfg.n_samples,
+        "fs_hz": cfg.sample_rate, "n_samples": cfg.n_samples,
         "channels": channels, "units": "m", "dtype": "float32",
         "n_records": cfg.n_records, "shard_size": cfg.shard_size,
         "n_shards": math.ceil(cfg.n_records / cfg.shard_size),
         "frame": "bearing centre line, X horizontal, Y up; static sag included",
         "visibility": bool(visibility),
         "visibility_version": VISIBILITY_VERSION if visibility else None,
-        **({"transient": cfg.to_dict()["transient"]}
-           if not machine and cfg.transient is not None else {}),
+        **({"transient": cfg.to_dict()["transient"]} if cfg.transient is not None else {}),
     }
 
 

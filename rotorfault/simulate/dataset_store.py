@@ -273,6 +273,12 @@ def _machine_config_from_dict(raw: dict[str, Any]) -> MachineGenerationConfig:
     machine = parse_machine(raw["machine_text"], source=f"machine {raw['machine_name']!r}")
     fields = {k: (tuple(v) if isinstance(v, list) else v) for k, v in raw.items()
               if k not in ("machine_name", "machine_hash", "machine_text")}
+    if fields.get("transient") is not None:
+        from .transient_config import TransientConfig
+
+        tr = dict(fields["transient"])
+        tr["speed_ratio"] = tuple(float(v) for v in tr["speed_ratio"])
+        fields["transient"] = TransientConfig(**tr)
     return MachineGenerationConfig(machine=machine, **fields)
 
 

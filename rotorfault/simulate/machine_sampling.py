@@ -37,6 +37,14 @@ from threadpoolctl import threadpool_limits
 from .machine_description import MachineDescription
 from .machine_records import simulate_machine_records
 from .machine_reduction import MachineRecord, count_modes
+from .machine_transient import (
+    prerun_speeds,
+    ramp_top_speed,
+    simulate_machine_ramps,
+    transient_row,
+)
+from .step_plan import PASSBAND_FRACTION
+from .transient_config import TransientConfig
 
 #: Poincare drift (over the orbit size) above which a record counts as not settled.
 SETTLE_DRIFT = 0.01
@@ -71,6 +79,10 @@ class MachineGenerationConfig:
         Stiffness ratio of a loose pedestal while lifted.
     fluid_swirl : tuple of float
     crack_model, crack_reference : str
+    transient : TransientConfig, optional
+        Make every record a run-up or coast-down (:mod:`.machine_transient`) between
+        ``speed_ratio`` times the nominal machine's first critical, sampled at its ``fs_hz``
+        (``duration_s`` and ``fs_hz`` are then the steady pre-run's only).
     """
 
     machine: MachineDescription
@@ -93,7 +105,20 @@ class MachineGenerationConfig:
     fluid_swirl: tuple[float, float] = (0.3, 0.5)
     crack_model: str = "cosine"
     crack_reference: str = "response"
+    transient: TransientConfig | None = None
     n_modes: int | None = field(default=None, compare=False)
+
+    @property
+    def sample_rate(self) -> float:
+        """Sample rate of the stored records (Hz): ``transient.fs_hz`` or ``fs_hz``."""
+        return self.transient.fs_hz if self.transient is not None else self.fs_hz
+
+    @property
+    def n_samples(self) -> int:
+        """Samples per stored record: the ramp's, or ``duration_s * fs_hz``."""
+        if self.transient is not None:
+            return int(round(self.transient.ramp_s * self.transient.fs_hz))
+        return int(round(self.duration_s * self.fs_hz))
 
     @property
     def labels(self) -> tuple[str, ...]:
@@ -107,6 +132,8 @@ class MachineGenerationConfig:
     def to_dict(self) -> dict[str, Any]:
         """Plain-JSON form; the machine is stored as its description text and hash."""
         d = {k: v for k, v in asdict(self).items() if k not in ("machine", "n_modes")}
+        if self.transient is None:
+            d.pop("transient")          # steady configs keep their fingerprints
         d["machine_name"] = self.machine.name
         d["machine_hash"] = self.machine.source_hash
         d["machine_text"] = self.machine.source_text
@@ -166,7 +193,9 @@ def sample_machine_scenario(cfg: MachineGenerationConfig, record_id: int, attemp
     rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, record_id, attempt]))
     labels = target_labels(cfg, record_id)
     lo, hi = m.operation.speed_rpm
-    rpm = float(rng.uniform(lo, hi)) if lo < hi else lo
+    rpm = float(rng.uniform(lo, hi)) if lo < hi else lo    # drawn always: streams aligned
+    if cfg.transient is not None:
+        rpm = ramp_top_speed(cfg) * 60 / (2 * math.pi)       # a ramp's top speed
     u_per = m.permissible_unbalance()
     ratio = _log_uniform(rng, *(cfg.fault_unbalance if labels.get("unbalance")
                                 else cfg.healthy_unbalance))
@@ -214,20 +243,30 @@ def place_stators(cfg: MachineGenerationConfig, scenarios: list[MachineScenario]
                   n_modes: int) -> None:
     """Set the clearance of every ``orbit_cut`` stator from a rub-free pre-run of its record:
     ``clearance = r_max - cut (r_max - r_min)`` with ``r`` the rub node's distance from the
-    bearing centre line over the pre-run window (in place)."""
+    bearing centre line over the pre-run window (in place).  A run-up's record is pre-run at
+    the speeds of :func:`~.machine_transient.prerun_speeds` (the top and around the critical
+    it passes) and the largest orbit places the stator: placed from the top speed alone, a
+    stator would be struck through the resonance (dry whip)."""
     todo = [s for s in scenarios if not math.isnan(s.info["rub_orbit_cut"])]
     if not todo:
         return
+    speeds = prerun_speeds(cfg) if cfg.transient is not None else None
     free = [replace(s.record, rub_clearance=None) for s in todo]
-    res = simulate_machine_records(cfg.machine, free, fs=cfg.fs_hz, duration_s=PRE_RUN_S,
+    if speeds is not None:
+        free = [replace(r, omega=w) for r in free for w in speeds]
+    # the 10X line of the fastest record (a ramp's top may lie above the operating speeds)
+    top = max(r.omega for r in free) / (2 * math.pi)
+    fs = max(cfg.fs_hz, float(math.ceil(10.0 * top / PASSBAND_FRACTION)))
+    res = simulate_machine_records(cfg.machine, free, fs=fs, duration_s=PRE_RUN_S,
                                    transient_s=cfg.transient_s, n_modes=n_modes,
                                    outputs="rub")
+    per = 1 if speeds is None else len(speeds)
     for k, s in enumerate(todo):
-        x, y = res.signals[k, 0], res.signals[k, 1]
-        r = np.hypot(x, y)
+        r = np.hypot(res.signals[k * per: (k + 1) * per, 0], res.signals[k * per: (k + 1) * per, 1])
         if not np.all(np.isfinite(r)):
             continue
-        r_max, r_min = float(r.max()), float(r.min())
+        widest = int(np.argmax(r.max(axis=-1)))
+        r_max, r_min = float(r[widest].max()), float(r[widest].min())
         cut = s.info["rub_orbit_cut"]
         s.record = replace(s.record, rub_clearance=max(r_max - cut * (r_max - r_min), 1e-7))
         s.info.update(rub_free_r_max_m=r_max, rub_free_r_min_m=r_min)
@@ -244,6 +283,8 @@ def active_machine_labels(labels: dict[str, int], facts: dict[str, Any]) -> dict
 
 
 def _simulate(cfg: MachineGenerationConfig, scenarios: list[MachineScenario], n_modes: int):
+    if cfg.transient is not None:
+        return simulate_machine_ramps(cfg, [s.record for s in scenarios], n_modes)
     res = simulate_machine_records(cfg.machine, [s.record for s in scenarios], fs=cfg.fs_hz,
                                    duration_s=cfg.duration_s, transient_s=cfg.transient_s,
                                    n_modes=n_modes)
@@ -295,8 +336,7 @@ def generate_machine_shard(cfg: MachineGenerationConfig, shard: int,
             if rank < 2:
                 still.append(scen.record_id)
         pending = still
-    n_samples = int(round(cfg.duration_s * cfg.fs_hz))
-    out = np.empty((len(ids), 2 * len(cfg.machine.probes), n_samples), dtype=np.float32)
+    out = np.empty((len(ids), 2 * len(cfg.machine.probes), cfg.n_samples), dtype=np.float32)
     rows = []
     for row, rid in enumerate(ids):
         _, scen, facts, inactive, sig = best[rid]
@@ -304,14 +344,17 @@ def generate_machine_shard(cfg: MachineGenerationConfig, shard: int,
         rows.append(_metadata_row(cfg, scen, facts, inactive, shard, row))
     frame = pd.DataFrame(rows)
     if visibility:
-        from .machine_visibility import machine_fault_effects
+        from .machine_visibility import machine_fault_effects, machine_run_up_fault_effects
 
         kept = [best[rid] for rid in ids]
-        effects = machine_fault_effects(
-            cfg.machine, [k[1].record for k in kept],
-            [{n: 0 if n in k[3] else int(v) for n, v in k[1].labels.items()} for k in kept],
-            [k[2] for k in kept], np.stack([k[4] for k in kept]), fs=cfg.fs_hz,
-            duration_s=cfg.duration_s, n_modes=n_modes)
+        args = (cfg.machine, [k[1].record for k in kept],
+                [{n: 0 if n in k[3] else int(v) for n, v in k[1].labels.items()} for k in kept],
+                [k[2] for k in kept], np.stack([k[4] for k in kept]))
+        if cfg.transient is not None:
+            effects = machine_run_up_fault_effects(*args, cfg=cfg, n_modes=n_modes)
+        else:
+            effects = machine_fault_effects(*args, fs=cfg.fs_hz, duration_s=cfg.duration_s,
+                                            n_modes=n_modes)
         frame = pd.concat([frame, effects.set_axis(frame.index)], axis=1)
     return out, frame
 
@@ -345,6 +388,8 @@ def _metadata_row(cfg: MachineGenerationConfig, scen: MachineScenario, facts: di
     crit = first_critical_rpm(cfg.machine)
     out.update(preset=cfg.machine.name, first_critical_rpm=crit,
                speed_ratio=out["speed_rpm"] / crit if crit > 0 else float("nan"))
+    if cfg.transient is not None:
+        out.update(transient_row(cfg))
     out.update(facts)
     return out
 

@@ -106,3 +106,44 @@ def machine_fault_effects(machine: MachineDescription, records: Sequence[Machine
 
     return measure_effects(labels, facts, sig, ok, simulate, energy, channels=channels,
                            stored=channels, read=channels[:2], orbit=orbit)
+
+
+def machine_run_up_fault_effects(machine: MachineDescription, records: Sequence[MachineRecord],
+                                 labels: Sequence[dict[str, int]],
+                                 facts: Sequence[dict[str, Any]], signals: np.ndarray, *,
+                                 cfg: Any, n_modes: int) -> pd.DataFrame:
+    """:func:`machine_fault_effects` of machine run-ups: each twin runs the config's ramp
+    (:func:`~.machine_transient.machine_ramp`) with the record's own step and settling, and
+    the effect energy is that of :func:`~.transient_visibility.block_effect_energy` (mean and
+    1X removed per revolution of the record's shaft angle)."""
+    from .machine_run_up import simulate_machine_run_ups
+    from .machine_transient import machine_ramp
+    from .speed_profile import evaluate_row
+    from .transient_config import TRANSIENT_HIGHEST_ORDER
+    from .transient_visibility import block_effect_energy
+
+    channels = machine_channels(machine)
+    n_rec = len(records)
+    sig = np.asarray(signals, dtype=np.float64)
+    if sig.shape[:2] != (n_rec, len(channels)):
+        raise ValueError(f"signals must have shape ({n_rec}, {len(channels)}, n_samples)")
+    ok = [b for b in range(n_rec) if facts[b]["status"] == "ok"]
+    profile = machine_ramp(cfg)
+    fs = cfg.transient.fs_hz
+    t_rel = np.arange(sig.shape[-1]) / fs
+
+    def simulate(items):
+        res = simulate_machine_run_ups(
+            machine, [records[b] if f is None else machine_twin(records[b], f)
+                      for b, f, _ in items], [profile] * len(items), fs=fs,
+            transient_s=cfg.transient_s, max_dt=np.array([dt for _, _, dt in items]),
+            n_modes=n_modes, highest_order=TRANSIENT_HIGHEST_ORDER)
+        return [r.signals for r in res], [r.facts for r in res]
+
+    def energy(b, diff):
+        t0 = facts[b]["t0_s"]
+        _, _, angle = evaluate_row(profile.kernel_row(t0), t0 + t_rel)
+        return block_effect_energy(diff, angle)
+
+    return measure_effects(labels, facts, sig, ok, simulate, energy, channels=channels,
+                           stored=channels, read=channels[:2])

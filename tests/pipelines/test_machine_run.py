@@ -31,6 +31,11 @@ train_snr_draws = 2
 max_iter = 30
 [evaluate]
 snr_db = [20, "clean"]
+[transient]                # run-ups of the same scenarios: 1 s ramps at 2 kHz
+n_records = 24
+test_n_records = 12
+ramp_s = 1.0
+fs_hz = 2000.0
 """
 
 
@@ -84,6 +89,35 @@ def test_score_with_the_machine_model_and_its_probes(machine_run, tmp_path, caps
     assert main(["score", str(machine_run / "model"), str(csv), "--probe", "bearing"]) == 2
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and "not a probe of machine 'lab rig'" in err
+
+
+def test_machine_run_trains_a_transient_model_of_that_machine(machine_run, tmp_path, capsys):
+    card = json.loads((machine_run / "model_transient" / "card.json").read_text())
+    assert card["kind"] == "transient"
+    trained = card["trained_on"]
+    assert trained["machine"] == "lab rig" and trained["probes"] == ["disk"]
+    assert trained["probe"] == "disk" and trained["fs_hz"] == 2000.0
+    section = json.loads((machine_run / "metrics.json").read_text())["transient"]
+    assert section["presets"] == ["lab rig"] and section["n_train"] >= 15
+    assert set(section["transient_model"]["per_label"]) == {"unbalance", "crack", "rub",
+                                                            "looseness"}
+    train = load_dataset(machine_run / "data" / "transient_train")
+    assert train.transient and train.machine == "lab rig" and train.n_samples == 2000
+    # a run-up CSV of the machine made by simulate --machine is read as a transient
+    csv = tmp_path / "runup.csv"
+    lo, hi = (round(train.metadata[c].iloc[0] * 60 / (2 * 3.141592653589793))
+              for c in ("profile_omega_start", "profile_omega_end"))
+    assert main(["simulate", "--machine", str(LAB), "--run-up", f"{lo}:{hi}", "--ramp-s", "1",
+                 "--fs", "2500", "--crack-depth", "0.8", "--out", str(csv)]) == 0
+    out = tmp_path / "res.json"
+    assert main(["score", str(machine_run / "model_transient"), str(csv), "--out",
+                 str(out)]) == 0
+    result = json.loads(out.read_text())["results"][0]
+    assert result["ok"] and result["mode"] == "transient" and result["probe"] == "disk"
+    capsys.readouterr()
+    assert main(["score", str(machine_run / "model_transient"), str(csv), "--probe",
+                 "bearing"]) == 2
+    assert "not a probe of machine 'lab rig'" in capsys.readouterr().err
 
 
 def test_an_unstable_machine_is_refused_before_any_work(tmp_path, capsys):
