@@ -18,7 +18,8 @@ A labelled rub or looseness that turns out inactive, or a flagged record, is red
 ``max_attempts`` times; the best attempt is kept with inactive labels cleared.  A record whose
 Poincare samples still drift (not settled) is integrated again with a transient three times as
 long, once.  What the user knows only roughly is randomised around the description
-(``shared/machine.md``, "What a user may not know").
+(``shared/machine.md``, "What a user may not know").  With a ``transient`` section every record
+is a run-up or coast-down through the machine's critical instead (:mod:`.machine_transient`).
 """
 
 from __future__ import annotations
