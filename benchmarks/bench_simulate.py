@@ -28,7 +28,8 @@ one thread; the ratios to the baseline are printed.
 Machine workload (issue 10): the built-in two-disk rig meshed in 30 Timoshenko elements, mixed
 faults (healthy, crack, rub, looseness, immersion), speeds over its operating range, 1 s
 records at 10 kHz after a 0.5 s transient from the warm start.  Prints records/s of the batched
-machine integrator at B = 1 and 32 beside per-record ``solve_ivp`` (DOP853, rtol 1e-9) of the
+machine integrator at B = 1 and 32 (and the same 32 records as run-ups from 0.7 to 1.3 times
+their speed in the same 1 s) beside per-record ``solve_ivp`` (DOP853, rtol 1e-9) of the
 same reduced equations with the compiled right-hand side, and the largest relative 1X/2X
 difference between the two (lines above 1 % of 1X).
 """
@@ -249,6 +250,7 @@ def machine_main(quick: bool) -> dict:
     t = time.perf_counter()
     res = simulate_machine_records(machine, batch, duration_s=DURATION, transient_s=transient)
     rates[len(batch)] = len(batch) / (time.perf_counter() - t)
+    ramp_rate = machine_ramp_rate(machine, batch, transient)
     n_ivp = 2 if quick else 5
     diffs, ivp_time = [], 0.0
     for k in range(n_ivp):
@@ -263,7 +265,23 @@ def machine_main(quick: bool) -> dict:
     return {"machine_elements": int(mesh_nodes(machine).size - 1), "machine_modes": n_modes,
             "machine_records_per_s_by_batch": {str(b): round(r, 2) for b, r in rates.items()},
             "machine_solve_ivp_records_per_s": round(n_ivp / ivp_time, 3),
+            "machine_run_up_records_per_s": round(ramp_rate, 2),
             "machine_max_rel_amp_diff": max(diffs), "threads": numba.get_num_threads()}
+
+
+def machine_ramp_rate(machine, batch, transient: float) -> float:
+    """Records/s of the same records run up from 0.7 to 1.3 times their speed in
+    ``DURATION`` (the kernel under a speed profile: profile, gyroscopic and acceleration terms,
+    a step stable over the ramp)."""
+    from rotorfault.simulate.machine_run_up import simulate_machine_run_ups
+    from rotorfault.simulate.speed_profile import linear_ramp
+
+    profiles = [linear_ramp(0.7 * r.omega, 1.3 * r.omega, DURATION) for r in batch]
+    simulate_machine_run_ups(machine, batch[:1], [linear_ramp(100.0, 110.0, 0.01)],
+                             transient_s=0.0)                               # compile
+    t = time.perf_counter()
+    simulate_machine_run_ups(machine, batch, profiles, fs=FS, transient_s=transient)
+    return len(batch) / (time.perf_counter() - t)
 
 
 def print_machine(out: dict) -> None:
@@ -273,6 +291,9 @@ def print_machine(out: dict) -> None:
     print(f"{'integrator':34s} {'records/s':>10s}")
     for b, r in out["machine_records_per_s_by_batch"].items():
         print(f"{'batched machine RK4, B = ' + b:34s} {r:10.2f}")
+    largest = list(out["machine_records_per_s_by_batch"])[-1]
+    print(f"{'batched machine RK4 run-ups, B = ' + largest:34s} "
+          f"{out['machine_run_up_records_per_s']:10.2f}   (0.7 -> 1.3 x the speed in 1 s)")
     print(f"{'solve_ivp DOP853 rtol 1e-9, compiled':34s} "
           f"{out['machine_solve_ivp_records_per_s']:10.3f}")
     print(f"max relative 1X/2X amplitude difference to solve_ivp: "

@@ -101,6 +101,52 @@ def expected_calibration_error(y_true: ArrayLike, proba: ArrayLike, *, n_bins: i
     return float(round(gap.sum() / curve["n"].sum(), 12))
 
 
+#: False-alarm rate of the Neyman-Pearson operating point reported per label.
+NP_FALSE_ALARM_RATE = 0.05
+
+
+def recall_at_false_alarm_rate(y_true, score, rate: float = NP_FALSE_ALARM_RATE) -> float:
+    """Largest recall of a threshold on ``score`` whose false-alarm rate is at most ``rate``
+    (the Neyman-Pearson operating point: how much a detector finds when it may call at most
+    that share of the sound records faulty).
+
+    Parameters
+    ----------
+    y_true : array_like of shape (n,)
+        0/1 labels (both present).
+    score : array_like of shape (n,)
+        Higher means more likely 1 (a probability).
+    rate : float
+        Allowed false-alarm rate, in [0, 1].
+
+    Returns
+    -------
+    recall : float
+        NaN when ``y_true`` holds one class only.
+
+    Examples
+    --------
+    >>> recall_at_false_alarm_rate([0, 0, 0, 0, 1, 1], [0.1, 0.2, 0.3, 0.9, 0.8, 0.95], 0.25)
+    1.0
+    >>> recall_at_false_alarm_rate([0, 0, 0, 0, 1, 1], [0.1, 0.2, 0.3, 0.9, 0.8, 0.95], 0.0)
+    0.5
+    """
+    y = np.asarray(y_true)
+    p = np.asarray(score, dtype=float)
+    if y.ndim != 1 or p.shape != y.shape:
+        raise ValueError(f"y_true and score must be 1-D of one length, got {y.shape}, {p.shape}")
+    if not (isinstance(rate, (int, float)) and 0.0 <= rate <= 1.0):
+        raise ValueError(f"rate={rate!r} must lie in [0, 1]")
+    pos, neg = p[y == 1], p[y == 0]
+    if pos.size == 0 or neg.size == 0:
+        return float("nan")
+    # thresholds "score > t": allow floor(rate * n_neg) negatives above t
+    allowed = int(np.floor(rate * neg.size + 1e-9))
+    ranked = np.sort(neg)[::-1]
+    t = ranked[allowed] if allowed < neg.size else -np.inf
+    return float(np.mean(pos > t))
+
+
 def multilabel_report(Y_true, Y_pred, proba=None, label_names=None, groups=None
                       ) -> dict[str, object]:
     """Scores of multi-label predictions.
@@ -122,7 +168,8 @@ def multilabel_report(Y_true, Y_pred, proba=None, label_names=None, groups=None
     report : dict
         ``exact_match``, ``hamming_loss``, ``n`` (floats/int), ``per_label`` (DataFrame:
         accuracy, false_alarm_rate (share of negatives predicted positive), precision,
-        recall, f1, roc_auc, brier (mean squared error of the probability), ece
+        recall, f1, roc_auc, recall_at_5pct_fa (:func:`recall_at_false_alarm_rate` at
+        :data:`NP_FALSE_ALARM_RATE`), brier (mean squared error of the probability), ece
         (:func:`expected_calibration_error`), support; NaN without ``proba``),
         ``combinations`` (DataFrame: confusion of true against predicted label combinations,
         as strings), ``reliability`` (label -> :func:`reliability_curve`, with ``proba``),
@@ -159,6 +206,8 @@ def multilabel_report(Y_true, Y_pred, proba=None, label_names=None, groups=None
                      "recall": recall_score(yt[:, i], yp[:, i], zero_division=0),
                      "f1": f1_score(yt[:, i], yp[:, i], zero_division=0),
                      "roc_auc": auc,
+                     "recall_at_5pct_fa": (recall_at_false_alarm_rate(yt[:, i], pr[:, i])
+                                           if pr is not None else np.nan),
                      "brier": np.nan if pr is None else brier_score_loss(yt[:, i], pr[:, i]),
                      "ece": (np.nan if pr is None
                              else expected_calibration_error(yt[:, i], pr[:, i])),

@@ -9,6 +9,8 @@ from collections.abc import Mapping
 from .report_format import _esc, _int, _note, _num, _table
 from .report_visibility import _label_table
 
+#: Per-label scores of each model's block, in table order (then its accuracy at the SNR).
+_COLUMNS = ("accuracy", "recall", "false_alarm_rate", "roc_auc", "recall_at_5pct_fa")
 #: Heading id and title of the section.
 TRANSIENT_ID = "transient"
 TRANSIENT_TITLE = "Diagnosis from run-ups (transient model)"
@@ -36,18 +38,16 @@ def transient_section(metrics: Mapping, labels) -> str:
     s_lab = steady.get("per_label") or {}
     s_acc = (steady.get("label_accuracy_by_snr") or {}).get(snr, {})
     t_acc = (model.get("label_accuracy_by_snr") or {}).get(snr, {})
-    head = ["label", "accuracy", "recall", "false alarms", "ROC AUC", f"accuracy {snr} dB",
-            "accuracy", "recall", "false alarms", "ROC AUC", f"accuracy {snr} dB"]
-    groups = [("", 1), ("transient model (run-ups)", 5), ("steady model (snapshots)", 5)]
+    head = ["label", *(["accuracy", "recall", "false alarms", "ROC AUC", "recall at 5 % FA",
+                        f"accuracy {snr} dB"] * 2)]
+    groups = [("", 1), ("transient model (run-ups)", 6), ("steady model (snapshots)", 6)]
     rows = []
     for lab in labels:
         t = model["per_label"].get(lab, {})
         s = s_lab.get(lab, {})
         rows.append([f"<b>{_esc(lab)}</b>",
-                     *(_num(t.get(k)) for k in ("accuracy", "recall", "false_alarm_rate",
-                                               "roc_auc")), _num(t_acc.get(lab)),
-                     *(_num(s.get(k)) for k in ("accuracy", "recall", "false_alarm_rate",
-                                               "roc_auc")), _num(s_acc.get(lab))])
+                     *(_num(t.get(k)) for k in _COLUMNS), _num(t_acc.get(lab)),
+                     *(_num(s.get(k)) for k in _COLUMNS), _num(s_acc.get(lab))])
     lo, hi = tr.get("speed_ratio", [float("nan")] * 2)
     facts = (f"{_esc(tr.get('profile', 'run_up')).replace('_', '-')} from {_num(lo, 2)} to "
              f"{_num(hi, 2)} times each rotor's first critical in {_num(tr.get('ramp_s'), 2)} s"
@@ -57,11 +57,12 @@ def transient_section(metrics: Mapping, labels) -> str:
     note = _note("Both models over all SNRs of their own test sets, which hold the same fault "
                  "mix (every fault combination equally, severities drawn alike; a run-up's at "
                  "the top of its ramp). False alarms: share of records without the fault "
-                 "called faulty. A breathing crack shows as a 2X resonance at half the "
-                 "critical speed, which every run-up passes and a steady snapshot under a "
-                 "large unbalance hides.")
+                 "called faulty; recall at 5 % FA: the recall at the threshold that calls "
+                 "at most 5 % of them faulty (from the probabilities). A breathing crack "
+                 "shows as a 2X resonance at half the critical speed, which every run-up "
+                 "passes and a steady snapshot under a large unbalance hides.")
     return (f'<section>\n<h2 id="{TRANSIENT_ID}">{_esc(TRANSIENT_TITLE)}</h2>\n<p>{facts}</p>'
-            f"{_table(head, rows, groups, seps={1, 6})}{note}{_visibility(model, labels)}"
+            f"{_table(head, rows, groups, seps={1, 7})}{note}{_visibility(model, labels)}"
             "\n</section>")
 
 

@@ -57,7 +57,7 @@ from .run_config import RunConfig, load_run_config
 STEPS_FILE = "steps.json"
 #: Version of what each step writes; bump it when a step's code changes its output, so that
 #: existing run directories redo that step (the package version covers releases).
-STEP_SCHEMA = {"generate": 1, "features": 2, "train": 3, "evaluate": 7}
+STEP_SCHEMA = {"generate": 1, "features": 2, "train": 3, "evaluate": 8}   # 8: recall at 5 % FA
 
 
 def _hash(obj: Any) -> str:
@@ -171,7 +171,8 @@ def _report_tables(report: dict) -> dict[str, Any]:
     """An evaluation report (DataFrames) as the plain structure of ``metrics.json``."""
     per_label = {row["label"]: {k: row[k] for k in ("accuracy", "false_alarm_rate",
                                                     "precision", "recall", "f1", "roc_auc",
-                                                    "brier", "ece", "support")}
+                                                    "recall_at_5pct_fa", "brier", "ece",
+                                                    "support")}
                  for row in report["per_label"].to_dict("records")}
     accuracy_by_snr = {str(g): {lab: float(v) for lab, v in row.items()}
                        for g, row in report["label_accuracy_by_snr_db"].iterrows()}

@@ -43,7 +43,7 @@ COMPARE_SNR = "10"
 def _per_label(report: dict) -> dict[str, dict[str, float]]:
     return {row["label"]: {k: float(row[k]) for k in ("accuracy", "recall",
                                                        "false_alarm_rate", "f1", "roc_auc",
-                                                       "support")}
+                                                       "recall_at_5pct_fa", "support")}
             for row in report["per_label"].to_dict("records")}
 
 

@@ -113,7 +113,7 @@ def test_a_machine_without_a_critical_in_reach_is_refused():
 def test_the_example_run_up_config_describes_machine_ramps():
     from rotorfault.pipelines.run_config import load_run_config
 
-    path = Path(__file__).resolve().parents[2] / "examples" / "lab_rig_run_ups.toml"
+    path = Path(__file__).resolve().parents[2] / "examples" / "configs" / "lab_rig_run_ups.toml"
     cfg = load_run_config(path, machine=LAB)
     assert cfg.transient.transient == RAMP.__class__(profile="run_up", speed_ratio=(0.3, 1.5),
                                                      ramp_s=3.0, fs_hz=2000.0)
