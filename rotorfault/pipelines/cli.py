@@ -193,7 +193,7 @@ def cmd_score(args: argparse.Namespace) -> int:
     import pandas as pd
 
     from ..models.persistence import read_card
-    from .score import results_frame, score_files
+    from .score import resolve_model_paths, results_frame, score_files
     from .vibration_csv import parse_column_map
 
     out = Path(args.out) if args.out else None
@@ -252,7 +252,8 @@ def cmd_score(args: argparse.Namespace) -> int:
                 print(f"note: {r.mode_note}")
     if out is not None:
         if out.suffix == ".csv":
-            frame = results_frame(results, labels=read_card(args.model)["label_names"])
+            labels = read_card(resolve_model_paths(args.model)[0])["label_names"]
+            frame = results_frame(results, labels=labels)
             atomic_write(out, lambda tmp: frame.to_csv(tmp, index=False))
         else:
             text = json.dumps({"model": str(args.model),
@@ -367,7 +368,9 @@ def build_parser() -> argparse.ArgumentParser:
                        "measured vibration CSV files (header row; columns t,x,y and optional "
                        "keyphasor). Bad files are reported one line each; the others are "
                        "scored; the exit code is 1 when any failed.")
-    c.add_argument("model", help="model directory (rotorfault train --model feature)")
+    c.add_argument("model", help="model directory (rotorfault train --model feature), or a "
+                   "run directory (runs/NAME): its model, and its model_transient for the "
+                   "files whose speed changes (run-ups, coast-downs)")
     c.add_argument("inputs", nargs="+", metavar="FILE_OR_DIR",
                    help="CSV files, or directories of them")
     c.add_argument("--rpm", type=float, help="shaft speed (default: keyphasor column, else "

@@ -80,6 +80,9 @@ class ScoreResult:
     mode_note: str = ""
     #: The first critical speed measured in a transient (rev/min; NaN otherwise).
     critical_rpm: float = math.nan
+    #: The model directory that scored the file (of a run directory: its ``model`` or, for a
+    #: run-up or coast-down, its ``model_transient``).
+    model: str = ""
 
     @property
     def ok(self) -> bool:
@@ -130,7 +133,8 @@ class ScoreResult:
                 "low_confidence_speed": self.low_confidence_speed,
                 "speed_note": self.speed_note(), "probe": self.probe, "mode": self.mode,
                 "mode_note": self.mode_note,
-                "critical_rpm": None if math.isnan(self.critical_rpm) else self.critical_rpm}
+                "critical_rpm": None if math.isnan(self.critical_rpm) else self.critical_rpm,
+                "model": self.model}
 
 
 @dataclass(frozen=True)
@@ -440,6 +444,51 @@ def _score_path(path: str, model_path: str, options: dict, sha256: str = "") -> 
     return score_file(model, path, **options)
 
 
+def resolve_model_paths(path: str | Path) -> tuple[str, str | None]:
+    """The steady and the transient model of a model or run directory.
+
+    A model directory (its ``card.json``) is itself, with no transient model.  A run directory
+    of ``rotorfault run`` (``runs/<name>``: ``model/`` and, with a ``[transient]`` section,
+    ``model_transient/``) gives both, so that :func:`score_files` reads each run-up or
+    coast-down with the transient model and every other file with the steady one.
+
+    Examples
+    --------
+    >>> resolve_model_paths("no/such/dir")  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    rotorfault.models.persistence.ModelFileError: no/such/dir is not a rotorfault model ...
+    """
+    p = Path(path)
+    if not (p / "card.json").exists() and (p / "model" / "card.json").exists():
+        transient = p / "model_transient"
+        return str(p / "model"), (str(transient) if (transient / "card.json").exists()
+                                  else None)
+    if not (p / "card.json").exists():
+        raise ModelFileError(f"{path} is not a rotorfault model (no card.json) nor a run "
+                             "directory (no model/card.json)")
+    return str(p), None
+
+
+def _route(names: list[str], steady: str, transient: str | None, options: dict) -> list[str]:
+    """The model path of each file: the transient model for a file whose speed changes over it
+    (:func:`~.score_transient.file_speed_profile`) when there is one and no ``rpm`` is given,
+    else the steady model (which also reports a file that cannot be read)."""
+    if transient is None or options.get("rpm") is not None:
+        return [steady] * len(names)
+    from .score_transient import file_speed_profile
+
+    out = []
+    for name in names:
+        try:
+            profile = file_speed_profile(name, columns=options.get("columns"),
+                                         fs=options.get("fs"))
+        except (OSError, ValueError):
+            profile = None
+        out.append(transient if profile is not None and profile["transient"] else steady)
+    return out
+
+
 def score_files(model_path: str | Path, paths: Sequence[str | Path], *,
                 workers: int = 1, scheduler: str | None = None,
                 progress: Callable[[int, int], None] | None = None,
@@ -449,7 +498,8 @@ def score_files(model_path: str | Path, paths: Sequence[str | Path], *,
     Parameters
     ----------
     model_path : path
-        Saved feature model.
+        Saved feature model, or a run directory (:func:`resolve_model_paths`: each run-up or
+        coast-down is read by its transient model, the other files by its steady model).
     paths : sequence of path
         Vibration CSV files.
     workers : int
@@ -472,34 +522,41 @@ def score_files(model_path: str | Path, paths: Sequence[str | Path], *,
         raise ValueError(f"workers={workers!r} must be a positive integer")
     _check_options(options.get("rpm"), options.get("fs"), options.get("units", "m"),
                    options.get("fluid", 0), options.get("max_windows", MAX_WINDOWS))
-    model_path = str(Path(model_path).resolve())
-    loaded = load_scoring_model(model_path)       # fail fast, once, on a bad model or probe
-    loaded.resolve_probe(options.get("probe"))
-    sha = loaded.sha256
+    steady, transient = resolve_model_paths(Path(model_path).resolve())
+    loaded = {}
+    for mpath in (steady, transient):
+        if mpath is not None:                     # fail fast, once, on a bad model or probe
+            loaded[mpath] = load_scoring_model(mpath)
+            loaded[mpath].resolve_probe(options.get("probe"))
     names = [str(Path(p).resolve()) if scheduler is not None else str(p) for p in paths]
     total = len(names)
+    routes = _route(names, steady, transient, options)
 
     def tick(done: int) -> None:
         if progress is not None:
             progress(done, total)
 
+    shas = [loaded[r].sha256 for r in routes]
     if scheduler is not None:
-        return _score_on_dask(scheduler, model_path, names, options, sha, tick)
-    if workers == 1 or total <= 1:              # in this process: the model loaded above
+        out = _score_on_dask(scheduler, routes, names, options, shas, tick)
+    elif workers == 1 or total <= 1:            # in this process: the models loaded above
         out = []
-        for k, name in enumerate(names):
-            out.append(score_file(loaded, name, **options))
+        for k, (name, route) in enumerate(zip(names, routes)):
+            out.append(score_file(loaded[route], name, **options))
             tick(k + 1)
-        return out
-    from concurrent.futures import ProcessPoolExecutor
+    else:
+        from concurrent.futures import ProcessPoolExecutor
 
-    with ProcessPoolExecutor(max_workers=min(workers, total)) as pool:
-        futures = [pool.submit(_score_path, name, model_path, options, sha) for name in names]
-        out = []
-        for k, (name, fut) in enumerate(zip(names, futures)):
-            out.append(_result_or_failure(fut, name))
-            tick(k + 1)
-        return out
+        with ProcessPoolExecutor(max_workers=min(workers, total)) as pool:
+            futures = [pool.submit(_score_path, name, route, options, sha)
+                       for name, route, sha in zip(names, routes, shas)]
+            out = []
+            for k, (name, fut) in enumerate(zip(names, futures)):
+                out.append(_result_or_failure(fut, name))
+                tick(k + 1)
+    for res, route in zip(out, routes):
+        res.model = route
+    return out
 
 
 def _result_or_failure(fut, name: str) -> ScoreResult:
@@ -512,13 +569,13 @@ def _result_or_failure(fut, name: str) -> ScoreResult:
                            f"{type(exc).__name__}: {exc}")
 
 
-def _score_on_dask(address: str, model_path: str, names: list[str], options: dict,
-                   sha: str, tick: Callable[[int], None]) -> list[ScoreResult]:
+def _score_on_dask(address: str, model_paths: list[str], names: list[str], options: dict,
+                   shas: list[str], tick: Callable[[int], None]) -> list[ScoreResult]:
     from .dask_cluster import connect
 
     with connect(address) as client:
-        futures = client.map(_score_path, names, model_path=model_path, options=options,
-                             sha256=sha, pure=False)
+        futures = client.map(_score_path, names, model_paths, [options] * len(names), shas,
+                             pure=False)
         index = {f.key: k for k, f in enumerate(futures)}
         out: list[ScoreResult | None] = [None] * len(names)
         from distributed import as_completed
@@ -561,5 +618,5 @@ def results_frame(results: Iterable[ScoreResult], labels: Sequence[str] | None =
     return frame
 
 
-__all__ = ["MAX_WINDOWS", "ScoreResult", "ScoringModel", "load_scoring_model", "results_frame",
-           "score_file", "score_files"]
+__all__ = ["MAX_WINDOWS", "ScoreResult", "ScoringModel", "load_scoring_model",
+           "resolve_model_paths", "results_frame", "score_file", "score_files"]

@@ -120,6 +120,33 @@ def test_machine_run_trains_a_transient_model_of_that_machine(machine_run, tmp_p
     assert "not a probe of machine 'lab rig'" in capsys.readouterr().err
 
 
+def test_a_run_directory_scores_each_file_with_the_model_it_needs(machine_run, tmp_path):
+    from rotorfault.pipelines.score import resolve_model_paths, score_files
+
+    steady_path, transient_path = resolve_model_paths(machine_run)
+    assert Path(steady_path).name == "model" and Path(transient_path).name == "model_transient"
+    test = load_dataset(machine_run / "data" / "test")
+    rid = int(test.good[0])
+    sig = test.signals(rid)[0]
+    steady_csv = tmp_path / "steady.csv"
+    write_record_csv(steady_csv, test.time, sig[0], sig[1], keyphasor=test.keyphasor(rid))
+    ramps = load_dataset(machine_run / "data" / "transient_train")
+    assert main(["export-csv", str(ramps.path), "--out", str(tmp_path / "ramps"),
+                 "--keyphasor"]) == 0
+    ramp_csv = next(p for p in sorted((tmp_path / "ramps").glob("*.csv"))
+                    if p.name != "labels.csv")
+    both = score_files(machine_run, [steady_csv, ramp_csv])
+    assert [r.mode for r in both] == ["steady", "transient"]
+    assert [Path(r.model).name for r in both] == ["model", "model_transient"]
+    alone = score_files(machine_run / "model_transient", [ramp_csv])[0]
+    assert alone.proba == both[1].proba                # the same model, the same reading
+    # a given speed says the file is steady: the steady model reads both
+    given = score_files(machine_run, [steady_csv], rpm=float(test.metadata["speed_rpm"][0]))
+    assert Path(given[0].model).name == "model"
+    with pytest.raises(ValueError, match="nor a run directory"):
+        resolve_model_paths(tmp_path)
+
+
 def test_an_unstable_machine_is_refused_before_any_work(tmp_path, capsys):
     bearings = "".join(f"""
 [[bearing]]
