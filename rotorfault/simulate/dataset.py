@@ -87,7 +87,7 @@ def _metadata_row(cfg: GenerationConfig, scen, facts, inactive, shard, row) -> d
 
 def best_attempts(cfg: GenerationConfig, ids: list[int],
                   simulate: Callable[[list[Any]], tuple[Any, list[dict[str, Any]]]],
-                  sample: Callable[..., Any] | None = None
+                  sample: Callable[..., Any] | None = None, first: list[Any] | None = None
                   ) -> dict[int, tuple[int, Any, dict, list[str], np.ndarray]]:
     """Draw, simulate and redraw the records ``ids`` (the attempt loop of
     :func:`generate_shard`, shared with transient datasets).
@@ -104,6 +104,9 @@ def best_attempts(cfg: GenerationConfig, ids: list[int],
     sample : callable, optional
         ``sample(record_id, attempt, rub_shrink, lift_boost) -> Scenario`` (default
         :func:`~rotorfault.simulate.sampling.sample_scenario` of ``cfg``).
+    first : list, optional
+        The first attempt's scenarios of ``ids``, already drawn (``sample(rid, 0, 0, 0)``
+        for each, in order: :func:`first_scenarios`).
 
     Returns
     -------
@@ -120,7 +123,8 @@ def best_attempts(cfg: GenerationConfig, ids: list[int],
     for attempt in range(cfg.max_attempts):
         if not pending:
             break
-        scenarios = [sample(rid, attempt, shrink[rid], boost[rid]) for rid in pending]
+        scenarios = (list(first) if attempt == 0 and first is not None else
+                     [sample(rid, attempt, shrink[rid], boost[rid]) for rid in pending])
         sim_signals, sim_facts = simulate(scenarios)
         still = []
         for k, scen in enumerate(scenarios):
@@ -143,8 +147,28 @@ def best_attempts(cfg: GenerationConfig, ids: list[int],
     return best
 
 
-def generate_shard(cfg: GenerationConfig, shard: int, visibility: bool = False
-                   ) -> tuple[np.ndarray, pd.DataFrame]:
+def shard_ids(cfg: GenerationConfig | MachineGenerationConfig, shard: int) -> list[int]:
+    """Record ids of shard ``shard``."""
+    start = shard * cfg.shard_size
+    return list(range(start, min(start + cfg.shard_size, cfg.n_records)))
+
+
+def first_scenarios(cfg: GenerationConfig, shard: int) -> list[Any] | None:
+    """The first attempt's scenarios of a steady preset shard (what :func:`generate_shard`
+    draws first), or None for the configs whose shards draw otherwise (transient, machine).
+    Drawn ahead in a thread while the previous shard integrates (:func:`generate_dataset`):
+    the draw is pure Python, the kernel releases the GIL."""
+    if not _draws_ahead(cfg):
+        return None
+    return [sample_scenario(cfg, rid, 0) for rid in shard_ids(cfg, shard)]
+
+
+def _draws_ahead(cfg: GenerationConfig | MachineGenerationConfig) -> bool:
+    return not isinstance(cfg, MachineGenerationConfig) and cfg.transient is None
+
+
+def generate_shard(cfg: GenerationConfig, shard: int, visibility: bool = False,
+                   first: list[Any] | None = None) -> tuple[np.ndarray, pd.DataFrame]:
     """Simulate one shard: signals of shape ``(n, n_channels, n_samples)`` (float32; NaN for
     flagged records) and its metadata rows.
 
@@ -159,7 +183,7 @@ def generate_shard(cfg: GenerationConfig, shard: int, visibility: bool = False
     A record is not redrawn for faults that no pre-check draw of its attempt could make
     active in its band (``precheck_failed``, ``unbalance_unreachable``): they stay cleared.
     Every attempt depends only on the record's own seed and earlier attempts, never on its
-    shard neighbours.
+    shard neighbours.  ``first``: the shard's :func:`first_scenarios`, when drawn ahead.
     """
     if isinstance(cfg, MachineGenerationConfig):
         return generate_machine_shard(cfg, shard, visibility=visibility)
@@ -167,15 +191,14 @@ def generate_shard(cfg: GenerationConfig, shard: int, visibility: bool = False
         from .transient_dataset import generate_transient_shard
 
         return generate_transient_shard(cfg, shard, visibility=visibility)
-    start = shard * cfg.shard_size
-    ids = list(range(start, min(start + cfg.shard_size, cfg.n_records)))
+    ids = shard_ids(cfg, shard)
 
     def simulate(scenarios):
         sim = simulate_records([s.record for s in scenarios], fs=cfg.fs_hz,
                                duration_s=cfg.duration_s)
         return sim.signals, sim.facts
 
-    best = best_attempts(cfg, ids, simulate)
+    best = best_attempts(cfg, ids, simulate, first=first)
     n_samples = int(round(cfg.duration_s * cfg.fs_hz))
     signals = np.empty((len(ids), len(CHANNELS), n_samples), dtype=np.float32)
     rows = []
@@ -293,25 +316,61 @@ def generate_dataset(out: str | Path, config: GenerationConfig, *,
                if executor is not None else {})
     done = flagged = 0
     frames = []
-    for shard in range(n_shards):
-        npy, meta = _shard_paths(root, shard)
-        if shard not in missing:
-            frame = pd.read_parquet(meta)
-        else:
-            signals, frame = (futures[shard].result() if executor is not None
-                              else generate_shard(cfg, shard, **extra))
-            atomic_write(npy, lambda p, s=signals: _save_npy(p, s), fsync=True)
-            atomic_write(meta, lambda p, f=frame: f.to_parquet(p, index=False), fsync=True)
-            futures.pop(shard, None)
-        frames.append(frame)
-        done += len(frame)
-        flagged += int((~frame["good"]).sum())
-        if progress is not None:
-            progress(done, cfg.n_records, flagged)
+    ahead = _DrawAhead(cfg, missing if executor is None else [])
+    try:
+        for shard in range(n_shards):
+            npy, meta = _shard_paths(root, shard)
+            if shard not in missing:
+                frame = pd.read_parquet(meta)
+            else:
+                signals, frame = (futures[shard].result() if executor is not None
+                                  else generate_shard(cfg, shard, first=ahead.take(shard),
+                                                      **extra))
+                atomic_write(npy, lambda p, s=signals: _save_npy(p, s), fsync=True)
+                atomic_write(meta, lambda p, f=frame: f.to_parquet(p, index=False), fsync=True)
+                futures.pop(shard, None)
+            frames.append(frame)
+            done += len(frame)
+            flagged += int((~frame["good"]).sum())
+            if progress is not None:
+                progress(done, cfg.n_records, flagged)
+    finally:
+        ahead.close()
     metadata = pd.concat(frames, ignore_index=True)
     atomic_write(root / METADATA_FILE, lambda p: metadata.to_parquet(p, index=False),
                  fsync=True)
     return load_dataset(root)
+
+
+class _DrawAhead:
+    """Draws the first attempt of the next missing shard in one background thread while the
+    current one integrates (:func:`first_scenarios`; same scenarios, same bits)."""
+
+    def __init__(self, cfg: GenerationConfig | MachineGenerationConfig, shards: list[int]):
+        self._cfg = cfg
+        self._queue = list(shards) if _draws_ahead(cfg) else []
+        self._pool = None
+        self._pending: dict[int, Any] = {}
+        if self._queue:
+            from concurrent.futures import ThreadPoolExecutor
+
+            self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="draw-ahead")
+            self._submit()
+
+    def _submit(self) -> None:
+        if self._queue and self._pool is not None:
+            shard = self._queue.pop(0)
+            self._pending[shard] = self._pool.submit(first_scenarios, self._cfg, shard)
+
+    def take(self, shard: int) -> list[Any] | None:
+        """The shard's first scenarios (None: not drawn ahead), and start the next draw."""
+        fut = self._pending.pop(shard, None)
+        self._submit()
+        return None if fut is None else fut.result()
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
 
 
 def _save_npy(path: Path, array: np.ndarray) -> None:

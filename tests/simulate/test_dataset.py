@@ -36,6 +36,22 @@ def test_same_config_and_seed_give_bit_identical_dataset(reference, tiny_config,
     _assert_identical(reference, tmp_path / "again")
 
 
+def test_drawing_the_next_shard_ahead_changes_no_bit(reference, tiny_config, tmp_path,
+                                                     monkeypatch):
+    """The reference was made drawing each next shard's first attempt in a thread; drawn in
+    turn, the dataset is the same, and the drawn-ahead scenarios are those of a plain draw."""
+    calls = []
+    real = dsmod.first_scenarios
+    monkeypatch.setattr(dsmod, "first_scenarios",
+                        lambda cfg, shard: calls.append(shard) or real(cfg, shard))
+    generate_dataset(tmp_path / "ahead", tiny_config)
+    assert calls == [0, 1, 2]                         # every shard drawn ahead, in order
+    _assert_identical(reference, tmp_path / "ahead")
+    monkeypatch.setattr(dsmod, "_draws_ahead", lambda cfg: False)
+    generate_dataset(tmp_path / "in_turn", tiny_config)
+    _assert_identical(reference, tmp_path / "in_turn")
+
+
 def test_different_seed_gives_different_signals(reference, tiny_table, tmp_path):
     tiny_table["seed"] = 8
     other = generate_dataset(tmp_path / "other", parse_config(tiny_table))
@@ -48,11 +64,11 @@ def test_interrupted_generate_resumes_to_identical_dataset(reference, tiny_confi
     calls = {"n": 0}
     real = dsmod.generate_shard
 
-    def dies_on_second_shard(cfg, shard):
+    def dies_on_second_shard(cfg, shard, **kw):
         calls["n"] += 1
         if calls["n"] == 2:
             raise KeyboardInterrupt
-        return real(cfg, shard)
+        return real(cfg, shard, **kw)
 
     monkeypatch.setattr(dsmod, "generate_shard", dies_on_second_shard)
     root = tmp_path / "resumed"
