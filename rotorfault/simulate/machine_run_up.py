@@ -16,7 +16,6 @@ A constant profile gives exactly the steady record of
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -34,7 +33,7 @@ from .machine_records import (
 from .machine_reduction import MachineRecord, count_modes
 from .records import check_sample_rate
 from .run_up import RunUpResult
-from .speed_profile import SpeedProfile, evaluate_row
+from .speed_profile import SpeedProfile, batch_duration, evaluate_row
 from .step_plan import plan_steps
 
 
@@ -121,19 +120,7 @@ def simulate_machine_run_ups(machine: MachineDescription, records: list[MachineR
         raise ValueError("records must be a non-empty list of MachineRecord")
     if any(not isinstance(r, MachineRecord) for r in records):
         raise ValueError("records must be MachineRecord instances")
-    if not isinstance(profiles, list | tuple) or len(profiles) != len(records):
-        raise ValueError(f"profiles must be a list of one SpeedProfile per record "
-                         f"({len(records)})")
-    if any(not isinstance(p, SpeedProfile) for p in profiles):
-        raise ValueError("profiles must be SpeedProfile instances")
-    if not (isinstance(fs, (int, float)) and math.isfinite(fs) and fs > 0):
-        raise ValueError(f"fs={fs!r} must be a positive number of Hz")
-    duration = profiles[0].duration_s
-    if any(not math.isclose(p.duration_s, duration, rel_tol=1e-9) for p in profiles):
-        raise ValueError("every profile of a batch must last the same duration_s")
-    if duration * fs < 16:
-        raise ValueError(f"the profile's {duration:g} s must give at least 16 samples "
-                         f"at fs={fs:g}")
+    duration = batch_duration(profiles, len(records), fs)
     n_rec = len(records)
     transient = np.broadcast_to(np.asarray(transient_s, dtype=float), (n_rec,))
     if not np.all(np.isfinite(transient) & (transient >= 0)):

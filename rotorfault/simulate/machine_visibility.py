@@ -21,7 +21,7 @@ import numpy as np
 import pandas as pd
 
 from .machine_description import MachineDescription
-from .machine_records import simulate_machine_records
+from .machine_records import machine_channels, simulate_machine_records
 from .machine_reduction import MachineRecord
 from .visibility import VISIBILITY_FAULTS, effect_energy, measure_effects
 
@@ -46,9 +46,17 @@ def machine_twin(record: MachineRecord, fault: str) -> MachineRecord:
     raise ValueError(f"fault={fault!r}; valid: {', '.join(VISIBILITY_FAULTS)}")
 
 
-def machine_channels(machine: MachineDescription) -> list[str]:
-    """Probe channels of a machine's records, ``<probe>_x``, ``<probe>_y`` in order."""
-    return [f"{p.name}_{c}" for p in machine.probes for c in "xy"]
+def _checked(machine: MachineDescription, records: Sequence[MachineRecord],
+             facts: Sequence[dict[str, Any]], signals: np.ndarray
+             ) -> tuple[list[str], np.ndarray, list[int]]:
+    """The machine's probe channels, the records' signals as float64 (shape checked) and the
+    indices of the records that simulated (status ``ok``)."""
+    channels = list(machine_channels(machine))
+    n_rec = len(records)
+    sig = np.asarray(signals, dtype=np.float64)
+    if sig.shape[:2] != (n_rec, len(channels)):
+        raise ValueError(f"signals must have shape ({n_rec}, {len(channels)}, n_samples)")
+    return channels, sig, [b for b in range(n_rec) if facts[b]["status"] == "ok"]
 
 
 def machine_fault_effects(machine: MachineDescription, records: Sequence[MachineRecord],
@@ -78,12 +86,7 @@ def machine_fault_effects(machine: MachineDescription, records: Sequence[Machine
         :func:`~.visibility.visibility_columns` over :func:`machine_channels`;
         ``effect_energy_<fault>`` sums the first probe's channels (the default probe).
     """
-    channels = machine_channels(machine)
-    n_rec = len(records)
-    sig = np.asarray(signals, dtype=np.float64)
-    if sig.shape[:2] != (n_rec, len(channels)):
-        raise ValueError(f"signals must have shape ({n_rec}, {len(channels)}, n_samples)")
-    ok = [b for b in range(n_rec) if facts[b]["status"] == "ok"]
+    channels, sig, ok = _checked(machine, records, facts, signals)
 
     def simulate(items):
         sim = simulate_machine_records(
@@ -122,12 +125,7 @@ def machine_run_up_fault_effects(machine: MachineDescription, records: Sequence[
     from .transient_config import TRANSIENT_HIGHEST_ORDER
     from .transient_visibility import block_effect_energy
 
-    channels = machine_channels(machine)
-    n_rec = len(records)
-    sig = np.asarray(signals, dtype=np.float64)
-    if sig.shape[:2] != (n_rec, len(channels)):
-        raise ValueError(f"signals must have shape ({n_rec}, {len(channels)}, n_samples)")
-    ok = [b for b in range(n_rec) if facts[b]["status"] == "ok"]
+    channels, sig, ok = _checked(machine, records, facts, signals)
     profile = machine_ramp(cfg)
     fs = cfg.transient.fs_hz
     t_rel = np.arange(sig.shape[-1]) / fs

@@ -31,7 +31,7 @@ from .records import (
     keyphasor_from_angle,
     warm_settle_time,
 )
-from .speed_profile import SpeedProfile, evaluate_row
+from .speed_profile import SpeedProfile, batch_duration, evaluate_row
 from .step_plan import plan_steps
 from .warm_start import linear_start
 
@@ -226,27 +226,13 @@ def simulate_run_ups(records: list[dict[str, Any]], profiles: list[SpeedProfile]
     """
     if not isinstance(records, list | tuple) or not records:
         raise ValueError("records must be a non-empty list of record mappings")
-    if not isinstance(profiles, list | tuple) or len(profiles) != len(records):
-        raise ValueError(f"profiles must be a list of one SpeedProfile per record "
-                         f"({len(records)}), got {type(profiles).__name__}")
-    for profile in profiles:
-        if not isinstance(profile, SpeedProfile):
-            raise ValueError(f"profile must be a SpeedProfile, got {type(profile).__name__}")
     for record in records:
         if not isinstance(record, dict):
             raise ValueError("record must be a record mapping from make_record")
-    if not (isinstance(fs, (int, float)) and math.isfinite(fs) and fs > 0):
-        raise ValueError(f"fs={fs!r} must be a positive number of Hz")
+    duration = batch_duration(profiles, len(records), fs)
     if not (isinstance(highest_order, (int, float)) and math.isfinite(highest_order)
             and highest_order > 0):
         raise ValueError(f"highest_order={highest_order!r} must be a positive number")
-    duration = profiles[0].duration_s
-    # exponential coast-downs of one dataset last tau ln(w0 / w1): equal to rounding only
-    if any(not math.isclose(pr.duration_s, duration, rel_tol=1e-9) for pr in profiles):
-        raise ValueError("every profile of a batch must last the same duration_s")
-    if duration * fs < 16:
-        raise ValueError(f"the profile's {duration:g} s must give at least 16 samples "
-                         f"at fs={fs:g}")
     for record, profile in zip(records, profiles):
         check_profile_speeds(record, profile)
         check_sample_rate(profile.omega_max, fs, highest_order)

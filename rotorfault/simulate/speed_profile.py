@@ -283,3 +283,31 @@ def exponential_coast_down(omega_from: float, omega_to: float, tau_s: float) -> 
     if not w0 > w1:
         raise ValueError(f"omega_from={w0:g} must exceed omega_to={w1:g} for a coast-down")
     return SpeedProfile("exponential", w0, w1, tau * math.log(w0 / w1), tau)
+
+
+def batch_duration(profiles: list[SpeedProfile], n_records: int, fs: float) -> float:
+    """The one ``duration_s`` of a batch's profiles (s), after checking them: one
+    :class:`SpeedProfile` per record (``n_records``), equal durations (to rounding: the
+    exponential coast-downs of one dataset last ``tau ln(w0 / w1)``), at least 16 samples at
+    ``fs``.  ``ValueError`` (one line) otherwise.
+
+    Examples
+    --------
+    >>> batch_duration([linear_ramp(100.0, 200.0, 2.0)] * 2, 2, 1000.0)
+    2.0
+    """
+    if not isinstance(profiles, list | tuple) or len(profiles) != n_records:
+        raise ValueError(f"profiles must be a list of one SpeedProfile per record "
+                         f"({n_records}), got {type(profiles).__name__}")
+    for profile in profiles:
+        if not isinstance(profile, SpeedProfile):
+            raise ValueError(f"profile must be a SpeedProfile, got {type(profile).__name__}")
+    if not (isinstance(fs, (int, float)) and math.isfinite(fs) and fs > 0):
+        raise ValueError(f"fs={fs!r} must be a positive number of Hz")
+    duration = profiles[0].duration_s
+    if any(not math.isclose(p.duration_s, duration, rel_tol=1e-9) for p in profiles):
+        raise ValueError("every profile of a batch must last the same duration_s")
+    if duration * fs < 16:
+        raise ValueError(f"the profile's {duration:g} s must give at least 16 samples "
+                         f"at fs={fs:g}")
+    return duration
