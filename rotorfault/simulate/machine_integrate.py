@@ -117,20 +117,25 @@ def machine_derivatives_speed(s, p, w, alpha, cos_u, sin_u, stiff, damp, gyro, f
         for i in range(r):
             acc[i] += alpha * (unb_c[i] * sin_u - unb_s[i] * cos_u)
     # column sweeps over transposed matrices: independent rows, SIMD without reassociation
-    for j in range(r):
-        sj = s[j]
-        vj = vel[j]
-        kt = stiff[j]
-        dt = damp[j]
-        for i in range(r):
-            acc[i] -= kt[i] * sj + dt[i] * vj
     dw = w - p[P_OMEGA]
-    if dw != 0.0:
+    if dw == 0.0:
         for j in range(r):
-            vj = dw * vel[j]
+            sj = s[j]
+            vj = vel[j]
+            kt = stiff[j]
+            dt = damp[j]
+            for i in range(r):
+                acc[i] -= kt[i] * sj + dt[i] * vj
+    else:                 # off the parameter speed: the gyroscopic moments of (w - omega_0)
+        for j in range(r):
+            sj = s[j]
+            vj = vel[j]
+            gj = dw * vj
+            kt = stiff[j]
+            dt = damp[j]
             gt = gyro[j]
             for i in range(r):
-                acc[i] -= gt[i] * vj
+                acc[i] -= kt[i] * sj + dt[i] * vj + gt[i] * gj
     for k in range(rows_film.shape[0]):
         c = film[k, 1]
         cw = c * w
