@@ -139,9 +139,10 @@ def cmd_campbell(args: argparse.Namespace) -> int:
             raise ValueError("--speeds-rpm: a preset needs FROM > 0 rpm")
         diagram = preset_campbell(args.preset, speeds, migration=not args.no_migration)
     else:
-        from .machine_command import _load
+        from .machine_command import load_machine_spec
 
-        diagram = machine_campbell(_load(args.machine), speeds, migration=not args.no_migration)
+        diagram = machine_campbell(load_machine_spec(args.machine), speeds,
+                                   migration=not args.no_migration)
     data = diagram.to_dict()
     if fig_out is not None:
         from .campbell_plots import plot_campbell, save_figure

@@ -29,7 +29,9 @@ def add_machine_parser(sub: argparse._SubParsersAction) -> None:
     m.set_defaults(func=cmd_machine)
 
 
-def _load(spec: str):  # noqa: ANN202  (MachineDescription; imported lazily)
+def load_machine_spec(spec: str):  # noqa: ANN201  (MachineDescription; imported lazily)
+    """A machine description from a file, or a built-in machine's name (the ``FILE`` of
+    ``machine``, ``campbell --machine`` and ``simulate --machine``)."""
     from ..simulate.machine_file import builtin_machine, builtin_machine_names, load_machine
 
     if not Path(spec).exists() and spec in builtin_machine_names():
@@ -42,7 +44,7 @@ def cmd_machine(args: argparse.Namespace) -> int:
     from .._files import atomic_write
     from ..simulate.machine_analysis import analyse_machine, format_summary
 
-    machine = _load(args.file)
+    machine = load_machine_spec(args.file)
     summary = analyse_machine(machine)
     if args.json is None:
         print(format_summary(summary))

@@ -31,17 +31,6 @@ NEEDS_TABLE = {"crack_depth": "crack", "rub_clearance_um": "rub",
 _RPM = 2.0 * math.pi / 60.0
 
 
-def load_machine_arg(spec: str):  # noqa: ANN201  (MachineDescription; imported lazily)
-    """A machine description from a file, or a built-in machine's name."""
-    from pathlib import Path
-
-    from ..simulate.machine_file import builtin_machine, builtin_machine_names, load_machine
-
-    if not Path(spec).exists() and spec in builtin_machine_names():
-        return builtin_machine(spec)
-    return load_machine(spec)
-
-
 def check_machine_arguments(args: argparse.Namespace, machine: Any) -> None:
     """Refuse (UsageError, one line) what a machine record cannot take; set ``args.probe``
     to the machine's first probe when none is given."""
@@ -132,9 +121,10 @@ def simulate_machine_csv(args: argparse.Namespace, columns_writer: Any) -> int:
     from ..simulate.machine_run_up import simulate_machine_run_up
     from ..simulate.noise import add_measurement_noise, noise_rng
     from ..simulate.records import keyphasor_from_angle
+    from .machine_command import load_machine_spec
     from .simulate_command import profile_of, run_up_speeds
 
-    machine = load_machine_arg(args.machine)
+    machine = load_machine_spec(args.machine)
     check_machine_arguments(args, machine)
     transient = {} if args.transient is None else {"transient_s": args.transient}
     if args.run_up is None:
