@@ -44,9 +44,11 @@ def test_machine_run_up_csv_peaks_at_the_machines_critical(tmp_path, capsys):
 def test_machine_steady_record_with_faults_and_noise(tmp_path, capsys):
     clean, noisy = tmp_path / "c.csv", tmp_path / "n.csv"
     base = ["simulate", "--machine", LAB_FILE, "--speed-rpm", "3000", "--duration", "0.2",
-            "--fs", "5000", "--crack-depth", "0.6", "--rub-clearance-um", "100"]
+            "--fs", "5000", "--crack-depth", "0.6", "--rub-clearance-um", "80"]
     assert main([*base, "--out", str(clean)]) == 0
-    assert "contact fraction 0.0" in capsys.readouterr().out
+    said = capsys.readouterr().out
+    contact = float(said.split("contact fraction ")[1].split(",")[0])
+    assert contact > 0.05                      # 80 um from the bearing line: the disk touches
     assert main([*base, "--snr", "10", "--seed", "3", "--out", str(noisy)]) == 0
     c, n = pd.read_csv(clean), pd.read_csv(noisy)
     assert list(c.columns) == ["t", "x", "y"] and len(c) == 1000
