@@ -193,7 +193,8 @@ def cmd_score(args: argparse.Namespace) -> int:
     import pandas as pd
 
     from ..models.persistence import read_card
-    from .score import resolve_model_paths, results_frame, score_files
+    from .score import results_frame
+    from .score_batch import resolve_model_paths, score_files
     from .vibration_csv import parse_column_map
 
     out = Path(args.out) if args.out else None
