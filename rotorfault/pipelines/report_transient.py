@@ -49,9 +49,13 @@ def transient_section(metrics: Mapping, labels) -> str:
                      *(_num(t.get(k)) for k in _COLUMNS), _num(t_acc.get(lab)),
                      *(_num(s.get(k)) for k in _COLUMNS), _num(s_acc.get(lab))])
     lo, hi = tr.get("speed_ratio", [float("nan")] * 2)
+    machine = (metrics.get("machine") or {}).get("name")
+    whose, of = (("the machine's (nominal) first critical", f"machine {_esc(repr(machine))}")
+                 if machine else ("each rotor's first critical",
+                                  f"presets {_esc(', '.join(tr.get('presets', [])))}"))
     facts = (f"{_esc(tr.get('profile', 'run_up')).replace('_', '-')} from {_num(lo, 2)} to "
-             f"{_num(hi, 2)} times each rotor's first critical in {_num(tr.get('ramp_s'), 2)} s"
-             f" at {_int(tr.get('fs_hz'))} Hz, presets {_esc(', '.join(tr.get('presets', [])))}"
+             f"{_num(hi, 2)} times {whose} in {_num(tr.get('ramp_s'), 2)} s"
+             f" at {_int(tr.get('fs_hz'))} Hz, {of}"
              f"; {_int(tr['n_train'])} train &middot; {_int(tr['n_test'])} test run-ups "
              f"(exact match {_num(model.get('exact_match'))}).")
     note = _note("Both models over all SNRs of their own test sets, which hold the same fault "

@@ -103,6 +103,9 @@ def test_machine_run_trains_a_transient_model_of_that_machine(machine_run, tmp_p
                                                             "looseness"}
     train = load_dataset(machine_run / "data" / "transient_train")
     assert train.transient and train.machine == "lab rig" and train.n_samples == 2000
+    report = (machine_run / "report.html").read_text()
+    assert "times the machine's (nominal) first critical" in report    # the section's facts
+    assert "machine &#x27;lab rig&#x27;" in report                      # (name HTML-escaped)
     # a run-up CSV of the machine made by simulate --machine is read as a transient
     csv = tmp_path / "runup.csv"
     lo, hi = (round(train.metadata[c].iloc[0] * 60 / (2 * 3.141592653589793))
