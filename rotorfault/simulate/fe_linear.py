@@ -273,14 +273,18 @@ def damped_modes(rotor: FERotor, omega: float, n_modes: int = 8) -> Modes:
 
 def campbell(rotor: FERotor, speeds: np.ndarray, n_modes: int = 8) -> np.ndarray:
     """Damped natural frequencies (rad/s), shape ``(n_speeds, n_modes)``, at each speed
-    (rad/s); NaN where fewer modes are oscillatory."""
+    (rad/s); NaN where fewer modes are oscillatory, and a row of NaN at a speed where an oil
+    film cannot carry the rotor (no static equilibrium: slow roll of a journal bearing)."""
     speeds = np.asarray(speeds, dtype=float)
     if speeds.ndim != 1 or speeds.size == 0 or np.any(speeds < 0) or not np.all(
             np.isfinite(speeds)):
         raise ValueError("speeds must be a non-empty 1-D array of finite speeds >= 0 (rad/s)")
     out = np.full((speeds.size, n_modes), np.nan)
     for i, w in enumerate(speeds):
-        f = damped_modes(rotor, float(w), n_modes).frequencies
+        try:
+            f = damped_modes(rotor, float(w), n_modes).frequencies
+        except MachineAnalysisError:
+            continue
         out[i, :f.size] = f
     return out
 

@@ -43,20 +43,73 @@ def _critical_rad_s(cfg: Any) -> float:
 
 def check_machine_transient(cfg: Any) -> None:
     """Raise :class:`~.config_values.ConfigError` (one line) unless the ramps of ``cfg``'s
-    ``transient`` can be run: the machine has a first critical speed, and the 5X line of the
-    ramp's top speed lies in the anti-alias passband of ``transient.fs_hz``."""
+    ``transient`` can be run: the machine has a first critical speed, its oil films (if any)
+    carry the rotor from the ramp's low end (:func:`lowest_supported_ratio`), and the 5X line
+    of the ramp's top speed lies in the anti-alias passband of ``transient.fs_hz``."""
     tr = cfg.transient
     omega_c = _critical_rad_s(cfg)
     if not math.isfinite(omega_c):
         raise ConfigError(f"transient.speed_ratio is relative to the first critical speed, and "
                           f"{cfg.machine.name!r} has none up to 3 times its top service speed")
     top = tr.speed_ratio[1] * omega_c
+    lowest = lowest_supported_ratio(cfg)
+    if tr.speed_ratio[0] < lowest:
+        where = ("anywhere in the ramp" if math.isinf(lowest) else
+                 f"below {lowest:.3g} times the critical ({lowest * omega_c * 30 / math.pi:.0f}"
+                 " rpm)")
+        raise ConfigError(f"transient.speed_ratio starts at {tr.speed_ratio[0]:g} times the "
+                          f"critical, but the oil films of {cfg.machine.name!r} hold a journal "
+                          f"near its bearing wall (static eccentricity above 0.88) {where}; "
+                          "start the ramp higher")
     line = TRANSIENT_HIGHEST_ORDER * top / (2 * math.pi)
     if line > PASSBAND_FRACTION * tr.fs_hz:
         raise ConfigError(f"transient.fs_hz={tr.fs_hz:g} is too low: the "
                           f"{TRANSIENT_HIGHEST_ORDER:g}X line of the ramp's top speed "
                           f"({line:.0f} Hz) must lie below {PASSBAND_FRACTION:g} fs; use "
                           f"fs_hz >= {math.ceil(line / PASSBAND_FRACTION)}")
+
+
+def _static_eccentricity(rotor: Any, omega: float) -> float:
+    """Largest static journal eccentricity of the rotor's oil films at ``omega`` (inf where a
+    film cannot carry its load)."""
+    from .fe_linear import MachineAnalysisError, _relative, static_deflection
+
+    try:
+        q = static_deflection(rotor, omega)
+    except MachineAnalysisError:
+        return math.inf
+    return max(math.hypot(*_relative(rotor, k, q)) / rotor.machine.bearings[k].clearance
+               for k in rotor.oil_film_bearings())
+
+
+def lowest_supported_ratio(cfg: Any) -> float:
+    """Lowest speed (over the nominal first critical) a ramp of ``cfg``'s machine may start at:
+    where the static journal eccentricity of its oil films reaches
+    :data:`~.run_up.MAX_STATIC_ECCENTRICITY`, times :data:`~.transient_dataset.
+    MIN_SPEED_MARGIN` (the presets' rule); 0 for a machine without oil films, inf when the films
+    do not carry the rotor even at the ramp's top."""
+    from scipy.optimize import brentq
+
+    from .fe_rotor import build_fe_rotor
+    from .run_up import MAX_STATIC_ECCENTRICITY
+    from .transient_dataset import MIN_SPEED_MARGIN
+
+    rotor = build_fe_rotor(cfg.machine)
+    if not rotor.oil_film_bearings():
+        return 0.0
+    omega_c = _critical_rad_s(cfg)
+    top = cfg.transient.speed_ratio[1] * omega_c
+
+    def gap(log_w: float) -> float:
+        return min(_static_eccentricity(rotor, math.exp(log_w)), 2.0) - MAX_STATIC_ECCENTRICITY
+
+    if gap(math.log(top)) > 0:
+        return math.inf
+    low = 1e-3 * omega_c
+    if gap(math.log(low)) <= 0:
+        return 0.0
+    w = math.exp(brentq(gap, math.log(low), math.log(top), xtol=1e-6))
+    return MIN_SPEED_MARGIN * w / omega_c
 
 
 def ramp_top_speed(cfg: Any) -> float:
@@ -123,5 +176,6 @@ def transient_row(cfg: Any) -> dict[str, Any]:
             **profile_facts(profile)}
 
 
-__all__ = ["PRERUN_CRITICAL_RATIOS", "check_machine_transient", "machine_ramp", "prerun_speeds",
+__all__ = ["PRERUN_CRITICAL_RATIOS", "check_machine_transient", "lowest_supported_ratio",
+           "machine_ramp", "prerun_speeds",
            "profile_facts", "ramp_top_speed", "simulate_machine_ramps", "transient_row"]

@@ -283,3 +283,19 @@ def test_oil_whip_threshold_is_found_on_a_flexible_rotor():
     assert unstable is not None
     # whirl at about half the speed once the film goes unstable (physics.md 2 and 9)
     assert 0.3 < unstable.frequency / unstable.speed < 0.55
+
+
+def test_an_oil_film_machine_is_analysed_above_its_slow_roll():
+    """At slow roll the film cannot carry the rotor (no static equilibrium); the Campbell
+    diagram leaves those speeds empty instead of stopping, so the critical speeds of a machine
+    on journal bearings are found (they used to raise at the grid's 18 rpm)."""
+    from rotorfault.simulate.fe_linear import RPM, campbell
+    from rotorfault.simulate.machine_analysis import analyse_machine
+
+    rig = _oil_rig()
+    rotor = build_fe_rotor(rig)
+    freqs = campbell(rotor, np.array([20.0, 2000.0]) / RPM, 4)
+    assert np.isnan(freqs[0]).all() and np.isfinite(freqs[1, :2]).all()
+    summary = analyse_machine(rig)
+    crit = summary["critical_speeds_rpm"]
+    assert crit and crit == sorted(crit) and 1000.0 < crit[0] < rig.operation.max_service_rpm

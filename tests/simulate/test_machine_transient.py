@@ -120,3 +120,24 @@ def test_the_example_run_up_config_describes_machine_ramps():
     assert (cfg.transient.n_records, cfg.transient_test.n_records) == (384, 192)
     assert cfg.transient.seed != cfg.transient_test.seed
     assert cfg.transient.machine is LAB and cfg.transient_test.n_samples == 6000
+
+
+def test_a_ramp_below_what_an_oil_film_carries_is_refused():
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).parent))
+    from test_fe_rotor import _oil_rig
+
+    from rotorfault.simulate.machine_transient import lowest_supported_ratio
+
+    rig = _oil_rig()
+    slow = dataclasses.replace(CFG, machine=rig, transient=dataclasses.replace(
+        RAMP, speed_ratio=(0.3, 1.2), fs_hz=5000.0))
+    lowest = lowest_supported_ratio(slow)
+    assert 0.3 < lowest < 1.0                        # a heavy rotor on short journal bearings
+    with pytest.raises(ConfigError, match=r"oil films of 'oil rig' hold a journal near its "
+                                          r"bearing wall .* below 0\.\d+ times the critical"):
+        check_machine_transient(slow)
+    check_machine_transient(dataclasses.replace(slow, transient=dataclasses.replace(
+        slow.transient, speed_ratio=(1.01 * lowest, 1.2))))
+    assert lowest_supported_ratio(CFG) == 0.0        # linear bearings carry at any speed
