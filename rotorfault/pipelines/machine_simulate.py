@@ -20,15 +20,11 @@ import math
 import sys
 from typing import Any
 
-#: Residual unbalance without ``--unbalance-um``: mass eccentricity of grade G1 (mm/s) at the
-#: top speed of the record, on every unbalance plane (as a preset's).
-RESIDUAL_GRADE_MM_S = 1.0
 #: Flags of ``simulate`` that describe a preset's rotor, not a machine's.
 PRESET_ONLY = ("bearing", "fluid_density", "fluid_viscosity_cst")
 #: Fault flags and the fault table of the description each one needs.
 NEEDS_TABLE = {"crack_depth": "crack", "rub_clearance_um": "rub",
                "looseness_gap_um": "looseness", "fluid": "fluid"}
-_RPM = 2.0 * math.pi / 60.0
 
 
 def check_machine_arguments(args: argparse.Namespace, machine: Any) -> None:
@@ -67,6 +63,7 @@ def machine_record(args: argparse.Namespace, machine: Any, omega: float, omega_m
     from ..simulate.machine_reduction import MachineRecord
     from .cli_args import UsageError
     from .fault_options import fault_record_options
+    from .simulate_command import RESIDUAL_GRADE_MM_S  # a preset's residual, on every plane
 
     try:
         opts = fault_record_options(args)          # the flags' checks and SI values
@@ -122,7 +119,7 @@ def simulate_machine_csv(args: argparse.Namespace, columns_writer: Any) -> int:
     from ..simulate.noise import add_measurement_noise, noise_rng
     from ..simulate.records import keyphasor_from_angle
     from .machine_command import load_machine_spec
-    from .simulate_command import profile_of, run_up_speeds
+    from .simulate_command import _RPM, profile_of, run_up_speeds
 
     machine = load_machine_spec(args.machine)
     check_machine_arguments(args, machine)

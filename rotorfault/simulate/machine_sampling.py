@@ -35,6 +35,7 @@ import numpy as np
 import pandas as pd
 from threadpoolctl import threadpool_limits
 
+from .fe_linear import RPM
 from .machine_description import MachineDescription
 from .machine_records import simulate_machine_records
 from .machine_reduction import MachineRecord, count_modes
@@ -196,7 +197,7 @@ def sample_machine_scenario(cfg: MachineGenerationConfig, record_id: int, attemp
     lo, hi = m.operation.speed_rpm
     rpm = float(rng.uniform(lo, hi)) if lo < hi else lo    # drawn always: streams aligned
     if cfg.transient is not None:
-        rpm = ramp_top_speed(cfg) * 60 / (2 * math.pi)       # a ramp's top speed
+        rpm = ramp_top_speed(cfg) * RPM                      # a ramp's top speed
     u_per = m.permissible_unbalance()
     ratio = _log_uniform(rng, *(cfg.fault_unbalance if labels.get("unbalance")
                                 else cfg.healthy_unbalance))
@@ -399,7 +400,7 @@ def _metadata_row(cfg: MachineGenerationConfig, scen: MachineScenario, facts: di
 def first_critical_rpm(machine: MachineDescription) -> float:
     """First critical speed (rpm) of the nominal machine (NaN if none up to 3 times the top
     operating speed)."""
-    from .fe_linear import RPM, critical_speeds
+    from .fe_linear import critical_speeds
     from .fe_rotor import build_fe_rotor
 
     top = 3.0 * machine.operation.speed_rpm[1] / RPM

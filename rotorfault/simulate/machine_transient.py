@@ -26,19 +26,18 @@ from typing import Any
 import numpy as np
 
 from .config_values import ConfigError
+from .fe_linear import RPM
 from .machine_records import machine_channels
 from .machine_run_up import simulate_machine_run_ups
 from .speed_profile import SpeedProfile, exponential_coast_down, linear_ramp
 from .step_plan import PASSBAND_FRACTION
 from .transient_config import TRANSIENT_HIGHEST_ORDER
 
-_RPM = 2.0 * math.pi / 60.0
-
 
 def _critical_rad_s(cfg: Any) -> float:
     from .machine_sampling import first_critical_rpm
 
-    return first_critical_rpm(cfg.machine) * _RPM
+    return first_critical_rpm(cfg.machine) / RPM
 
 
 def check_machine_transient(cfg: Any) -> None:
@@ -55,7 +54,7 @@ def check_machine_transient(cfg: Any) -> None:
     lowest = lowest_supported_ratio(cfg)
     if tr.speed_ratio[0] < lowest:
         where = ("anywhere in the ramp" if math.isinf(lowest) else
-                 f"below {lowest:.3g} times the critical ({lowest * omega_c * 30 / math.pi:.0f}"
+                 f"below {lowest:.3g} times the critical ({lowest * omega_c * RPM:.0f}"
                  " rpm)")
         raise ConfigError(f"transient.speed_ratio starts at {tr.speed_ratio[0]:g} times the "
                           f"critical, but the oil films of {cfg.machine.name!r} hold a journal "
@@ -167,13 +166,12 @@ def profile_facts(profile: SpeedProfile) -> dict[str, float]:
 
 
 def transient_row(cfg: Any) -> dict[str, Any]:
-    """Metadata columns every transient record of the config shares."""
-    profile = machine_ramp(cfg)
+    """Metadata columns every transient record of the config shares (the profile's own are in
+    each record's facts, :func:`simulate_machine_ramps`)."""
     return {"transient_profile": cfg.transient.profile,
             "first_critical_rad_s": _critical_rad_s(cfg),
             "profile_ratio_low": cfg.transient.speed_ratio[0],
-            "profile_ratio_high": cfg.transient.speed_ratio[1],
-            **profile_facts(profile)}
+            "profile_ratio_high": cfg.transient.speed_ratio[1]}
 
 
 __all__ = ["PRERUN_CRITICAL_RATIOS", "check_machine_transient", "lowest_supported_ratio",
