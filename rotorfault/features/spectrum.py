@@ -406,6 +406,76 @@ def spectral_summary(spectrum: np.ndarray, n: int, fs: float, speed: np.ndarray,
     return shares, peak[:, 0], peak[:, 1]
 
 
+#: Bins on each side of a shaft-order line that :func:`line_noise_floor` leaves out.
+FLOOR_GUARD_BINS = 4.0
+#: Order band (of 1X) whose bins between the lines set the floor.
+FLOOR_BAND = (0.1, 10.5)
+
+
+def floor_from_spectrum(spectrum: np.ndarray, n: int, fs: float, speed: np.ndarray
+                        ) -> np.ndarray:
+    """:func:`line_noise_floor` from precomputed :func:`windowed_rfft` spectra ``(B, n//2+1)``
+    of mean-free records; no checks (for callers that validated their input)."""
+    spec = np.asarray(spectrum).reshape(-1, n // 2 + 1)
+    bins = np.arange(spec.shape[-1], dtype=float)[None, :]
+    per_order = np.asarray(speed, dtype=float).reshape(-1, 1) * n / fs   # bins per order
+    order = bins / per_order
+    keep = (order >= FLOOR_BAND[0]) & (order <= FLOOR_BAND[1])
+    for o in DEFAULT_ORDERS:
+        keep &= np.abs(bins - o * per_order) > FLOOR_GUARD_BINS
+    power = np.where(keep, spec.real**2 + spec.imag**2, np.nan)
+    with np.errstate(all="ignore"):
+        median = np.nanmedian(power, axis=-1)
+    # a line's estimate from white noise of variance s^2: E|2c|^2 = 6 s^2 / n with the Hann
+    # window, i.e. (4 / n)^2 E|X|^2; the median of the exponential |X|^2 is ln 2 times its mean
+    return 4.0 / n * np.sqrt(median / np.log(2.0))
+
+
+def line_noise_floor(x, fs: float, speed_hz, *, axis: int = -1) -> np.ndarray:
+    """The amplitude a shaft-order line would show from the broadband floor alone.
+
+    The median power of the Hann-windowed spectrum's bins between the lines of
+    :data:`DEFAULT_ORDERS` (more than :data:`FLOOR_GUARD_BINS` bins from each, within
+    :data:`FLOOR_BAND` of 1X), scaled to the root-mean-square amplitude
+    :func:`order_lines` returns for a line of that noise.  ``order_lines(...)[0] / floor`` is
+    then a line's signal-to-noise ratio: about 1 for a line that is not there, whatever the
+    noise level, which an amplitude alone cannot say.
+
+    Parameters
+    ----------
+    x : array_like, shape (..., n_samples)
+        Signals (any unit; the floor comes out in the same unit).
+    fs : float
+        Sample rate (Hz).
+    speed_hz : float or array_like broadcastable to ``x.shape[:-1]``
+        Rotation frequency of each signal (Hz).
+    axis : int
+        Time axis.
+
+    Returns
+    -------
+    floor : ndarray of shape ``x.shape[:-1]``
+        NaN where no bin lies between the lines (a record of too few revolutions).
+
+    Examples
+    --------
+    >>> rng = np.random.default_rng(0)
+    >>> fs, n = 5120.0, 5120
+    >>> t = np.arange(n) / fs
+    >>> x = 3.0 * np.cos(2 * np.pi * 40.0 * t) + rng.standard_normal((200, n))
+    >>> ratio = line_noise_floor(x, fs, 40.0) / np.sqrt(6 / n)   # noise-line rms, sigma = 1
+    >>> bool(abs(ratio.mean() - 1) < 0.02)
+    True
+    """
+    fs = check_fs(fs)
+    xm = as_signal(x, axis=axis)
+    batch = xm.shape[:-1]
+    n = xm.shape[-1]
+    speed = check_speed(speed_hz, batch)
+    spec = windowed_rfft(xm - xm.mean(axis=-1, keepdims=True))
+    return floor_from_spectrum(spec, n, fs, np.broadcast_to(speed, batch)).reshape(batch)
+
+
 def nonsynchronous_peak(x, fs: float, speed_hz, *, axis: int = -1, tolerance: float = 0.03,
                         max_order: float = 10.5) -> tuple[np.ndarray, np.ndarray]:
     """Largest spectral peak away from the synchronous lines (whirl, whip, resonances).

@@ -16,7 +16,10 @@ degrees and referenced to the record's first sample):
   ``{c}_band_sub``, ``{c}_band_1x``, ``{c}_band_2x3x``, ``{c}_band_high`` (shares of the AC
   power in 0.1-0.9X, 0.9-1.1X, 1.9-3.1X, 3.5-10.5X), ``{c}_wp{k}`` (energy shares of the
   eight level-3 db4 wavelet-packet bands, each fs/16 wide, k = 0..7, over the first 4096
-  samples);
+  samples); ``{c}_floor_um``, the amplitude a line would show from the broadband floor alone
+  (:func:`~rotorfault.features.spectrum.line_noise_floor`), and ``{c}_snr_{o}x_db``, the
+  line-to-floor ratio of the orders of :data:`SNR_ORDERS` (dB; about 0 for a line that is not
+  there, at any noise level);
 - ``fullspec_fw_1x_um``, ``fullspec_bw_1x_um``, ``fullspec_bw_fw_1x``, and the same at 2X;
 - ``orbit_major_um``, ``orbit_minor_um``, ``orbit_ellipticity``, ``orbit_orientation_deg``,
   ``orbit_precession``, ``orbit_max_radius_um``, ``orbit_max_radius_rel`` (/ 1X major),
@@ -40,6 +43,7 @@ from .spectrum import (
     DEFAULT_ORDERS,
     MIN_LINE_SEPARATION_BINS,
     fit_lines_masked,
+    floor_from_spectrum,
     harmonic_decay_exponent,
     spectral_summary,
 )
@@ -71,6 +75,10 @@ PACKET_SAMPLES = 4096
 BANDS = {"sub": (0.1, 0.9), "1x": (0.9, 1.1), "2x3x": (1.9, 3.1), "high": (3.5, 10.5)}
 _CLOSE = (0.25, 1 / 3)           # sub-harmonics that need many revolutions to separate
 _UM = 1e6
+#: Orders whose line-to-floor ratio is a column (the crack's 2X and 3X, the rub's and the
+#: loose pedestal's 0.5X).
+SNR_ORDERS = (0.5, 2.0, 3.0)
+_TINY_M = 1e-15                  # floor of the SNR's logarithm (m): a noise-free record
 
 
 def order_tag(order: float) -> str:
@@ -98,6 +106,7 @@ def feature_names(channels=("x", "y")) -> list[str]:
                   f"{c}_harmonic_decay"]
         names += [f"{c}_band_{b}" for b in BANDS]
         names += [f"{c}_wp{k}" for k in range(8)]
+        names += [f"{c}_floor_um"] + [f"{c}_snr_{order_tag(o)}x_db" for o in SNR_ORDERS]
     names += ["fullspec_fw_1x_um", "fullspec_bw_1x_um", "fullspec_bw_fw_1x",
               "fullspec_fw_2x_um", "fullspec_bw_2x_um", "fullspec_bw_fw_2x",
               "orbit_major_um", "orbit_minor_um", "orbit_ellipticity", "orbit_orientation_deg",
@@ -315,6 +324,12 @@ def _features_block(sig: np.ndarray, fs: float, sp: np.ndarray, estimated: np.nd
         _packet_energies(np.ascontiguousarray(x[:, :PACKET_SAMPLES]), _DB4_LO, _DB4_HI, 3, wp)
         for k in range(8):
             cols[f"{c}_wp{k}"] = wp[:, k]
+        floor = floor_from_spectrum(spec, n, fs, sp)
+        cols[f"{c}_floor_um"] = floor * _UM
+        for o in SNR_ORDERS:
+            line = amp[:, DEFAULT_ORDERS.index(o)]
+            cols[f"{c}_snr_{order_tag(o)}x_db"] = 20.0 * np.log10(
+                np.maximum(line, _TINY_M) / np.maximum(floor, _TINY_M))
     idx = [DEFAULT_ORDERS.index(1.0), DEFAULT_ORDERS.index(2.0)]
     fw, bw = forward_backward(phasors["x"][:, idx], phasors["y"][:, idx])
     for j, tag in enumerate(("1x", "2x")):

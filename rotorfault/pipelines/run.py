@@ -57,7 +57,7 @@ from .run_config import RunConfig, load_run_config
 STEPS_FILE = "steps.json"
 #: Version of what each step writes; bump it when a step's code changes its output, so that
 #: existing run directories redo that step (the package version covers releases).
-STEP_SCHEMA = {"generate": 1, "features": 2, "train": 3, "evaluate": 8}   # 8: recall at 5 % FA
+STEP_SCHEMA = {"generate": 1, "features": 3, "train": 3, "evaluate": 8}   # features 3: line SNRs
 
 
 def _hash(obj: Any) -> str:

@@ -34,13 +34,22 @@ from .machine_integrate import (
 )
 from .machine_reduction import MachineRecord, ReducedRecord, count_modes, reduce_record
 from .motion import classify_motion, poincare_drift
-from .records import check_sample_rate
+from .records import (
+    SETTLE_FACTOR,
+    SETTLE_RETRIES,
+    check_sample_rate,
+    efold_settle_time,
+    unsettled,
+)
 from .step_plan import plan_steps
 
 #: Integration defaults of machine records.
 STEPS_PER_REV = 128
 MAX_DT_S = 1e-4
 TRANSIENT_S = 0.5
+#: Longest start a record settles for by its slowest mode's decay, or by the retries of a
+#: record that still drifts (s), unless its ``transient_s`` asks for more.
+MAX_SETTLE_S = 10.0
 LIMIT_ECCENTRICITY = 0.95
 LIMIT_DISPLACEMENT_M = 0.05
 
@@ -137,13 +146,38 @@ def record_facts(stats: np.ndarray, record: MachineRecord) -> dict[str, Any]:
     }
 
 
+def settle_times(reduced: list[ReducedRecord], omega: np.ndarray, transient: np.ndarray
+                 ) -> np.ndarray:
+    """Discarded start (s) of each record: its ``transient`` or, if longer, the presets' rule
+    (:func:`~.records.efold_settle_time`: :data:`~.records.WARM_EFOLDS` e-folds of the slowest
+    mode of the warm start's linear model), at most :data:`MAX_SETTLE_S`.
+
+    A warm start leaves what the linear model omits (a crack's breathing and its static
+    sag, lift-off, contact) to ring down with the rotor's own damping: on the lab rig
+    (6.8 1/s) 0.3 s left a cracked record's start transient in its window, its motion read
+    quasi-periodic and its crack effect up to ten times its settled value.  A record whose
+    forces are all linear (no crack, stator, loose pedestal or oil film) starts on its steady
+    state and keeps ``transient``.
+    """
+    need = np.array([efold_settle_time(r.decay_rate, float(w)) if _nonlinear(r) else 0.0
+                     for r, w in zip(reduced, omega)])
+    return np.maximum(transient, np.minimum(need, MAX_SETTLE_S))
+
+
+def _nonlinear(red: ReducedRecord) -> bool:
+    """Whether a reduced record has a force law its linear warm start leaves out."""
+    p = red.params
+    return bool(p["crack_on"] or p["rub_on"] or p["loose_on"] or len(red.film))
+
+
 def simulate_machine_records(machine: MachineDescription, records: list[MachineRecord], *,
                              fs: float = 10_000.0, duration_s: float = 1.0,
                              transient_s: float | np.ndarray = TRANSIENT_S,
                              n_modes: int | None = None,
                              steps_per_rev: float = STEPS_PER_REV,
                              max_dt: float | np.ndarray = MAX_DT_S,
-                             outputs: str = "probes") -> MachineSimulationResult:
+                             outputs: str = "probes", settle: bool = True
+                             ) -> MachineSimulationResult:
     """Integrate machine records to steady state and sample their probes.
 
     Parameters
@@ -155,7 +189,9 @@ def simulate_machine_records(machine: MachineDescription, records: list[MachineR
     duration_s : float
         Kept record length (s).
     transient_s : float or ndarray of shape (B,)
-        Discarded start (s); the warm start leaves only the nonlinear part to settle.
+        Discarded start (s); with ``settle``, at least: the warm start leaves only the
+        nonlinear part to settle, and a record settles for as long as the presets' records
+        do (:func:`settle_times`).
     n_modes : int, optional
         Modal coordinates (default: every mode below 2.5 times the 10X line at the fastest
         operating speed of the machine).
@@ -165,6 +201,12 @@ def simulate_machine_records(machine: MachineDescription, records: list[MachineR
     outputs : {"probes", "rub"}
         Sample the description's probes, or the rub node (``rub_x``, ``rub_y``: where the
         stator of ``[faults.rub]`` sits; used to place an ``orbit_cut`` stator).
+    settle : bool, default True
+        Lengthen ``transient_s`` to :func:`settle_times`, and integrate again, settling
+        :data:`~.records.SETTLE_FACTOR` times as long, a record out of contact with its
+        stator whose Poincare samples still drift (:func:`~.records.unsettled`; the presets'
+        rule).  False: discard exactly
+        ``transient_s`` (twins of records, which must settle as their records did).
 
     Returns
     -------
@@ -199,33 +241,65 @@ def simulate_machine_records(machine: MachineDescription, records: list[MachineR
     if outputs == "rub" and machine.faults.rub is None:
         raise ValueError(f"machine {machine.name!r} has no [faults.rub] node to sample")
     reduced, params, stable = reduce_records(machine, records, n, outputs=outputs)
-    plan = plan_steps(omega, fs, duration_s, transient, steps_per_rev=steps_per_rev,
-                      max_dt=np.minimum(step_cap, stable))
-    res = integrate_machine_batch(reduced, params, plan)
+    if settle:
+        transient = settle_times(reduced, omega, transient)
+    step_cap = np.minimum(step_cap, stable)
     channels = machine_channels(machine, outputs)
-    n_probe = len(channels) // 2
-    facts = []
-    for b in range(len(records)):
-        st = res.stats[b]
-        fact = record_facts(st, records[b])
-        motion, dispersion, drift = "unknown", float("nan"), float("nan")
-        if fact["status"] == "ok":
-            sig = res.signals[b]
-            scale = max(float(np.ptp(sig[0]) + np.ptp(sig[1])), 1e-12)
-            pts = res.poincare[b, : int(st[MS_N_POINCARE]), : 2 * min(n_probe, 2)]
-            motion, dispersion = classify_motion(pts, scale)
-            drift = poincare_drift(pts, scale)
-        facts.append({
-            "status": fact.pop("status"),
-            "motion": motion,
-            "poincare_dispersion": dispersion,
-            "poincare_drift": drift,
-            **fact,
-            "t0_s": float(res.t0[b]),
-            "omega": float(omega[b]),
-            "dt_s": float(plan.dt[b]),
-            "q": int(plan.q[b]),
-            "n_modes": n,
-        })
-    return MachineSimulationResult(signals=res.signals, channels=channels, fs=float(fs),
+
+    def integrate(idx: list[int], discard: np.ndarray) -> tuple[np.ndarray, list[dict]]:
+        plan = plan_steps(omega[idx], fs, duration_s, discard, steps_per_rev=steps_per_rev,
+                          max_dt=step_cap[idx])
+        res = integrate_machine_batch([reduced[b] for b in idx], params[idx], plan)
+        facts = [_steady_facts(res, k, records[b], len(channels) // 2, plan, float(discard[k]),
+                               n) for k, b in enumerate(idx)]
+        return res.signals, facts
+
+    everyone = list(range(len(records)))
+    signals, facts = integrate(everyone, np.asarray(transient, dtype=float))
+    drift0 = np.full(len(records), np.inf)
+    for retry in range(1, SETTLE_RETRIES + 1 if settle else 1):
+        longer = np.maximum(transient, np.minimum(transient * SETTLE_FACTOR**retry,
+                                                  MAX_SETTLE_S))
+        # as the presets retry only records started clear of the stator: a record in contact
+        # has coexisting steady motions (physics.md 11.5), and a quasi-periodic rub drifts
+        # whatever its settling
+        clear = np.array([not f["contact_fraction"] > 0.0 for f in facts])
+        slow = [b for b in unsettled(facts, drift0, eligible=clear)
+                if longer[b] > facts[b]["transient_s"]]
+        if not slow:
+            break
+        drift0[slow] = [facts[b]["poincare_drift"] for b in slow]
+        again, again_facts = integrate(slow, longer[slow])
+        for j, b in enumerate(slow):
+            signals[b] = again[j]
+            facts[b] = again_facts[j]
+    return MachineSimulationResult(signals=signals, channels=channels, fs=float(fs),
                                    facts=facts)
+
+
+def _steady_facts(res, k: int, record: MachineRecord, n_probe: int, plan, transient_s: float,
+                  n_modes: int) -> dict[str, Any]:
+    """Facts of record ``k`` of one integration: status, motion and settling, the kernel's
+    statistics, and how it was integrated."""
+    st = res.stats[k]
+    fact = record_facts(st, record)
+    motion, dispersion, drift = "unknown", float("nan"), float("nan")
+    if fact["status"] == "ok":
+        sig = res.signals[k]
+        scale = max(float(np.ptp(sig[0]) + np.ptp(sig[1])), 1e-12)
+        pts = res.poincare[k, : int(st[MS_N_POINCARE]), : 2 * min(n_probe, 2)]
+        motion, dispersion = classify_motion(pts, scale)
+        drift = poincare_drift(pts, scale)
+    return {
+        "status": fact.pop("status"),
+        "motion": motion,
+        "poincare_dispersion": dispersion,
+        "poincare_drift": drift,
+        **fact,
+        "t0_s": float(res.t0[k]),
+        "omega": float(record.omega),
+        "dt_s": float(plan.dt[k]),
+        "q": int(plan.q[k]),
+        "n_modes": n_modes,
+        "transient_s": transient_s,
+    }

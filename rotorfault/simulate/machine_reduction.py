@@ -130,6 +130,7 @@ class ReducedRecord:
     state0: np.ndarray | None = None   # (2 r,)
     natural_frequencies: np.ndarray | None = None   # (r,) rad/s of the basis
     max_rate: float = 0.0          # largest |eigenvalue| of the linearised reduced model, 1/s
+    decay_rate: float = 0.0        # slowest decay, -max Re(eigenvalue), rub not engaged, 1/s
 
 
 def modal_cutoff_hz(machine: MachineDescription) -> float:
@@ -390,21 +391,23 @@ def reduce_record(machine: MachineDescription, rec: MachineRecord, n_modes: int
     # without the nonlinear faults
     eta0 = phi.T @ mass @ q_static
     deta0 = np.zeros(n_modes)
+    k_w = phi.T @ (rotor.stiffness + k_fluid + film_k) @ phi
+    c_w = phi.T @ (rotor.damping + w * rotor.gyroscopic + c_fluid + film_c) @ phi
     if any(rec.unbalance):
-        k_w = phi.T @ (rotor.stiffness + k_fluid + film_k) @ phi
-        c_w = phi.T @ (rotor.damping + w * rotor.gyroscopic + c_fluid + film_c) @ phi
         force = w * w * (red.unbalance_cos - 1j * red.unbalance_sin)
         z = np.linalg.solve(k_w - w * w * np.eye(n_modes) + 1j * w * c_w, force)
         eta0 = eta0 + z.real
         deta0 = (1j * w * z).real
     red.state0 = np.concatenate([eta0, deta0])
-    # fastest linear rate, for the RK4 step: films linearised (stiffness and damping), fluid,
-    # rub contact engaged
-    k_rate = phi.T @ (rotor.stiffness + k_fluid + film_k) @ phi
+    # slowest decay of the warm start's linear model (what a record's start transient rings
+    # down with), and the fastest linear rate, for the RK4 step: films linearised (stiffness
+    # and damping), fluid, rub contact engaged
+    zero, one = np.zeros((n_modes, n_modes)), np.eye(n_modes)
+    lam = np.linalg.eigvals(np.block([[zero, one], [-k_w, -c_w]]))
+    red.decay_rate = float(-lam.real.max())
     if rec.rub_clearance is not None:
-        k_rate = k_rate + rec.rub_stiffness * (red.rows_rub.T @ red.rows_rub)
-    c_rate = phi.T @ (rotor.damping + w * rotor.gyroscopic + c_fluid + film_c) @ phi
-    a = np.block([[np.zeros((n_modes, n_modes)), np.eye(n_modes)], [-k_rate, -c_rate]])
-    red.max_rate = float(np.abs(np.linalg.eigvals(a)).max())
+        k_rate = k_w + rec.rub_stiffness * (red.rows_rub.T @ red.rows_rub)
+        lam = np.linalg.eigvals(np.block([[zero, one], [-k_rate, -c_w]]))
+    red.max_rate = float(np.abs(lam).max())
     red.params = p
     return red

@@ -29,6 +29,7 @@ from .machine_records import (
     machine_channels,
     record_facts,
     reduce_records,
+    settle_times,
 )
 from .machine_reduction import MachineRecord, count_modes
 from .records import check_sample_rate
@@ -73,7 +74,8 @@ def simulate_machine_run_ups(machine: MachineDescription, records: list[MachineR
                              n_modes: int | None = None,
                              steps_per_rev: float = STEPS_PER_REV,
                              max_dt: float | np.ndarray = MAX_DT_S,
-                             highest_order: float = 10.0) -> list[MachineRunUpResult]:
+                             highest_order: float = 10.0, settle: bool = True
+                             ) -> list[MachineRunUpResult]:
     """Integrate machine records, each under its own speed profile, in one kernel call.
 
     Parameters
@@ -87,13 +89,16 @@ def simulate_machine_run_ups(machine: MachineDescription, records: list[MachineR
         Sensor sample rate (Hz).
     transient_s : float or ndarray of shape (B,)
         Settling at the start speed before the profile (s); the warm start leaves only the
-        nonlinear part to settle.
+        nonlinear part to settle.  With ``settle``, at least: lengthened as a steady record's
+        (:func:`~.machine_records.settle_times` at the start speed).
     n_modes : int, optional
         Modal coordinates (default: :func:`~.machine_reduction.count_modes`).
     steps_per_rev, max_dt : float (``max_dt`` also one per record)
         Step rule (physics.md 8.1), at each profile's top speed.
     highest_order : float, default 10
         Shaft order that must lie in the anti-alias passband at every profile's top speed.
+    settle : bool, default True
+        False: settle exactly ``transient_s`` (twins, which settle as their records did).
 
     Returns
     -------
@@ -134,6 +139,8 @@ def simulate_machine_run_ups(machine: MachineDescription, records: list[MachineR
     starts = [replace(r, omega=float(p.omega_start)) for r, p in zip(records, profiles)]
     reduced, params, stable = reduce_records(
         machine, starts, n, rate_speeds=[(p.omega_min, p.omega_max) for p in profiles])
+    if settle:
+        transient = settle_times(reduced, np.array([r.omega for r in starts]), transient)
     plan = plan_steps(tops, fs, duration, transient, steps_per_rev=steps_per_rev,
                       max_dt=np.minimum(step_cap, stable))
     t0s = plan.n_transient * plan.dt
@@ -145,7 +152,8 @@ def simulate_machine_run_ups(machine: MachineDescription, records: list[MachineR
     for b, profile in enumerate(profiles):
         omega, _, angle = evaluate_row(rows[b], t0s[b] + t_rel)
         facts = {**record_facts(res.stats[b], starts[b]), "t0_s": float(t0s[b]),
-                 "dt_s": float(plan.dt[b]), "q": int(plan.q[b]), "n_modes": n}
+                 "dt_s": float(plan.dt[b]), "q": int(plan.q[b]), "n_modes": n,
+                 "transient_s": float(transient[b])}
         out.append(MachineRunUpResult(t=t_rel.copy(), signals=res.signals[b], omega=omega,
                                       angle=angle, fs=float(plan.fs), profile=profile,
                                       facts=facts, channels=channels))

@@ -15,11 +15,12 @@ liquid).  Labels mean the same on every machine:
 - **fluid**: the disks the description lets run immersed run in a liquid.
 
 A labelled rub or looseness that turns out inactive, or a flagged record, is redrawn up to
-``max_attempts`` times; the best attempt is kept with inactive labels cleared.  A record whose
-Poincare samples still drift (not settled) is integrated again with a transient three times as
-long, once.  What the user knows only roughly is randomised around the description
-(``shared/machine.md``, "What a user may not know").  With a ``transient`` section every record
-is a run-up or coast-down through the machine's critical instead (:mod:`.machine_transient`).
+``max_attempts`` times; the best attempt is kept with inactive labels cleared.  Records settle
+as the presets' do (:func:`~.machine_records.settle_times`: at least five e-folds of the
+slowest linear mode, longer while the Poincare samples still drift).  What the user knows
+only roughly is randomised around the description (``shared/machine.md``, "What a user may
+not know").  With a ``transient`` section every record is a run-up or coast-down through the
+machine's critical instead (:mod:`.machine_transient`).
 """
 
 from __future__ import annotations
@@ -48,11 +49,6 @@ from .machine_transient import (
 from .step_plan import PASSBAND_FRACTION
 from .transient_config import TransientConfig
 
-#: Poincare drift (over the orbit size) above which a record counts as not settled.
-SETTLE_DRIFT = 0.01
-#: Transient lengthening of an unsettled record, and how often it is tried.
-SETTLE_FACTOR = 3.0
-SETTLE_RETRIES = 1
 #: Window of the rub-free pre-run that places an ``orbit_cut`` stator (s).
 PRE_RUN_S = 0.1
 
@@ -290,22 +286,7 @@ def _simulate(cfg: MachineGenerationConfig, scenarios: list[MachineScenario], n_
     res = simulate_machine_records(cfg.machine, [s.record for s in scenarios], fs=cfg.fs_hz,
                                    duration_s=cfg.duration_s, transient_s=cfg.transient_s,
                                    n_modes=n_modes)
-    signals, facts = res.signals.copy(), list(res.facts)
-    for retry in range(1, SETTLE_RETRIES + 1):
-        slow = [k for k, f in enumerate(facts) if f["status"] == "ok"
-                and f["poincare_drift"] > SETTLE_DRIFT]
-        if not slow:
-            break
-        longer = cfg.transient_s * SETTLE_FACTOR**retry
-        again = simulate_machine_records(cfg.machine, [scenarios[k].record for k in slow],
-                                         fs=cfg.fs_hz, duration_s=cfg.duration_s,
-                                         transient_s=longer, n_modes=n_modes)
-        for j, k in enumerate(slow):
-            signals[k] = again.signals[j]
-            facts[k] = {**again.facts[j], "transient_s": longer}
-    for f in facts:
-        f.setdefault("transient_s", cfg.transient_s)
-    return signals, facts, res.channels
+    return res.signals, list(res.facts), res.channels
 
 
 def generate_machine_shard(cfg: MachineGenerationConfig, shard: int,

@@ -153,7 +153,7 @@ def simulate_machine_ramps(cfg: Any, records: list, n_modes: int
     for rec, r in zip(records, res):
         facts.append({**r.facts, "motion": "transient", "poincare_dispersion": math.nan,
                       "poincare_drift": math.nan, "omega": float(rec.omega),
-                      "transient_s": cfg.transient_s, **profile_facts(profile)})
+                      **profile_facts(profile)})
     signals = np.stack([r.signals for r in res])
     return signals, facts, machine_channels(cfg.machine)
 

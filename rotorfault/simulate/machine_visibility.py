@@ -94,7 +94,7 @@ def machine_fault_effects(machine: MachineDescription, records: Sequence[Machine
                       for b, f, _ in items],
             fs=fs, duration_s=duration_s,
             transient_s=np.array([facts[b]["transient_s"] for b, _, _ in items]),
-            max_dt=np.array([dt for _, _, dt in items]), n_modes=n_modes)
+            max_dt=np.array([dt for _, _, dt in items]), n_modes=n_modes, settle=False)
         return sim.signals, sim.facts
 
     def energy(b, diff):
@@ -134,8 +134,9 @@ def machine_run_up_fault_effects(machine: MachineDescription, records: Sequence[
         res = simulate_machine_run_ups(
             machine, [records[b] if f is None else machine_twin(records[b], f)
                       for b, f, _ in items], [profile] * len(items), fs=fs,
-            transient_s=cfg.transient_s, max_dt=np.array([dt for _, _, dt in items]),
-            n_modes=n_modes, highest_order=TRANSIENT_HIGHEST_ORDER)
+            transient_s=np.array([facts[b]["transient_s"] for b, _, _ in items]),
+            max_dt=np.array([dt for _, _, dt in items]), n_modes=n_modes,
+            highest_order=TRANSIENT_HIGHEST_ORDER, settle=False)
         return [r.signals for r in res], [r.facts for r in res]
 
     def energy(b, diff):

@@ -320,9 +320,7 @@ def simulate_records(records: list[dict[str, Any]], *, fs: float = 10_000.0,
                                          max_dt, fs, duration_s)
     drift0 = np.full(len(records), np.inf)         # drift before the latest retry
     for retry in range(1, SETTLE_RETRIES + 1 if settle else 1):
-        slow = [b for b, f in enumerate(facts)
-                if warm[b] and f["status"] == "ok" and f["poincare_drift"] > SETTLE_DRIFT
-                and f["poincare_drift"] < 0.5 * drift0[b]]
+        slow = unsettled(facts, drift0, eligible=warm)
         if not slow:
             break
         drift0[slow] = [facts[b]["poincare_drift"] for b in slow]
@@ -338,6 +336,24 @@ def simulate_records(records: list[dict[str, Any]], *, fs: float = 10_000.0,
     return SimulationResult(signals=signals, fs=float(fs), facts=facts, poincare=poincare)
 
 
+def efold_settle_time(decay_rate: float, omega: float) -> float:
+    """:data:`WARM_EFOLDS` e-folds (s) of a mode decaying at ``decay_rate`` (1/s), at least
+    :data:`WARM_MIN_REVOLUTIONS` revolutions at ``omega`` (rad/s); ``inf`` where the slowest
+    mode does not decay (``decay_rate <= 0``).
+
+    Examples
+    --------
+    >>> round(efold_settle_time(7.8, 188.5), 3), round(efold_settle_time(1000.0, 188.5), 4)
+    (0.641, 0.0667)
+    """
+    if not (math.isfinite(omega) and omega > 0):
+        raise ValueError(f"omega={omega} must be > 0 rad/s")
+    if math.isnan(decay_rate):
+        raise ValueError("decay_rate is NaN")
+    t = WARM_EFOLDS / decay_rate if decay_rate > 0 else math.inf
+    return float(max(t, WARM_MIN_REVOLUTIONS * 2.0 * math.pi / omega))
+
+
 def warm_settle_time(start: LinearStart, transient_s: float) -> float:
     """Settling time (s) of a warm-started record: :data:`WARM_EFOLDS` e-folds of its slowest
     linear mode, at least :data:`WARM_MIN_REVOLUTIONS` revolutions, at most ``transient_s``.
@@ -350,10 +366,26 @@ def warm_settle_time(start: LinearStart, transient_s: float) -> float:
     >>> round(warm_settle_time(ls, 2.5), 3), warm_settle_time(ls, 0.3)   # 5 e-folds at 7.8 1/s
     (0.643, 0.3)
     """
-    rev = 2.0 * math.pi / start.omega
-    rate = start.decay_rate
-    t = WARM_EFOLDS / rate if rate > 0 else math.inf
-    return float(min(max(t, WARM_MIN_REVOLUTIONS * rev), transient_s))
+    return float(min(efold_settle_time(start.decay_rate, start.omega), transient_s))
+
+
+def unsettled(facts: list[dict[str, Any]], drift_before: np.ndarray,
+              eligible: np.ndarray | None = None) -> list[int]:
+    """Records to integrate again, settling longer: good records whose Poincare samples drift
+    by more than :data:`SETTLE_DRIFT` and by less than half their drift before the latest
+    retry (``drift_before``; ``inf`` before the first), so that a record that is not
+    periodic (its drift does not fall) is not retried for ever.
+
+    Examples
+    --------
+    >>> facts = [{"status": "ok", "poincare_drift": d} for d in (1e-5, 0.02, 0.02)]
+    >>> unsettled(facts, np.array([np.inf, np.inf, 0.03]))
+    [1]
+    """
+    ok = np.ones(len(facts), dtype=bool) if eligible is None else np.asarray(eligible, bool)
+    return [b for b, f in enumerate(facts)
+            if ok[b] and f["status"] == "ok" and f["poincare_drift"] > SETTLE_DRIFT
+            and f["poincare_drift"] < 0.5 * drift_before[b]]
 
 
 def _simulate(params: np.ndarray, starts: list[LinearStart], warm: np.ndarray,

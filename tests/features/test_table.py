@@ -49,6 +49,32 @@ def test_ratios_do_not_depend_on_the_scale_of_the_machine():
         assert big[col] == pytest.approx(small[col], rel=1e-6, abs=1e-12)
 
 
+def test_line_snr_reads_a_line_against_the_noise_floor_at_any_noise_level():
+    """An amplitude cannot say whether a 2X is there when the noise level is unknown; the
+    line-to-floor ratio can: about 0 dB without the line, whatever the noise, and the line's
+    own SNR with it."""
+    rng = np.random.default_rng(3)
+    base = np.stack([_record(a2=0.0)] * 40)
+    rows = {}
+    for sigma in (0.2e-6, 2e-6):
+        floor = sigma * np.sqrt(6 / T.size)            # a noise line's rms amplitude
+        for a2 in (0.0, 20 * floor):
+            th = 2 * np.pi * 29.3 * T
+            line = a2 * np.stack([np.cos(2 * th), np.sin(2 * th)])
+            sig = base + line + sigma * rng.standard_normal(base.shape)
+            frame = extract_features(sig, FS, speed=29.3)
+            rows[sigma, a2 > 0] = frame
+            assert frame["x_floor_um"].median() == pytest.approx(floor * 1e6, rel=0.1)
+    for sigma in (0.2e-6, 2e-6):
+        absent, present = rows[sigma, False]["x_snr_2x_db"], rows[sigma, True]["x_snr_2x_db"]
+        assert -6.0 < absent.median() < 3.0                  # Rayleigh amplitude over its rms
+        assert present.median() == pytest.approx(20 * np.log10(20), abs=1.5)
+    # the amplitude of an absent 2X grows with the noise (10x here), its SNR does not
+    quiet, loud = rows[0.2e-6, False], rows[2e-6, False]
+    assert loud["x_amp_2x_um"].median() > 5 * quiet["x_amp_2x_um"].median()
+    assert loud["x_snr_2x_db"].median() == pytest.approx(quiet["x_snr_2x_db"].median(), abs=2)
+
+
 def test_batch_equals_records_one_by_one_and_speed_is_estimated():
     batch = np.stack([_record(fr=25.1), _record(fr=61.7, whirl=20e-6)])
     both = extract_features(batch, FS, speed=[25.1, 61.7])

@@ -58,7 +58,7 @@ def test_reduced_model_keeps_the_full_models_modes_and_1x_response():
 def test_rk4_agrees_with_a_tight_reference_on_a_cracked_rubbing_record():
     rec = _record(0.5, unbalance=(5e-6,), crack_depth=0.3, crack_position=0.15,
                   rub_clearance=75e-6, rub_stiffness=2e6)
-    res = simulate_machine_records(LAB, [rec], duration_s=0.3, transient_s=0.2)
+    res = simulate_machine_records(LAB, [rec], duration_s=0.3, transient_s=0.2, settle=False)
     n = res.facts[0]["n_modes"]
     red = reduce_record(LAB, rec, n)
     p = _param_row(red.params, rec)
@@ -103,7 +103,9 @@ def test_rub_contact_makes_harmonics_and_a_far_stator_changes_nothing():
     reach = sag + abs(z[4 * node + 1])                       # lowest point of the free orbit
     rub = dataclasses.replace(base, rub_clearance=0.9 * reach, rub_stiffness=2e6)
     far = dataclasses.replace(base, rub_clearance=10 * reach, rub_stiffness=2e6)
-    res = simulate_machine_records(LAB, [base, rub, far], duration_s=0.4, transient_s=0.3)
+    # one window for all three (settling would start a stator's records later)
+    res = simulate_machine_records(LAB, [base, rub, far], duration_s=0.4, transient_s=0.3,
+                                   settle=False)
     assert res.facts[1]["contact_fraction"] > 0.02 and res.facts[2]["contact_fraction"] == 0
     a0, a1 = _orders(res, 0, base.omega), _orders(res, 1, base.omega)
     assert (a1[:, 1] + a1[:, 2]).max() > 0.01 * a1[:, 0].max()
@@ -168,3 +170,38 @@ def test_oil_film_machine_runs_on_its_film_and_whirls_past_the_threshold():
     assert f1["motion"] != "P1"
     assert _orders(res, 1, above.omega, (0.5,))[:, 0].max() > 0.05 * _orders(
         res, 1, above.omega, (1,))[:, 0].max()
+
+
+def test_a_cracked_record_settles_as_long_as_its_slowest_mode_needs():
+    """The warm start leaves a crack's start transient (its sag and breathing) to ring down
+    with the rotor's own damping: 0.3 s on the lab rig leaves it in the window."""
+    from rotorfault.simulate.records import WARM_EFOLDS
+
+    healthy = _record(1.2)
+    cracked = _record(1.2, crack_depth=0.4, crack_position=0.16)
+    res = simulate_machine_records(LAB, [healthy, cracked], duration_s=0.5, transient_s=0.3)
+    rate = reduce_record(LAB, cracked, res.facts[1]["n_modes"]).decay_rate
+    assert 2.0 < rate < 10.0                                   # 1/s: 2 % damping, first mode
+    assert res.facts[0]["transient_s"] == 0.3                  # linear: starts steady
+    assert res.facts[1]["transient_s"] >= WARM_EFOLDS / rate
+    assert res.facts[1]["motion"] == "P1"
+    short = simulate_machine_records(LAB, [cracked], duration_s=0.5, transient_s=0.3,
+                                     settle=False)
+    long = simulate_machine_records(LAB, [cracked], duration_s=0.5, transient_s=4.0,
+                                    settle=False)
+
+    def residual(sig, t0):            # what is left after the mean and the 1X..3X lines
+        t = t0 + np.arange(sig.shape[-1]) / res.fs
+        cols = [np.ones_like(t)] + [f(k * cracked.omega * t) for k in (1, 2, 3)
+                                    for f in (np.cos, np.sin)]
+        a = np.stack(cols, axis=1)
+        return np.linalg.norm(sig.T - a @ np.linalg.lstsq(a, sig.T, rcond=None)[0])
+
+    ref = _orders(long, 0, cracked.omega)
+    np.testing.assert_allclose(_orders(res, 1, cracked.omega), ref, rtol=0.02,
+                               atol=1e-3 * ref.max())
+    steady = residual(long.signals[0], long.facts[0]["t0_s"])     # the crack's 4X, 5X, ...
+    settled = residual(res.signals[1], res.facts[1]["t0_s"])
+    ringing = residual(short.signals[0], short.facts[0]["t0_s"])
+    assert ringing > 100 * steady and settled < 0.1 * ringing   # 5 e-folds from the start
+    assert short.facts[0]["motion"] != "P1"

@@ -91,7 +91,7 @@ def test_machine_twins_measure_the_faults_effect():
     labels = [{"crack": 1}, {"crack": 1}, {"rub": 1}]
     n = count_modes(LAB)
     res = simulate_machine_records(LAB, recs, duration_s=0.3, transient_s=0.3, n_modes=n)
-    facts = [{**f, "transient_s": 0.3} for f in res.facts]
+    facts = res.facts                   # each twin settles as long as its record did
     eff = machine_fault_effects(LAB, recs, labels, facts, res.signals, fs=res.fs,
                                 duration_s=0.3, n_modes=n)
     deep, shallow = eff.loc[0, "effect_energy_crack"], eff.loc[1, "effect_energy_crack"]
