@@ -412,20 +412,39 @@ FLOOR_GUARD_BINS = 4.0
 FLOOR_BAND = (0.1, 10.5)
 
 
+@njit(parallel=True, cache=True)
+def _floor_rows(spec, per_order, orders, low, high, guard, out):
+    """Median power per row of the bins in ``[low, high]`` orders farther than ``guard`` bins
+    from every line of ``orders`` (NaN where no bin qualifies)."""
+    n_rows, n_bins = spec.shape
+    for r in prange(n_rows):
+        buf = np.empty(n_bins)
+        m = 0
+        po = per_order[r]
+        k0 = max(1, int(np.ceil(low * po)))
+        k1 = min(n_bins - 1, int(np.floor(high * po)))
+        for k in range(k0, k1 + 1):
+            keep = True
+            for o in orders:
+                if abs(k - o * po) <= guard:
+                    keep = False
+                    break
+            if keep:
+                v = spec[r, k]
+                buf[m] = v.real * v.real + v.imag * v.imag
+                m += 1
+        out[r] = np.median(buf[:m]) if m > 0 else np.nan
+
+
 def floor_from_spectrum(spectrum: np.ndarray, n: int, fs: float, speed: np.ndarray
                         ) -> np.ndarray:
     """:func:`line_noise_floor` from precomputed :func:`windowed_rfft` spectra ``(B, n//2+1)``
     of mean-free records; no checks (for callers that validated their input)."""
-    spec = np.asarray(spectrum).reshape(-1, n // 2 + 1)
-    bins = np.arange(spec.shape[-1], dtype=float)[None, :]
-    per_order = np.asarray(speed, dtype=float).reshape(-1, 1) * n / fs   # bins per order
-    order = bins / per_order
-    keep = (order >= FLOOR_BAND[0]) & (order <= FLOOR_BAND[1])
-    for o in DEFAULT_ORDERS:
-        keep &= np.abs(bins - o * per_order) > FLOOR_GUARD_BINS
-    power = np.where(keep, spec.real**2 + spec.imag**2, np.nan)
-    with np.errstate(all="ignore"):
-        median = np.nanmedian(power, axis=-1)
+    spec = np.ascontiguousarray(spectrum, dtype=np.complex128).reshape(-1, n // 2 + 1)
+    per_order = np.ascontiguousarray(np.asarray(speed, dtype=float).reshape(-1)) * n / fs
+    median = np.empty(spec.shape[0])
+    _floor_rows(spec, per_order, np.array(DEFAULT_ORDERS), FLOOR_BAND[0], FLOOR_BAND[1],
+                FLOOR_GUARD_BINS, median)
     # a line's estimate from white noise of variance s^2: E|2c|^2 = 6 s^2 / n with the Hann
     # window, i.e. (4 / n)^2 E|X|^2; the median of the exponential |X|^2 is ln 2 times its mean
     return 4.0 / n * np.sqrt(median / np.log(2.0))

@@ -10,6 +10,7 @@ from rotorfault.features import (
     amplitude_spectrum,
     band_energy_fractions,
     harmonic_decay_exponent,
+    line_noise_floor,
     nonsynchronous_peak,
     order_amplitudes,
     order_lines,
@@ -116,3 +117,30 @@ def test_band_energy_fractions_split_power():
     x = np.cos(2 * np.pi * 40 * T) + np.sqrt(3) * np.cos(2 * np.pi * 120 * T)
     frac = band_energy_fractions(x, FS, 40.0, [(0.9, 1.1), (2.9, 3.1)])
     np.testing.assert_allclose(frac, [0.25, 0.75], atol=1e-3)
+
+
+def test_line_noise_floor_ignores_the_lines_and_scales_with_the_noise():
+    rng = np.random.default_rng(5)
+    fs, n = 5120.0, 5120
+    t = np.arange(n) / fs
+    lines = sum(a * np.cos(2 * np.pi * k * 31.0 * t) for k, a in ((1, 50.0), (2, 5.0),
+                                                                    (3, 2.0)))
+    noise = rng.standard_normal((64, n))
+    quiet = line_noise_floor(lines + 0.1 * noise, fs, 31.0)
+    loud = line_noise_floor(lines + 1.0 * noise, fs, 31.0)
+    np.testing.assert_allclose(np.median(loud) / np.median(quiet), 10.0, rtol=0.05)
+    # strong lines do not raise it: the same as the noise alone
+    np.testing.assert_allclose(np.median(loud), np.median(line_noise_floor(noise, fs, 31.0)),
+                               rtol=0.02)
+    assert line_noise_floor(np.stack([noise[0]] * 2), fs, [31.0, 40.0]).shape == (2,)
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"fs": -1.0}, "fs"),
+    ({"speed_hz": float("nan")}, "speed"),
+    ({"speed_hz": [1.0, 2.0, 3.0]}, "speed"),
+])
+def test_line_noise_floor_bad_input_raises_clear_value_error(kwargs, message):
+    args = {"x": np.ones((2, 512)) + np.arange(512), "fs": 1000.0, "speed_hz": 20.0, **kwargs}
+    with pytest.raises(ValueError, match=message):
+        line_noise_floor(**args)
