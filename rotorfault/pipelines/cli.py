@@ -45,7 +45,13 @@ def cmd_generate(args: argparse.Namespace) -> int:
     set_workers(args.workers)
     if Path(args.out).exists() and not Path(args.out).is_dir():
         raise UsageError(f"--out {args.out} exists and is not a directory")
-    cfg = load_config(args.config, n_records=args.n, seed=args.seed)
+    if args.machine is not None:
+        cfg = _machine_generation(args)
+    else:
+        if args.run_ups:
+            raise UsageError("--run-ups needs --machine (preset run-ups: a [transient] "
+                             "section in the generate config)")
+        cfg = load_config(args.config, n_records=args.n, seed=args.seed)
     bar = ProgressBar(cfg.n_records, label=f"generate {cfg.name}")
     with executor(args.scheduler) as client:
         ds = generate_dataset(args.out, cfg, overwrite=args.overwrite, executor=client,
@@ -65,6 +71,28 @@ def cmd_generate(args: argparse.Namespace) -> int:
               .to_string(index=False, float_format=lambda v: f"{v:.2f}"))
     print(f"dataset: {Path(args.out).resolve()}")
     return 0
+
+
+def _machine_generation(args: argparse.Namespace):  # noqa: ANN202  (a generation config)
+    """The generation config of ``generate --machine``: the ``[generate]`` table of a run
+    config (default: the built-in machine run's), or its ``[transient]`` run-ups with
+    ``--run-ups``, with ``--n`` and ``--seed`` applied."""
+    from dataclasses import replace
+
+    from .run import resolve_run_config
+
+    run_cfg = resolve_run_config(args.config, machine=args.machine)
+    cfg = run_cfg.generation
+    if args.run_ups:
+        if run_cfg.transient is None:
+            raise UsageError(f"--run-ups: config {run_cfg.source} has no [transient] section "
+                             "(see examples/configs/lab_rig_run_ups.toml)")
+        cfg = run_cfg.transient
+    for flag, value in (("--n", args.n), ("--seed", args.seed)):
+        if value is not None and value < (1 if flag == "--n" else 0):
+            raise UsageError(f"{flag} {value} must be {'>= 1' if flag == '--n' else '>= 0'}")
+    return replace(cfg, **{k: v for k, v in (("n_records", args.n), ("seed", args.seed))
+                           if v is not None})
 
 
 def cmd_presets(args: argparse.Namespace) -> int:
@@ -323,9 +351,17 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--scheduler", help="simulate on this Dask scheduler (tcp://host:port)")
     r.set_defaults(func=cmd_run)
 
-    g = sub.add_parser("generate", help="generate a labelled dataset")
+    g = sub.add_parser("generate", help="generate a labelled dataset",
+                       description="Generate a labelled dataset of the presets (a generation "
+                       "config) or of a described machine (--machine: the [generate] table of "
+                       "a run config, default the built-in machine run's).")
     g.add_argument("--out", required=True, help="dataset directory (resumes if present)")
-    g.add_argument("--config", help="generation config TOML (default: built-in)")
+    g.add_argument("--config", help="generation config TOML (default: built-in); with "
+                   "--machine a run config whose [generate] (or [transient]) table is used")
+    g.add_argument("--machine", metavar="FILE",
+                   help="a machine description (TOML) or a built-in machine's name")
+    g.add_argument("--run-ups", action="store_true",
+                   help="with --machine: the config's [transient] run-ups instead")
     g.add_argument("--n", type=int, help="number of records (overrides the config)")
     g.add_argument("--seed", type=int, help="random seed (overrides the config)")
     g.add_argument("--workers", type=int, help="integration threads (default: all cores)")
