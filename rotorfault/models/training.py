@@ -15,6 +15,7 @@ from ..features.dataset import dataset_features, probe_channels
 from ..features.wavelet import RULES, denoise_records
 from ..simulate.config import SPEED_BANDS  # speed bands of the design and the breakdown
 from ..simulate.dataset import Dataset, load_dataset
+from ..simulate.locked_visibility import fault_dprime_locked, has_locked_visibility
 from ..simulate.visibility import (
     VISIBILITY_FAULTS,
     fault_dprime,
@@ -254,7 +255,10 @@ def evaluate_model(model: FeatureClassifier | str | Path, data: str | Path | Dat
         set has the orbit-aware effects
         (:func:`~rotorfault.simulate.visibility.orbit_effect_energy`), also
         ``visibility_orbit``: the same report with the d' that counts a change of the 1X
-        orbit's shape (which an unknown unbalance cannot make).
+        orbit's shape (which an unknown unbalance cannot make); where it has the shaft-locked
+        effects (:mod:`~rotorfault.simulate.locked_visibility`), ``visibility_locked``: the
+        report with the d' of the lines a fault locks to the shaft only (a moved whirl of a
+        quasi-periodic record does not count).
     """
     if isinstance(model, str | Path):
         clf = load(model)
@@ -314,6 +318,8 @@ def evaluate_model(model: FeatureClassifier | str | Path, data: str | Path | Dat
         measures = {"visibility": fault_dprime}
         if has_orbit_visibility(meta, channels):    # the 1X orbit's shape counted too
             measures["visibility_orbit"] = fault_dprime_orbit
+        if has_locked_visibility(meta, channels):   # only the lines locked to the shaft
+            measures["visibility_locked"] = fault_dprime_locked
         for key, measure in measures.items():
             dprime = {f: measure(meta, f, snr, channels=channels)
                       for f in VISIBILITY_FAULTS if f in names}

@@ -124,21 +124,51 @@ def visibility_section(metrics: Mapping) -> str:
         f"&ge; {threshold:g} (records with none of them included), against over all records.")
     return (note + _pod_figure(models, labels) + _label_table(models, labels)
             + "<h3>Exact match over visible records</h3>" + em_note + _snr_table(models)
-            + _orbit_section(metrics, labels))
+            + _orbit_section(metrics, labels) + _locked_section(metrics, labels))
 
 
 def _orbit_section(metrics: Mapping, labels: list[str]) -> str:
     """The feature model against the orbit-aware d' (a change of the 1X orbit's shape
     counts), beside the per-channel d' above; empty where the metrics have none."""
-    orbit = metrics.get("visibility_orbit")
+    return _supplement_section(
+        metrics, labels, "visibility_orbit", "orbit",
+        "With the 1X orbit's shape counted (feature model)",
+        "The d' above removes a 1X line from each channel on its own, and with it any change a "
+        "fault makes to the shape of the 1X orbit. An unknown unbalance of a rotor with one "
+        "unbalance plane scales and turns its 1X orbit but cannot change that shape; the "
+        "orbit-aware d' removes only that (one complex factor times the twin's 1X orbit) and a "
+        "mean per channel. A model that 'sees' a fault below d' = 1 of the first kind but not "
+        "of the second reads the orbit's shape, a physical signature. Exact match over the "
+        "records visible by the orbit-aware d': ")
+
+
+def _locked_section(metrics: Mapping, labels: list[str]) -> str:
+    """The feature model against the shaft-locked d' (only the lines a fault locks to the
+    shaft count); empty where the metrics have none."""
+    return _supplement_section(
+        metrics, labels, "visibility_locked", "locked",
+        "Only the lines locked to the shaft counted (feature model)",
+        "Where a record's motion is quasi-periodic (a rubbing rotor whirling at its own "
+        "frequency), any change of the record moves that whirl, and the twin difference of "
+        "the d' above is mostly the moved whirl, which no detector can tell from a rub of "
+        "slightly other parameters. The shaft-locked d' counts only the orders 0.5X-10X in "
+        "steps of 0.5X (not 1X) of the twin difference: a lower bound of the d' above. "
+        "Exact match over the records visible by the shaft-locked d': ")
+
+
+def _supplement_section(metrics: Mapping, labels: list[str], key: str, tag: str, title: str,
+                        text: str) -> str:
+    """One variant d' (``metrics[key]``) beside the contract's: a90, the lowest bin, the
+    false alarms and the exact match over the records it calls visible."""
+    other = metrics.get(key)
     plain = metrics.get("visibility")
-    if not orbit or not plain:
+    if not other or not plain:
         return ""
-    head = ["fault", "a90", "a90 (orbit)", "recall d'&lt;1", "recall d'&lt;1 (orbit)",
+    head = ["fault", "a90", f"a90 ({tag})", "recall d'&lt;1", f"recall d'&lt;1 ({tag})",
             "false alarms"]
     rows = []
     for lab in labels:
-        a, b = plain["labels"].get(lab), orbit["labels"].get(lab)
+        a, b = plain["labels"].get(lab), other["labels"].get(lab)
         if not a or not b:
             continue
         ba, bb = a.get("blind") or {}, b.get("blind") or {}
@@ -148,20 +178,11 @@ def _orbit_section(metrics: Mapping, labels: list[str]) -> str:
                      f"{_num(ba.get('recall'))} <small>(n {_int(ba.get('n'))})</small>",
                      f"{_num(bb.get('recall'))} <small>(n {_int(bb.get('n'))})</small>",
                      _num(a["false_alarm_rate"])])
-    em = orbit.get("exact_match_visible") or {}
-    note = _note(
-        "The d' above removes a 1X line from each channel on its own, and with it any change a "
-        "fault makes to the shape of the 1X orbit. An unknown unbalance of a rotor with one "
-        "unbalance plane scales and turns its 1X orbit but cannot change that shape; the "
-        "orbit-aware d' removes only that (one complex factor times the twin's 1X orbit) and a "
-        "mean per channel. A model that 'sees' a fault below d' = 1 of the first kind but not "
-        "of the second reads the orbit's shape, a physical signature. Exact match over the "
-        "records visible by the orbit-aware d': "
-        + ", ".join(f"{_esc(k)} dB {_num(v['exact_match'])} (n {_int(v['n'])})"
-                    if k != "clean" else f"clean {_num(v['exact_match'])} (n {_int(v['n'])})"
-                    for k, v in em.items()) + ".")
-    return ("<h3>With the 1X orbit's shape counted (feature model)</h3>" + note
-            + _table(head, rows))
+    em = other.get("exact_match_visible") or {}
+    note = _note(text + ", ".join(
+        f"{_esc(k)} dB {_num(v['exact_match'])} (n {_int(v['n'])})" if k != "clean"
+        else f"clean {_num(v['exact_match'])} (n {_int(v['n'])})" for k, v in em.items()) + ".")
+    return f"<h3>{_esc(title)}</h3>" + note + _table(head, rows)
 
 
 __all__ = ["validate_visibility", "visibility_section"]

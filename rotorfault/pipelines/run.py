@@ -57,7 +57,7 @@ from .run_config import RunConfig, load_run_config
 STEPS_FILE = "steps.json"
 #: Version of what each step writes; bump it when a step's code changes its output, so that
 #: existing run directories redo that step (the package version covers releases).
-STEP_SCHEMA = {"generate": 1, "features": 3, "train": 3, "evaluate": 8}   # features 3: line SNRs
+STEP_SCHEMA = {"generate": 1, "features": 3, "train": 3, "evaluate": 9}   # evaluate 9: locked d'
 
 
 def _hash(obj: Any) -> str:
@@ -191,7 +191,8 @@ def _report_tables(report: dict) -> dict[str, Any]:
     reliability = {label: {"mean_proba": curve["mean_proba"].tolist(),
                            "observed": curve["observed"].tolist(), "n": curve["n"].tolist()}
                    for label, curve in report.get("reliability", {}).items()}
-    extra = {k: report[k] for k in ("visibility", "visibility_orbit") if k in report}
+    extra = {k: report[k] for k in ("visibility", "visibility_orbit", "visibility_locked")
+             if k in report}
     return _clean({**extra,
         "n": report["n"], "exact_match": report["exact_match"],
         "hamming_loss": report["hamming_loss"], "per_label": per_label,
@@ -449,6 +450,8 @@ def run_pipeline(config: str | Path | RunConfig | None = None, out: str | Path |
                        if "visibility" in evals["feature"] else None),
         "visibility_orbit": ({"model": "feature", **evals["feature"]["visibility_orbit"]}
                              if "visibility_orbit" in evals["feature"] else None),
+        "visibility_locked": ({"model": "feature", **evals["feature"]["visibility_locked"]}
+                              if "visibility_locked" in evals["feature"] else None),
         "other_probe": evals["feature"].get("other_probe"),
         "denoised_model": ({"exact_match": evals["feature_denoised"]["exact_match"],
                             "hamming_loss": evals["feature_denoised"]["hamming_loss"],

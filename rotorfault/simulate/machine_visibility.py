@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from .locked_visibility import locked_effect_energy
 from .machine_description import MachineDescription
 from .machine_records import machine_channels, simulate_machine_records
 from .machine_reduction import MachineRecord
@@ -107,8 +108,11 @@ def machine_fault_effects(machine: MachineDescription, records: Sequence[Machine
     def orbit(b):
         return fs, records[b].omega / (2 * math.pi), one_plane
 
+    def locked(b, diff):
+        return locked_effect_energy(diff, fs, records[b].omega / (2 * math.pi))
+
     return measure_effects(labels, facts, sig, ok, simulate, energy, channels=channels,
-                           stored=channels, read=channels[:2], orbit=orbit)
+                           stored=channels, read=channels[:2], orbit=orbit, locked=locked)
 
 
 def machine_run_up_fault_effects(machine: MachineDescription, records: Sequence[MachineRecord],

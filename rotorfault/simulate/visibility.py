@@ -38,8 +38,9 @@ import pandas as pd
 from .records import CHANNELS, simulate_records
 
 #: Version of what a test set's twins measure, kept in its ``dataset.json``: a dataset made
-#: with another version is made again (1: per-channel effects; 2: also the orbit-aware ones).
-VISIBILITY_VERSION = 2
+#: with another version is made again (1: per-channel effects; 2: also the orbit-aware ones;
+#: 3: also the shaft-locked ones, :mod:`.locked_visibility`).
+VISIBILITY_VERSION = 3
 #: Faults whose visibility is measured (unbalance is a 1X fault: its effect is removed by
 #: construction; the medium is not a fault).
 VISIBILITY_FAULTS = ("crack", "rub", "looseness")
@@ -361,7 +362,8 @@ def measure_effects(labels: Sequence[dict[str, int]], facts: Sequence[dict[str, 
                     signals: np.ndarray, ok: Sequence[int], simulate, energy, *,
                     channels: Sequence[str] = CHANNELS,
                     stored: Sequence[str] = EFFECT_CHANNELS,
-                    read: Sequence[str] = DEFAULT_READ_CHANNELS, orbit=None) -> pd.DataFrame:
+                    read: Sequence[str] = DEFAULT_READ_CHANNELS, orbit=None,
+                    locked=None) -> pd.DataFrame:
     """The :func:`visibility_columns` of records: powers of the ``ok`` records, twins of their
     present faults (:func:`simulate_twins` with ``simulate``) and each effect's energy per
     channel.
@@ -375,12 +377,18 @@ def measure_effects(labels: Sequence[dict[str, int]], facts: Sequence[dict[str, 
     through this one function.  With ``orbit`` (``orbit(record index)`` -> ``(fs,
     speed_hz, one_plane)``) also the orbit-aware effect of each probe
     (:func:`orbit_columns`: :func:`orbit_effect_energy` where the rotor has one unbalance
-    plane, else the contract's per-channel removal, whitened alike)."""
+    plane, else the contract's per-channel removal, whitened alike).  With ``locked``
+    (``locked(record index, difference)`` -> energies per stored channel, steady:
+    :func:`~.locked_visibility.locked_effect_energy`) also the shaft-locked effects
+    (:func:`~.locked_visibility.locked_columns`)."""
+    from .locked_visibility import locked_column, locked_columns
+
     cidx = [list(channels).index(c) for c in stored]
     probes = probe_pairs(stored)
     out = pd.DataFrame(np.nan, index=range(len(labels)),
                        columns=visibility_columns(stored)[:-1]
-                       + (orbit_columns(probes) if orbit is not None else []))
+                       + (orbit_columns(probes) if orbit is not None else [])
+                       + (locked_columns(stored) if locked is not None else []))
     out[TWIN_FLAGGED_COLUMN] = ""
     for b in ok:
         kept = signals[b, cidx].astype(np.float32).astype(np.float64)   # as stored
@@ -401,6 +409,11 @@ def measure_effects(labels: Sequence[dict[str, int]], facts: Sequence[dict[str, 
         for c, value in zip(stored, e):
             out.loc[b, effect_column(f, c)] = value
         out.loc[b, effect_column(f)] = sum(e[list(stored).index(c)] for c in read)
+        if locked is not None:
+            e_locked = locked(b, diff)
+            for c, value in zip(stored, e_locked):
+                out.loc[b, locked_column(f, c)] = value
+            out.loc[b, locked_column(f)] = sum(e_locked[list(stored).index(c)] for c in read)
         if orbit is not None:
             fs, speed_hz, one_plane = orbit(b)
             for probe in probes:
@@ -460,6 +473,8 @@ def fault_effects(records: Sequence[dict[str, Any]], labels: Sequence[dict[str, 
     if sig.ndim != 3 or sig.shape[:2] != (n_rec, len(CHANNELS)):
         raise ValueError(f"signals must have shape ({n_rec}, {len(CHANNELS)}, n_samples), "
                          f"got {sig.shape}")
+    from .locked_visibility import locked_effect_energy
+
     ok = [b for b in range(n_rec) if facts[b]["status"] == "ok"]
 
     def simulate(items):
@@ -474,7 +489,11 @@ def fault_effects(records: Sequence[dict[str, Any]], labels: Sequence[dict[str, 
     def orbit(b):                      # the presets have one unbalance plane: the disk
         return fs, records[b]["omega"] / (2 * math.pi), True
 
-    return measure_effects(labels, facts, sig, ok, simulate, energy, orbit=orbit)
+    def locked(b, diff):
+        return locked_effect_energy(diff, fs, records[b]["omega"] / (2 * math.pi))
+
+    return measure_effects(labels, facts, sig, ok, simulate, energy, orbit=orbit,
+                           locked=locked)
 
 
 def fault_dprime_orbit(metadata: pd.DataFrame, fault: str, snr_db=None, *,
@@ -540,14 +559,23 @@ def fault_dprime(metadata: pd.DataFrame, fault: str, snr_db=None, *,
     [20.0, nan]
     """
     _check_fault(fault)
+    return channel_dprime(metadata, [effect_column(fault, c) for c in channels], channels,
+                          snr_db, "generate the dataset with visibility=True (test sets of "
+                          "`rotorfault run`)")
+
+
+def channel_dprime(metadata: pd.DataFrame, energy_columns: Sequence[str],
+                   channels: Sequence[str], snr_db, hint: str) -> np.ndarray:
+    """``sqrt(sum_c 10^(SNR/10) E_c / P_c)`` per row, from the effect-energy columns (one per
+    channel of ``channels``) and the channels' powers: the d' of :func:`fault_dprime` and its
+    variants (``hint`` says how to get columns that are missing)."""
     _check_channels(channels)
-    need = [effect_column(fault, c) for c in channels] + [power_column(c) for c in channels]
+    need = list(energy_columns) + [power_column(c) for c in channels]
     missing = [c for c in need if c not in metadata.columns]
     if missing:
-        raise ValueError(f"metadata lacks {', '.join(missing[:3])}: generate the dataset with "
-                         "visibility=True (test sets of `rotorfault run`)")
+        raise ValueError(f"metadata lacks {', '.join(missing[:3])}: {hint}")
     n = len(metadata)
-    energy = metadata[[effect_column(fault, c) for c in channels]].to_numpy(dtype=float)
+    energy = metadata[list(energy_columns)].to_numpy(dtype=float)
     power = metadata[[power_column(c) for c in channels]].to_numpy(dtype=float)
     raw = np.full(n, np.inf) if snr_db is None else np.asarray(snr_db, dtype=float)
     snr = np.broadcast_to(raw, (n,)) if raw.ndim == 0 else raw
@@ -562,8 +590,8 @@ def fault_dprime(metadata: pd.DataFrame, fault: str, snr_db=None, *,
 
 
 __all__ = ["DEFAULT_READ_CHANNELS", "EFFECT_CHANNELS", "TWIN_FLAGGED_COLUMN",
-           "VISIBILITY_FAULTS", "VISIBILITY_VERSION", "effect_column", "effect_energy",
-           "fault_dprime",
+           "VISIBILITY_FAULTS", "VISIBILITY_VERSION", "channel_dprime", "effect_column",
+           "effect_energy", "fault_dprime",
            "fault_dprime_orbit", "has_orbit_visibility", "orbit_column", "orbit_columns",
            "orbit_effect_energy", "probe_pairs",
            "fault_effects", "has_visibility", "measure_effects", "noise_sigma", "power_column",

@@ -114,6 +114,20 @@ def test_metrics_json_keeps_the_visibility_contract(tiny_run):
     for key, row in orbit["exact_match_visible"].items():
         assert row["n"] >= vis["exact_match_visible"][key]["n"]
     assert "With the 1X orbit" in html
+    # and the shaft-locked d' (a moved whirl does not count): never more visible records, and
+    # stored per channel at most the contract's energy
+    locked = saved["visibility_locked"]
+    assert set(locked["labels"]) == set(vis["labels"])
+    for key, row in locked["exact_match_visible"].items():
+        assert row["n"] <= vis["exact_match_visible"][key]["n"]
+    meta = test.metadata
+    for fault in ("crack", "rub", "looseness"):
+        for ch in ("disk_x", "journal_y"):
+            plain = meta[f"effect_energy_{fault}_{ch}"]
+            lock = meta[f"effect_locked_{fault}_{ch}"]
+            assert (plain.notna() == lock.notna()).all()
+            assert (lock[plain.notna()] <= plain[plain.notna()] * (1 + 1e-9) + 1e-30).all()
+    assert "Only the lines locked to the shaft" in html
 
 
 def test_lowest_dprime_bin_recall_stays_at_chance(tiny_run):

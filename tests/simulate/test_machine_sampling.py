@@ -96,5 +96,7 @@ def test_machine_twins_measure_the_faults_effect():
                                 duration_s=0.3, n_modes=n)
     deep, shallow = eff.loc[0, "effect_energy_crack"], eff.loc[1, "effect_energy_crack"]
     assert deep > 10 * shallow > 0                      # a deeper crack shows more
+    # periodic breathing: its effect is lines locked to the shaft (2X, 3X, ...)
+    assert 0.9 * deep <= eff.loc[0, "effect_locked_crack"] <= deep * (1 + 1e-9)
     assert eff.loc[2, "effect_energy_rub"] == 0.0       # the stator is never touched
     assert np.isnan(eff.loc[0, "effect_energy_rub"]) and eff.loc[0, "signal_power_disk_x"] > 0

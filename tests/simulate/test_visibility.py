@@ -9,6 +9,12 @@ import pytest
 
 from rotorfault.simulate.config import parse_config
 from rotorfault.simulate.dataset import generate_dataset, load_dataset
+from rotorfault.simulate.locked_visibility import (
+    fault_dprime_locked,
+    locked_column,
+    locked_columns,
+    locked_effect_energy,
+)
 from rotorfault.simulate.noise import add_measurement_noise, noise_rng
 from rotorfault.simulate.presets import get_preset
 from rotorfault.simulate.records import CHANNELS, make_record, simulate_records
@@ -143,7 +149,7 @@ def simulated():
 def test_effects_have_the_documented_columns_and_nan_where_the_fault_is_absent(simulated):
     _, res, eff = simulated
     assert list(eff.columns) == (visibility_columns()[:-1] + orbit_columns(["disk", "journal"])
-                                 + ["twin_flagged"])
+                                 + locked_columns(EFFECT_CHANNELS) + ["twin_flagged"])
     assert has_visibility(eff) and has_orbit_visibility(eff, ["disk_x", "disk_y"])
     assert eff[effect_column("crack")].notna().tolist() == [True, True, False, False, False]
     assert eff[effect_column("looseness")].notna().tolist() == [False] * 4 + [True]
@@ -280,3 +286,31 @@ def test_orbit_effect_energy_removes_an_unbalance_but_not_a_shape_change():
     sagged = twin[:, :1896] + np.array([[3.0], [-80.0]])
     scaled = 0.3 * np.stack([2.0 * np.cos(w * t - 0.5), np.sin(w * t - 0.5)]) + 1.0
     assert orbit_effect_energy(scaled, sagged, 2000.0, 25.0, power) < 1e-16
+
+
+def test_shaft_locked_effect_of_a_periodic_crack_is_nearly_all_of_it(simulated):
+    """A breathing crack at half the critical is periodic: its effect is its 2X, 3X, ...
+    lines, so the shaft-locked energy is almost the contract's; it can never exceed it."""
+    _, _, eff = simulated
+    for c in EFFECT_CHANNELS:
+        plain, lock = eff.loc[1, effect_column("crack", c)], eff.loc[1, locked_column("crack", c)]
+        assert 0.95 * plain <= lock <= plain * (1 + 1e-9)
+    np.testing.assert_allclose(fault_dprime_locked(eff.iloc[:2], "crack", 10.0),
+                               fault_dprime(eff.iloc[:2], "crack", 10.0), rtol=0.03)
+    assert np.isnan(fault_dprime_locked(eff.iloc[[4]], "crack", 10.0)[0])   # no crack there
+
+
+def test_shaft_locked_energy_keeps_orders_and_drops_a_whirl():
+    fs, f = 2000.0, 25.0
+    t = np.arange(4000) / fs
+    lines = 2.0 * np.cos(2 * np.pi * 2 * f * t + 0.3) + np.sin(2 * np.pi * 0.5 * f * t)
+    whirl = 3.0 * np.sin(2 * np.pi * 0.37 * f * t)           # clear of the 0.5X line
+    dc_1x = 5.0 + 4.0 * np.cos(2 * np.pi * f * t)
+    e = locked_effect_energy(np.stack([lines + dc_1x, whirl + dc_1x, lines + whirl]), fs, f)
+    np.testing.assert_allclose(e[0], np.sum(lines**2), rtol=1e-6)   # 2X and 0.5X: all of it
+    assert e[1] < 0.02 * np.sum(whirl**2)                           # a whirl at 0.37X: no
+    np.testing.assert_allclose(e[2], np.sum(lines**2), rtol=0.03)
+    with pytest.raises(ValueError, match="two revolutions"):
+        locked_effect_energy(lines[:100], fs, f)
+    with pytest.raises(ValueError, match="orders"):
+        locked_effect_energy(lines, fs, f, orders=[2.0, -1.0])
