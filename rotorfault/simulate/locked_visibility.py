@@ -19,7 +19,6 @@ at any SNR by :func:`fault_dprime_locked`.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -99,13 +98,9 @@ def locked_effect_energy(difference, fs: float, speed_hz: float,
     >>> bool(locked_effect_energy(whirl, 1000.0, 10.0) < 0.02 * np.sum(whirl ** 2))
     True
     """
-    d = np.asarray(difference, dtype=np.float64)
-    if d.ndim < 1 or d.shape[-1] < 4:
-        raise ValueError("difference must have at least 4 samples along its last axis")
-    if not np.all(np.isfinite(d)):
-        raise ValueError("difference must be finite")
-    if not (math.isfinite(fs) and fs > 0 and math.isfinite(speed_hz) and speed_hz > 0):
-        raise ValueError(f"fs={fs} and speed_hz={speed_hz} must be positive (Hz)")
+    from .visibility import checked_difference
+
+    d = checked_difference(difference, fs, speed_hz)
     ords = np.asarray(orders, dtype=float)
     if ords.ndim != 1 or np.any(~np.isfinite(ords)) or np.any(ords <= 0):
         raise ValueError("orders must be positive numbers")

@@ -166,6 +166,19 @@ def twin_record(record: dict[str, Any], fault: str) -> dict[str, Any]:
     return twin
 
 
+def checked_difference(difference, fs: float, speed_hz: float) -> np.ndarray:
+    """A twin difference as float64, checked: at least 4 samples along the last axis, finite,
+    with positive ``fs`` and ``speed_hz`` (Hz)."""
+    d = np.asarray(difference, dtype=np.float64)
+    if d.ndim < 1 or d.shape[-1] < 4:
+        raise ValueError("difference must have at least 4 samples along its last axis")
+    if not np.all(np.isfinite(d)):
+        raise ValueError("difference must be finite")
+    if not (math.isfinite(fs) and fs > 0 and math.isfinite(speed_hz) and speed_hz > 0):
+        raise ValueError(f"fs={fs} and speed_hz={speed_hz} must be positive (Hz)")
+    return d
+
+
 def effect_energy(difference: np.ndarray, fs: float, speed_hz: float) -> np.ndarray:
     """Energy of a signal difference after least-squares removal of its mean and 1X line,
     per channel.
@@ -194,13 +207,7 @@ def effect_energy(difference: np.ndarray, fs: float, speed_hz: float) -> np.ndar
     >>> round(float(effect_energy(dc_1x + np.sin(2 * np.pi * 20 * t), 1000.0, 10.0)), 6)
     500.0
     """
-    d = np.asarray(difference, dtype=np.float64)
-    if d.ndim < 1 or d.shape[-1] < 4:
-        raise ValueError("difference must have at least 4 samples along its last axis")
-    if not np.all(np.isfinite(d)):
-        raise ValueError("difference must be finite")
-    if not (math.isfinite(fs) and fs > 0 and math.isfinite(speed_hz) and speed_hz > 0):
-        raise ValueError(f"fs={fs} and speed_hz={speed_hz} must be positive (Hz)")
+    d = checked_difference(difference, fs, speed_hz)
     n = d.shape[-1]
     if speed_hz * n / fs < 1.0:
         raise ValueError(f"a record of {n} samples at fs={fs:g} Hz holds less than one "
@@ -590,7 +597,8 @@ def channel_dprime(metadata: pd.DataFrame, energy_columns: Sequence[str],
 
 
 __all__ = ["DEFAULT_READ_CHANNELS", "EFFECT_CHANNELS", "TWIN_FLAGGED_COLUMN",
-           "VISIBILITY_FAULTS", "VISIBILITY_VERSION", "channel_dprime", "effect_column",
+           "VISIBILITY_FAULTS", "VISIBILITY_VERSION", "channel_dprime", "checked_difference",
+           "effect_column",
            "effect_energy", "fault_dprime",
            "fault_dprime_orbit", "has_orbit_visibility", "orbit_column", "orbit_columns",
            "orbit_effect_energy", "probe_pairs",
