@@ -441,6 +441,9 @@ def machine_campbell(machine: Any, speeds_rad_s: object | None = None, *,
 
     The critical speeds are :func:`.fe_linear.critical_speeds` up to the top speed of the
     grid (the search ``rotorfault machine`` runs), kept where they lie in the grid's range.
+    Speeds where an oil film holds its journal near the wall (static eccentricity above
+    :data:`~.run_up.MAX_STATIC_ECCENTRICITY`, where the linearised film's modes mean nothing:
+    slow roll) are left empty, with the crossings there.
 
     Parameters
     ----------
@@ -499,5 +502,17 @@ def machine_campbell(machine: Any, speeds_rad_s: object | None = None, *,
         crit2 = line_crossings(speeds, fn, 2.0, rows=freqs)
         cases = {name: np.sort(campbell(build_fe_rotor(changed), speeds, n_modes), axis=1)
                  for name, changed in (migrated_machines(machine) if migration else {}).items()}
-    crit = crit[(crit >= speeds[0]) & (crit <= hi)] if crit.size else crit
+    low = speeds[0]
+    if films:                             # slow roll: the journal near its wall
+        from .fe_linear import static_eccentricity
+        from .run_up import MAX_STATIC_ECCENTRICITY
+
+        wall = np.array([static_eccentricity(rotor, float(w)) > MAX_STATIC_ECCENTRICITY
+                         for w in speeds])
+        for rows in (freqs, *cases.values()):
+            rows[wall] = np.nan
+        if wall.any():
+            low = float(speeds[np.flatnonzero(wall)[-1]])
+            crit2 = crit2[crit2 > low]
+    crit = crit[(crit >= low) & (crit <= hi)] if crit.size else crit
     return CampbellDiagram(f"machine {machine.name}", speeds, freqs, crit, crit2, cases)

@@ -154,6 +154,25 @@ def static_deflection(rotor: FERotor, omega: float | None = None) -> np.ndarray:
     return q
 
 
+def static_eccentricity(rotor: FERotor, omega: float) -> float:
+    """Largest static journal eccentricity (over the clearance) of the rotor's oil films at
+    ``omega`` (rad/s, >= 0): ``inf`` where a film cannot carry its load (at standstill
+    none can), 0 without oil films."""
+    if not (math.isfinite(omega) and omega >= 0):
+        raise ValueError(f"omega={omega!r} must be a finite speed >= 0 (rad/s)")
+    films = rotor.oil_film_bearings()
+    if not films:
+        return 0.0
+    if omega == 0:
+        return math.inf
+    try:
+        q = static_deflection(rotor, omega)
+    except MachineAnalysisError:
+        return math.inf
+    return max(math.hypot(*_relative(rotor, k, q)) / rotor.machine.bearings[k].clearance
+               for k in films)
+
+
 def linear_matrices(rotor: FERotor, omega: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``M``, ``C + Omega G`` and ``K`` of the rotor linearised at ``omega`` (rad/s), oil films
     included at their static equilibrium."""

@@ -68,19 +68,6 @@ def check_machine_transient(cfg: Any) -> None:
                           f"fs_hz >= {math.ceil(line / PASSBAND_FRACTION)}")
 
 
-def _static_eccentricity(rotor: Any, omega: float) -> float:
-    """Largest static journal eccentricity of the rotor's oil films at ``omega`` (inf where a
-    film cannot carry its load)."""
-    from .fe_linear import MachineAnalysisError, _relative, static_deflection
-
-    try:
-        q = static_deflection(rotor, omega)
-    except MachineAnalysisError:
-        return math.inf
-    return max(math.hypot(*_relative(rotor, k, q)) / rotor.machine.bearings[k].clearance
-               for k in rotor.oil_film_bearings())
-
-
 def lowest_supported_ratio(cfg: Any) -> float:
     """Lowest speed (over the nominal first critical) a ramp of ``cfg``'s machine may start at:
     where the static journal eccentricity of its oil films reaches
@@ -89,6 +76,7 @@ def lowest_supported_ratio(cfg: Any) -> float:
     do not carry the rotor even at the ramp's top."""
     from scipy.optimize import brentq
 
+    from .fe_linear import static_eccentricity
     from .fe_rotor import build_fe_rotor
     from .run_up import MAX_STATIC_ECCENTRICITY
     from .transient_dataset import MIN_SPEED_MARGIN
@@ -100,7 +88,7 @@ def lowest_supported_ratio(cfg: Any) -> float:
     top = cfg.transient.speed_ratio[1] * omega_c
 
     def gap(log_w: float) -> float:
-        return min(_static_eccentricity(rotor, math.exp(log_w)), 2.0) - MAX_STATIC_ECCENTRICITY
+        return min(static_eccentricity(rotor, math.exp(log_w)), 2.0) - MAX_STATIC_ECCENTRICITY
 
     if gap(math.log(top)) > 0:
         return math.inf

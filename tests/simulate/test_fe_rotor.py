@@ -299,3 +299,25 @@ def test_an_oil_film_machine_is_analysed_above_its_slow_roll():
     summary = analyse_machine(rig)
     crit = summary["critical_speeds_rpm"]
     assert crit and crit == sorted(crit) and 1000.0 < crit[0] < rig.operation.max_service_rpm
+
+
+def test_the_machine_campbell_diagram_leaves_the_journal_near_its_wall_empty():
+    """Below the speed where the films carry the rotor at a static eccentricity of 0.88, the
+    linearised film's modes mean nothing: the diagram leaves those speeds empty (it used to
+    draw scattered film modes and 2X crossings there); above, it is the plain Campbell."""
+    from rotorfault.simulate.campbell import machine_campbell
+    from rotorfault.simulate.fe_linear import RPM, campbell, static_eccentricity
+
+    rig = _oil_rig()
+    rotor = build_fe_rotor(rig)
+    d = machine_campbell(rig, np.linspace(200.0, 9000.0, 45) / RPM, migration=False)
+    ecc = np.array([static_eccentricity(rotor, w) for w in d.speeds])
+    drawn = np.isfinite(d.frequencies).any(axis=1)
+    assert (~drawn).any() and drawn.any()
+    np.testing.assert_array_equal(drawn, ecc <= 0.88)
+    np.testing.assert_array_equal(d.frequencies[drawn],
+                                  np.sort(campbell(rotor, d.speeds[drawn], 8), axis=1))
+    first = d.speeds[drawn][0]
+    assert np.all(d.critical_speeds >= first) and np.all(np.asarray(d.critical_speeds_2x) > first)
+    assert 2700 < d.critical_speeds[0] * RPM < 2850                  # 2,772 rpm
+    assert static_eccentricity(build_fe_rotor(_oil_rig()), 0.0) == np.inf
