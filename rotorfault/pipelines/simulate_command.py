@@ -56,7 +56,9 @@ def add_simulate_parser(sub: argparse._SubParsersAction) -> None:
     s.add_argument("--duration", type=float,
                    help="with --speed-rpm: kept seconds (default 1)")
     s.add_argument("--transient", type=float, help="discarded seconds (default: preset); "
-                   "for a run-up, the settling at FROM before the ramp")
+                   "for a run-up, the settling at FROM before the ramp; for a machine at "
+                   "least this (a record with a crack, stator or loose pedestal settles five "
+                   "e-folds of its slowest mode)")
     s.add_argument("--fs", type=float, default=10_000.0, help="sample rate, Hz (default 10000)")
     s.add_argument("--snr", type=float, help="add white noise at this SNR (dB)")
     s.add_argument("--seed", type=int, default=0, help="noise seed")

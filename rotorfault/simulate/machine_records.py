@@ -205,8 +205,8 @@ def simulate_machine_records(machine: MachineDescription, records: list[MachineR
         Lengthen ``transient_s`` to :func:`settle_times`, and integrate again, settling
         :data:`~.records.SETTLE_FACTOR` times as long, a record out of contact with its
         stator whose Poincare samples still drift (:func:`~.records.unsettled`; the presets'
-        rule).  False: discard exactly
-        ``transient_s`` (twins of records, which must settle as their records did).
+        rule).  False: discard exactly ``transient_s`` (twins of records, which must settle
+        as their records did).
 
     Returns
     -------
