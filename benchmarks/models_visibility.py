@@ -18,6 +18,7 @@ from rotorfault.models.visibility import (
     visibility_report,
 )
 from rotorfault.simulate.labels import FAULT_LABELS
+from rotorfault.simulate.locked_visibility import fault_dprime_locked, has_locked_visibility
 from rotorfault.simulate.visibility import (
     DEFAULT_READ_CHANNELS,
     VISIBILITY_FAULTS,
@@ -34,11 +35,17 @@ def read_channels(name: str) -> tuple[str, ...]:
     return CNN_CHANNELS if name.startswith("cnn") else DEFAULT_READ_CHANNELS
 
 
-def dprimes(meta: pd.DataFrame, snr, channels=DEFAULT_READ_CHANNELS, *, orbit: bool = False
+#: The d' measures of the benchmark: the contract's, the orbit-aware and the shaft-locked.
+DPRIME_KINDS = {"contract": fault_dprime, "orbit": fault_dprime_orbit,
+                "locked": fault_dprime_locked}
+
+
+def dprimes(meta: pd.DataFrame, snr, channels=DEFAULT_READ_CHANNELS, *, kind: str = "contract"
             ) -> dict[str, np.ndarray]:
-    """label -> d' of each record at ``snr`` (None: clean, inf), NaN where absent; with
-    ``orbit`` the orbit-aware d' (a change of the 1X orbit's shape counts)."""
-    fn = fault_dprime_orbit if orbit else fault_dprime
+    """label -> d' of each record at ``snr`` (None: clean, inf), NaN where absent; ``kind``
+    ``"orbit"``: the orbit-aware d' (a change of the 1X orbit's shape counts), ``"locked"``:
+    the shaft-locked d' (only the orders a fault locks to the shaft count)."""
+    fn = DPRIME_KINDS[kind]
     return {f: fn(meta, f, snr, channels=channels) for f in VISIBILITY_FAULTS}
 
 
@@ -65,19 +72,23 @@ def a90_at(Y: np.ndarray, P: np.ndarray, meta: pd.DataFrame, snr, label: str,
 def visibility_tables(rep: Report, results: dict, names: list[str], te_meta: pd.DataFrame,
                       snrs) -> None:
     """The "Probability of detection against fault visibility" section: against the
-    per-channel d' of issue 11, then (where the test set has it) the orbit-aware d'."""
+    per-channel d' of issue 11, then (where the test set has them) the orbit-aware and the
+    shaft-locked d'."""
     rep.heading("Probability of detection against fault visibility (test set)")
     if not has_visibility(te_meta):
         rep.text("the test set carries no fault visibilities (generated without twins)")
         return
-    _visibility_pass(rep, results, names, te_meta, snrs, orbit=False)
+    _visibility_pass(rep, results, names, te_meta, snrs, kind="contract")
     if has_orbit_visibility(te_meta, CNN_CHANNELS):
         rep.heading("The same against the orbit-aware d' (the 1X orbit's shape counted)")
-        _visibility_pass(rep, results, names, te_meta, snrs, orbit=True)
+        _visibility_pass(rep, results, names, te_meta, snrs, kind="orbit")
+    if has_locked_visibility(te_meta, CNN_CHANNELS):
+        rep.heading("The same against the shaft-locked d' (only the lines locked to the shaft)")
+        _visibility_pass(rep, results, names, te_meta, snrs, kind="locked")
 
 
 def _visibility_pass(rep: Report, results: dict, names: list[str], te_meta: pd.DataFrame,
-                     snrs, *, orbit: bool) -> None:
+                     snrs, *, kind: str) -> None:
     det_rows, em_rows = [], []
     for name in names:
         channels = read_channels(name)
@@ -86,7 +97,7 @@ def _visibility_pass(rep: Report, results: dict, names: list[str], te_meta: pd.D
             Y, P, _ = results[name, snr]
             Ys.append(Y)
             Ps.append(P)
-            for f, d in dprimes(te_meta, snr, channels, orbit=orbit).items():
+            for f, d in dprimes(te_meta, snr, channels, kind=kind).items():
                 ds[f].append(d)
             ss.append(np.full(len(Y), np.inf if snr is None else float(snr)))
         vis = visibility_report(np.concatenate(Ys), np.concatenate(Ps), FAULT_LABELS,
