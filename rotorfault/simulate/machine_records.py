@@ -153,9 +153,10 @@ def settle_times(reduced: list[ReducedRecord], omega: np.ndarray, transient: np.
     mode of the warm start's linear model), at most :data:`MAX_SETTLE_S`.
 
     A warm start leaves what the linear model omits (a crack's breathing and its static
-    sag, lift-off, contact) to ring down with the rotor's own damping: on the lab rig
-    (6.8 1/s) 0.3 s left a cracked record's start transient in its window, its motion read
-    quasi-periodic and its crack effect up to ten times its settled value.  A record whose
+    sag, lift-off, contact) to ring down with the rotor's own damping: on the lab rig (7.4 1/s
+    nominal, 3.1-13 1/s with the drawn damping) 0.3 s left a cracked record's start transient
+    in its window, its motion read quasi-periodic and its crack effect up to eleven times its
+    settled value.  A record whose
     forces are all linear (no crack, stator, loose pedestal or oil film) starts on its steady
     state and keeps ``transient``.
     """
