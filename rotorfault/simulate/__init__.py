@@ -11,7 +11,9 @@ if TYPE_CHECKING:  # the lazily imported names, for type checkers and IDEs
     from .crack import crack_stiffness_change
     from .dataset import Dataset, generate_dataset, load_dataset
     from .fluid import FLUIDS, Fluid, added_mass_damping, hydrodynamic_function
+    from .locked_visibility import fault_dprime_locked
     from .oil_film import force_scale, oil_film_force, static_equilibrium
+    from .orbit_visibility import fault_dprime_orbit
     from .presets import Preset, get_preset, preset_names
     from .records import (
         CHANNELS,
@@ -49,6 +51,8 @@ _EXPORTS: dict[str, str] = {
     "make_record": "records",
     "simulate_records": "records",
     "fault_dprime": "visibility",
+    "fault_dprime_locked": "locked_visibility",
+    "fault_dprime_orbit": "orbit_visibility",
     "fault_effects": "visibility",
 }
 
@@ -65,6 +69,8 @@ __all__ = [
     "crack_opening",
     "crack_stiffness_change",
     "fault_dprime",
+    "fault_dprime_locked",
+    "fault_dprime_orbit",
     "fault_effects",
     "force_scale",
     "generate_dataset",
