@@ -157,10 +157,7 @@ def fault_dprime_orbit(metadata: pd.DataFrame, fault: str, snr_db=None, *,
                          "are measured for the test sets of `rotorfault run` (steady twins)")
     n = len(metadata)
     energy = metadata[need].to_numpy(dtype=float).sum(axis=1)
-    raw = np.full(n, np.inf) if snr_db is None else np.asarray(snr_db, dtype=float)
-    snr = np.broadcast_to(raw, (n,)) if raw.ndim == 0 else raw
-    if snr.shape != (n,) or np.any(np.isnan(snr)) or np.any(snr == -np.inf):
-        raise ValueError(f"snr_db must be one value or one per row ({n}), not NaN or -inf")
+    snr = _vis.snr_per_row(snr_db, n)
     with np.errstate(invalid="ignore", over="ignore"):
         d2 = np.where(energy == 0.0, 0.0, 10.0 ** (snr / 10.0) * energy)
     return np.sqrt(d2)

@@ -448,6 +448,16 @@ def fault_dprime(metadata: pd.DataFrame, fault: str, snr_db=None, *,
                           "`rotorfault run`)")
 
 
+def snr_per_row(snr_db, n: int) -> np.ndarray:
+    """The SNR (dB) of each of ``n`` rows: one value for all or one per row; None (clean) is
+    ``inf``; NaN and ``-inf`` are refused."""
+    raw = np.full(n, np.inf) if snr_db is None else np.asarray(snr_db, dtype=float)
+    snr = np.broadcast_to(raw, (n,)) if raw.ndim == 0 else raw
+    if snr.shape != (n,) or np.any(np.isnan(snr)) or np.any(snr == -np.inf):
+        raise ValueError(f"snr_db must be one value or one per row ({n}), not NaN or -inf")
+    return snr
+
+
 def channel_dprime(metadata: pd.DataFrame, energy_columns: Sequence[str],
                    channels: Sequence[str], snr_db, hint: str) -> np.ndarray:
     """``sqrt(sum_c 10^(SNR/10) E_c / P_c)`` per row, from the effect-energy columns (one per
@@ -461,10 +471,7 @@ def channel_dprime(metadata: pd.DataFrame, energy_columns: Sequence[str],
     n = len(metadata)
     energy = metadata[list(energy_columns)].to_numpy(dtype=float)
     power = metadata[[power_column(c) for c in channels]].to_numpy(dtype=float)
-    raw = np.full(n, np.inf) if snr_db is None else np.asarray(snr_db, dtype=float)
-    snr = np.broadcast_to(raw, (n,)) if raw.ndim == 0 else raw
-    if snr.shape != (n,) or np.any(np.isnan(snr)) or np.any(snr == -np.inf):
-        raise ValueError(f"snr_db must be one value or one per row ({n}), not NaN or -inf")
+    snr = snr_per_row(snr_db, n)
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = np.where(power > 0, energy / power, np.where(energy > 0, np.inf, 0.0))
         ratio = np.where(np.isnan(energy), np.nan, ratio)
@@ -480,4 +487,4 @@ __all__ = ["DEFAULT_READ_CHANNELS", "EFFECT_CHANNELS", "TWIN_FLAGGED_COLUMN",
            "fault_dprime_orbit", "has_orbit_visibility", "orbit_column", "orbit_columns",
            "orbit_effect_energy", "probe_pairs",
            "fault_effects", "has_visibility", "measure_effects", "noise_sigma", "power_column",
-           "simulate_twins", "twin_record", "visibility_columns"]
+           "simulate_twins", "snr_per_row", "twin_record", "visibility_columns"]
