@@ -10,7 +10,8 @@ Pure functions on arrays (time on the last axis by default, explicit ``fs``), re
 - orbits: :func:`orbit_metrics`, :func:`filtered_orbit`, :func:`ellipse_from_phasors`,
   :func:`inner_loops`
 - order tracking: :func:`shaft_angle`, :func:`keyphasor_edges`, :func:`resample_to_angle`,
-  :func:`order_spectra`, :func:`bode_table`
+  :func:`order_spectra`, :func:`bode_table`, :func:`block_order_phasors` (least squares on
+  the raw samples, :class:`OrderPhasors`)
 - resonances of run-ups and coast-downs: :func:`critical_speeds`, :func:`half_critical_2x_peak`,
   :func:`subsynchronous_ratio`, :func:`subsynchronous_onset`, :func:`resonance_shift`
 - cascades and orbits at speeds: :func:`waterfall`, :func:`full_spectrum_cascade`,
@@ -41,6 +42,7 @@ if TYPE_CHECKING:  # the lazily imported names, for type checkers and IDEs
     )
     from .full_spectrum import forward_backward, order_whirl
     from .orbit import ellipse_from_phasors, filtered_orbit, inner_loops, orbit_metrics
+    from .order_phasors import OrderPhasors, block_order_phasors
     from .order_tracking import (
         AngleSignals,
         BodeTable,
@@ -85,6 +87,8 @@ _EXPORTS: dict[str, str] = {
     "inner_loops": "orbit",
     "orbit_metrics": "orbit",
     "order_amplitudes": "orders",
+    "OrderPhasors": "order_phasors",
+    "block_order_phasors": "order_phasors",
     "AngleSignals": "order_tracking",
     "BodeTable": "order_tracking",
     "OrderSpectra": "order_tracking",
@@ -146,6 +150,8 @@ __all__ = [
     "noise_sigma",
     "nonsynchronous_peak",
     "orbit_metrics",
+    "OrderPhasors",
+    "block_order_phasors",
     "order_amplitudes",
     "AngleSignals",
     "BodeTable",

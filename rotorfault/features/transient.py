@@ -39,7 +39,7 @@ to the 1X amplitude, so it does not depend on the machine's size, speed or probe
 
 Ratios are ``log10`` of the amplitude ratios (floored at 1e-6), so a ratio of 0.003 and one
 of 1.45 differ by a fixed amount whatever the unbalance.  Values that a run does not reach
-(no critical in the run: no 1X peak :data:`PEAK_OVER_ENDS` times above both ends; an empty
+(no critical in the run: no 1X peak the run passes, :func:`run_critical`; an empty
 bin) are NaN: the tree models route them.
 
 The resonance shift against the healthy linear model's critical (seed 002's migration) is a
@@ -56,8 +56,10 @@ from collections.abc import Callable
 import numpy as np
 import pandas as pd
 
+from .order_phasors import OrderPhasors, block_order_phasors
 from .order_tracking import order_spectra
 from .resonance import (
+    CriticalSpeed,
     critical_speeds,
     half_critical_2x_peak,
     resonance_shift,
@@ -75,8 +77,11 @@ RATIO_FLOOR = 1e-6
 #: Half-width of the window around ``N_c / 2`` (share of it) for the half-critical 2X peak.
 HALF_TOLERANCE = 0.15
 #: A 1X peak counts as the run's critical only if it stands this many times above the 1X
-#: amplitude at both ends of the run (median of the first and of the last three steps).
+#: amplitude at the start of the run and above the lowest 1X after it (:func:`run_critical`).
 PEAK_OVER_ENDS = 1.05
+#: Prominence of a candidate critical (share of the run's largest 1X): a rubbing rotor's 1X
+#: may end the run above its first resonance peak.
+CRITICAL_PROMINENCE = 0.1
 
 #: Speeds ``N / N_c`` over which the 2X order track is matched (the half-critical resonance
 #: and its flanks; the template needs twice these speeds inside the run).
@@ -131,48 +136,43 @@ def _check_inputs(x, y, fs, speed_hz) -> tuple[np.ndarray, np.ndarray, float, np
     return xa, ya, float(fs), sp
 
 
-def _matched_spectra(x: np.ndarray, y: np.ndarray, fs: float, speed_hz: np.ndarray):
-    """Order spectra of the matched 2X statistic: non-overlapping :data:`MATCHED_REVS`-
-    revolution blocks (independent noise)."""
-    return order_spectra(np.stack([x, y]), fs, speed_hz=speed_hz, revs_per_step=MATCHED_REVS,
-                         samples_per_rev=SAMPLES_PER_REV)
+def _matched_phasors(x: np.ndarray, y: np.ndarray, fs: float, speed_hz: np.ndarray
+                     ) -> OrderPhasors:
+    """Least-squares order phasors of the matched 2X statistic on the raw samples:
+    non-overlapping :data:`MATCHED_REVS`-revolution blocks (independent noise)."""
+    return block_order_phasors(np.stack([x, y]), fs, speed_hz=speed_hz,
+                               revs_per_block=MATCHED_REVS)
 
 
-def _matched_from_spectra(spec, critical_hz: float) -> tuple[float, float]:
-    s = spec.speed_hz
-    c = spec.spectrum                                      # (n_channels, n_steps, n_bins)
-    orders = spec.orders
-    i1 = int(np.argmin(np.abs(orders - 1.0)))
-    i2 = int(np.argmin(np.abs(orders - 2.0)))
-    # noise bins: orders off every multiple of 0.5X (sub-harmonics of a rub or a loose
-    # housing sit on 0.5X), above the slow drift of the lowest bin
-    off = ~np.isclose(2 * orders, np.round(2 * orders)) & (orders > 0.1)
-    if s.size < 3 or not np.any(off):
+def _matched_from_phasors(p: OrderPhasors, critical_hz: float) -> tuple[float, float]:
+    s = p.speed_hz
+    if s.size < 3:
         return math.nan, math.nan
-    power = np.abs(c[:, :, off]) ** 2
-    # complex white noise: |bin|^2 is exponential, its median is ln 2 times its mean
-    var = np.median(np.moveaxis(power, 1, 0).reshape(s.size, -1), axis=1) / math.log(2.0)
+    c1 = p.phasors[:, :, p.order(1.0)]                       # (n_channels, n_blocks)
+    c2 = p.phasors[:, :, p.order(2.0)]
+    var = p.noise_var[:, :, p.order(2.0)]
     order = np.argsort(s, kind="stable")
     ss = s[order]
     lo, hi = MATCHED_RATIO
     win = ((s >= lo * critical_hz) & (s <= hi * critical_hz) & (2 * s >= ss[0])
-           & (2 * s <= ss[-1]) & (var > 0))
+           & (2 * s <= ss[-1]) & np.all(np.isfinite(c2) & np.isfinite(c1), axis=0)
+           & np.all(var > 0, axis=0))
     if np.count_nonzero(win) < 3:
         return math.nan, math.nan
-    w = 1.0 / var[win]
     stat = 0.0
     explained = 0.0
-    for ch in range(c.shape[0]):
-        c1 = c[ch, order, i1]
-        at = 2 * s[win]
-        h = (np.interp(at, ss, c1.real) + 1j * np.interp(at, ss, c1.imag)) / at ** 2
+    at = 2 * s[win]
+    for ch in range(c1.shape[0]):
+        track = c1[ch, order]
+        h = (np.interp(at, ss, track.real) + 1j * np.interp(at, ss, track.imag)) / at ** 2
+        w = 1.0 / var[ch, win]
         norm = float(np.sum(np.abs(h) ** 2 * w))
         if not norm > 0:
             return math.nan, math.nan
-        stat += abs(np.sum(np.conj(h) * c[ch, win, i2] * w)) ** 2 / norm
-        explained += (abs(np.sum(np.conj(h) * c[ch, win, i2])) ** 2
+        stat += abs(np.sum(np.conj(h) * c2[ch, win] * w)) ** 2 / norm
+        explained += (abs(np.sum(np.conj(h) * c2[ch, win])) ** 2
                       / float(np.sum(np.abs(h) ** 2)))
-    one_x = float(np.sum(np.abs(c[:, win, i1]) ** 2))
+    one_x = float(np.sum(np.abs(c1[:, win]) ** 2))
     return float(stat), explained / one_x if one_x > 0 else math.nan
 
 
@@ -191,10 +191,18 @@ def matched_2x_statistic(x, y, fs: float, speed_hz, critical_hz: float) -> float
     .. math::  T = \\sum_{ch} \\frac{|\\sum_k h_k^* z_k / s_k^2|^2}{\\sum_k |h_k|^2 / s_k^2}
 
     over the non-overlapping :data:`MATCHED_REVS`-revolution blocks whose speed lies in
-    :data:`MATCHED_RATIO` times ``critical_hz`` and whose doubled speed the run reaches.  Each
-    block's noise variance is the median power of its order bins off the multiples of 0.5X
-    over ``ln 2``.  Under noise alone ``T`` is about ``chi^2_4 / 2`` (mean 2); a crack adds
-    ``|a|^2 ||h||^2 / s^2`` per channel.
+    :data:`MATCHED_RATIO` times ``critical_hz`` and whose doubled speed the run reaches.  The
+    phasors ``z`` and ``c_1X`` are least-squares fits on the raw samples
+    (:func:`~rotorfault.features.order_phasors.block_order_phasors`: every half order to 8X,
+    the mean and a drift of 1X and 2X, per block), and ``s_k^2`` is each phasor's
+    least-squares variance under the block's broadband noise (the median power of the
+    residual at the odd quarter orders, over ``ln 2``), so no sample's noise is lost to an
+    angle grid.  A steady 2X line adds the ideal observer's ``d'^2 / 2`` (``d'`` of the 2X
+    response alone, as :mod:`~rotorfault.simulate.visibility` defines it) over the noise's
+    mean of 2 (``T`` is about ``chi^2_4 / 2`` under noise alone); a 2X resonance swept
+    through in a few blocks adds about 0.8 of it (its change inside a block is fitted, not
+    matched).  An angle grid of 16 samples per revolution (the first version) reached half
+    of it on a steady line.
 
     Parameters
     ----------
@@ -235,7 +243,35 @@ def matched_2x_statistic(x, y, fs: float, speed_hz, critical_hz: float) -> float
     if not (isinstance(critical_hz, int | float) and not isinstance(critical_hz, bool)
             and math.isfinite(critical_hz) and critical_hz > 0):
         raise ValueError(f"critical_hz={critical_hz!r} must be a positive number of Hz")
-    return _matched_from_spectra(_matched_spectra(xa, ya, fs, sp), float(critical_hz))[0]
+    return _matched_from_phasors(_matched_phasors(xa, ya, fs, sp), float(critical_hz))[0]
+
+
+def run_critical(speed_hz: np.ndarray, amplitude_1x: np.ndarray) -> CriticalSpeed | None:
+    """The run's first critical: the largest 1X Bode peak that the run passes.
+
+    A peak of :func:`~rotorfault.features.resonance.critical_speeds` (prominence
+    :data:`CRITICAL_PROMINENCE`) counts when it stands
+    :data:`PEAK_OVER_ENDS` times above the 1X at the start of the run (median of the first
+    three steps) and above the lowest 1X after it (three-step running median), so a run that
+    ends on a rising 1X has not passed it.  A rubbing rotor whose 1X climbs again towards
+    the top speed (the stator stiffens it: a second, higher resonance in contact) keeps its
+    first critical; the first version compared every peak with the run's last steps and
+    found no critical in a quarter of the rubbing lab-rig run-ups.
+
+    Returns None when no peak qualifies (the run does not pass a resonance).
+    """
+    order = np.argsort(speed_hz, kind="stable")
+    ss, aa = speed_hz[order], amplitude_1x[order]
+    if aa.size < 7:
+        return None
+    smooth = np.median(np.lib.stride_tricks.sliding_window_view(aa, 3), axis=1)   # (n - 2,)
+    start = float(np.median(aa[:3]))
+    passed = []
+    for cs in critical_speeds(ss, aa, prominence=CRITICAL_PROMINENCE):
+        after = smooth[np.searchsorted(ss, cs.speed_hz, side="right"):]     # steps j + 1 ...
+        if after.size >= 2 and cs.amplitude >= PEAK_OVER_ENDS * max(start, float(after.min())):
+            passed.append(cs)
+    return max(passed, key=lambda cs: cs.amplitude) if passed else None
 
 
 def transient_features(x, y, fs: float, speed_hz, *,
@@ -304,13 +340,8 @@ def transient_features(x, y, fs: float, speed_hz, *,
     # zero-to-peak 1X velocity per channel (mm/s): the ISO-style severity of the unbalance
     vel = a1 / math.sqrt(2.0) * 2 * math.pi * speeds * 1e3
     out["tr_1x_velocity_top_mm_s"] = _median(vel, top)
-    crits = critical_speeds(speeds, a1)
-    if not crits:
-        return out
-    crit = max(crits, key=lambda cs: cs.amplitude)
-    by_speed = a1[np.argsort(speeds, kind="stable")]
-    ends = max(float(np.median(by_speed[:3])), float(np.median(by_speed[-3:])))
-    if not crit.amplitude >= PEAK_OVER_ENDS * ends:
+    crit = run_critical(speeds, a1)
+    if crit is None:
         return out                                   # no resonance inside the run
     nc = crit.speed_hz
     out["tr_critical_hz"] = nc
@@ -344,7 +375,7 @@ def transient_features(x, y, fs: float, speed_hz, *,
         base = _median(r2, away)
         out["tr_2x_half_vs_away"] = half - base if math.isfinite(base) else math.nan
         out["tr_2x_peak_rel"] = float(_log_ratio(p2, crit.amplitude))
-    stat, rel = _matched_from_spectra(_matched_spectra(xa, ya, fs, sp), nc)
+    stat, rel = _matched_from_phasors(_matched_phasors(xa, ya, fs, sp), nc)
     if math.isfinite(stat):
         out["tr_2x_matched"] = math.log10(min(max(stat, RATIO_FLOOR), MATCHED_CAP))
         out["tr_2x_matched_rel"] = float(_log_ratio(rel, 1.0))
@@ -444,5 +475,5 @@ def dataset_transient_features(dataset, *, probe: str = "disk", snr_db=None,
 
 
 __all__ = ["MATCHED_CAP", "MATCHED_RATIO", "MATCHED_REVS", "MODEL_COLUMNS", "SPEED_BINS",
-           "dataset_transient_features", "matched_2x_statistic",
+           "dataset_transient_features", "matched_2x_statistic", "run_critical",
            "transient_feature_table", "transient_features"]

@@ -12,6 +12,7 @@ from rotorfault.features.transient import (
     MATCHED_CAP,
     MODEL_COLUMNS,
     matched_2x_statistic,
+    run_critical,
     transient_feature_table,
     transient_features,
 )
@@ -194,3 +195,22 @@ def test_matched_2x_statistic_checks_the_critical(critical, says):
     x, y, sp = _mode_run_up(0.0, 0, n=6000)
     with pytest.raises(ValueError, match=says):
         matched_2x_statistic(x, y, FS, sp, critical)
+
+
+def test_the_critical_is_the_peak_the_run_passes_when_the_1x_climbs_again():
+    """A rubbing rotor's 1X climbs again towards the top speed (the stator stiffens it): the
+    run's critical is still the first resonance, not the end of the run."""
+    sp = np.linspace(10.0, 60.0, 200)
+    first = np.abs(sp ** 2 / (40.0 ** 2 - sp ** 2 + 2j * 0.05 * 40.0 * sp))
+    climbing = first + 0.6 * np.exp((sp - 40.0) / 6.0)           # past 1.3 N_c it rises
+    assert climbing[-1] > first.max()                          # the largest 1X is the last
+    crit = run_critical(sp, climbing)
+    assert crit is not None and crit.speed_hz == pytest.approx(40.0, rel=0.02)
+    # a run that ends on a rising 1X without passing a peak has no critical
+    assert run_critical(sp[sp < 38.0], first[sp < 38.0]) is None
+    # the features are read against that critical
+    th = 2 * np.pi * np.cumsum(np.repeat(sp, 300)) / FS
+    amp = np.repeat(climbing, 300)
+    f = transient_features(amp * np.cos(th), amp * np.sin(th), FS, np.repeat(sp, 300))
+    assert f["tr_critical_hz"] == pytest.approx(40.0, rel=0.03)
+    assert np.isfinite(f["tr_af_1x"]) and np.isfinite(f["tr_2x_matched"])
