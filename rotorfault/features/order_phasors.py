@@ -39,10 +39,11 @@ from .order_tracking import shaft_angle
 DEFAULT_MAX_ORDER = 8.0
 #: A fitted order's frequency stays below this share of the sample rate in its block.
 NYQUIST_SHARE = 0.45
-#: Orders whose phasor may drift linearly across a block (a linear term in the shaft angle
-#: beside the constant one): through a run-up the 1X changes by several per cent in four
-#: revolutions near a resonance, and a rectangular least-squares block would leak a drifting
-#: 1X into every other order (a 2X of a few per cent of 1X, a crack's own size).
+#: Orders whose phasor may drift across a block (a linear and a quadratic term in the shaft
+#: angle beside the constant one): through a run-up the 1X changes by several per cent in
+#: four revolutions near a resonance, and a rectangular least-squares block would leak a
+#: drifting 1X into every other order (a 2X of a few per cent of 1X, a crack's own size; a
+#: 0.5X that reads as a lifting pedestal).
 DRIFT_ORDERS = (1.0, 2.0)
 #: The noise of a block is read at up to this many odd quarter orders (0.25X, 0.75X, ...):
 #: between the half orders, where neither the fitted lines nor a rub's or a loose
@@ -94,9 +95,9 @@ class OrderPhasors:
 def _fit_blocks(x, theta, edges, n_keep, n_orders, drift, n_free, noise_order
                 ):  # pragma: no cover (compiled)
     """Least-squares fit per block: mean, cosine and sine of the first ``n_keep[k]`` half
-    orders, and a linear-in-angle term of the ``drift`` ones; the residual's noise from its
-    projections on those of the first ``n_free[k]`` odd quarter orders where
-    ``noise_order``.  Returns the phasors' real and imaginary parts (n_ch, n_blocks,
+    orders, and a linear and a quadratic term in the angle of the ``drift`` ones; the
+    residual's noise from its projections on those of the first ``n_free[k]`` odd quarter
+    orders where ``noise_order``.  Returns the phasors' real and imaginary parts (n_ch, n_blocks,
     n_orders), ``(B^T B)^-1_aa + (B^T B)^-1_bb`` per order (n_blocks, n_orders) and the noise
     projections' power per sample (n_ch, n_blocks, len(noise_order); NaN: not read)."""
     n_ch, n = x.shape
@@ -111,7 +112,7 @@ def _fit_blocks(x, theta, edges, n_keep, n_orders, drift, n_free, noise_order
         for d in drift:
             if d < m:
                 nd += 1
-        p = 1 + 2 * m + 2 * nd
+        p = 1 + 2 * m + 4 * nd
         length = hi - lo
         if m == 0 or length < p + 8 or n_free[k] < 1:
             continue
@@ -127,12 +128,15 @@ def _fit_blocks(x, theta, edges, n_keep, n_orders, drift, n_free, noise_order
                 c, s = c * step_c - s * step_s, s * step_c + c * step_s
                 basis[t, 1 + j] = c
                 basis[t, 1 + m + j] = s
-            ramp = (th - mid) / width
+            ramp = (th - mid) / width                      # -1/2 ... 1/2 over the block
+            curve = ramp * ramp - 1.0 / 12.0               # its mean over the block is ~0
             col = 1 + 2 * m
             for d in drift:
                 if d < m:
                     basis[t, col] = ramp * basis[t, 1 + d]
                     basis[t, col + nd] = ramp * basis[t, 1 + m + d]
+                    basis[t, col + 2 * nd] = curve * basis[t, 1 + d]
+                    basis[t, col + 3 * nd] = curve * basis[t, 1 + m + d]
                     col += 1
         gram_inv = np.linalg.inv(basis.T @ basis)
         block = np.ascontiguousarray(x[:, lo:hi].T)                 # (length, n_ch)

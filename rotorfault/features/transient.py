@@ -104,8 +104,6 @@ MODEL_COLUMNS = (
     "tr_1x_velocity_top_mm_s", "tr_1x_velocity_crit_mm_s",
     *(f"tr_{f}_{b}" for f in _BIN_FEATURES for b, _, _ in SPEED_BINS),
 )
-
-
 def _log_ratio(num, den) -> np.ndarray:
     num = np.asarray(num, dtype=float)
     den = np.asarray(den, dtype=float)
@@ -194,8 +192,8 @@ def matched_2x_statistic(x, y, fs: float, speed_hz, critical_hz: float) -> float
     :data:`MATCHED_RATIO` times ``critical_hz`` and whose doubled speed the run reaches.  The
     phasors ``z`` and ``c_1X`` are least-squares fits on the raw samples
     (:func:`~rotorfault.features.order_phasors.block_order_phasors`: every half order to 8X,
-    the mean and a drift of 1X and 2X, per block), and ``s_k^2`` is each phasor's
-    least-squares variance under the block's broadband noise (the median power of the
+    the mean and a linear and quadratic drift of 1X and 2X, per block), and ``s_k^2`` is each
+    phasor's least-squares variance under the block's broadband noise (the median power of the
     residual at the odd quarter orders, over ``ln 2``), so no sample's noise is lost to an
     angle grid.  A steady 2X line adds the ideal observer's ``d'^2 / 2`` (``d'`` of the 2X
     response alone, as :mod:`~rotorfault.simulate.visibility` defines it) over the noise's

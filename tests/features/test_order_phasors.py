@@ -144,3 +144,18 @@ def test_unfitted_order_is_named():
     p = block_order_phasors(np.cos(th), FS, speed_hz=sp, max_order=2.0)
     with pytest.raises(ValueError, match="order 3.0 was not fitted"):
         p.order(3.0)
+
+
+def test_a_sharp_resonance_leaks_little_into_the_other_orders():
+    """Through a 2 %-damped critical the 1X changes fast inside a 4-revolution block; its
+    linear and quadratic drift terms keep it out of 0.5X, 1.5X, 2X and 3X (a linear term
+    alone left 1.8e-3 of the peak in 0.5X, a lifting pedestal's size at 40 dB)."""
+    sp = np.linspace(10.0, 60.0, 30000)
+    th = shaft_angle(FS, speed_hz=sp)
+    one_x = sp ** 2 / (40.0 ** 2 - sp ** 2 + 2j * 0.02 * 40.0 * sp)
+    p = block_order_phasors((one_x * np.exp(1j * th)).real, FS, speed_hz=sp)
+    peak = np.abs(one_x).max()
+    np.testing.assert_allclose(np.nanmax(np.abs(p.phasors[0, :, p.order(1.0)])), peak,
+                               rtol=0.05)
+    for k in (0.5, 1.5, 2.0, 3.0):
+        assert np.nanmax(np.abs(p.phasors[0, :, p.order(k)])) < 1e-3 * peak, k

@@ -214,3 +214,4 @@ def test_the_critical_is_the_peak_the_run_passes_when_the_1x_climbs_again():
     f = transient_features(amp * np.cos(th), amp * np.sin(th), FS, np.repeat(sp, 300))
     assert f["tr_critical_hz"] == pytest.approx(40.0, rel=0.03)
     assert np.isfinite(f["tr_af_1x"]) and np.isfinite(f["tr_2x_matched"])
+
