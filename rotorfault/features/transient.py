@@ -104,6 +104,8 @@ MODEL_COLUMNS = (
     "tr_1x_velocity_top_mm_s", "tr_1x_velocity_crit_mm_s",
     *(f"tr_{f}_{b}" for f in _BIN_FEATURES for b, _, _ in SPEED_BINS),
 )
+
+
 def _log_ratio(num, den) -> np.ndarray:
     num = np.asarray(num, dtype=float)
     den = np.asarray(den, dtype=float)
@@ -256,10 +258,25 @@ def run_critical(speed_hz: np.ndarray, amplitude_1x: np.ndarray) -> CriticalSpee
     first critical; the first version compared every peak with the run's last steps and
     found no critical in a quarter of the rubbing lab-rig run-ups.
 
-    Returns None when no peak qualifies (the run does not pass a resonance).
+    Parameters
+    ----------
+    speed_hz, amplitude_1x : array_like of shape (n_steps,)
+        Speed (Hz) and 1X amplitude of each step of the run's Bode table (any order).
+
+    Returns
+    -------
+    CriticalSpeed or None
+        None when no peak qualifies (the run does not pass a resonance).
     """
-    order = np.argsort(speed_hz, kind="stable")
-    ss, aa = speed_hz[order], amplitude_1x[order]
+    sp = np.asarray(speed_hz, dtype=float)
+    amp = np.asarray(amplitude_1x, dtype=float)
+    if sp.ndim != 1 or amp.shape != sp.shape:
+        raise ValueError(f"speed_hz and amplitude_1x must be 1-D of one length, got "
+                         f"{np.shape(speed_hz)} and {np.shape(amplitude_1x)}")
+    if not (np.all(np.isfinite(sp)) and np.all(np.isfinite(amp))):
+        raise ValueError("speed_hz and amplitude_1x must be finite")
+    order = np.argsort(sp, kind="stable")
+    ss, aa = sp[order], amp[order]
     if aa.size < 7:
         return None
     smooth = np.median(np.lib.stride_tricks.sliding_window_view(aa, 3), axis=1)   # (n - 2,)

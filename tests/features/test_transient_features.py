@@ -215,3 +215,13 @@ def test_the_critical_is_the_peak_the_run_passes_when_the_1x_climbs_again():
     assert f["tr_critical_hz"] == pytest.approx(40.0, rel=0.03)
     assert np.isfinite(f["tr_af_1x"]) and np.isfinite(f["tr_2x_matched"])
 
+
+
+@pytest.mark.parametrize(("speed", "amp", "says"), [
+    (np.ones(10), np.ones(9), "one length"),
+    (np.ones((2, 5)), np.ones((2, 5)), "1-D"),
+    (np.r_[np.ones(9), np.nan], np.ones(10), "finite"),
+])
+def test_run_critical_checks_its_arrays(speed, amp, says):
+    with pytest.raises(ValueError, match=says):
+        run_critical(speed, amp)
