@@ -2,23 +2,24 @@
 
 Computed order tracking (:func:`~rotorfault.features.order_tracking.order_spectra`) resamples
 each signal to a uniform shaft-angle grid and takes an FFT per block.  On a coarse grid (16
-samples per revolution, enough to resolve 7X) the noise of every sample between the grid
-points is thrown away, and the noise above the grid's Nyquist order folds into the low
-orders: a 2X line then stands above the noise by a factor ``sqrt(fs / (16 f_r))`` less than
-the samples allow (a factor 2 in amplitude at 17-80 Hz and 2 kHz; four in the detection
-statistic).  Detection of a weak order line wants every sample.
+samples per revolution, enough to resolve 7X) the noise of the samples between the grid
+points is not averaged away, and the noise above the grid's Nyquist order folds into the low
+orders: at 17-80 Hz and 2 kHz the detection statistic of a 2X line reaches 0.48 of what the
+samples allow (``benchmarks/bench_transient.py``).  Detection of a weak order line wants
+every sample.
 
 :func:`block_order_phasors` fits, in each block of whole shaft revolutions, the mean and the
 cosine and sine of every half order up to a ceiling on the raw samples, with the shaft angle
 at each sample, and returns the complex phasor of each order (``x ~ Re(c exp(i k theta))``)
-with its noise variance: the least-squares covariance ``sigma^2 (B^T B)^-1`` with ``sigma^2``
-the block's broadband noise, read from the residual's projections on the odd quarter orders
-(0.25X, 0.75X, ... up to :data:`MAX_NOISE_ORDERS` of them below the Nyquist share: between
-the fitted half orders) as their median power over ``ln 2`` (for white noise the power of a
-projection is exponential; the median ignores a few narrow lines the fit does not hold, such
-as an oil whip or a rub's quasi-periodic whirl); the quarter orders beside the mean and the
-drifting orders, which their fit takes noise from, are left out.  One compiled kernel fits
-every block.  This is the Gaussian maximum-likelihood estimate of a line of a slowly varying
+with its noise variance: the least-squares covariance ``sigma^2 (B^T B)^-1`` with
+``sigma^2`` the block's broadband noise, read from the residual's projections on the odd
+quarter orders (0.25X, 0.75X, ... up to :data:`MAX_NOISE_ORDERS` of them below the Nyquist
+share: between the fitted half orders) as their median power over ``ln 2`` (for white noise
+the power of a projection is exponential; the median ignores a few narrow lines the fit does
+not hold, such as an oil whip or a rub's quasi-periodic whirl), pooled over the block and
+its neighbours (:data:`NOISE_BLOCKS`); the quarter orders beside the mean and the drifting
+orders, which their fit takes noise from, are left out. One compiled kernel fits every
+block. This is the Gaussian maximum-likelihood estimate of a line of a slowly varying
 amplitude, the building block of a generalised likelihood-ratio detector
 (:func:`~rotorfault.features.transient.matched_2x_statistic`).
 """
