@@ -43,8 +43,8 @@ NYQUIST_SHARE = 0.45
 #: Orders whose phasor may drift across a block (a linear and a quadratic term in the shaft
 #: angle beside the constant one): through a run-up the 1X changes by several per cent in
 #: four revolutions near a resonance, and a rectangular least-squares block would leak a
-#: drifting 1X into every other order (a 2X of a few per cent of 1X, a crack's own size; a
-#: 0.5X that reads as a lifting pedestal).
+#: drifting 1X into every other order (1.8e-3 of a 2 %-damped peak in 0.5X with the linear
+#: term alone, under 1e-3 with both).
 DRIFT_ORDERS = (1.0, 2.0)
 #: The noise of a block is read at up to this many odd quarter orders (0.25X, 0.75X, ...):
 #: between the half orders, where neither the fitted lines nor a rub's or a loose

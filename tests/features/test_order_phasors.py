@@ -109,10 +109,11 @@ def test_keyphasor_and_speed_channel_give_the_same_phasors():
     x = np.cos(th + 0.4) + 0.1 * np.cos(2 * th)
     a = block_order_phasors(x, FS, speed_hz=sp)
     b = block_order_phasors(x, FS, keyphasor=keyphasor)
-    np.testing.assert_allclose(np.abs(b.phasors[0, :, b.order(1.0)]), 1.0, rtol=5e-3)
-    np.testing.assert_allclose(b.speed_hz, 25.0, rtol=1e-3)
-    assert a.phasors.shape[1] == b.phasors.shape[1] or abs(a.phasors.shape[1]
-                                                           - b.phasors.shape[1]) == 1
+    for p in (a, b):
+        np.testing.assert_allclose(np.abs(p.phasors[0, :, p.order(1.0)]), 1.0, rtol=5e-3)
+        np.testing.assert_allclose(np.abs(p.phasors[0, :, p.order(2.0)]), 0.1, rtol=5e-2)
+        np.testing.assert_allclose(p.speed_hz, 25.0, rtol=1e-3)
+    assert abs(a.phasors.shape[1] - b.phasors.shape[1]) <= 1   # the pulses start the angle
 
 
 def test_a_record_shorter_than_a_block_has_no_blocks():
@@ -149,7 +150,7 @@ def test_unfitted_order_is_named():
 def test_a_sharp_resonance_leaks_little_into_the_other_orders():
     """Through a 2 %-damped critical the 1X changes fast inside a 4-revolution block; its
     linear and quadratic drift terms keep it out of 0.5X, 1.5X, 2X and 3X (a linear term
-    alone left 1.8e-3 of the peak in 0.5X, a lifting pedestal's size at 40 dB)."""
+    alone left 1.8e-3 of the peak in 0.5X)."""
     sp = np.linspace(10.0, 60.0, 30000)
     th = shaft_angle(FS, speed_hz=sp)
     one_x = sp ** 2 / (40.0 ** 2 - sp ** 2 + 2j * 0.02 * 40.0 * sp)

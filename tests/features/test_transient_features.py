@@ -216,7 +216,6 @@ def test_the_critical_is_the_peak_the_run_passes_when_the_1x_climbs_again():
     assert np.isfinite(f["tr_af_1x"]) and np.isfinite(f["tr_2x_matched"])
 
 
-
 @pytest.mark.parametrize(("speed", "amp", "says"), [
     (np.ones(10), np.ones(9), "one length"),
     (np.ones((2, 5)), np.ones((2, 5)), "1-D"),
