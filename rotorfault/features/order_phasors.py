@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from ._checks import check_fs
+from ._checks import check_count, check_fs
 from .order_tracking import shaft_angle
 
 #: Highest order fitted by default (half orders up to it; lowered per block to stay below
@@ -202,16 +202,13 @@ def block_order_phasors(x, fs: float, *, speed_hz=None, keyphasor=None,
     """
     fs = check_fs(fs)
     xa = np.asarray(x, dtype=np.float64)
-    one = xa.ndim == 1
-    xa = xa[None] if one else xa
+    xa = xa[None] if xa.ndim == 1 else xa
     if xa.ndim != 2 or xa.shape[-1] < 8:
         raise ValueError(f"x must have shape (n_samples,) or (n_channels, n_samples) with at "
                          f"least 8 samples, got {np.shape(x)}")
     if not np.all(np.isfinite(xa)):
         raise ValueError("x must be finite")
-    if isinstance(revs_per_block, bool) or not isinstance(revs_per_block, int | np.integer) \
-            or revs_per_block < 1:
-        raise ValueError(f"revs_per_block={revs_per_block!r} must be a positive integer")
+    revs_per_block = check_count(revs_per_block, "revs_per_block")
     if isinstance(max_order, bool) or not isinstance(max_order, int | float) \
             or not math.isfinite(max_order) or max_order < 1:
         raise ValueError(f"max_order={max_order!r} must be a number >= 1")
