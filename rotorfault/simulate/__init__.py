@@ -12,6 +12,7 @@ if TYPE_CHECKING:  # the lazily imported names, for type checkers and IDEs
     from .dataset import Dataset, generate_dataset, load_dataset
     from .fluid import FLUIDS, Fluid, added_mass_damping, hydrodynamic_function
     from .locked_visibility import fault_dprime_locked
+    from .nuisance_visibility import nuisance_dprime
     from .oil_film import force_scale, oil_film_force, static_equilibrium
     from .orbit_visibility import fault_dprime_orbit
     from .presets import Preset, get_preset, preset_names
@@ -54,6 +55,7 @@ _EXPORTS: dict[str, str] = {
     "fault_dprime_locked": "locked_visibility",
     "fault_dprime_orbit": "orbit_visibility",
     "fault_effects": "visibility",
+    "nuisance_dprime": "nuisance_visibility",
 }
 
 __all__ = [
@@ -79,6 +81,7 @@ __all__ = [
     "load_config",
     "load_dataset",
     "make_record",
+    "nuisance_dprime",
     "oil_film_force",
     "preset_names",
     "keyphasor_signal",

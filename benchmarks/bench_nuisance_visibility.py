@@ -1,0 +1,149 @@
+"""How much of a model's missed faults no detector could find: d' of each test record's
+fault against its twin (every other parameter exact) and against the nearest fault-free record
+over the parameters a detector does not know (``rotorfault.simulate.nuisance_visibility``),
+beside the run's feature model's recall.
+
+For each group of test records (by default: cracked records with a periodic rub, with a
+quasi-periodic rub, without a rub) it prints the median d' both ways, the share of records at
+d' >= 3 (where an ideal observer finds 0.9 at 5 % false alarms) both ways, the model's recall
+at its threshold, and the recall an ideal observer would reach at the model's false-alarm rate
+in the group (read on the group's records without the fault) with either d'.  A model whose
+recall is near the nuisance-searched ideal's is at the limit of what a steady record shows.
+
+    python benchmarks/bench_nuisance_visibility.py --run runs/lab-rig          # crack
+    python benchmarks/bench_nuisance_visibility.py --run runs/lab-rig --n 8 --json
+    python benchmarks/bench_nuisance_visibility.py --run runs/default --fault rub
+
+The run is a ``rotorfault run`` directory, of the presets or of a machine (its ``data/test``
+and ``model``; the feature model reads the first probe, as d' does). Cost:
+``generations * population`` simulations per record (480 by default, about 25 s per 1 s
+lab-rig record on two cores).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from scipy.stats import norm
+
+from rotorfault.features.dataset import dataset_features
+from rotorfault.models.persistence import load
+from rotorfault.models.training import feature_design
+from rotorfault.simulate.dataset import load_dataset
+from rotorfault.simulate.nuisance_visibility import (
+    GENERATIONS,
+    POPULATION,
+    nuisance_dprime,
+)
+
+
+def groups(meta: pd.DataFrame, fault: str) -> dict[str, tuple[pd.Index, pd.Index]]:
+    """The good test records with ``fault`` measured and those without it, by what else they
+    hold (the model's false-alarm rate of a group is read on its records without the
+    fault)."""
+    good = meta[meta["good"].astype(bool)]
+    periodic = good["motion"].astype(str).str.fullmatch(r"P\d+")
+    if fault == "rub":
+        masks = {"rub, no crack": good["crack"] == 0, "rub and crack": good["crack"] == 1}
+    else:
+        rub = good["rub"] == 1 if "rub" in good else pd.Series(False, index=good.index)
+        masks = {f"{fault}, periodic rub": rub & periodic,
+                 f"{fault}, quasi-periodic rub": rub & ~periodic, f"{fault}, no rub": ~rub}
+    has = (good[fault] == 1) & good[f"effect_energy_{fault}"].notna()
+    return {name: (good.index[m & has], good.index[m & (good[fault] == 0)])
+            for name, m in masks.items()}
+
+
+def model_outputs(run: Path, ds, fault: str, snr_db: float) -> pd.DataFrame:
+    """The run's feature model on the test set at ``snr_db``: each record's decision for
+    ``fault``, and the model's false-alarm rate on the records without it."""
+    model = load(run / "model")
+    feats = dataset_features(ds, snr_db=snr_db, probe=ds.probes[0])
+    X, Y, meta = feature_design(ds, feats)
+    j = list(model.label_names_).index(fault)
+    pred = model.predict(X[list(model.feature_names_in_)])[:, j]
+    return pd.DataFrame({"record_id": feats["record_id"].to_numpy(), "pred": pred,
+                         "truth": Y[:, j]})
+
+
+def ideal_recall(dprime: np.ndarray, alpha: float) -> float:
+    """Mean recall of the ideal observer at false-alarm rate ``alpha``."""
+    z = norm.ppf(1.0 - min(max(alpha, 1e-6), 1 - 1e-6))
+    return float(np.mean(norm.cdf(np.nan_to_num(dprime) - z)))
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--run", type=Path, required=True, help="a `rotorfault run` directory")
+    ap.add_argument("--fault", default="crack", choices=("crack", "rub", "looseness"))
+    ap.add_argument("--snr", type=float, default=10.0, help="SNR of d' and the model (dB)")
+    ap.add_argument("--n", type=int, default=0, help="records per group (0: all)")
+    ap.add_argument("--generations", type=int, default=GENERATIONS)
+    ap.add_argument("--population", type=int, default=POPULATION)
+    ap.add_argument("--out", type=Path, help="write the per-record table (parquet) here")
+    ap.add_argument("--json", action="store_true", help="print the summary as JSON")
+    args = ap.parse_args(argv)
+    test = args.run / "data" / "test"
+    if not (test / "dataset.json").exists() or not (args.run / "model").exists():
+        print(f"{args.run} is not a finished `rotorfault run` directory",
+              file=sys.stderr)
+        return 2
+    ds = load_dataset(test)
+    meta = ds.metadata.set_index("record_id", drop=False)
+    decisions = model_outputs(args.run, ds, args.fault, args.snr).set_index("record_id")
+    summary, tables = {"run": str(args.run), "fault": args.fault, "snr_db": args.snr,
+                       "groups": {}}, []
+    t0 = time.perf_counter()
+    for name, (ids, negatives) in groups(meta, args.fault).items():
+        ids = ids[: args.n] if args.n else ids
+        if len(ids) == 0 or len(negatives) == 0:
+            continue
+        alpha = float(decisions.loc[negatives, "pred"].mean())
+        print(f"{name}: {len(ids)} records ...", file=sys.stderr, flush=True)
+        res = nuisance_dprime(ds, args.fault, ids, snr_db=args.snr,
+                              generations=args.generations, population=args.population)
+        res["group"] = name
+        res["model_found"] = decisions.loc[res["record_id"], "pred"].to_numpy()
+        tables.append(res)
+        dt, dn = res["dprime_twin"].to_numpy(), res["dprime_nuisance"].to_numpy()
+        summary["groups"][name] = {
+            "n": int(len(res)),
+            "n_without": int(len(negatives)),
+            "model_false_alarm_rate": alpha,
+            "median_dprime_twin": float(np.median(dt)),
+            "median_dprime_nuisance": float(np.median(dn)),
+            "share_dprime_twin_ge_3": float(np.mean(dt >= 3)),
+            "share_dprime_nuisance_ge_3": float(np.mean(dn >= 3)),
+            "model_recall": float(res["model_found"].mean()),
+            "ideal_recall_twin": ideal_recall(dt, alpha),
+            "ideal_recall_nuisance": ideal_recall(dn, alpha),
+        }
+    summary["seconds"] = round(time.perf_counter() - t0, 1)
+    if args.out is not None and tables:
+        pd.concat(tables, ignore_index=True).to_parquet(args.out)
+    if args.json:
+        print(json.dumps(summary, indent=2))
+        return 0
+    print(f"{args.fault} at {args.snr:g} dB, {args.run} ({summary['seconds']:.0f} s); recall "
+          "of the model and of the ideal observer at the model's false alarms in the group")
+    head = (f"{'group':30s} {'n':>4s} {'med d_twin':>10s} {'med d_nuis':>10s} "
+            f"{'>=3 twin':>8s} {'>=3 nuis':>8s} {'FA':>5s} {'model':>6s} {'ideal twin':>10s} "
+            f"{'ideal nuis':>10s}")
+    print(head)
+    for name, g in summary["groups"].items():
+        print(f"{name:30s} {g['n']:4d} {g['median_dprime_twin']:10.1f} "
+              f"{g['median_dprime_nuisance']:10.1f} {g['share_dprime_twin_ge_3']:8.2f} "
+              f"{g['share_dprime_nuisance_ge_3']:8.2f} {g['model_false_alarm_rate']:5.2f} "
+              f"{g['model_recall']:6.2f} "
+              f"{g['ideal_recall_twin']:10.2f} {g['ideal_recall_nuisance']:10.2f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
