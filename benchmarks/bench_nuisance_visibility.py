@@ -7,8 +7,10 @@ For each group of test records (by default: cracked records with a periodic rub,
 quasi-periodic rub, without a rub) it prints the median d' both ways, the share of records at
 d' >= 3 (where an ideal observer finds 0.9 at 5 % false alarms) both ways, the model's recall
 at its threshold, and the recall an ideal observer would reach at the model's false-alarm rate
-in the group (read on the group's records without the fault) with either d'.  A model whose
-recall is near the nuisance-searched ideal's is at the limit of what a steady record shows.
+in the group (read on the group's records without the fault) with either d'; then the model's
+balanced accuracy in the group (the mean of its recall and its specificity) beside the ideal
+observer's, ``Phi(d' / 2)`` per record, either way.
+A model near the nuisance-searched ideal is at the limit of what a steady record shows.
 
     python benchmarks/bench_nuisance_visibility.py --run runs/lab-rig          # crack
     python benchmarks/bench_nuisance_visibility.py --run runs/lab-rig --n 8 --json
@@ -72,6 +74,13 @@ def model_outputs(run: Path, ds, fault: str, snr_db: float) -> pd.DataFrame:
                          "truth": Y[:, j]})
 
 
+def ideal_accuracy(dprime: np.ndarray) -> float:
+    """Mean accuracy of the ideal observer telling each record from its nearest fault-free
+    one at equal priors, ``Phi(d' / 2)``: the best a detector can do on a group whose
+    records hold the fault half the time."""
+    return float(np.mean(norm.cdf(np.nan_to_num(dprime) / 2.0)))
+
+
 def ideal_recall(dprime: np.ndarray, alpha: float) -> float:
     """Mean recall of the ideal observer at false-alarm rate ``alpha``."""
     z = norm.ppf(1.0 - min(max(alpha, 1e-6), 1 - 1e-6))
@@ -105,6 +114,9 @@ def main(argv: list[str] | None = None) -> int:
         if len(ids) == 0 or len(negatives) == 0:
             continue
         alpha = float(decisions.loc[negatives, "pred"].mean())
+        both = decisions.loc[ids.union(negatives)]
+        balanced = 0.5 * (both.loc[both["truth"] == 1, "pred"].mean()
+                          + 1.0 - both.loc[both["truth"] == 0, "pred"].mean())
         print(f"{name}: {len(ids)} records ...", file=sys.stderr, flush=True)
         res = nuisance_dprime(ds, args.fault, ids, snr_db=args.snr,
                               generations=args.generations, population=args.population)
@@ -123,6 +135,9 @@ def main(argv: list[str] | None = None) -> int:
             "model_recall": float(res["model_found"].mean()),
             "ideal_recall_twin": ideal_recall(dt, alpha),
             "ideal_recall_nuisance": ideal_recall(dn, alpha),
+            "model_balanced_accuracy": float(balanced),
+            "ideal_accuracy_twin": ideal_accuracy(dt),
+            "ideal_accuracy_nuisance": ideal_accuracy(dn),
         }
     summary["seconds"] = round(time.perf_counter() - t0, 1)
     if args.out is not None and tables:
@@ -134,14 +149,16 @@ def main(argv: list[str] | None = None) -> int:
           "of the model and of the ideal observer at the model's false alarms in the group")
     head = (f"{'group':30s} {'n':>4s} {'med d_twin':>10s} {'med d_nuis':>10s} "
             f"{'>=3 twin':>8s} {'>=3 nuis':>8s} {'FA':>5s} {'model':>6s} {'ideal twin':>10s} "
-            f"{'ideal nuis':>10s}")
+            f"{'ideal nuis':>10s} | {'acc model':>9s} {'twin':>5s} {'nuis':>5s}")
     print(head)
     for name, g in summary["groups"].items():
         print(f"{name:30s} {g['n']:4d} {g['median_dprime_twin']:10.1f} "
               f"{g['median_dprime_nuisance']:10.1f} {g['share_dprime_twin_ge_3']:8.2f} "
               f"{g['share_dprime_nuisance_ge_3']:8.2f} {g['model_false_alarm_rate']:5.2f} "
               f"{g['model_recall']:6.2f} "
-              f"{g['ideal_recall_twin']:10.2f} {g['ideal_recall_nuisance']:10.2f}")
+              f"{g['ideal_recall_twin']:10.2f} {g['ideal_recall_nuisance']:10.2f} | "
+              f"{g['model_balanced_accuracy']:9.2f} {g['ideal_accuracy_twin']:5.2f} "
+              f"{g['ideal_accuracy_nuisance']:5.2f}")
     return 0
 
 
