@@ -40,6 +40,7 @@ from rotorfault.models.training import feature_design
 from rotorfault.simulate.dataset import load_dataset
 from rotorfault.simulate.nuisance_visibility import (
     GENERATIONS,
+    MEASURES,
     POPULATION,
     nuisance_dprime,
 )
@@ -95,6 +96,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--n", type=int, default=0, help="records per group (0: all)")
     ap.add_argument("--generations", type=int, default=GENERATIONS)
     ap.add_argument("--population", type=int, default=POPULATION)
+    ap.add_argument("--measure", default="contract", choices=MEASURES,
+                    help="d' of the contract, or of the shaft-locked lines alone")
     ap.add_argument("--out", type=Path, help="write the per-record table (parquet) here")
     ap.add_argument("--json", action="store_true", help="print the summary as JSON")
     args = ap.parse_args(argv)
@@ -107,7 +110,7 @@ def main(argv: list[str] | None = None) -> int:
     meta = ds.metadata.set_index("record_id", drop=False)
     decisions = model_outputs(args.run, ds, args.fault, args.snr).set_index("record_id")
     summary, tables = {"run": str(args.run), "fault": args.fault, "snr_db": args.snr,
-                       "groups": {}}, []
+                       "measure": args.measure, "groups": {}}, []
     t0 = time.perf_counter()
     for name, (ids, negatives) in groups(meta, args.fault).items():
         ids = ids[: args.n] if args.n else ids
@@ -119,7 +122,8 @@ def main(argv: list[str] | None = None) -> int:
                           + 1.0 - both.loc[both["truth"] == 0, "pred"].mean())
         print(f"{name}: {len(ids)} records ...", file=sys.stderr, flush=True)
         res = nuisance_dprime(ds, args.fault, ids, snr_db=args.snr,
-                              generations=args.generations, population=args.population)
+                              generations=args.generations, population=args.population,
+                              measure=args.measure)
         res["group"] = name
         res["model_found"] = decisions.loc[res["record_id"], "pred"].to_numpy()
         tables.append(res)
@@ -145,7 +149,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.json:
         print(json.dumps(summary, indent=2))
         return 0
-    print(f"{args.fault} at {args.snr:g} dB, {args.run} ({summary['seconds']:.0f} s); recall "
+    print(f"{args.fault} at {args.snr:g} dB, {args.measure} d', {args.run} "
+          f"({summary['seconds']:.0f} s); recall "
           "of the model and of the ideal observer at the model's false alarms in the group")
     head = (f"{'group':30s} {'n':>4s} {'med d_twin':>10s} {'med d_nuis':>10s} "
             f"{'>=3 twin':>8s} {'>=3 nuis':>8s} {'FA':>5s} {'model':>6s} {'ideal twin':>10s} "

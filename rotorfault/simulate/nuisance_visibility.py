@@ -204,11 +204,24 @@ def preset_candidate(record: dict[str, Any], nuisances: Sequence[Nuisance], x: n
     return {**twin_record(record, fault), **_changed(nuisances, x)}
 
 
+MEASURES = ("contract", "locked")
+
+
+def _energy(measure: str) -> Callable[[np.ndarray, float, float], np.ndarray]:
+    if measure == "contract":
+        return effect_energy
+    if measure == "locked":
+        from .locked_visibility import locked_effect_energy
+
+        return locked_effect_energy
+    raise ValueError(f"measure={measure!r}; valid: {', '.join(MEASURES)}")
+
+
 def search_nuisance(target: np.ndarray, simulate: Callable[[np.ndarray], np.ndarray],
                     nuisances: Sequence[Nuisance], *, fs: float, speed_hz: float,
                     noise_var: np.ndarray, generations: int = GENERATIONS,
-                    population: int = POPULATION, rng: np.random.Generator
-                    ) -> tuple[float, float, np.ndarray, int]:
+                    population: int = POPULATION, rng: np.random.Generator,
+                    measure: str = "contract") -> tuple[float, float, np.ndarray, int]:
     """The (1 + lambda) search of :func:`nuisance_dprime` for one record.
 
     Parameters
@@ -226,6 +239,11 @@ def search_nuisance(target: np.ndarray, simulate: Callable[[np.ndarray], np.ndar
         Noise variance of each channel at the SNR (m^2).
     generations, population : int
     rng : numpy.random.Generator
+    measure : {"contract", "locked"}
+        The energy of a difference: less its mean and 1X (the contract's d',
+        :func:`~.visibility.effect_energy`), or its shaft-locked lines alone
+        (:func:`~.locked_visibility.locked_effect_energy`: the right measure where the
+        motion is quasi-periodic, whose whirl moves with any parameter).
 
     Returns
     -------
@@ -236,6 +254,7 @@ def search_nuisance(target: np.ndarray, simulate: Callable[[np.ndarray], np.ndar
     """
     if generations < 1 or population < 1:
         raise ValueError("generations and population must be >= 1")
+    energy = _energy(measure)
     x0 = np.array([n.value for n in nuisances], dtype=float)
     lo = np.array([n.low for n in nuisances], dtype=float)
     hi = np.array([n.high for n in nuisances], dtype=float)
@@ -250,7 +269,7 @@ def search_nuisance(target: np.ndarray, simulate: Callable[[np.ndarray], np.ndar
         n_eval += len(X)
         ok = np.isfinite(sig).all(axis=(1, 2))
         diff = np.where(ok[:, None, None], sig - target[None], 0.0)
-        d2 = np.where(ok, (effect_energy(diff, fs, speed_hz) / noise_var).sum(-1), np.inf)
+        d2 = np.where(ok, (energy(diff, fs, speed_hz) / noise_var).sum(-1), np.inf)
         if g == 0:
             twin_d2 = float(d2[0])
         k = int(np.argmin(d2))
@@ -354,7 +373,7 @@ def _target(ds, job: _Job, row: pd.Series, channels) -> tuple[np.ndarray, float]
 
 def nuisance_dprime(dataset, fault: str, record_ids: Sequence[int] | None = None, *,
                     snr_db: float = 10.0, generations: int = GENERATIONS,
-                    population: int = POPULATION, seed: int = 0,
+                    population: int = POPULATION, seed: int = 0, measure: str = "contract",
                     progress: Callable[[int, int], None] | None = None) -> pd.DataFrame:
     """d' of ``fault`` against the nearest fault-free record over the unknown parameters.
 
@@ -372,14 +391,18 @@ def nuisance_dprime(dataset, fault: str, record_ids: Sequence[int] | None = None
         Size of the search (:func:`search_nuisance`).
     seed : int
         Seed of the search (with each record's id).
+    measure : {"contract", "locked"}
+        d' as the contract's (:func:`~.visibility.fault_dprime`) or as the shaft-locked one
+        (:func:`~.locked_visibility.fault_dprime_locked`), see :func:`search_nuisance`.
     progress : callable, optional
         ``progress(done, total)`` after each record.
 
     Returns
     -------
     DataFrame, one row per record
-        ``record_id``, ``dprime_twin`` (the twin's d': :func:`~.visibility.fault_dprime`
-        of the metadata on the first probe), ``dprime_nuisance`` (the smallest found),
+        ``record_id``, ``dprime_twin`` (the twin's d': :func:`~.visibility.fault_dprime`,
+        or :func:`~.locked_visibility.fault_dprime_locked`, of the metadata on the first
+        probe), ``dprime_nuisance`` (the smallest found),
         ``n_evaluations`` and ``nuisance_<name>``: each parameter's value in the nearest
         record over its value in the faulty one (a difference for angles, phases and linear
         parameters).
@@ -396,6 +419,7 @@ def nuisance_dprime(dataset, fault: str, record_ids: Sequence[int] | None = None
         raise ValueError(f"snr_db={snr_db} must be a finite number of dB")
     if int(generations) < 1 or int(population) < 1:
         raise ValueError("generations and population must be >= 1")
+    _energy(measure)
     meta = ds.metadata.set_index("record_id", drop=False)
     col = f"effect_energy_{fault}"
     if col not in meta:
@@ -421,7 +445,7 @@ def nuisance_dprime(dataset, fault: str, record_ids: Sequence[int] | None = None
         d_twin, d_min, x_best, n_eval = search_nuisance(
             target, simulate, job.nuisances, fs=ds.fs, speed_hz=job.speed_hz,
             noise_var=power * 10.0 ** (-snr_db / 10.0), generations=generations,
-            population=population, rng=rng)
+            population=population, rng=rng, measure=measure)
         out = {"record_id": int(rid), "dprime_twin": d_twin, "dprime_nuisance": d_min,
                "n_evaluations": n_eval}
         for n, v in zip(job.nuisances, x_best):

@@ -131,6 +131,13 @@ def test_nuisance_dprime_starts_at_the_twin_and_never_exceeds_it(machine_test_se
     assert {"nuisance_unbalance_total", "nuisance_bearing_stiffness_scale"} <= set(out)
     again = nuisance_dprime(ds, "crack", cracked, generations=2, population=4)
     np.testing.assert_array_equal(out["dprime_nuisance"], again["dprime_nuisance"])
+    from rotorfault.simulate.locked_visibility import fault_dprime_locked
+
+    locked = nuisance_dprime(ds, "crack", cracked, generations=2, population=4,
+                             measure="locked")
+    np.testing.assert_allclose(locked["dprime_twin"], fault_dprime_locked(
+        meta.loc[cracked], "crack", 10.0, channels=("disk_x", "disk_y")), rtol=1e-3)
+    assert np.all(locked["dprime_nuisance"] <= locked["dprime_twin"])
     default = nuisance_dprime(ds, "crack", generations=1, population=1)
     assert sorted(default["record_id"]) == sorted(
         meta[meta["good"] & (meta["crack"] == 1) & meta["effect_energy_crack"].notna()].index)
@@ -149,6 +156,8 @@ def test_nuisance_dprime_refuses_what_it_cannot_search(machine_test_set, tmp_pat
         nuisance_dprime(ds, "crack", snr_db=math.inf)
     with pytest.raises(ValueError, match="generations and population"):
         nuisance_dprime(ds, "crack", generations=0)
+    with pytest.raises(ValueError, match="measure="):
+        nuisance_dprime(ds, "crack", measure="orbit")
     from rotorfault.simulate.config import parse_config
 
     plain = generate_dataset(tmp_path / "p", parse_config({**tiny_table, "n_records": 2}))
