@@ -18,8 +18,8 @@ A model near the nuisance-searched ideal is at the limit of what a steady record
 
 The run is a ``rotorfault run`` directory, of the presets or of a machine (its ``data/test``
 and ``model``; the feature model reads the first probe, as d' does). Cost:
-``generations * population`` simulations per record (480 by default, about 25 s per 1 s
-lab-rig record on two cores).
+``generations * population`` simulations per record (480 by default: for a 1 s
+lab-rig record on two cores, 25-30 s).
 """
 
 from __future__ import annotations

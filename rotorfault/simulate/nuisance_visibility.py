@@ -47,7 +47,7 @@ from .records import make_record, simulate_records
 from .visibility import VISIBILITY_FAULTS, effect_energy, twin_record
 
 #: Generations and records per generation of the default search (480 simulations per
-#: record; about 25 s per 1 s lab-rig record at 5,120 Hz on two cores).
+#: record; 25-30 s per 1 s lab-rig record at 5,120 Hz on two cores).
 GENERATIONS = 20
 POPULATION = 24
 #: Step of the first generation, as a share of each parameter's range.
