@@ -42,8 +42,9 @@ from .config_values import Interval
 from .machine_records import simulate_machine_records
 from .machine_reduction import MachineRecord
 from .machine_sampling import MachineGenerationConfig, sample_machine_scenario
+from .machine_visibility import machine_twin
 from .presets import get_preset
-from .records import make_record, simulate_records
+from .records import CHANNELS, make_record, simulate_records
 from .visibility import VISIBILITY_FAULTS, effect_energy, twin_record
 
 #: Generations and records per generation of the default search (480 simulations per
@@ -135,8 +136,6 @@ def machine_candidate(record: MachineRecord, nuisances: Sequence[Nuisance], x: n
                       fault: str) -> MachineRecord:
     """``record`` without ``fault`` and with the nuisance parameters set to ``x`` (search
     coordinates, in the order of ``nuisances``)."""
-    from .machine_visibility import machine_twin
-
     values = _changed(nuisances, x)
     changes: dict = {}
     total = sum(abs(u) for u in record.unbalance)
@@ -339,8 +338,6 @@ def _machine_job(ds, cfg: MachineGenerationConfig, row: pd.Series, fault: str) -
 
 
 def _preset_job(ds, cfg: GenerationConfig, row: pd.Series, fault: str) -> _Job:
-    from .records import CHANNELS
-
     record = _preset_record(row)
     labels = {n: int(row[n]) for n in ("unbalance", "crack", "rub", "looseness")}
     nuis = preset_nuisances(cfg, record, labels, fault)
