@@ -45,7 +45,7 @@ from .machine_sampling import MachineGenerationConfig, sample_machine_scenario
 from .machine_visibility import machine_twin
 from .presets import get_preset
 from .records import CHANNELS, make_record, simulate_records
-from .visibility import VISIBILITY_FAULTS, effect_energy, twin_record
+from .visibility import _check_fault, effect_energy, twin_record
 
 #: Generations and records per generation of the default search (480 simulations per
 #: record; 25-30 s per 1 s lab-rig record at 5,120 Hz on two cores).
@@ -91,8 +91,7 @@ def machine_nuisances(cfg: MachineGenerationConfig, record: MachineRecord,
     a loose pedestal's gap and stiffness ratio; a crack's depth, angle and position; a
     liquid's swirl.  Disk masses (+-5 % in the built-in config) are kept.
     """
-    if fault not in VISIBILITY_FAULTS:
-        raise ValueError(f"fault={fault!r}; valid: {', '.join(VISIBILITY_FAULTS)}")
+    _check_fault(fault)
     total = sum(abs(u) for u in record.unbalance)
     span = cfg.fault_unbalance if labels.get("unbalance") else cfg.healthy_unbalance
     u_per = cfg.machine.permissible_unbalance()
@@ -166,8 +165,7 @@ def preset_nuisances(cfg: GenerationConfig, record: dict[str, Any], labels: dict
     ``exp(+-CLEARANCE_LOG_SPAN)`` of the record's), contact stiffness and friction; a loose
     housing's stiffness ratio and gap; a crack's depth and angle; a liquid's swirl.
     """
-    if fault not in VISIBILITY_FAULTS:
-        raise ValueError(f"fault={fault!r}; valid: {', '.join(VISIBILITY_FAULTS)}")
+    _check_fault(fault)
     omega = float(record["omega"])
     grade = cfg.unbalance_fault_grade if labels.get("unbalance") else cfg.unbalance_healthy_grade
     e_lo, e_hi = (min(g * 1e-3 / omega, cfg.max_unbalance_e) for g in (grade.low, grade.high))
@@ -410,8 +408,7 @@ def nuisance_dprime(dataset, fault: str, record_ids: Sequence[int] | None = None
     cfg = ds.config
     if cfg.transient is not None:
         raise ValueError("nuisance_dprime takes steady records; this dataset holds run-ups")
-    if fault not in VISIBILITY_FAULTS:
-        raise ValueError(f"fault={fault!r}; valid: {', '.join(VISIBILITY_FAULTS)}")
+    _check_fault(fault)
     if not math.isfinite(snr_db):
         raise ValueError(f"snr_db={snr_db} must be a finite number of dB")
     if int(generations) < 1 or int(population) < 1:
