@@ -19,7 +19,7 @@ A model near the nuisance-searched ideal is at the limit of what a steady record
 The run is a ``rotorfault run`` directory, of the presets or of a machine (its ``data/test``
 and ``model``; the feature model reads the first probe, as d' does). Cost:
 ``generations * population`` simulations per record (480 by default: for a 1 s
-lab-rig record on two cores, 25-30 s).
+lab-rig record on two cores, 23-29 s).
 """
 
 from __future__ import annotations
@@ -65,7 +65,7 @@ def groups(meta: pd.DataFrame, fault: str) -> dict[str, tuple[pd.Index, pd.Index
 
 def model_outputs(run: Path, ds, fault: str, snr_db: float) -> pd.DataFrame:
     """The run's feature model on the test set at ``snr_db``: each record's decision for
-    ``fault``, and the model's false-alarm rate on the records without it."""
+    ``fault`` (``pred``) and its label (``truth``)."""
     model = load(run / "model")
     feats = dataset_features(ds, snr_db=snr_db, probe=ds.probes[0])
     X, Y, meta = feature_design(ds, feats)

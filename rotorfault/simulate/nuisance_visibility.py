@@ -45,10 +45,10 @@ from .machine_sampling import MachineGenerationConfig, sample_machine_scenario
 from .machine_visibility import machine_twin
 from .presets import get_preset
 from .records import CHANNELS, make_record, simulate_records
-from .visibility import _check_fault, effect_energy, twin_record
+from .visibility import _check_fault, effect_energy, noise_sigma, twin_record
 
 #: Generations and records per generation of the default search (480 simulations per
-#: record; 25-30 s per 1 s lab-rig record at 5,120 Hz on two cores).
+#: record; 23-29 s per 1 s lab-rig record at 5,120 Hz on two cores, measured).
 GENERATIONS = 20
 POPULATION = 24
 #: Step of the first generation, as a share of each parameter's range.
@@ -438,7 +438,7 @@ def nuisance_dprime(dataset, fault: str, record_ids: Sequence[int] | None = None
         rng = np.random.default_rng(np.random.SeedSequence([seed, int(rid)]))
         d_twin, d_min, x_best, n_eval = search_nuisance(
             target, simulate, job.nuisances, fs=ds.fs, speed_hz=job.speed_hz,
-            noise_var=power * 10.0 ** (-snr_db / 10.0), generations=generations,
+            noise_var=noise_sigma(power, snr_db) ** 2, generations=generations,
             population=population, rng=rng, measure=measure)
         out = {"record_id": int(rid), "dprime_twin": d_twin, "dprime_nuisance": d_min,
                "n_evaluations": n_eval}
