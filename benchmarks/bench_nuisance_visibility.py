@@ -15,11 +15,13 @@ A model near the nuisance-searched ideal is at the limit of what a steady record
     python benchmarks/bench_nuisance_visibility.py --run runs/lab-rig          # crack
     python benchmarks/bench_nuisance_visibility.py --run runs/lab-rig --n 8 --json
     python benchmarks/bench_nuisance_visibility.py --run runs/default --fault rub
+    python benchmarks/bench_nuisance_visibility.py --run runs/default --n 8 --starts 4
 
 The run is a ``rotorfault run`` directory, of the presets or of a machine (its ``data/test``
 and ``model``; the feature model reads the first probe, as d' does). Cost:
 ``generations * population`` simulations per record (480 by default: for a 1 s
-lab-rig record on two cores, 23-29 s).
+lab-rig record on two cores, 23-29 s), times ``--starts``, plus the screen's
+``population * (starts - 1)``.
 """
 
 from __future__ import annotations
@@ -32,9 +34,9 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from scipy.stats import norm
 
 from rotorfault.features.dataset import dataset_features
+from rotorfault.models.nuisance_summary import ideal_accuracy, ideal_recall
 from rotorfault.models.persistence import load
 from rotorfault.models.training import feature_design
 from rotorfault.simulate.dataset import load_dataset
@@ -75,19 +77,6 @@ def model_outputs(run: Path, ds, fault: str, snr_db: float) -> pd.DataFrame:
                          "truth": Y[:, j]})
 
 
-def ideal_accuracy(dprime: np.ndarray) -> float:
-    """Mean accuracy of the ideal observer telling each record from its nearest fault-free
-    one at equal priors, ``Phi(d' / 2)``: the best a detector can do on a group whose
-    records hold the fault half the time."""
-    return float(np.mean(norm.cdf(np.nan_to_num(dprime) / 2.0)))
-
-
-def ideal_recall(dprime: np.ndarray, alpha: float) -> float:
-    """Mean recall of the ideal observer at false-alarm rate ``alpha``."""
-    z = norm.ppf(1.0 - min(max(alpha, 1e-6), 1 - 1e-6))
-    return float(np.mean(norm.cdf(np.nan_to_num(dprime) - z)))
-
-
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--run", type=Path, required=True, help="a `rotorfault run` directory")
@@ -96,6 +85,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--n", type=int, default=0, help="records per group (0: all)")
     ap.add_argument("--generations", type=int, default=GENERATIONS)
     ap.add_argument("--population", type=int, default=POPULATION)
+    ap.add_argument("--starts", type=int, default=1,
+                    help="searches per record: the twin's plus starts - 1 from a screen of "
+                         "the whole box of ranges (each as costly as the twin's)")
     ap.add_argument("--measure", default="contract", choices=MEASURES,
                     help="d' of the contract, or of the shaft-locked lines alone")
     ap.add_argument("--out", type=Path, help="write the per-record table (parquet) here")
@@ -110,7 +102,7 @@ def main(argv: list[str] | None = None) -> int:
     meta = ds.metadata.set_index("record_id", drop=False)
     decisions = model_outputs(args.run, ds, args.fault, args.snr).set_index("record_id")
     summary, tables = {"run": str(args.run), "fault": args.fault, "snr_db": args.snr,
-                       "measure": args.measure, "groups": {}}, []
+                       "measure": args.measure, "starts": args.starts, "groups": {}}, []
     t0 = time.perf_counter()
     for name, (ids, negatives) in groups(meta, args.fault).items():
         ids = ids[: args.n] if args.n else ids
@@ -123,7 +115,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{name}: {len(ids)} records ...", file=sys.stderr, flush=True)
         res = nuisance_dprime(ds, args.fault, ids, snr_db=args.snr,
                               generations=args.generations, population=args.population,
-                              measure=args.measure)
+                              measure=args.measure, starts=args.starts)
         res["group"] = name
         res["model_found"] = decisions.loc[res["record_id"], "pred"].to_numpy()
         tables.append(res)
@@ -149,8 +141,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.json:
         print(json.dumps(summary, indent=2))
         return 0
-    print(f"{args.fault} at {args.snr:g} dB, {args.measure} d', {args.run} "
-          f"({summary['seconds']:.0f} s); recall "
+    print(f"{args.fault} at {args.snr:g} dB, {args.measure} d', {args.starts} start(s), "
+          f"{args.run} ({summary['seconds']:.0f} s); recall "
           "of the model and of the ideal observer at the model's false alarms in the group")
     head = (f"{'group':30s} {'n':>4s} {'med d_twin':>10s} {'med d_nuis':>10s} "
             f"{'>=3 twin':>8s} {'>=3 nuis':>8s} {'FA':>5s} {'model':>6s} {'ideal twin':>10s} "

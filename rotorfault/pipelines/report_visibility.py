@@ -124,7 +124,37 @@ def visibility_section(metrics: Mapping) -> str:
         f"&ge; {threshold:g} (records with none of them included), against over all records.")
     return (note + _pod_figure(models, labels) + _label_table(models, labels)
             + "<h3>Exact match over visible records</h3>" + em_note + _snr_table(models)
-            + _orbit_section(metrics, labels) + _locked_section(metrics, labels))
+            + _orbit_section(metrics, labels) + _locked_section(metrics, labels)
+            + _nuisance_section(metrics))
+
+
+def _nuisance_section(metrics: Mapping) -> str:
+    """The feature model on a few test records per fault against the ideal observer, with
+    d' against the twin and against the nearest fault-free record over the unknown
+    parameters; empty where the run made no such search (``[evaluate.nuisance]``)."""
+    nuis = metrics.get("visibility_nuisance")
+    if not nuis or not nuis.get("labels"):
+        return ""
+    head = ["fault", "records", "median d' twin", "median d' nearest", "visible twin",
+            "visible nearest", "false alarms", "model recall", "ideal recall twin",
+            "ideal recall nearest"]
+    rows = [[f"<b>{_esc(lab)}</b>", _int(g["n"]), _num(g["median_dprime_twin"], 1),
+             _num(g["median_dprime_nuisance"], 1), _num(g["share_visible_twin"]),
+             _num(g["share_visible_nuisance"]), _num(g["model_false_alarm_rate"]),
+             _num(g["model_recall"]), _num(g["ideal_recall_twin"]),
+             _num(g["ideal_recall_nuisance"])] for lab, g in nuis["labels"].items()]
+    note = _note(
+        f"d' at {_num(nuis['snr_db'], 0)} dB ({_esc(nuis['measure'])} measure) of a few test "
+        "records per fault against their twin (every other parameter exact) and against the "
+        "nearest fault-free record found over the parameters a detector does not know (the "
+        "unbalance, the supports, the damping, the other faults' parameters, each within the "
+        f"range the generator draws it from; {_int(nuis['starts'])} search(es) per record). "
+        "The nearest record's d' bounds what a detector that does not know them can reach; "
+        f"'visible': d' &ge; {_num(nuis['visible_dprime'], 0)}. Ideal recall: an ideal "
+        "observer's at the model's false-alarm rate. A model near the nearest-record ideal "
+        "is at the limit of what a steady record shows.")
+    return ("<h3>Against the nearest fault-free record (feature model)</h3>" + note
+            + _table(head, rows))
 
 
 def _orbit_section(metrics: Mapping, labels: list[str]) -> str:

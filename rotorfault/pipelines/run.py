@@ -417,6 +417,13 @@ def run_pipeline(config: str | Path | RunConfig | None = None, out: str | Path |
                                        cfg.section("evaluate")], [path], evaluate)
         evals[name] = json.loads(path.read_text())
 
+    # 4a. the nuisance-searched d' of a few test records ([evaluate.nuisance]) ---------------
+    from .nuisance_step import run_nuisance
+
+    nuisance = run_nuisance(cfg.nuisance, root, cache, test, model_dirs["feature"],
+                            [keys["train_feature"], keys["generate_test"]], _eval_probe(cfg),
+                            bar)
+
     # 4b. the transient model, when the config has a [transient] section ---------------------
     transient = None
     if cfg.transient is not None:
@@ -452,6 +459,7 @@ def run_pipeline(config: str | Path | RunConfig | None = None, out: str | Path |
                              if "visibility_orbit" in evals["feature"] else None),
         "visibility_locked": ({"model": "feature", **evals["feature"]["visibility_locked"]}
                               if "visibility_locked" in evals["feature"] else None),
+        "visibility_nuisance": nuisance,
         "other_probe": evals["feature"].get("other_probe"),
         "denoised_model": ({"exact_match": evals["feature_denoised"]["exact_match"],
                             "hamming_loss": evals["feature_denoised"]["hamming_loss"],

@@ -17,6 +17,7 @@ from ..simulate.config import ConfigError, GenerationConfig, parse_config
 from ..simulate.machine_config import parse_machine_generation
 from ..simulate.machine_description import MachineDescription
 from ..simulate.machine_sampling import MachineGenerationConfig
+from ..simulate.nuisance_visibility import MEASURES
 
 #: Models ``run`` can train.
 MODELS = ("feature", "cnn")
@@ -31,7 +32,7 @@ _SECTIONS = {
     "features": {"probe", "columns", "train_snr_db", "denoise", "train_clean_copy",
                  "train_snr_draws"},
     "train": {"models", "feature", "cnn"},
-    "evaluate": {"snr_db", "top_features", "importance_repeats"},
+    "evaluate": {"snr_db", "top_features", "importance_repeats", "nuisance"},
     "transient": {"n_records", "seed", "test_seed", "test_n_records", "shard_size", "presets",
                   "profile", "speed_ratio", "ramp_s", "fs_hz"},
 }
@@ -40,6 +41,9 @@ _TRANSIENT_PROFILE_KEYS = ("profile", "speed_ratio", "ramp_s", "fs_hz")
 _FEATURE_PARAMS = {"max_iter", "learning_rate", "max_leaf_nodes", "l2_regularization",
                    "calibration", "tune_thresholds", "threshold_metric",
                    "validation_fraction"}
+#: Keys of ``[evaluate.nuisance]`` and their defaults (``records = 0``: no search).
+NUISANCE_DEFAULTS = {"records": 0, "snr_db": 10.0, "starts": 1, "generations": 20,
+                     "population": 24, "measure": "contract", "seed": 0}
 _CNN_PARAMS = {"width", "epochs", "batch_size", "learning_rate", "patience",
                "validation_fraction", "device", "n_revs", "denoise"}
 
@@ -67,6 +71,8 @@ class RunConfig:
     source: str = "built-in default"
     transient: GenerationConfig | None = None   #: transient training set ([transient])
     transient_test: GenerationConfig | None = None   #: its held-out test set
+    #: ``[evaluate.nuisance]`` (:data:`NUISANCE_DEFAULTS`'s keys), None when ``records = 0``
+    nuisance: dict[str, Any] | None = None
 
     def section(self, name: str) -> dict[str, Any]:
         """The JSON-able inputs of a pipeline step (what its cache key is made of)."""
@@ -86,6 +92,8 @@ class RunConfig:
         if name == "transient":
             return {"params": self.feature_params, "seed": self.seed,
                     "train_snr_db": self.train_snr_db}
+        if name == "nuisance":
+            return dict(self.nuisance or {})
         raise KeyError(name)
 
 
@@ -240,6 +248,7 @@ def parse_run_config(raw: dict[str, Any], *, source: str = "<table>",
         raise ConfigError("evaluate.snr_db has repeated values")
     transient, transient_test = _transient_sets(raw, gen_table, name, seed, machine)
     return RunConfig(transient=transient, transient_test=transient_test, name=name, seed=seed,
+                     nuisance=_nuisance(ev.get("nuisance", {})),
                      generation=generation, test=test, probe=probe,
                      columns=columns, train_snr_db=train_snr, denoise=denoise,
                      train_clean_copy=clean_copy, train_snr_draws=draws,
@@ -250,6 +259,23 @@ def parse_run_config(raw: dict[str, Any], *, source: str = "<table>",
                      importance_repeats=_int("evaluate.importance_repeats",
                                              ev.get("importance_repeats", 1), 1),
                      source=source)
+
+
+def _nuisance(table: Any) -> dict[str, Any] | None:
+    """``[evaluate.nuisance]``: the nuisance-searched d' of ``records`` test records per
+    fault (:func:`~rotorfault.simulate.nuisance_dprime`), or None when ``records = 0``."""
+    out = {**NUISANCE_DEFAULTS, **_params("evaluate.nuisance", table, set(NUISANCE_DEFAULTS))}
+    for key, low in (("records", 0), ("starts", 1), ("generations", 1), ("population", 1),
+                     ("seed", 0)):
+        _int(f"evaluate.nuisance.{key}", out[key], low)
+    snr = out["snr_db"]
+    if isinstance(snr, bool) or not isinstance(snr, int | float) or not math.isfinite(snr):
+        raise ConfigError(f"evaluate.nuisance.snr_db={snr!r} must be a finite number of dB")
+    out["snr_db"] = float(snr)
+    if out["measure"] not in MEASURES:
+        raise ConfigError(f"evaluate.nuisance.measure={out['measure']!r}; valid: "
+                          f"{', '.join(MEASURES)}")
+    return out if out["records"] > 0 else None
 
 
 def _transient_sets(raw: dict, gen_table: dict, name: str, seed: int,

@@ -36,6 +36,7 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+from scipy.stats import qmc
 
 from .config import GenerationConfig
 from .config_values import Interval
@@ -218,7 +219,8 @@ def search_nuisance(target: np.ndarray, simulate: Callable[[np.ndarray], np.ndar
                     nuisances: Sequence[Nuisance], *, fs: float, speed_hz: float,
                     noise_var: np.ndarray, generations: int = GENERATIONS,
                     population: int = POPULATION, rng: np.random.Generator,
-                    measure: str = "contract") -> tuple[float, float, np.ndarray, int]:
+                    measure: str = "contract", starts: int = 1
+                    ) -> tuple[float, float, np.ndarray, int]:
     """The (1 + lambda) search of :func:`nuisance_dprime` for one record.
 
     Parameters
@@ -241,6 +243,12 @@ def search_nuisance(target: np.ndarray, simulate: Callable[[np.ndarray], np.ndar
         :func:`~.visibility.effect_energy`), or its shaft-locked lines alone
         (:func:`~.locked_visibility.locked_effect_energy`: the right measure where the
         motion is quasi-periodic, whose whirl moves with any parameter).
+    starts : int
+        Searches in all.  The first starts at the twin; with ``starts > 1`` a screen of
+        ``population * (starts - 1)`` Latin-hypercube points over the whole box of ranges
+        is simulated first, and each further search starts at one of its best points (the
+        nearest record may lie far from the twin: another clearance, another rotor).  Each
+        search runs ``generations`` generations; the result is the smallest d' of all.
 
     Returns
     -------
@@ -251,32 +259,55 @@ def search_nuisance(target: np.ndarray, simulate: Callable[[np.ndarray], np.ndar
     """
     if generations < 1 or population < 1:
         raise ValueError("generations and population must be >= 1")
+    if isinstance(starts, bool) or int(starts) != starts or starts < 1:
+        raise ValueError(f"starts={starts!r} must be an integer >= 1")
     energy = _energy(measure)
     x0 = np.array([n.value for n in nuisances], dtype=float)
     lo = np.array([n.low for n in nuisances], dtype=float)
     hi = np.array([n.high for n in nuisances], dtype=float)
     width = np.maximum(hi - lo, 1e-12)
-    step = FIRST_STEP * width
-    best_x, best_d2, twin_d2, n_eval = x0, math.inf, math.nan, 0
-    for g in range(generations):
-        X = np.clip(best_x + step * rng.standard_normal((population, x0.size)), lo, hi)
-        if g == 0:
-            X[0] = x0
+
+    def distance2(X: np.ndarray) -> np.ndarray:
         sig = np.asarray(simulate(X), dtype=float)
-        n_eval += len(X)
         ok = np.isfinite(sig).all(axis=(1, 2))
         diff = np.where(ok[:, None, None], sig - target[None], 0.0)
-        d2 = np.where(ok, (energy(diff, fs, speed_hz) / noise_var).sum(-1), np.inf)
-        if g == 0:
-            twin_d2 = float(d2[0])
-        k = int(np.argmin(d2))
-        improved = d2[k] < best_d2 * (1.0 - 1e-9)     # not a tie in round-off
-        if improved:
-            best_x, best_d2 = X[k].copy(), float(d2[k])
-        if g > 0:
-            step = np.clip(step * (STEP_UP if improved else STEP_DOWN), STEP_MIN * width,
-                           STEP_MAX * width)
-    return math.sqrt(twin_d2), math.sqrt(best_d2), best_x, n_eval
+        return np.where(ok, (energy(diff, fs, speed_hz) / noise_var).sum(-1), np.inf)
+
+    def local(x_start: np.ndarray, first: np.ndarray | None) -> tuple[np.ndarray, float]:
+        """One (1 + lambda) search from ``x_start``; ``first``: d^2 of the first
+        generation's candidates when already known (the twin's search)."""
+        step = FIRST_STEP * width
+        best_x, best_d2 = x_start, math.inf
+        for g in range(generations):
+            X = np.clip(best_x + step * rng.standard_normal((population, x0.size)), lo, hi)
+            if g == 0:
+                X[0] = x_start
+            d2 = distance2(X)
+            k = int(np.argmin(d2))
+            improved = d2[k] < best_d2 * (1.0 - 1e-9)     # not a tie in round-off
+            if improved:
+                best_x, best_d2 = X[k].copy(), float(d2[k])
+            if g > 0:
+                step = np.clip(step * (STEP_UP if improved else STEP_DOWN),
+                               STEP_MIN * width, STEP_MAX * width)
+            if g == 0 and first is not None:
+                first[0] = d2[0]
+        return best_x, best_d2
+
+    twin = np.array([math.nan])
+    best_x, best_d2 = local(x0, twin)
+    n_eval = generations * population
+    if starts > 1:
+        lhs = qmc.LatinHypercube(x0.size, seed=rng)
+        screen = lo + (hi - lo) * lhs.random(population * (starts - 1))
+        d2 = distance2(screen)
+        n_eval += len(screen)
+        for k in np.argsort(d2, kind="stable")[:starts - 1]:
+            x, dk = local(screen[k], None)
+            n_eval += generations * population
+            if dk < best_d2:
+                best_x, best_d2 = x, dk
+    return math.sqrt(float(twin[0])), math.sqrt(best_d2), best_x, n_eval
 
 
 def _machine_record(cfg: MachineGenerationConfig, row: pd.Series) -> MachineRecord:
@@ -309,7 +340,7 @@ def _preset_record(row: pd.Series) -> dict[str, Any]:
 @dataclass(frozen=True)
 class _Job:
     """One record's search: its nuisances, and ``simulate(records, max_dt)`` returning the
-    first probe's signals (NaN where flagged) and each run's step."""
+    probe's signals (NaN where flagged) and each run's step."""
 
     record: Any
     nuisances: list[Nuisance]
@@ -318,7 +349,8 @@ class _Job:
     speed_hz: float
 
 
-def _machine_job(ds, cfg: MachineGenerationConfig, row: pd.Series, fault: str) -> _Job:
+def _machine_job(ds, cfg: MachineGenerationConfig, row: pd.Series, fault: str,
+                 probe: str) -> _Job:
     record = _machine_record(cfg, row)
     labels = {n: int(row[n]) for n in cfg.labels if n in row}
     nuis = machine_nuisances(cfg, record, labels, fault)
@@ -327,7 +359,7 @@ def _machine_job(ds, cfg: MachineGenerationConfig, row: pd.Series, fault: str) -
 
     def simulate(records: list, max_dt: float) -> tuple[np.ndarray, np.ndarray]:
         res = simulate_machine_records(cfg.machine, records, max_dt=max_dt, **kw)
-        sig = np.asarray(res.signals[:, :2], dtype=float)     # the first probe
+        sig = np.asarray(res.probe(probe), dtype=float)
         sig[[f["status"] != "ok" for f in res.facts]] = np.nan
         return sig, np.array([f["dt_s"] for f in res.facts], dtype=float)
 
@@ -335,11 +367,11 @@ def _machine_job(ds, cfg: MachineGenerationConfig, row: pd.Series, fault: str) -
                 record.omega / (2 * math.pi))
 
 
-def _preset_job(ds, cfg: GenerationConfig, row: pd.Series, fault: str) -> _Job:
+def _preset_job(ds, cfg: GenerationConfig, row: pd.Series, fault: str, probe: str) -> _Job:
     record = _preset_record(row)
     labels = {n: int(row[n]) for n in ("unbalance", "crack", "rub", "looseness")}
     nuis = preset_nuisances(cfg, record, labels, fault)
-    read = [CHANNELS.index(c) for c in (f"{ds.probes[0]}_x", f"{ds.probes[0]}_y")]
+    read = [CHANNELS.index(c) for c in (f"{probe}_x", f"{probe}_y")]
 
     def simulate(records: list, max_dt: float) -> tuple[np.ndarray, np.ndarray]:
         res = simulate_records([{**r, "max_dt": max_dt} for r in records], fs=ds.fs,
@@ -369,6 +401,7 @@ def _target(ds, job: _Job, row: pd.Series, channels) -> tuple[np.ndarray, float]
 def nuisance_dprime(dataset, fault: str, record_ids: Sequence[int] | None = None, *,
                     snr_db: float = 10.0, generations: int = GENERATIONS,
                     population: int = POPULATION, seed: int = 0, measure: str = "contract",
+                    starts: int = 1, probe: str | None = None,
                     progress: Callable[[int, int], None] | None = None) -> pd.DataFrame:
     """d' of ``fault`` against the nearest fault-free record over the unknown parameters.
 
@@ -389,6 +422,12 @@ def nuisance_dprime(dataset, fault: str, record_ids: Sequence[int] | None = None
     measure : {"contract", "locked"}
         d' as the contract's (:func:`~.visibility.fault_dprime`) or as the shaft-locked one
         (:func:`~.locked_visibility.fault_dprime_locked`), see :func:`search_nuisance`.
+    starts : int
+        Searches per record: the twin's, plus ``starts - 1`` from the best points of a
+        screen over the whole box of ranges (:func:`search_nuisance`; each costs as much as
+        the twin's, the screen ``population * (starts - 1)`` simulations more).
+    probe : str, optional
+        The probe whose x and y d' reads (default: the dataset's first).
     progress : callable, optional
         ``progress(done, total)`` after each record.
 
@@ -396,8 +435,8 @@ def nuisance_dprime(dataset, fault: str, record_ids: Sequence[int] | None = None
     -------
     DataFrame, one row per record
         ``record_id``, ``dprime_twin`` (the twin's d': :func:`~.visibility.fault_dprime`,
-        or :func:`~.locked_visibility.fault_dprime_locked`, of the metadata on the first
-        probe), ``dprime_nuisance`` (the smallest found),
+        or :func:`~.locked_visibility.fault_dprime_locked`, of the metadata on the probe),
+        ``dprime_nuisance`` (the smallest found),
         ``n_evaluations`` and ``nuisance_<name>``: each parameter's value in the nearest
         record over its value in the faulty one (a difference for angles, phases and linear
         parameters).
@@ -413,6 +452,8 @@ def nuisance_dprime(dataset, fault: str, record_ids: Sequence[int] | None = None
         raise ValueError(f"snr_db={snr_db} must be a finite number of dB")
     if int(generations) < 1 or int(population) < 1:
         raise ValueError("generations and population must be >= 1")
+    if isinstance(starts, bool) or int(starts) != starts or starts < 1:
+        raise ValueError(f"starts={starts!r} must be an integer >= 1")
     _energy(measure)
     meta = ds.metadata.set_index("record_id", drop=False)
     col = f"effect_energy_{fault}"
@@ -423,12 +464,15 @@ def nuisance_dprime(dataset, fault: str, record_ids: Sequence[int] | None = None
     missing = [int(r) for r in ids if r not in present.index]
     if missing:
         raise ValueError(f"records {missing[:5]} are not good records with a measured {fault}")
-    channels = (f"{ds.probes[0]}_x", f"{ds.probes[0]}_y")
+    probe = ds.probes[0] if probe is None else probe
+    if probe not in ds.probes:
+        raise ValueError(f"unknown probe {probe!r}; valid: {', '.join(ds.probes)}")
+    channels = (f"{probe}_x", f"{probe}_y")
     make_job = _machine_job if isinstance(cfg, MachineGenerationConfig) else _preset_job
     rows = []
     for done, rid in enumerate(ids, 1):
         row = meta.loc[int(rid)]
-        job = make_job(ds, cfg, row, fault)
+        job = make_job(ds, cfg, row, fault, probe)
         target, step = _target(ds, job, row, channels)
         power = np.array([float(row[f"signal_power_{c}"]) for c in channels])
 
@@ -439,7 +483,7 @@ def nuisance_dprime(dataset, fault: str, record_ids: Sequence[int] | None = None
         d_twin, d_min, x_best, n_eval = search_nuisance(
             target, simulate, job.nuisances, fs=ds.fs, speed_hz=job.speed_hz,
             noise_var=noise_sigma(power, snr_db) ** 2, generations=generations,
-            population=population, rng=rng, measure=measure)
+            population=population, rng=rng, measure=measure, starts=int(starts))
         out = {"record_id": int(rid), "dprime_twin": d_twin, "dprime_nuisance": d_min,
                "n_evaluations": n_eval}
         for n, v in zip(job.nuisances, x_best):

@@ -197,6 +197,34 @@ def test_rerun_is_cached_and_a_change_reruns_only_what_depends_on_it(tiny_run, r
     run_pipeline(parse_run_config(run_table()), root, log=lines.append, progress=False)
 
 
+
+def test_nuisance_step_runs_alone_and_bounds_each_records_dprime(tiny_run, run_table):
+    """[evaluate.nuisance] adds one cached step: the nearest fault-free record's d' of a few
+    test records per fault, never above the twin's, in metrics.json and the report."""
+    root, metrics, _ = tiny_run
+    assert metrics["visibility_nuisance"] is None           # off by default
+    table = run_table()
+    table["evaluate"]["nuisance"] = {"records": 2, "generations": 2, "population": 3}
+    lines: list[str] = []
+    res = run_pipeline(parse_run_config(table), root, log=lines.append, progress=False)
+    assert res["steps_run"] == ["nuisance"]
+    nuis = res["visibility_nuisance"]
+    assert nuis["snr_db"] == 10.0 and nuis["starts"] == 1 and nuis["labels"]
+    rows = pd.read_parquet(root / "eval" / "nuisance.parquet")
+    test_meta = load_dataset(root / "data" / "test").metadata.set_index("record_id")
+    for fault, g in nuis["labels"].items():
+        mine = rows[rows["fault"] == fault]
+        assert g["n"] == len(mine) <= 2
+        assert (test_meta.loc[mine["record_id"], fault] == 1).all()
+        assert (mine["dprime_nuisance"] <= mine["dprime_twin"] * (1 + 1e-9)).all()
+        assert (mine["n_evaluations"] == 2 * 3).all()
+        assert g["median_dprime_nuisance"] <= g["median_dprime_twin"] * (1 + 1e-9)
+        assert 0.0 <= g["model_recall"] <= 1.0
+    saved = json.loads((root / "metrics.json").read_text())
+    assert saved["visibility_nuisance"]["labels"].keys() == nuis["labels"].keys()
+    assert "Against the nearest fault-free record" in (root / "report.html").read_text()
+    run_pipeline(parse_run_config(run_table()), root, log=lines.append, progress=False)
+
 def test_builtin_configs_are_valid_and_vary_the_rotor_widely():
     cfg = load_run_config(None)
     assert cfg.name == "default" and cfg.test.seed != cfg.generation.seed
@@ -221,6 +249,9 @@ def test_builtin_configs_are_valid_and_vary_the_rotor_widely():
     ({"features": {"denoise": {"rule": "sure"}}}, "features.denoise"),
     ({"test": {"seed": 0}}, "must differ"),
     ({"evaluate": {"snr_db": [0, "loud"]}}, "evaluate.snr_db"),
+    ({"evaluate": {"nuisance": {"starts": 0}}}, "evaluate.nuisance.starts"),
+    ({"evaluate": {"nuisance": {"measure": "orbit"}}}, "evaluate.nuisance.measure"),
+    ({"evaluate": {"nuisance": {"record": 4}}}, "unknown parameter"),
     ({"generate": {"n_records": -1}}, "n_records"),
     ({"name": "../x"}, "plain"),
 ])

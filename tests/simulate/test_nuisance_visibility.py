@@ -60,6 +60,36 @@ def test_search_recovers_a_hidden_offset_of_a_smooth_model():
     assert again[1] == d_min                         # seeded: reproducible
 
 
+
+def test_screened_starts_find_the_minimum_a_local_search_misses():
+    """A signal whose 2X goes with a squared parameter: the twin sits in the mirror valley
+    (a = -1.5 for a truth of +1.5), where the 3X keeps a local minimum that one local search
+    cannot leave; a screen of the whole box and more starts find the true valley."""
+    t = np.arange(int(FS * T)) / FS
+    f = 20.0
+
+    def model(x):
+        a, b = x[:, :1], x[:, 1:]
+        sx = (a**2 * np.cos(4 * np.pi * f * t) + 0.3 * a * np.cos(6 * np.pi * f * t)
+              + b * np.cos(8 * np.pi * f * t))
+        return 1e-6 * np.stack([sx, b * np.sin(4 * np.pi * f * t)], axis=1)
+
+    target = model(np.array([[1.5, 0.2]]))[0]
+    nuis = [Nuisance("a", -1.5, -2.0, 2.0), Nuisance("b", 0.0, -1.0, 1.0)]
+    kw = dict(fs=FS, speed_hz=f, noise_var=np.full(2, 1e-16), generations=15, population=8)
+    one = search_nuisance(target, model, nuis, rng=np.random.default_rng(0), **kw)
+    three = search_nuisance(target, model, nuis, rng=np.random.default_rng(0), starts=3, **kw)
+    assert one[0] == three[0]                               # the same twin
+    assert one[1] > 0.9 * one[0] and one[2][0] < 0          # stuck in the mirror valley
+    assert three[1] < 0.05 * three[0] and three[2][0] > 1.4
+    assert three[3] == 3 * 15 * 8 + 2 * 8                   # three searches and the screen
+    again = search_nuisance(target, model, nuis, rng=np.random.default_rng(0), starts=3, **kw)
+    assert again[1] == three[1]
+    for bad in (0, 1.5, True):
+        with pytest.raises(ValueError, match="starts"):
+            search_nuisance(target, model, nuis, rng=np.random.default_rng(0), starts=bad,
+                            **kw)
+
 def _search(record: MachineRecord, labels: dict, generations: int, population: int):
     n = count_modes(LAB)
     res = simulate_machine_records(LAB, [record], fs=FS, duration_s=T, transient_s=0.3,
@@ -183,3 +213,9 @@ def test_presets_records_are_searched_from_their_metadata(tmp_path, tiny_table):
     assert np.all(out["dprime_nuisance"] <= out["dprime_twin"])
     assert {"nuisance_unbalance_e", "nuisance_unbalance_phase", "nuisance_rub_clearance"
             } <= set(out)
+    journal = nuisance_dprime(ds, "crack", ids[:1], generations=1, population=2,
+                              probe="journal")
+    np.testing.assert_allclose(journal["dprime_twin"], fault_dprime(
+        meta.loc[ids[:1]], "crack", 10.0, channels=("journal_x", "journal_y")), rtol=1e-4)
+    with pytest.raises(ValueError, match="unknown probe 'shaft'"):
+        nuisance_dprime(ds, "crack", ids[:1], generations=1, population=2, probe="shaft")
