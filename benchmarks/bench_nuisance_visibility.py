@@ -16,6 +16,7 @@ A model near the nuisance-searched ideal is at the limit of what a steady record
     python benchmarks/bench_nuisance_visibility.py --run runs/lab-rig --n 8 --json
     python benchmarks/bench_nuisance_visibility.py --run runs/default --fault rub
     python benchmarks/bench_nuisance_visibility.py --run runs/default --n 8 --starts 4
+    python benchmarks/bench_nuisance_visibility.py --run runs/default --other-faults searched
 
 The run is a ``rotorfault run`` directory, of the presets or of a machine (its ``data/test``
 and ``model``; the feature model reads the first probe, as d' does). Cost:
@@ -43,6 +44,7 @@ from rotorfault.simulate.dataset import load_dataset
 from rotorfault.simulate.nuisance_visibility import (
     GENERATIONS,
     MEASURES,
+    OTHER_FAULTS,
     POPULATION,
     nuisance_dprime,
 )
@@ -85,6 +87,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--n", type=int, default=0, help="records per group (0: all)")
     ap.add_argument("--generations", type=int, default=GENERATIONS)
     ap.add_argument("--population", type=int, default=POPULATION)
+    ap.add_argument("--other-faults", default="kept", choices=OTHER_FAULTS,
+                    help="kept: the candidates hold the record's other faults; searched "
+                         "(presets): every combination of rub and looseness as well")
     ap.add_argument("--starts", type=int, default=1,
                     help="searches per record: the twin's plus starts - 1 from a screen of "
                          "the whole box of ranges (each as costly as the twin's)")
@@ -102,7 +107,8 @@ def main(argv: list[str] | None = None) -> int:
     meta = ds.metadata.set_index("record_id", drop=False)
     decisions = model_outputs(args.run, ds, args.fault, args.snr).set_index("record_id")
     summary, tables = {"run": str(args.run), "fault": args.fault, "snr_db": args.snr,
-                       "measure": args.measure, "starts": args.starts, "groups": {}}, []
+                       "measure": args.measure, "starts": args.starts,
+                       "other_faults": args.other_faults, "groups": {}}, []
     t0 = time.perf_counter()
     for name, (ids, negatives) in groups(meta, args.fault).items():
         ids = ids[: args.n] if args.n else ids
@@ -115,7 +121,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{name}: {len(ids)} records ...", file=sys.stderr, flush=True)
         res = nuisance_dprime(ds, args.fault, ids, snr_db=args.snr,
                               generations=args.generations, population=args.population,
-                              measure=args.measure, starts=args.starts)
+                              measure=args.measure, starts=args.starts,
+                              other_faults=args.other_faults)
         res["group"] = name
         res["model_found"] = decisions.loc[res["record_id"], "pred"].to_numpy()
         tables.append(res)
@@ -135,6 +142,12 @@ def main(argv: list[str] | None = None) -> int:
             "ideal_accuracy_twin": ideal_accuracy(dt),
             "ideal_accuracy_nuisance": ideal_accuracy(dn),
         }
+        if "nearest_structure" in res:
+            own = [c for c in res if c.startswith("dprime_as_")]
+            summary["groups"][name]["nearest_structures"] = {
+                str(k): int(v) for k, v in res["nearest_structure"].value_counts().items()}
+            summary["groups"][name]["median_dprime_as"] = {
+                c.removeprefix("dprime_as_"): float(res[c].median()) for c in own}
     summary["seconds"] = round(time.perf_counter() - t0, 1)
     if args.out is not None and tables:
         pd.concat(tables, ignore_index=True).to_parquet(args.out)
@@ -156,6 +169,11 @@ def main(argv: list[str] | None = None) -> int:
               f"{g['ideal_recall_twin']:10.2f} {g['ideal_recall_nuisance']:10.2f} | "
               f"{g['model_balanced_accuracy']:9.2f} {g['ideal_accuracy_twin']:5.2f} "
               f"{g['ideal_accuracy_nuisance']:5.2f}")
+    for name, g in summary["groups"].items():
+        if "nearest_structures" in g:
+            print(f"{name}: nearest structure {g['nearest_structures']}; median d' per "
+                  "structure " + ", ".join(f"{k} {v:.1f}" for k, v in
+                                            g["median_dprime_as"].items()))
     return 0
 
 

@@ -85,7 +85,9 @@ def nuisance_evaluation(test: Dataset, model_dir: Path, settings: dict[str, Any]
                               generations=int(settings["generations"]),
                               population=int(settings["population"]),
                               seed=int(settings["seed"]), measure=str(settings["measure"]),
-                              starts=int(settings["starts"]), probe=probe, progress=step)
+                              starts=int(settings["starts"]), probe=probe,
+                              other_faults=str(settings.get("other_faults", "kept")),
+                              progress=step)
         done += ids.size
         found = decisions.loc[res["record_id"], fault].to_numpy()
         without = truth[fault].to_numpy() == 0
@@ -94,7 +96,9 @@ def nuisance_evaluation(test: Dataset, model_dir: Path, settings: dict[str, Any]
                                          alpha)
         tables.append(res.assign(fault=fault, model_found=found.astype(int)))
     summary = {"model": "feature", "snr_db": snr, "measure": str(settings["measure"]),
-               "starts": int(settings["starts"]), "generations": int(settings["generations"]),
+               "starts": int(settings["starts"]),
+               "other_faults": str(settings.get("other_faults", "kept")),
+               "generations": int(settings["generations"]),
                "population": int(settings["population"]), "probe": probe,
                "visible_dprime": VISIBLE_DPRIME, "labels": labels}
     table = pd.concat(tables, ignore_index=True) if tables else pd.DataFrame()

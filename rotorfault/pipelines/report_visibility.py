@@ -148,7 +148,10 @@ def _nuisance_section(metrics: Mapping) -> str:
         "records per fault against their twin (every other parameter exact) and against the "
         "nearest fault-free record found over the parameters a detector does not know (the "
         "unbalance, the supports, the damping, the other faults' parameters, each within the "
-        f"range the generator draws it from; {_int(nuis['starts'])} search(es) per record). "
+        f"range the generator draws it from; {_int(nuis['starts'])} search(es) per record; "
+        + ("every combination of the other faults' presence searched too). "
+           if nuis.get("other_faults") == "searched" else
+           "the other faults present as in the record). ") +
         "The nearest record's d' bounds what a detector that does not know them can reach; "
         f"'visible': d' &ge; {_num(nuis['visible_dprime'], 0)}. Ideal recall: an ideal "
         "observer's at the model's false-alarm rate. A model near the nearest-record ideal "

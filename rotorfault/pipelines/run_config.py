@@ -17,7 +17,7 @@ from ..simulate.config import ConfigError, GenerationConfig, parse_config
 from ..simulate.machine_config import parse_machine_generation
 from ..simulate.machine_description import MachineDescription
 from ..simulate.machine_sampling import MachineGenerationConfig
-from ..simulate.nuisance_visibility import MEASURES
+from ..simulate.nuisance_visibility import MEASURES, OTHER_FAULTS
 
 #: Models ``run`` can train.
 MODELS = ("feature", "cnn")
@@ -43,7 +43,8 @@ _FEATURE_PARAMS = {"max_iter", "learning_rate", "max_leaf_nodes", "l2_regulariza
                    "validation_fraction"}
 #: Keys of ``[evaluate.nuisance]`` and their defaults (``records = 0``: no search).
 NUISANCE_DEFAULTS = {"records": 0, "snr_db": 10.0, "starts": 1, "generations": 20,
-                     "population": 24, "measure": "contract", "seed": 0}
+                     "population": 24, "measure": "contract", "other_faults": "kept",
+                     "seed": 0}
 _CNN_PARAMS = {"width", "epochs", "batch_size", "learning_rate", "patience",
                "validation_fraction", "device", "n_revs", "denoise"}
 
@@ -248,7 +249,7 @@ def parse_run_config(raw: dict[str, Any], *, source: str = "<table>",
         raise ConfigError("evaluate.snr_db has repeated values")
     transient, transient_test = _transient_sets(raw, gen_table, name, seed, machine)
     return RunConfig(transient=transient, transient_test=transient_test, name=name, seed=seed,
-                     nuisance=_nuisance(ev.get("nuisance", {})),
+                     nuisance=_nuisance(ev.get("nuisance", {}), machine is not None),
                      generation=generation, test=test, probe=probe,
                      columns=columns, train_snr_db=train_snr, denoise=denoise,
                      train_clean_copy=clean_copy, train_snr_draws=draws,
@@ -261,7 +262,7 @@ def parse_run_config(raw: dict[str, Any], *, source: str = "<table>",
                      source=source)
 
 
-def _nuisance(table: Any) -> dict[str, Any] | None:
+def _nuisance(table: Any, machine: bool) -> dict[str, Any] | None:
     """``[evaluate.nuisance]``: the nuisance-searched d' of ``records`` test records per
     fault (:func:`~rotorfault.simulate.nuisance_dprime`), or None when ``records = 0``."""
     out = {**NUISANCE_DEFAULTS, **_params("evaluate.nuisance", table, set(NUISANCE_DEFAULTS))}
@@ -275,6 +276,12 @@ def _nuisance(table: Any) -> dict[str, Any] | None:
     if out["measure"] not in MEASURES:
         raise ConfigError(f"evaluate.nuisance.measure={out['measure']!r}; valid: "
                           f"{', '.join(MEASURES)}")
+    if out["other_faults"] not in OTHER_FAULTS:
+        raise ConfigError(f"evaluate.nuisance.other_faults={out['other_faults']!r}; valid: "
+                          f"{', '.join(OTHER_FAULTS)}")
+    if out["other_faults"] == "searched" and machine:
+        raise ConfigError("evaluate.nuisance.other_faults = \"searched\" is implemented for "
+                          "the presets; a machine run keeps \"kept\"")
     return out if out["records"] > 0 else None
 
 

@@ -203,6 +203,8 @@ def preset_candidate(record: dict[str, Any], nuisances: Sequence[Nuisance], x: n
 
 
 MEASURES = ("contract", "locked")
+#: What the candidates do with the record's other faults (see :func:`nuisance_dprime`).
+OTHER_FAULTS = ("kept", "searched")
 
 
 def _energy(measure: str) -> Callable[[np.ndarray, float, float], np.ndarray]:
@@ -347,6 +349,7 @@ class _Job:
     candidate: Callable[[np.ndarray], Any]
     simulate: Callable[[list, float], tuple[np.ndarray, np.ndarray]]
     speed_hz: float
+    added: Sequence[str] = ()    #: parameters of faults a structure adds (absolute values)
 
 
 def _machine_job(ds, cfg: MachineGenerationConfig, row: pd.Series, fault: str,
@@ -367,10 +370,16 @@ def _machine_job(ds, cfg: MachineGenerationConfig, row: pd.Series, fault: str,
                 record.omega / (2 * math.pi))
 
 
-def _preset_job(ds, cfg: GenerationConfig, row: pd.Series, fault: str, probe: str) -> _Job:
+def _preset_job(ds, cfg: GenerationConfig, row: pd.Series, fault: str, probe: str,
+                switches: dict[str, int] | None = None) -> _Job:
+    """``switches``: a structure of :mod:`.nuisance_structures` (None: the record's own)."""
     record = _preset_record(row)
     labels = {n: int(row[n]) for n in ("unbalance", "crack", "rub", "looseness")}
     nuis = preset_nuisances(cfg, record, labels, fault)
+    if switches is not None:
+        from .nuisance_structures import preset_structure
+
+        nuis, candidate, added = preset_structure(cfg, record, nuis, fault, switches)
     read = [CHANNELS.index(c) for c in (f"{probe}_x", f"{probe}_y")]
 
     def simulate(records: list, max_dt: float) -> tuple[np.ndarray, np.ndarray]:
@@ -380,8 +389,10 @@ def _preset_job(ds, cfg: GenerationConfig, row: pd.Series, fault: str, probe: st
         sig[[f["status"] != "ok" for f in res.facts]] = np.nan
         return sig, np.array([f["dt_s"] for f in res.facts], dtype=float)
 
-    return _Job(record, nuis, lambda x: preset_candidate(record, nuis, x, fault), simulate,
-                float(record["omega"]) / (2 * math.pi))
+    if switches is None:
+        candidate, added = (lambda x: preset_candidate(record, nuis, x, fault)), []
+    return _Job(record, nuis, candidate, simulate, float(record["omega"]) / (2 * math.pi),
+                added)
 
 
 def _target(ds, job: _Job, row: pd.Series, channels) -> tuple[np.ndarray, float]:
@@ -401,7 +412,7 @@ def _target(ds, job: _Job, row: pd.Series, channels) -> tuple[np.ndarray, float]
 def nuisance_dprime(dataset, fault: str, record_ids: Sequence[int] | None = None, *,
                     snr_db: float = 10.0, generations: int = GENERATIONS,
                     population: int = POPULATION, seed: int = 0, measure: str = "contract",
-                    starts: int = 1, probe: str | None = None,
+                    starts: int = 1, probe: str | None = None, other_faults: str = "kept",
                     progress: Callable[[int, int], None] | None = None) -> pd.DataFrame:
     """d' of ``fault`` against the nearest fault-free record over the unknown parameters.
 
@@ -428,6 +439,12 @@ def nuisance_dprime(dataset, fault: str, record_ids: Sequence[int] | None = None
         the twin's, the screen ``population * (starts - 1)`` simulations more).
     probe : str, optional
         The probe whose x and y d' reads (default: the dataset's first).
+    other_faults : {"kept", "searched"}
+        ``"kept"``: the candidates hold the record's other faults (their parameters
+        searched, their presence known).  ``"searched"`` (presets): every combination of
+        the presence of the other faults among rub and looseness is searched too
+        (:mod:`.nuisance_structures`; each as costly as the record's own), for a detector
+        that knows no label.
     progress : callable, optional
         ``progress(done, total)`` after each record.
 
@@ -439,7 +456,10 @@ def nuisance_dprime(dataset, fault: str, record_ids: Sequence[int] | None = None
         ``dprime_nuisance`` (the smallest found),
         ``n_evaluations`` and ``nuisance_<name>``: each parameter's value in the nearest
         record over its value in the faulty one (a difference for angles, phases and linear
-        parameters).
+        parameters).  With ``other_faults="searched"`` also ``dprime_as_<structure>`` (the
+        smallest d' of each structure, e.g. ``dprime_as_looseness0_rub1``),
+        ``nearest_structure`` and ``nearest_<name>``: the absolute values of the parameters
+        of a fault the nearest record adds.
     """
     from .dataset import Dataset, load_dataset
 
@@ -468,26 +488,57 @@ def nuisance_dprime(dataset, fault: str, record_ids: Sequence[int] | None = None
     if probe not in ds.probes:
         raise ValueError(f"unknown probe {probe!r}; valid: {', '.join(ds.probes)}")
     channels = (f"{probe}_x", f"{probe}_y")
-    make_job = _machine_job if isinstance(cfg, MachineGenerationConfig) else _preset_job
+    from .nuisance_structures import SWITCHED_FAULTS, preset_structures, structure_tag
+
+    machine = isinstance(cfg, MachineGenerationConfig)
+    if other_faults not in OTHER_FAULTS:
+        raise ValueError(f"other_faults={other_faults!r}; valid: {', '.join(OTHER_FAULTS)}")
+    if other_faults == "searched" and machine:
+        raise ValueError("other_faults='searched' is implemented for the presets' test sets "
+                         "(a machine's stator and pedestal come from its description)")
+    make_job = _machine_job if machine else _preset_job
     rows = []
     for done, rid in enumerate(ids, 1):
         row = meta.loc[int(rid)]
         job = make_job(ds, cfg, row, fault, probe)
         target, step = _target(ds, job, row, channels)
         power = np.array([float(row[f"signal_power_{c}"]) for c in channels])
+        structures: list[dict[str, int] | None] = [None]
+        own = {f: int(bool(row[{"rub": "stator_present", "looseness": "housing_free"}[f]]))
+               for f in SWITCHED_FAULTS if f != fault} if not machine else {}
+        if other_faults == "searched":
+            structures += preset_structures(job.record, fault)[1:]
+        out: dict[str, Any] = {"record_id": int(rid)}
+        best, n_total = None, 0
+        for k, switches in enumerate(structures):
+            jb = job if switches is None else _preset_job(ds, cfg, row, fault, probe, switches)
 
-        def simulate(X, job=job, step=step):
-            return job.simulate([job.candidate(x) for x in X], step)[0]
+            def simulate(X, jb=jb, step=step):
+                return jb.simulate([jb.candidate(x) for x in X], step)[0]
 
-        rng = np.random.default_rng(np.random.SeedSequence([seed, int(rid)]))
-        d_twin, d_min, x_best, n_eval = search_nuisance(
-            target, simulate, job.nuisances, fs=ds.fs, speed_hz=job.speed_hz,
-            noise_var=noise_sigma(power, snr_db) ** 2, generations=generations,
-            population=population, rng=rng, measure=measure, starts=int(starts))
-        out = {"record_id": int(rid), "dprime_twin": d_twin, "dprime_nuisance": d_min,
-               "n_evaluations": n_eval}
-        for n, v in zip(job.nuisances, x_best):
-            out[f"nuisance_{n.name}"] = math.exp(v - n.value) if n.log else v - n.value
+            key = [seed, int(rid)] + ([] if switches is None else [k])
+            d_first, d_min, x_best, n_eval = search_nuisance(
+                target, simulate, jb.nuisances, fs=ds.fs, speed_hz=jb.speed_hz,
+                noise_var=noise_sigma(power, snr_db) ** 2, generations=generations,
+                population=population, rng=np.random.default_rng(np.random.SeedSequence(key)),
+                measure=measure, starts=int(starts))
+            n_total += n_eval
+            if switches is None:
+                out["dprime_twin"] = d_first
+            tag = structure_tag(own if switches is None else switches)
+            if other_faults == "searched":
+                out[f"dprime_as_{tag}"] = d_min
+            if best is None or d_min < best[0]:
+                best = (d_min, jb, x_best, tag)
+        d_min, jb, x_best, tag = best
+        out.update(dprime_nuisance=d_min, n_evaluations=n_total)
+        if other_faults == "searched":
+            out["nearest_structure"] = tag
+        for n, v in zip(jb.nuisances, x_best):
+            if n.name in jb.added:                  # a fault the nearest record adds
+                out[f"nearest_{n.name}"] = math.exp(v) if n.log else float(v)
+            else:
+                out[f"nuisance_{n.name}"] = math.exp(v - n.value) if n.log else v - n.value
         rows.append(out)
         if progress is not None:
             progress(done, len(ids))

@@ -252,6 +252,7 @@ def test_builtin_configs_are_valid_and_vary_the_rotor_widely():
     ({"evaluate": {"nuisance": {"starts": 0}}}, "evaluate.nuisance.starts"),
     ({"evaluate": {"nuisance": {"measure": "orbit"}}}, "evaluate.nuisance.measure"),
     ({"evaluate": {"nuisance": {"record": 4}}}, "unknown parameter"),
+    ({"evaluate": {"nuisance": {"other_faults": "all"}}}, "evaluate.nuisance.other_faults"),
     ({"generate": {"n_records": -1}}, "n_records"),
     ({"name": "../x"}, "plain"),
 ])

@@ -219,3 +219,45 @@ def test_presets_records_are_searched_from_their_metadata(tmp_path, tiny_table):
         meta.loc[ids[:1]], "crack", 10.0, channels=("journal_x", "journal_y")), rtol=1e-4)
     with pytest.raises(ValueError, match="unknown probe 'shaft'"):
         nuisance_dprime(ds, "crack", ids[:1], generations=1, population=2, probe="shaft")
+
+
+def test_other_faults_searched_adds_structures_and_keeps_the_records_own(tmp_path, tiny_table):
+    """other_faults="searched": the record's own structure gives exactly the default search,
+    every other combination of rub and looseness is searched too, and the nearest d' is the
+    smallest of them; a structure that adds a stator places it as the sampler does."""
+    from rotorfault.simulate.config import parse_config
+    from rotorfault.simulate.nuisance_structures import preset_structure, preset_structures
+    from rotorfault.simulate.nuisance_visibility import _preset_record, preset_nuisances
+    from rotorfault.simulate.sampling import _free_orbit
+
+    cfg = parse_config({**tiny_table, "n_records": 16})
+    ds = generate_dataset(tmp_path / "p", cfg, visibility=True)
+    meta = ds.metadata.set_index("record_id", drop=False)
+    cracked = meta[meta["good"] & (meta["crack"] == 1) & meta["effect_energy_crack"].notna()
+                   & ~meta["stator_present"].astype(bool)]
+    rid = int(cracked.index[0])
+    kw = dict(generations=2, population=3)
+    kept = nuisance_dprime(ds, "crack", [rid], **kw)
+    both = nuisance_dprime(ds, "crack", [rid], other_faults="searched", **kw)
+    loose = int(bool(meta.loc[rid, "housing_free"]))
+    tags = [c for c in both if c.startswith("dprime_as_")]
+    assert len(tags) == 4
+    assert both[f"dprime_as_looseness{loose}_rub0"].iloc[0] == kept["dprime_nuisance"].iloc[0]
+    assert both["dprime_twin"].iloc[0] == kept["dprime_twin"].iloc[0]
+    assert both["dprime_nuisance"].iloc[0] == min(both[t].iloc[0] for t in tags)
+    assert both["n_evaluations"].iloc[0] == 4 * kept["n_evaluations"].iloc[0]
+    record = _preset_record(meta.loc[rid])
+    labels = {n: int(meta.loc[rid, n]) for n in ("unbalance", "crack", "rub", "looseness")}
+    own = preset_nuisances(cfg, record, labels, "crack")
+    switches = {"rub": 1, "looseness": loose}
+    assert preset_structures(record, "crack")[0] == {"rub": 0, "looseness": loose}
+    nuis, candidate, added = preset_structure(cfg, record, own, "crack", switches)
+    assert added == ["rub_clearance_ratio", "rub_stiffness", "rub_friction"]
+    x = np.array([n.value for n in nuis])
+    x[[n.name for n in nuis].index("rub_clearance_ratio")] = 0.5
+    rec = candidate(x)
+    r_static, r_free = _free_orbit(rec)
+    assert rec["rub"] and rec["crack_depth"] == 0.0
+    assert rec["rub_clearance"] == pytest.approx(r_static + 0.5 * (r_free - r_static))
+    with pytest.raises(ValueError, match="other_faults"):
+        nuisance_dprime(ds, "crack", [rid], other_faults="all", **kw)
