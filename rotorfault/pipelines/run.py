@@ -556,6 +556,14 @@ def summary_table(metrics: dict[str, Any]) -> str:
         text += "\na90 (d' at 90 % recall; ideal observer ~2.9): " + ", ".join(
             f"{lab} {'never' if r['a90'] is None else format(r['a90'], '.1f')}"
             f" (false alarms {r['false_alarm_rate']:.3f})" for lab, r in vis["labels"].items())
+    nuis = metrics.get("visibility_nuisance")
+    if nuis and nuis.get("labels"):
+        text += (f"\nnuisance-searched d' at {nuis['snr_db']:g} dB (median, twin -> nearest "
+                 "fault-free record; model recall vs the ideal's at its false alarms): "
+                 + "; ".join(f"{lab} {g['median_dprime_twin']:.1f} -> "
+                             f"{g['median_dprime_nuisance']:.1f}, recall "
+                             f"{g['model_recall']:.2f} vs {g['ideal_recall_nuisance']:.2f} "
+                             f"(n {g['n']})" for lab, g in nuis["labels"].items()))
     return text
 
 

@@ -12,7 +12,7 @@ from rotorfault.models.persistence import read_card
 from rotorfault.models.visibility import blind_bin_check
 from rotorfault.pipelines.cli import main
 from rotorfault.pipelines.report import SECTION_IDS
-from rotorfault.pipelines.run import run_pipeline
+from rotorfault.pipelines.run import run_pipeline, summary_table
 from rotorfault.pipelines.run_config import (
     builtin_run_config_path,
     load_run_config,
@@ -223,6 +223,8 @@ def test_nuisance_step_runs_alone_and_bounds_each_records_dprime(tiny_run, run_t
     saved = json.loads((root / "metrics.json").read_text())
     assert saved["visibility_nuisance"]["labels"].keys() == nuis["labels"].keys()
     assert "Against the nearest fault-free record" in (root / "report.html").read_text()
+    assert "nuisance-searched d' at 10 dB" in summary_table(res)
+    assert "nuisance-searched" not in summary_table(metrics)
     run_pipeline(parse_run_config(run_table()), root, log=lines.append, progress=False)
 
 def test_builtin_configs_are_valid_and_vary_the_rotor_widely():
