@@ -261,7 +261,7 @@ def search_nuisance(target: np.ndarray, simulate: Callable[[np.ndarray], np.ndar
     """
     if generations < 1 or population < 1:
         raise ValueError("generations and population must be >= 1")
-    if isinstance(starts, bool) or int(starts) != starts or starts < 1:
+    if isinstance(starts, bool) or not isinstance(starts, int | np.integer) or starts < 1:
         raise ValueError(f"starts={starts!r} must be an integer >= 1")
     energy = _energy(measure)
     x0 = np.array([n.value for n in nuisances], dtype=float)
@@ -276,8 +276,8 @@ def search_nuisance(target: np.ndarray, simulate: Callable[[np.ndarray], np.ndar
         return np.where(ok, (energy(diff, fs, speed_hz) / noise_var).sum(-1), np.inf)
 
     def local(x_start: np.ndarray, first: np.ndarray | None) -> tuple[np.ndarray, float]:
-        """One (1 + lambda) search from ``x_start``; ``first``: d^2 of the first
-        generation's candidates when already known (the twin's search)."""
+        """One (1 + lambda) search from ``x_start``; the d^2 of its first candidate (the
+        twin, in the first search) is written to ``first[0]`` when ``first`` is given."""
         step = FIRST_STEP * width
         best_x, best_d2 = x_start, math.inf
         for g in range(generations):
@@ -462,6 +462,7 @@ def nuisance_dprime(dataset, fault: str, record_ids: Sequence[int] | None = None
         of a fault the nearest record adds.
     """
     from .dataset import Dataset, load_dataset
+    from .nuisance_structures import SWITCHED_FAULTS, preset_structures, structure_tag
 
     ds = dataset if isinstance(dataset, Dataset) else load_dataset(dataset)
     cfg = ds.config
@@ -472,7 +473,7 @@ def nuisance_dprime(dataset, fault: str, record_ids: Sequence[int] | None = None
         raise ValueError(f"snr_db={snr_db} must be a finite number of dB")
     if int(generations) < 1 or int(population) < 1:
         raise ValueError("generations and population must be >= 1")
-    if isinstance(starts, bool) or int(starts) != starts or starts < 1:
+    if isinstance(starts, bool) or not isinstance(starts, int | np.integer) or starts < 1:
         raise ValueError(f"starts={starts!r} must be an integer >= 1")
     _energy(measure)
     meta = ds.metadata.set_index("record_id", drop=False)
@@ -488,8 +489,6 @@ def nuisance_dprime(dataset, fault: str, record_ids: Sequence[int] | None = None
     if probe not in ds.probes:
         raise ValueError(f"unknown probe {probe!r}; valid: {', '.join(ds.probes)}")
     channels = (f"{probe}_x", f"{probe}_y")
-    from .nuisance_structures import SWITCHED_FAULTS, preset_structures, structure_tag
-
     machine = isinstance(cfg, MachineGenerationConfig)
     if other_faults not in OTHER_FAULTS:
         raise ValueError(f"other_faults={other_faults!r}; valid: {', '.join(OTHER_FAULTS)}")
