@@ -9,8 +9,9 @@ Writes, in the run directory::
                             parameter offsets, the model's decision
     eval/nuisance.json      the summary that goes into metrics.json (``visibility_nuisance``)
 
-Costly (``generations * population * starts`` simulations per record, plus the screen's; the
-defaults take 23-29 s per 1 s lab-rig record on two cores), so off by default.
+Costly (``generations * population * starts`` simulations per record, plus the screen's, and
+twice or four times that with ``other_faults = "searched"``; the defaults take 23-29 s per 1 s
+lab-rig record on two cores), so off by default.
 """
 
 from __future__ import annotations
@@ -86,7 +87,7 @@ def nuisance_evaluation(test: Dataset, model_dir: Path, settings: dict[str, Any]
                               population=int(settings["population"]),
                               seed=int(settings["seed"]), measure=str(settings["measure"]),
                               starts=int(settings["starts"]), probe=probe,
-                              other_faults=str(settings.get("other_faults", "kept")),
+                              other_faults=str(settings["other_faults"]),
                               progress=step)
         done += ids.size
         found = decisions.loc[res["record_id"], fault].to_numpy()
@@ -97,7 +98,7 @@ def nuisance_evaluation(test: Dataset, model_dir: Path, settings: dict[str, Any]
         tables.append(res.assign(fault=fault, model_found=found.astype(int)))
     summary = {"model": "feature", "snr_db": snr, "measure": str(settings["measure"]),
                "starts": int(settings["starts"]),
-               "other_faults": str(settings.get("other_faults", "kept")),
+               "other_faults": str(settings["other_faults"]),
                "generations": int(settings["generations"]),
                "population": int(settings["population"]), "probe": probe,
                "visible_dprime": VISIBLE_DPRIME, "labels": labels}

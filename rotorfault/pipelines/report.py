@@ -45,7 +45,7 @@ from .report_transient import (
     transient_section,
     validate_transient,
 )
-from .report_visibility import validate_visibility, visibility_section
+from .report_visibility import validate_nuisance, validate_visibility, visibility_section
 
 #: The ``id`` of each section heading, in page order (the footer is ``<footer id="footer">``).
 SECTION_IDS = ("summary", "per-label", "exact-match-vs-snr", "visibility", "combinations",
@@ -138,6 +138,8 @@ def _validate(metrics, examples) -> None:
         validate_visibility("metrics['visibility']", metrics["visibility"])
     if metrics.get("transient") is not None:
         validate_transient("metrics['transient']", metrics["transient"])
+    if metrics.get("visibility_nuisance") is not None:
+        validate_nuisance("metrics['visibility_nuisance']", metrics["visibility_nuisance"])
     for mname, model in metrics["models"].items():
         at = f"metrics['models'][{mname!r}]"
         _require(at, model, _MODEL_KEYS)

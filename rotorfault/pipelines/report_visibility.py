@@ -46,6 +46,22 @@ def validate_visibility(where: str, vis) -> None:
         _require(f"{where}['exact_match_visible'][{key!r}]", row, ("exact_match", "n"))
 
 
+#: Keys of each fault's row of ``visibility_nuisance`` (:func:`~rotorfault.models.
+#: nuisance_summary.nuisance_summary`) that the report reads.
+_NUISANCE_KEYS = ("n", "median_dprime_twin", "median_dprime_nuisance", "share_visible_twin",
+                  "share_visible_nuisance", "model_false_alarm_rate", "model_recall",
+                  "ideal_recall_twin", "ideal_recall_nuisance")
+
+
+def validate_nuisance(where: str, nuis) -> None:
+    """Check a ``visibility_nuisance`` mapping of the metrics; raise ``ValueError`` naming the
+    key that is wrong."""
+    _require(where, nuis, {"snr_db": Real, "measure": str, "starts": Real,
+                           "visible_dprime": Real, "labels": dict})
+    for lab, row in nuis["labels"].items():
+        _require(f"{where}['labels'][{lab!r}]", row, dict.fromkeys(_NUISANCE_KEYS, Real))
+
+
 def _label_table(models: Mapping, labels: list[str]) -> str:
     head = ["fault"]
     groups: list[tuple[str, int]] = [("", 1)]
@@ -218,4 +234,4 @@ def _supplement_section(metrics: Mapping, labels: list[str], key: str, tag: str,
     return f"<h3>{_esc(title)}</h3>" + note + _table(head, rows)
 
 
-__all__ = ["validate_visibility", "visibility_section"]
+__all__ = ["validate_nuisance", "validate_visibility", "visibility_section"]

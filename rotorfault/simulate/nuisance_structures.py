@@ -26,25 +26,27 @@ from .config_values import Interval
 from .nuisance_visibility import Nuisance, _changed
 from .presets import get_preset
 from .sampling import _free_orbit
-from .visibility import VISIBILITY_FAULTS, twin_record
+from .visibility import _check_fault, twin_record
 
 #: Faults whose presence a structure may switch (the crack is the measured fault or kept).
 SWITCHED_FAULTS = ("rub", "looseness")
-#: Parameters of a rub a structure adds (the sampler's draws) and of a loose housing.
-ADDED_PARAMETERS = {"rub": ("rub_clearance_ratio", "rub_stiffness", "rub_friction"),
-                    "looseness": ("loose_kappa", "loose_gap")}
 
 
 def structure_tag(switches: dict[str, int]) -> str:
-    """Column-safe name of a structure, e.g. ``rub1_looseness0``."""
+    """Column-safe name of a structure, its faults in alphabetical order.
+
+    Examples
+    --------
+    >>> structure_tag({"rub": 1, "looseness": 0})
+    'looseness0_rub1'
+    """
     return "_".join(f"{k}{int(v)}" for k, v in sorted(switches.items()))
 
 
 def preset_structures(record: dict[str, Any], fault: str) -> list[dict[str, int]]:
     """Every combination of the presence of the faults other than ``fault`` that a structure
     switches, the record's own first."""
-    if fault not in VISIBILITY_FAULTS:
-        raise ValueError(f"unknown fault {fault!r}; valid: {', '.join(VISIBILITY_FAULTS)}")
+    _check_fault(fault)
     others = [f for f in SWITCHED_FAULTS if f != fault]
     own = {f: int(bool(record[f])) for f in others}
     combos = [dict(zip(others, c)) for c in itertools.product((0, 1), repeat=len(others))]
@@ -126,5 +128,4 @@ def preset_structure(cfg: GenerationConfig, record: dict[str, Any], kept: Sequen
     return nuis, candidate, added_names
 
 
-__all__ = ["ADDED_PARAMETERS", "SWITCHED_FAULTS", "preset_structure", "preset_structures",
-           "structure_tag"]
+__all__ = ["SWITCHED_FAULTS", "preset_structure", "preset_structures", "structure_tag"]

@@ -462,7 +462,7 @@ def nuisance_dprime(dataset, fault: str, record_ids: Sequence[int] | None = None
         of a fault the nearest record adds.
     """
     from .dataset import Dataset, load_dataset
-    from .nuisance_structures import SWITCHED_FAULTS, preset_structures, structure_tag
+    from .nuisance_structures import preset_structures, structure_tag
 
     ds = dataset if isinstance(dataset, Dataset) else load_dataset(dataset)
     cfg = ds.config
@@ -502,11 +502,10 @@ def nuisance_dprime(dataset, fault: str, record_ids: Sequence[int] | None = None
         job = make_job(ds, cfg, row, fault, probe)
         target, step = _target(ds, job, row, channels)
         power = np.array([float(row[f"signal_power_{c}"]) for c in channels])
-        structures: list[dict[str, int] | None] = [None]
-        own = {f: int(bool(row[{"rub": "stator_present", "looseness": "housing_free"}[f]]))
-               for f in SWITCHED_FAULTS if f != fault} if not machine else {}
+        own, *others = preset_structures(job.record, fault) if not machine else [{}]
+        structures: list[dict[str, int] | None] = [None]     # None: the record's own
         if other_faults == "searched":
-            structures += preset_structures(job.record, fault)[1:]
+            structures += others
         out: dict[str, Any] = {"record_id": int(rid)}
         best, n_total = None, 0
         for k, switches in enumerate(structures):

@@ -268,3 +268,29 @@ def test_bad_visibility_raises_value_error_naming_the_key(tmp_path, drop, key):
     m["models"]["feature"]["visibility"] = vis
     with pytest.raises(ValueError, match=repr(key)):
         render_report(m, _examples(), tmp_path / "r.html")
+
+
+def _nuisance_metrics() -> dict:
+    row = {"n": 8, "median_dprime_twin": 11.8, "median_dprime_nuisance": 3.3,
+           "share_visible_twin": 0.75, "share_visible_nuisance": 0.5,
+           "model_false_alarm_rate": 0.47, "model_recall": 0.62, "ideal_recall_twin": 1.0,
+           "ideal_recall_nuisance": 0.88}
+    return {"model": "feature", "snr_db": 10.0, "measure": "contract", "starts": 4,
+            "other_faults": "searched", "visible_dprime": 3.0, "labels": {"crack": row}}
+
+
+def test_nuisance_table_shows_both_ideals_and_bad_keys_are_named(tmp_path):
+    m = _metrics()
+    m["models"]["feature"]["visibility"] = _visibility()
+    m["visibility"] = {"model": "feature", **_visibility()}
+    m["visibility_nuisance"] = _nuisance_metrics()
+    text = render_report(m, _examples(), tmp_path / "r.html").read_text(encoding="utf-8")
+    section = text.split('<h2 id="visibility">')[1].split("<h2 ")[0]
+    table = section.split("Against the nearest fault-free record")[1]
+    assert "11.8" in table and "3.3" in table and "0.880" in table and "0.620" in table
+    assert "4 search(es) per record" in table and "presence searched too" in table
+    bad = _nuisance_metrics()
+    del bad["labels"]["crack"]["ideal_recall_nuisance"]
+    m["visibility_nuisance"] = bad
+    with pytest.raises(ValueError, match="ideal_recall_nuisance"):
+        render_report(m, _examples(), tmp_path / "r2.html")
