@@ -143,11 +143,11 @@ def main(argv: list[str] | None = None) -> int:
             "ideal_accuracy_nuisance": ideal_accuracy(dn),
         }
         if "nearest_structure" in res:
-            own = [c for c in res if c.startswith("dprime_as_")]
+            per_structure = [c for c in res if c.startswith("dprime_as_")]
             summary["groups"][name]["nearest_structures"] = {
                 str(k): int(v) for k, v in res["nearest_structure"].value_counts().items()}
             summary["groups"][name]["median_dprime_as"] = {
-                c.removeprefix("dprime_as_"): float(res[c].median()) for c in own}
+                c.removeprefix("dprime_as_"): float(res[c].median()) for c in per_structure}
     summary["seconds"] = round(time.perf_counter() - t0, 1)
     if args.out is not None and tables:
         pd.concat(tables, ignore_index=True).to_parquet(args.out)

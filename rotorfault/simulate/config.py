@@ -144,6 +144,11 @@ class GenerationConfig:
         """Speed rule of ``preset`` (its own, else the default ``*`` rule)."""
         return self.speed.get(preset, self.speed["*"])
 
+    def base_values(self, preset: str) -> dict[str, Any]:
+        """The record values of ``preset`` with the config's overrides (before any
+        ``randomise`` factor)."""
+        return {**get_preset(preset).values, **self.overrides}
+
     def to_dict(self) -> dict[str, Any]:
         """Plain-JSON form (stored with the dataset); a steady config has no ``transient``
         key, so its fingerprint is the one it had before transient datasets existed."""
@@ -421,7 +426,7 @@ def _check_preset_ranges(cfg: GenerationConfig) -> None:
     from .parameters import validate_record
 
     for preset in cfg.presets:
-        base = {**get_preset(preset).values, **cfg.overrides}
+        base = cfg.base_values(preset)
         for corner in ("low", "high"):
             values = dict(base)
             for key, interval in cfg.randomise.items():

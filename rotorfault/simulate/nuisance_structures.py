@@ -24,7 +24,6 @@ import numpy as np
 from .config import GenerationConfig
 from .config_values import Interval
 from .nuisance_visibility import Nuisance, _changed
-from .presets import get_preset
 from .sampling import _free_orbit
 from .visibility import _check_fault, twin_record
 
@@ -54,8 +53,9 @@ def preset_structures(record: dict[str, Any], fault: str) -> list[dict[str, int]
 
 
 def _added(cfg: GenerationConfig, base: dict[str, Any], fault: str) -> list[Nuisance]:
-    """Nuisances of a fault a structure adds, each starting mid-range (search
-    coordinates)."""
+    """Nuisances of a fault a structure adds, each starting mid-range in search coordinates
+    (not :func:`~.nuisance_visibility._interval`, which starts at a value in natural units:
+    its log of the geometric middle can differ from the middle of the logs in the last bit)."""
 
     def mid(name: str, iv: Interval, scale: float = 1.0) -> Nuisance:
         lo, hi = iv.low * scale, iv.high * scale
@@ -99,7 +99,7 @@ def preset_structure(cfg: GenerationConfig, record: dict[str, Any], kept: Sequen
     added : list of str
         Names of the added faults' parameters (their values are absolute, not offsets).
     """
-    base = {**get_preset(record["preset"]).values, **cfg.overrides}
+    base = cfg.base_values(record["preset"])
     removed = [f for f, on in switches.items() if not on and record[f]]
     adds = [f for f, on in switches.items() if on and not record[f]]
     prefix = {"rub": "rub_", "looseness": "loose_"}

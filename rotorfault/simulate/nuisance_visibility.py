@@ -44,7 +44,6 @@ from .machine_records import simulate_machine_records
 from .machine_reduction import MachineRecord
 from .machine_sampling import MachineGenerationConfig, sample_machine_scenario
 from .machine_visibility import machine_twin
-from .presets import get_preset
 from .records import CHANNELS, make_record, simulate_records
 from .visibility import _check_fault, effect_energy, noise_sigma, twin_record
 
@@ -174,7 +173,7 @@ def preset_nuisances(cfg: GenerationConfig, record: dict[str, Any], labels: dict
            Nuisance("unbalance_phase", float(record["unbalance_phase"]),
                     float(record["unbalance_phase"]) - math.pi,
                     float(record["unbalance_phase"]) + math.pi)]
-    base = {**get_preset(record["preset"]).values, **cfg.overrides}
+    base = cfg.base_values(record["preset"])
     for key, iv in sorted(cfg.randomise.items()):
         out.append(_interval(key, float(record[key]), iv, float(base[key])))
     if record["rub"] and fault != "rub":
