@@ -31,7 +31,12 @@ records at 10 kHz after a 0.5 s transient from the warm start.  Prints records/s
 machine integrator at B = 1 and 32 (and the same 32 records as run-ups from 0.7 to 1.3 times
 their speed in the same 1 s) beside per-record ``solve_ivp`` (DOP853, rtol 1e-9) of the
 same reduced equations with the compiled right-hand side, and the largest relative 1X/2X
-difference between the two (lines above 1 % of 1X).
+difference between the two (lines above 1 % of 1X).  A record settles with a coarse step
+(the longest RK4-stable multiple of its step, at least 32 per revolution) until its last
+0.3 s; the same 32 records settled with every step their own are timed beside it (the
+baseline, with the largest difference of the two records relative to the signal's RMS), and
+the reference integration runs the whole start at tight tolerance, so its 1X/2X difference
+includes what the coarse start leaves.
 """
 
 from __future__ import annotations
@@ -251,6 +256,14 @@ def machine_main(quick: bool) -> dict:
     res = simulate_machine_records(machine, batch, duration_s=DURATION, transient_s=transient)
     rates[len(batch)] = len(batch) / (time.perf_counter() - t)
     simulated_s = float(np.mean([f["t0_s"] for f in res.facts])) + DURATION
+    t = time.perf_counter()          # the same settling, every step the record's own
+    fine = simulate_machine_records(machine, batch, duration_s=DURATION, transient_s=transient,
+                                    settle_dt=1e-12)
+    fine_rate = len(batch) / (time.perf_counter() - t)
+    coarse_diff = max(float(np.sqrt(np.mean((a - b) ** 2)) / np.sqrt(np.mean(
+        (b - b.mean(-1, keepdims=True)) ** 2))) for a, b in zip(res.signals, fine.signals)
+        if np.all(np.isfinite(a)) and np.all(np.isfinite(b)))
+    factors = sorted({round(f["settle_dt_s"] / f["dt_s"]) for f in res.facts})
     t = time.perf_counter()          # the same records with no settling beyond the 0.5 s
     simulate_machine_records(machine, batch, duration_s=DURATION, transient_s=transient,
                              settle=False)
@@ -273,6 +286,9 @@ def machine_main(quick: bool) -> dict:
             "machine_run_up_records_per_s": round(ramp_rate, 2),
             "machine_simulated_s_per_record": round(simulated_s, 3),
             "machine_records_per_s_without_settling": round(unsettled_rate, 2),
+            "machine_records_per_s_fine_settling": round(fine_rate, 2),
+            "machine_coarse_settle_factors": factors,
+            "machine_coarse_vs_fine_max_rel_rms": coarse_diff,
             "machine_max_rel_amp_diff": max(diffs), "threads": numba.get_num_threads()}
 
 
@@ -300,6 +316,11 @@ def print_machine(out: dict) -> None:
     for b, r in out["machine_records_per_s_by_batch"].items():
         print(f"{'batched machine RK4, B = ' + b:34s} {r:10.2f}")
     largest = list(out["machine_records_per_s_by_batch"])[-1]
+    print(f"{'  the same, every step fine, B = ' + largest:34s} "
+          f"{out['machine_records_per_s_fine_settling']:10.2f}   (baseline: settling with the "
+          f"record's step, not {'/'.join(map(str, out['machine_coarse_settle_factors']))} "
+          f"times it; largest difference {out['machine_coarse_vs_fine_max_rel_rms']:.1e} "
+          "of the signal's RMS)")
     print(f"{'  the same, 0.5 s + 1 s each, B = ' + largest:34s} "
           f"{out['machine_records_per_s_without_settling']:10.2f}   (no settling: the "
           "integrator's speed)")

@@ -254,7 +254,7 @@ def _machine_state_bad(s, rows_probe, limit, r):
 def _machine_kernel(state0, params, stiff, damp, gyro, f0, unb_c, unb_s, rows_probe,
                     rows_film, film, rows_rub, rows_loose, rows_crack, crack_k, rows_fluid,
                     fluid, dt, n_transient, q, taps_bank, n_out, signals, poincare, stats,
-                    profiles):
+                    profiles, coarse, n_coarse):
     n_rec = state0.shape[0]
     r = stiff.shape[1]
     n_probe = rows_probe.shape[1]
@@ -287,7 +287,17 @@ def _machine_kernel(state0, params, stiff, damp, gyro, f0, unb_c, unb_s, rows_pr
         status = STATUS_OK
         fail_time = -1.0
         n_pre = n_transient[b] - half
-        for i in range(n_pre):
+        # coarse settling: steps of m h over the first m n_coarse fine steps' time
+        m = coarse[b]
+        big = m * h
+        for i in range(n_coarse[b]):
+            _rk4_machine_step((i * m) * h, s, p, big, prof, *args, k1, k2, k3, k4, tmp, work)
+            if i % 64 == 0:
+                status = _machine_state_bad(s, rows_probe[b], limit, r)
+                if status != STATUS_OK:
+                    fail_time = ((i + 1) * m) * h
+                    break
+        for i in range(n_coarse[b] * m if status == STATUS_OK else n_pre, n_pre):
             _rk4_machine_step(i * h, s, p, h, prof, *args, k1, k2, k3, k4, tmp, work)
             if i % 64 == 0:
                 status = _machine_state_bad(s, rows_probe[b], limit, r)
@@ -464,6 +474,13 @@ def integrate_machine_batch(records: list[ReducedRecord], params: np.ndarray, pl
     poincare = np.full((n_rec, n_rev, 4), np.nan)
     stats = np.zeros((n_rec, N_MACHINE_STATS))
     state0 = _stack(records, "state0")
+    coarse = np.ones(n_rec, dtype=np.int64) if plan.coarse is None else plan.coarse
+    n_coarse = np.zeros(n_rec, dtype=np.int64) if plan.n_coarse is None else plan.n_coarse
+    coarse = np.ascontiguousarray(coarse, dtype=np.int64)
+    n_coarse = np.ascontiguousarray(n_coarse, dtype=np.int64)
+    if coarse.shape != (n_rec,) or n_coarse.shape != (n_rec,) or np.any(coarse < 1) or np.any(
+            coarse * n_coarse > plan.n_transient - FIR_HALF_TAPS_PER_Q * plan.q):
+        raise ValueError("the plan's coarse steps must lie inside each record's transient")
     _machine_kernel(state0, params, np.ascontiguousarray(stiff), np.ascontiguousarray(damp),
                     np.ascontiguousarray(gyro), _stack(records, "constant_force"),
                     _stack(records, "unbalance_cos"), _stack(records, "unbalance_sin"),
@@ -473,5 +490,5 @@ def integrate_machine_batch(records: list[ReducedRecord], params: np.ndarray, pl
                     _stack(records, "rows_crack"), _stack(records, "crack_element"),
                     _stack(records, "rows_fluid"), _stack(records, "fluid"), plan.dt,
                     plan.n_transient, plan.q, bank, plan.n_out, signals, poincare, stats,
-                    profiles)
+                    profiles, coarse, n_coarse)
     return MachineBatchResult(signals, poincare, stats, plan.n_transient * plan.dt, plan)

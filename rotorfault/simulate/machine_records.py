@@ -41,7 +41,7 @@ from .records import (
     efold_settle_time,
     unsettled,
 )
-from .step_plan import plan_steps
+from .step_plan import plan_steps, with_coarse_settling
 
 #: Integration defaults of machine records.
 STEPS_PER_REV = 128
@@ -50,6 +50,11 @@ TRANSIENT_S = 0.5
 #: Longest start a record settles for by its slowest mode's decay, or by the retries of a
 #: record that still drifts (s), unless its ``transient_s`` asks for more.
 MAX_SETTLE_S = 10.0
+#: Last part (s) of a settling start integrated with the record's own step; before it, a start
+#: settles with the longest step within RK4's stability limit that keeps at least
+#: ``COARSE_STEPS_PER_REV`` steps per revolution (:func:`~.step_plan.with_coarse_settling`).
+FINE_SETTLE_S = 0.3
+COARSE_STEPS_PER_REV = 32
 LIMIT_ECCENTRICITY = 0.95
 LIMIT_DISPLACEMENT_M = 0.05
 
@@ -177,7 +182,8 @@ def simulate_machine_records(machine: MachineDescription, records: list[MachineR
                              n_modes: int | None = None,
                              steps_per_rev: float = STEPS_PER_REV,
                              max_dt: float | np.ndarray = MAX_DT_S,
-                             outputs: str = "probes", settle: bool = True
+                             outputs: str = "probes", settle: bool = True,
+                             settle_dt: float | np.ndarray | None = None
                              ) -> MachineSimulationResult:
     """Integrate machine records to steady state and sample their probes.
 
@@ -208,6 +214,13 @@ def simulate_machine_records(machine: MachineDescription, records: list[MachineR
         stator whose Poincare samples still drift (:func:`~.records.unsettled`; the presets'
         rule).  False: discard exactly ``transient_s`` (twins of records, which must settle
         as their records did).
+    settle_dt : float or ndarray of shape (B,), optional
+        Step (s) of the discarded start before its last :data:`FINE_SETTLE_S` (rounded down
+        to a multiple of the record's step, at most its RK4 stability limit; a record's fact
+        ``settle_dt_s``, for its twin).
+        Default: with ``settle``, the longest multiple within the RK4 stability limit of the
+        record's linearised reduced model (rub contact engaged) that keeps
+        :data:`COARSE_STEPS_PER_REV` steps per revolution; without, the record's step.
 
     Returns
     -------
@@ -245,11 +258,22 @@ def simulate_machine_records(machine: MachineDescription, records: list[MachineR
     if settle:
         transient = settle_times(reduced, omega, transient)
     step_cap = np.minimum(step_cap, stable)
+    if settle_dt is not None:
+        coarse_dt = np.broadcast_to(np.asarray(settle_dt, dtype=float), (len(records),))
+        if not np.all(np.isfinite(coarse_dt) & (coarse_dt > 0)):
+            raise ValueError(f"settle_dt={settle_dt} must be > 0 s (one value or one per record)")
+        coarse_dt = np.minimum(coarse_dt, stable)     # a twin may be stiffer than its record
+    elif settle:
+        coarse_dt = np.minimum(stable, 2.0 * np.pi / (COARSE_STEPS_PER_REV * omega))
+    else:
+        coarse_dt = None
     channels = machine_channels(machine, outputs)
 
     def integrate(idx: list[int], discard: np.ndarray) -> tuple[np.ndarray, list[dict]]:
         plan = plan_steps(omega[idx], fs, duration_s, discard, steps_per_rev=steps_per_rev,
                           max_dt=step_cap[idx])
+        if coarse_dt is not None:
+            plan = with_coarse_settling(plan, coarse_dt[idx], FINE_SETTLE_S)
         res = integrate_machine_batch([reduced[b] for b in idx], params[idx], plan)
         facts = [_steady_facts(res, k, records[b], len(channels) // 2, plan, float(discard[k]),
                                n) for k, b in enumerate(idx)]
@@ -300,6 +324,7 @@ def _steady_facts(res, k: int, record: MachineRecord, n_probe: int, plan, transi
         "t0_s": float(res.t0[k]),
         "omega": float(record.omega),
         "dt_s": float(plan.dt[k]),
+        "settle_dt_s": float(plan.dt[k] * (1 if plan.coarse is None else plan.coarse[k])),
         "q": int(plan.q[k]),
         "n_modes": n_modes,
         "transient_s": transient_s,

@@ -95,7 +95,8 @@ def machine_fault_effects(machine: MachineDescription, records: Sequence[Machine
                       for b, f, _ in items],
             fs=fs, duration_s=duration_s,
             transient_s=np.array([facts[b]["transient_s"] for b, _, _ in items]),
-            max_dt=np.array([dt for _, _, dt in items]), n_modes=n_modes, settle=False)
+            max_dt=np.array([dt for _, _, dt in items]), n_modes=n_modes, settle=False,
+            settle_dt=np.array([facts[b].get("settle_dt_s", dt) for b, _, dt in items]))
         return sim.signals, sim.facts
 
     def energy(b, diff):

@@ -358,6 +358,8 @@ def _machine_job(ds, cfg: MachineGenerationConfig, row: pd.Series, fault: str,
     nuis = machine_nuisances(cfg, record, labels, fault)
     kw = dict(fs=ds.fs, duration_s=cfg.duration_s, transient_s=float(row["transient_s"]),
               settle=False, n_modes=int(row["n_modes"]))
+    if math.isfinite(float(row.get("settle_dt_s", math.nan))):   # settled as its record
+        kw["settle_dt"] = float(row["settle_dt_s"])
 
     def simulate(records: list, max_dt: float) -> tuple[np.ndarray, np.ndarray]:
         res = simulate_machine_records(cfg.machine, records, max_dt=max_dt, **kw)

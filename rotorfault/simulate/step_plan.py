@@ -4,7 +4,7 @@ lead-in steps) and the anti-alias filter it decimates through; shared by the 4-D
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.signal import firwin
@@ -42,6 +42,10 @@ class StepPlan:
     ``n_transient + n_lead`` steps before the window, so a record can settle for longer or
     shorter than ``t0`` while the window keeps its times and phase; None means no lead (the
     integration starts at ``t = 0``).
+
+    ``coarse[b]`` and ``n_coarse[b]`` (machine records, :func:`with_coarse_settling`): the
+    first ``n_coarse`` steps of record ``b`` are of ``coarse dt`` each, covering the first
+    ``coarse n_coarse`` fine steps' time; None means every step is ``dt``.
     """
 
     dt: np.ndarray
@@ -50,6 +54,8 @@ class StepPlan:
     n_out: int
     fs: float
     n_lead: np.ndarray | None = None
+    coarse: np.ndarray | None = None
+    n_coarse: np.ndarray | None = None
 
     @property
     def lead(self) -> np.ndarray:
@@ -68,6 +74,46 @@ class StepPlan:
     def n_settle(self) -> np.ndarray:
         """Steps integrated before the kept window (``n_transient + n_lead``)."""
         return self.n_transient + self.lead
+
+
+def with_coarse_settling(plan: StepPlan, coarse_dt, fine_s) -> StepPlan:
+    """``plan`` settling with a longer step where its output is not sampled.
+
+    The discarded start of a record, except its last ``fine_s`` seconds and the filter's
+    lead-in, is integrated in steps of ``m dt``, ``m`` the largest integer with
+    ``m dt <= coarse_dt``.  The start only has to ring down: its slow modes, which set how
+    long that takes, come out as accurately as with ``dt`` (RK4's error grows as the fourth
+    power of step times frequency), and its fast ones, which the longer step gets wrong, die
+    out within the fine tail.  ``m = 1`` leaves the plan's arithmetic exactly as it was.
+
+    Parameters
+    ----------
+    plan : StepPlan
+        Without a lead (``n_lead`` None).
+    coarse_dt : float or ndarray of shape (B,)
+        Longest step (s) each record may settle with (within its RK4 stability limit).
+    fine_s : float or ndarray of shape (B,)
+        Time (s) before the window that is integrated with ``dt`` all the same.
+
+    Examples
+    --------
+    >>> plan = plan_steps(np.array([100.0]), 5120.0, 1.0, 3.0, steps_per_rev=128, max_dt=1e-4)
+    >>> out = with_coarse_settling(plan, 3.2e-4, 0.3)
+    >>> int(out.coarse[0]), int(out.n_coarse[0])
+    (3, 9205)
+    """
+    if plan.n_lead is not None:
+        raise ValueError("coarse settling needs a plan without a lead")
+    longest = np.broadcast_to(np.asarray(coarse_dt, dtype=float), plan.dt.shape)
+    fine = np.broadcast_to(np.asarray(fine_s, dtype=float), plan.dt.shape)
+    if not np.all(np.isfinite(longest) & (longest > 0)):
+        raise ValueError("coarse_dt must be finite and positive")
+    if not np.all(np.isfinite(fine) & (fine >= 0)):
+        raise ValueError("fine_s must be finite and >= 0")
+    coarse = np.maximum(np.floor(longest / plan.dt + 1e-9), 1).astype(np.int64)
+    n_fine = np.round(fine / plan.dt).astype(np.int64) + FIR_HALF_TAPS_PER_Q * plan.q
+    n_coarse = np.where(coarse > 1, np.maximum(plan.n_transient - n_fine, 0) // coarse, 0)
+    return replace(plan, coarse=coarse, n_coarse=n_coarse.astype(np.int64))
 
 
 def plan_steps(omega, fs: float, duration_s: float, transient_s, *, steps_per_rev,
@@ -138,4 +184,4 @@ def plan_steps(omega, fs: float, duration_s: float, transient_s, *, steps_per_re
 
 
 __all__ = ["FIR_HALF_TAPS_PER_Q", "PASSBAND_FRACTION", "StepPlan", "anti_alias_taps",
-           "plan_steps"]
+           "plan_steps", "with_coarse_settling"]
