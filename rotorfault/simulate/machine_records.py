@@ -218,9 +218,10 @@ def simulate_machine_records(machine: MachineDescription, records: list[MachineR
         Step (s) of the discarded start before its last :data:`FINE_SETTLE_S` (rounded down
         to a multiple of the record's step, at most its RK4 stability limit; a record's fact
         ``settle_dt_s``, for its twin).
-        Default: with ``settle``, the longest multiple within the RK4 stability limit of the
-        record's linearised reduced model (rub contact engaged) that keeps
-        :data:`COARSE_STEPS_PER_REV` steps per revolution; without, the record's step.
+        Default: with ``settle``, for a record with a nonlinear law (whose start is not its
+        steady state), the longest multiple within the RK4 stability limit of the record's
+        linearised reduced model (rub contact engaged) that keeps
+        :data:`COARSE_STEPS_PER_REV` steps per revolution; otherwise the record's step.
 
     Returns
     -------
@@ -263,8 +264,10 @@ def simulate_machine_records(machine: MachineDescription, records: list[MachineR
         if not np.all(np.isfinite(coarse_dt) & (coarse_dt > 0)):
             raise ValueError(f"settle_dt={settle_dt} must be > 0 s (one value or one per record)")
         coarse_dt = np.minimum(coarse_dt, stable)     # a twin may be stiffer than its record
-    elif settle:
-        coarse_dt = np.minimum(stable, 2.0 * np.pi / (COARSE_STEPS_PER_REV * omega))
+    elif settle:        # a linear record starts on its steady state: nothing to ring down
+        coarse_dt = np.where([_nonlinear(r) for r in reduced],
+                             np.minimum(stable, 2.0 * np.pi / (COARSE_STEPS_PER_REV * omega)),
+                             0.0)
     else:
         coarse_dt = None
     channels = machine_channels(machine, outputs)

@@ -91,7 +91,8 @@ def with_coarse_settling(plan: StepPlan, coarse_dt, fine_s) -> StepPlan:
     plan : StepPlan
         Without a lead (``n_lead`` None).
     coarse_dt : float or ndarray of shape (B,)
-        Longest step (s) each record may settle with (within its RK4 stability limit).
+        Longest step (s) each record may settle with (within its RK4 stability limit); 0 or
+        at most ``dt``: none.
     fine_s : float or ndarray of shape (B,)
         Time (s) before the window that is integrated with ``dt`` all the same.
 
@@ -106,8 +107,8 @@ def with_coarse_settling(plan: StepPlan, coarse_dt, fine_s) -> StepPlan:
         raise ValueError("coarse settling needs a plan without a lead")
     longest = np.broadcast_to(np.asarray(coarse_dt, dtype=float), plan.dt.shape)
     fine = np.broadcast_to(np.asarray(fine_s, dtype=float), plan.dt.shape)
-    if not np.all(np.isfinite(longest) & (longest > 0)):
-        raise ValueError("coarse_dt must be finite and positive")
+    if not np.all(np.isfinite(longest) & (longest >= 0)):
+        raise ValueError("coarse_dt must be finite and >= 0")
     if not np.all(np.isfinite(fine) & (fine >= 0)):
         raise ValueError("fine_s must be finite and >= 0")
     coarse = np.maximum(np.floor(longest / plan.dt + 1e-9), 1).astype(np.int64)

@@ -45,7 +45,8 @@ def test_the_plan_settles_coarse_up_to_the_fine_tail():
     # a step no longer than the record's: no coarse steps
     same = with_coarse_settling(plan, plan.dt, 0.3)
     assert same.coarse.tolist() == [1, 1] and same.n_coarse.tolist() == [0, 0]
-    for bad in (dict(coarse_dt=0.0, fine_s=0.3), dict(coarse_dt=1e-4, fine_s=-1.0),
+    assert with_coarse_settling(plan, 0.0, 0.3).n_coarse.tolist() == [0, 0]
+    for bad in (dict(coarse_dt=-1e-4, fine_s=0.3), dict(coarse_dt=1e-4, fine_s=-1.0),
                 dict(coarse_dt=math.nan, fine_s=0.3)):
         with pytest.raises(ValueError, match="coarse_dt|fine_s"):
             with_coarse_settling(plan, **bad)
@@ -94,6 +95,9 @@ def test_a_coarse_start_leaves_the_window_as_a_fine_one_would():
         scale = np.sqrt(np.mean((sig - sig.mean(-1, keepdims=True)) ** 2))
         assert np.sqrt(np.mean((coarse.signals[k] - sig) ** 2)) < 1e-5 * scale
     assert coarse.facts[1]["contact_fraction"] > 0.05            # the rub is engaged
+    # a linear record starts on its steady state and keeps every step its own
+    plain = simulate_machine_records(RIG, [free], fs=5120.0, duration_s=0.5, transient_s=1.0)
+    assert plain.facts[0]["settle_dt_s"] == plain.facts[0]["dt_s"]
     assert FINE_SETTLE_S < coarse.facts[0]["transient_s"]
 
 
