@@ -217,7 +217,7 @@ def simulate_machine_records(machine: MachineDescription, records: list[MachineR
     settle_dt : float or ndarray of shape (B,), optional
         Step (s) of the discarded start before its last :data:`FINE_SETTLE_S` (rounded down
         to a multiple of the record's step, at most its RK4 stability limit; a record's fact
-        ``settle_dt_s``, for its twin).
+        ``settle_dt_s``, for its twin; at most the record's step: every step its own).
         Default: with ``settle``, for a record with a nonlinear law (whose start is not its
         steady state), the longest multiple within the RK4 stability limit of the record's
         linearised reduced model (rub contact engaged) that keeps
