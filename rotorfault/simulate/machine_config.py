@@ -125,10 +125,15 @@ def parse_machine_generation(raw: dict[str, Any], machine: MachineDescription, *
     crack = _section(raw, "crack")
     for key, choices in (("model", BREATHING_MODELS), ("reference", BREATHING_REFERENCES)):
         if key in crack:
-            if crack[key] not in choices:
-                raise ConfigError(f"generate.crack.{key}={crack[key]!r}; valid: "
-                                  f"{', '.join(choices)}")
-            out[f"crack_{key}"] = crack[key]
+            value = crack[key]
+            many = key == "model" and isinstance(value, list)    # drawn per cracked record
+            names = value if many else [value]
+            if (not names or len(set(map(str, names))) != len(names)
+                    or any(not isinstance(v, str) or v not in choices for v in names)):
+                raise ConfigError(f"generate.crack.{key}={value!r}; valid: "
+                                  f"{', '.join(choices)}"
+                                  + (" (or a list of distinct ones)" if key == "model" else ""))
+            out[f"crack_{key}"] = tuple(names) if many and len(names) > 1 else names[0]
     cfg = replace(cfg, **out)
     fastest = machine.operation.speed_rpm[1] / 60.0
     if 10.0 * fastest > 0.38 * cfg.fs_hz:

@@ -85,7 +85,11 @@ class MachineGenerationConfig:
     loose_kappa : tuple of float
         Stiffness ratio of a loose pedestal while lifted.
     fluid_swirl : tuple of float
-    crack_model, crack_reference : str
+    crack_model : str or tuple of str
+        Breathing law of a crack (physics.md 3.3); a tuple: each cracked record draws one of
+        them (uniformly, the record's last draw), so that a model does not learn one law's
+        harmonics as the crack's.
+    crack_reference : str
     transient : TransientConfig, optional
         Make every record a run-up or coast-down (:mod:`.machine_transient`) between
         ``speed_ratio`` times the nominal machine's first critical, sampled at its ``fs_hz``
@@ -111,7 +115,7 @@ class MachineGenerationConfig:
     fault_unbalance: tuple[float, float] = (1.25, 6.0)
     loose_kappa: tuple[float, float] = (0.05, 0.3)
     fluid_swirl: tuple[float, float] = (0.3, 0.5)
-    crack_model: str = "cosine"
+    crack_model: str | tuple[str, ...] = "cosine"
     crack_reference: str = "response"
     transient: TransientConfig | None = None
     n_modes: int | None = field(default=None, compare=False)
@@ -223,7 +227,9 @@ def sample_machine_scenario(cfg: MachineGenerationConfig, record_id: int, attemp
         bearing_damping_scale=_log_uniform(rng, *cfg.bearing_damping),
         shaft_damping_scale=_log_uniform(rng, *cfg.shaft_damping),
         disk_mass_scale=tuple(float(v) for v in rng.uniform(*cfg.disk_mass, len(disk_names))),
-        crack_model=cfg.crack_model, crack_reference=cfg.crack_reference)
+        crack_model=(cfg.crack_model if isinstance(cfg.crack_model, str)
+                     else cfg.crack_model[0]),
+        crack_reference=cfg.crack_reference)
     info: dict[str, Any] = {"unbalance_ratio": ratio, "rub_orbit_cut": float("nan")}
     f = m.faults
     if labels.get("crack"):
@@ -247,6 +253,8 @@ def sample_machine_scenario(cfg: MachineGenerationConfig, record_id: int, attemp
                    fluid_swirl=_draw_span(rng, cfg.fluid_swirl))
     if needs_assumed_damping(m):        # drawn last: the other draws stay those of before
         rec["modal_damping"] = _log_uniform(rng, *cfg.assumed_damping)
+    if labels.get("crack") and not isinstance(cfg.crack_model, str):   # after every other draw
+        rec["crack_model"] = cfg.crack_model[int(rng.integers(len(cfg.crack_model)))]
     info["speed_rpm"] = rpm
     return MachineScenario(record_id, attempt, labels, MachineRecord(**rec), info)
 
@@ -374,6 +382,7 @@ def _metadata_row(cfg: MachineGenerationConfig, scen: MachineScenario, facts: di
         "unbalance_ratio": scen.info["unbalance_ratio"],
         "medium": rec.medium, "crack_depth": rec.crack_depth,
         "crack_position_m": rec.crack_position if rec.crack_depth > 0 else float("nan"),
+        "crack_model": rec.crack_model if rec.crack_depth > 0 else "",
         "rub_clearance_m": rec.rub_clearance if rec.rub_clearance is not None else float("nan"),
         "rub_orbit_cut": scen.info["rub_orbit_cut"],
         "rub_stiffness": rec.rub_stiffness if rec.rub_clearance is not None else float("nan"),

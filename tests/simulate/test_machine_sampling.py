@@ -100,3 +100,31 @@ def test_machine_twins_measure_the_faults_effect():
     assert 0.9 * deep <= eff.loc[0, "effect_locked_crack"] <= deep * (1 + 1e-9)
     assert eff.loc[2, "effect_energy_rub"] == 0.0       # the stator is never touched
     assert np.isnan(eff.loc[0, "effect_energy_rub"]) and eff.loc[0, "signal_power_disk_x"] > 0
+
+
+def test_a_list_of_breathing_laws_is_drawn_per_cracked_record_after_every_other_draw():
+    from rotorfault.simulate.config_values import ConfigError
+    from rotorfault.simulate.machine_config import parse_machine_generation
+
+    both = parse_machine_generation({"crack": {"model": ["cosine", "switching"]}}, LAB)
+    one = parse_machine_generation({"crack": {"model": "switching"}}, LAB)
+    assert both.crack_model == ("cosine", "switching") and one.crack_model == "switching"
+    assert parse_machine_generation({"crack": {"model": ["switching"]}}, LAB).crack_model == (
+        "switching")
+    assert one.fingerprint() != both.fingerprint()
+    from rotorfault.simulate.dataset_store import _machine_config_from_dict
+
+    assert _machine_config_from_dict(both.to_dict()) == both       # as dataset.json keeps it
+    drawn = []
+    for rid in range(64):
+        a, b = sample_machine_scenario(both, rid), sample_machine_scenario(one, rid)
+        # the law is the record's last draw: everything else is what a single law draws
+        assert dataclasses.replace(a.record, crack_model="switching") == b.record
+        if a.labels["crack"]:
+            drawn.append(a.record.crack_model)
+        else:
+            assert a.record.crack_model == "cosine"
+    assert 0.3 < drawn.count("switching") / len(drawn) < 0.7 and len(drawn) == 32
+    for bad in (["cosine", "cosine"], [], ["cosine", "hinge"], 3):
+        with pytest.raises(ConfigError, match="generate.crack.model"):
+            parse_machine_generation({"crack": {"model": bad}}, LAB)
