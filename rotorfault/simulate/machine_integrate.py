@@ -474,13 +474,16 @@ def integrate_machine_batch(records: list[ReducedRecord], params: np.ndarray, pl
     poincare = np.full((n_rec, n_rev, 4), np.nan)
     stats = np.zeros((n_rec, N_MACHINE_STATS))
     state0 = _stack(records, "state0")
-    coarse = np.ones(n_rec, dtype=np.int64) if plan.coarse is None else plan.coarse
-    n_coarse = np.zeros(n_rec, dtype=np.int64) if plan.n_coarse is None else plan.n_coarse
-    coarse = np.ascontiguousarray(coarse, dtype=np.int64)
-    n_coarse = np.ascontiguousarray(n_coarse, dtype=np.int64)
-    if coarse.shape != (n_rec,) or n_coarse.shape != (n_rec,) or np.any(coarse < 1) or np.any(
-            coarse * n_coarse > plan.n_transient - FIR_HALF_TAPS_PER_Q * plan.q):
-        raise ValueError("the plan's coarse steps must lie inside each record's transient")
+    raw_coarse = np.ones(n_rec) if plan.coarse is None else np.asarray(plan.coarse)
+    raw_n = np.zeros(n_rec) if plan.n_coarse is None else np.asarray(plan.n_coarse)
+    coarse = np.ascontiguousarray(raw_coarse, dtype=np.int64)
+    n_coarse = np.ascontiguousarray(raw_n, dtype=np.int64)
+    if (coarse.shape != (n_rec,) or n_coarse.shape != (n_rec,)
+            or not (np.array_equal(coarse, raw_coarse) and np.array_equal(n_coarse, raw_n))
+            or np.any(coarse < 1) or np.any(n_coarse < 0)
+            or np.any(coarse * n_coarse > plan.n_transient - FIR_HALF_TAPS_PER_Q * plan.q)):
+        raise ValueError("the plan's coarse steps must be whole numbers (a factor >= 1, a "
+                         "count >= 0) lying inside each record's transient")
     _machine_kernel(state0, params, np.ascontiguousarray(stiff), np.ascontiguousarray(damp),
                     np.ascontiguousarray(gyro), _stack(records, "constant_force"),
                     _stack(records, "unbalance_cos"), _stack(records, "unbalance_sin"),

@@ -55,6 +55,8 @@ MAX_SETTLE_S = 10.0
 #: ``COARSE_STEPS_PER_REV`` steps per revolution (:func:`~.step_plan.with_coarse_settling`).
 FINE_SETTLE_S = 0.3
 COARSE_STEPS_PER_REV = 32
+#: Share of the linearised RK4 limit a record with an oil film may settle with.
+FILM_COARSE_MARGIN = 0.5
 LIMIT_ECCENTRICITY = 0.95
 LIMIT_DISPLACEMENT_M = 0.05
 
@@ -216,12 +218,16 @@ def simulate_machine_records(machine: MachineDescription, records: list[MachineR
         as their records did).
     settle_dt : float or ndarray of shape (B,), optional
         Step (s) of the discarded start before its last :data:`FINE_SETTLE_S` (rounded down
-        to a multiple of the record's step, at most its RK4 stability limit; a record's fact
-        ``settle_dt_s``, for its twin; at most the record's step: every step its own).
+        to a multiple of the record's step, at most the RK4 stability limit of its
+        linearised reduced model; at most the record's step: every step its own).  A record's
+        fact ``settle_dt_s`` gives its twin the record's settling; a twin stiffer than its
+        record settles within its own limit instead (the window then differs by about what a
+        coarse start leaves, under 1e-5 of the RMS in the tests).
         Default: with ``settle``, for a record with a nonlinear law (whose start is not its
         steady state), the longest multiple within the RK4 stability limit of the record's
-        linearised reduced model (rub contact engaged) that keeps
-        :data:`COARSE_STEPS_PER_REV` steps per revolution; otherwise the record's step.
+        linearised reduced model (rub contact engaged; :data:`FILM_COARSE_MARGIN` of it with
+        an oil film) that keeps :data:`COARSE_STEPS_PER_REV` steps per revolution; otherwise
+        the record's step.
 
     Returns
     -------
@@ -265,8 +271,10 @@ def simulate_machine_records(machine: MachineDescription, records: list[MachineR
             raise ValueError(f"settle_dt={settle_dt} must be > 0 s (one value or one per record)")
         coarse_dt = np.minimum(coarse_dt, stable)     # a twin may be stiffer than its record
     elif settle:        # a linear record starts on its steady state: nothing to ring down
+        # an oil film stiffens as the journal nears the wall, beyond its linearised rate
+        room = np.where([len(r.film) > 0 for r in reduced], FILM_COARSE_MARGIN, 1.0) * stable
         coarse_dt = np.where([_nonlinear(r) for r in reduced],
-                             np.minimum(stable, 2.0 * np.pi / (COARSE_STEPS_PER_REV * omega)),
+                             np.minimum(room, 2.0 * np.pi / (COARSE_STEPS_PER_REV * omega)),
                              0.0)
     else:
         coarse_dt = None
@@ -327,7 +335,8 @@ def _steady_facts(res, k: int, record: MachineRecord, n_probe: int, plan, transi
         "t0_s": float(res.t0[k]),
         "omega": float(record.omega),
         "dt_s": float(plan.dt[k]),
-        "settle_dt_s": float(plan.dt[k] * (1 if plan.coarse is None else plan.coarse[k])),
+        "settle_dt_s": float(plan.dt[k] * (1 if plan.n_coarse is None or plan.n_coarse[k] == 0
+                                           else plan.coarse[k])),
         "q": int(plan.q[k]),
         "n_modes": n_modes,
         "transient_s": transient_s,

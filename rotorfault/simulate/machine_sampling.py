@@ -86,9 +86,9 @@ class MachineGenerationConfig:
         Stiffness ratio of a loose pedestal while lifted.
     fluid_swirl : tuple of float
     crack_model : str or tuple of str
-        Breathing law of a crack (physics.md 3.3); a tuple: each cracked record draws one of
-        them (uniformly, the record's last draw), so that a model does not learn one law's
-        harmonics as the crack's.
+        Breathing law of a crack (physics.md 3.3); a tuple: each attempt of a cracked record
+        draws one of them (uniformly, the attempt's last draw, so its other draws are those of
+        a single law), so that a model does not learn one law's harmonics as the crack's.
     crack_reference : str
     transient : TransientConfig, optional
         Make every record a run-up or coast-down (:mod:`.machine_transient`) between

@@ -81,10 +81,12 @@ def with_coarse_settling(plan: StepPlan, coarse_dt, fine_s) -> StepPlan:
 
     The discarded start of a record, except its last ``fine_s`` seconds and the filter's
     lead-in, is integrated in steps of ``m dt``, ``m`` the largest integer with
-    ``m dt <= coarse_dt``.  The start only has to ring down: its slow modes, which set how
-    long that takes, come out as accurately as with ``dt`` (RK4's error grows as the fourth
-    power of step times frequency), and its fast ones, which the longer step gets wrong, die
-    out within the fine tail.  ``m = 1`` leaves the plan's arithmetic exactly as it was.
+    ``m dt <= coarse_dt`` (the caller keeps ``coarse_dt`` within the record's stability
+    limit).  The start only has to ring down: its slow modes, which set how long that takes,
+    come out nearly as accurately as with ``dt`` (RK4's error grows as the fourth power of
+    step times frequency) and what they carry into the window is that small error, and its
+    fast ones, which the longer step gets wrong, die out within the fine tail.  ``m = 1``
+    leaves the plan's arithmetic exactly as it was.
 
     Parameters
     ----------

@@ -65,9 +65,11 @@ def test_a_plan_without_coarse_steps_is_the_old_arithmetic_and_bad_plans_are_ref
     assert coarse.coarse.min() > 1 and coarse.n_coarse.min() > 0
     assert not np.array_equal(integrate_machine_batch(reduced, params, coarse).signals,
                               plain.signals)
-    too_long = replace(coarse, n_coarse=coarse.n_coarse * 10)
-    with pytest.raises(ValueError, match="coarse steps must lie inside"):
-        integrate_machine_batch(reduced, params, too_long)
+    for bad in (replace(coarse, n_coarse=coarse.n_coarse * 10),        # beyond the start
+                replace(coarse, n_coarse=-coarse.n_coarse),            # before t = 0
+                replace(coarse, coarse=coarse.coarse + 0.5)):          # not a whole factor
+        with pytest.raises(ValueError, match="coarse steps must be whole numbers"):
+            integrate_machine_batch(reduced, params, bad)
 
 
 def test_a_coarse_start_leaves_the_window_as_a_fine_one_would():
@@ -98,6 +100,10 @@ def test_a_coarse_start_leaves_the_window_as_a_fine_one_would():
     # a linear record starts on its steady state and keeps every step its own
     plain = simulate_machine_records(RIG, [free], fs=5120.0, duration_s=0.5, transient_s=1.0)
     assert plain.facts[0]["settle_dt_s"] == plain.facts[0]["dt_s"]
+    # a start no longer than the fine tail has no coarse steps, and says so
+    short = simulate_machine_records(RIG, recs[:1], fs=5120.0, duration_s=0.2, transient_s=0.3,
+                                     settle=False, settle_dt=coarse.facts[0]["settle_dt_s"])
+    assert short.facts[0]["settle_dt_s"] == short.facts[0]["dt_s"]
     assert FINE_SETTLE_S < coarse.facts[0]["transient_s"]
 
 
