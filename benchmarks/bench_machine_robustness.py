@@ -10,12 +10,13 @@ machine: its test set draws no uncertainty factors (all 1), only faults, unbalan
 the other record parameters, with the same test seed as the run.
 
 For each true machine it prints the first critical speed (and its shift against the
-description), per-label accuracy at 10 and 20 dB, exact match, and the false-alarm rate of
-each fault; the first row is the described machine itself.
+description), per-label accuracy at 10 dB, 20 dB and clean, exact match, and the false-alarm
+rate of each fault over the three; the first row is the described machine itself.
 
     python benchmarks/bench_machine_robustness.py                     # lab rig, 256 per set
     python benchmarks/bench_machine_robustness.py --quick             # 64 records per set
     python benchmarks/bench_machine_robustness.py --machine FILE --work /tmp/robust
+    python benchmarks/bench_machine_robustness.py --machine two_disk_rig --quick
 """
 
 from __future__ import annotations
@@ -37,7 +38,8 @@ from rotorfault.simulate.machine_file import parse_machine
 from rotorfault.simulate.machine_sampling import first_critical_rpm
 
 ROOT = Path(__file__).resolve().parents[1]
-SNRS = (10.0, 20.0)
+SNRS = (10.0, 20.0, None)          # None: clean, where another breathing law shows
+KEYS = ("10", "20", "clean")        # the report's keys of SNRS
 
 
 def scale_keys(text: str, keys: tuple[str, ...], factor: float) -> str:
@@ -70,36 +72,42 @@ def refine_mesh(text: str, factor: int = 2) -> str:
 
 
 def variants(text: str) -> dict[str, str]:
-    """True machines: the description, then one mis-described property each."""
+    """True machines: the description, then one mis-described property each (a property the
+    description does not have, e.g. no shaft damping, is left out)."""
     support = ("kx", "ky")                       # pedestal stiffness
     bearing = ("kxx", "kyy", "kxy", "kyx")
     damping = ("cx", "cy", "cxx", "cyy", "cxy", "cyx")
-    return {
-        "as described": text,
-        "pedestals x0.7": scale_keys(text, support, 0.7),
-        "pedestals x1.4": scale_keys(text, support, 1.4),
-        "bearings x0.5": scale_keys(text, bearing, 0.5),
-        "support damping x0.4": scale_keys(text, damping, 0.4),
-        "support damping x2.5": scale_keys(text, damping, 2.5),
-        "shaft damping x0.3": scale_keys(text, ("beta",), 0.3),
-        "shaft diameter +3%": scale_keys(text, ("outer_diameter",), 1.03),
-        "mesh x2": refine_mesh(text),
-    }
+    out = {"as described": text}
+    for name, keys, factor in (("pedestals x0.7", support, 0.7),
+                               ("pedestals x1.4", support, 1.4),
+                               ("bearings x0.5", bearing, 0.5),
+                               ("support damping x0.4", damping, 0.4),
+                               ("support damping x2.5", damping, 2.5),
+                               ("shaft damping x0.3", ("beta",), 0.3),
+                               ("shaft diameter +3%", ("outer_diameter",), 1.03)):
+        try:
+            changed = scale_keys(text, keys, factor)
+        except ValueError:
+            continue
+        if changed != text:                      # e.g. a shaft damping of 0 stays 0
+            out[name] = changed
+    out["mesh x2"] = refine_mesh(text)
+    return out
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--machine", default=str(ROOT / "examples" / "lab_rig.toml"))
+    ap.add_argument("--machine", default=str(ROOT / "examples" / "lab_rig.toml"),
+                    help="a machine description or a built-in machine's name")
     ap.add_argument("--work", default="/tmp/bench_machine_robustness")
     ap.add_argument("--test-n", type=int, default=256)
     ap.add_argument("--quick", action="store_true", help="64 test records per machine")
     args = ap.parse_args(argv)
     work = Path(args.work)
     n_test = 64 if args.quick else args.test_n
-    text = Path(args.machine).read_text()
-
     t0 = time.perf_counter()
     cfg = resolve_run_config(None, machine=args.machine)
+    text = cfg.generation.machine.source_text
     run_dir = work / "run"
     run_pipeline(cfg, run_dir, progress=False, log=lambda s: None)
     model = run_dir / "model"
@@ -129,13 +137,12 @@ def main(argv: list[str] | None = None) -> int:
             row = {"truth": label, "n": len(ds.good), "critical_rpm": crit,
                    "shift_pct": 100 * (crit / nominal_rpm - 1), "gen_s": t_gen}
             acc = rep["label_accuracy_by_snr_db"]
-            for snr in SNRS:
-                key = f"{snr:g}"
+            for key in KEYS:
                 for lab in acc.columns:
                     row[f"{lab}@{key}"] = float(acc.loc[key, lab])
                 row[f"exact@{key}"] = float(rep["by_snr_db"].loc[key, "exact_match"])
             per_label = rep["per_label"].set_index("label")
-            for lab in per_label.index:             # over both SNRs
+            for lab in per_label.index:             # over every SNR
                 row[f"{lab}_fa"] = float(per_label.loc[lab, "false_alarm_rate"])
             rows.append(row)
             print(_line(row, list(acc.columns)), flush=True)
@@ -144,21 +151,26 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
+def _cell(row: dict, name: str, sep: str = " / ") -> str:
+    return sep.join(f"{row[f'{name}@{key}']:.2f}" for key in KEYS)
+
+
 def _line(row: dict, labels: list[str]) -> str:
-    accs = " ".join(f"{lab[:5]} {row[f'{lab}@10']:.2f}/{row[f'{lab}@20']:.2f}" for lab in labels)
+    accs = " ".join(f"{lab[:5]} {_cell(row, lab, '/')}" for lab in labels)
     return (f"{row['truth']:<24} crit {row['critical_rpm']:7.0f} rpm ({row['shift_pct']:+5.1f} %)"
-            f"  acc@10/20 dB: {accs}  exact {row['exact@10']:.2f}/{row['exact@20']:.2f}"
+            f"  acc@{'/'.join(KEYS)}: {accs}  exact {_cell(row, 'exact', '/')}"
             f"  ({row['n']} records, {row['gen_s']:.0f} s)")
 
 
 def _markdown(rows: list[dict], labels: list[str]) -> str:
-    head = ["true machine", "1st critical (rpm)"] + [f"{lab} @10/20 dB" for lab in labels] + [
-        "exact @10/20 dB"] + [f"{lab} false alarms" for lab in labels if lab != "unbalance"]
+    at = " @" + "/".join(KEYS)
+    head = ["true machine", "1st critical (rpm)"] + [f"{lab}{at}" for lab in labels] + [
+        f"exact{at}"] + [f"{lab} false alarms" for lab in labels if lab != "unbalance"]
     out = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in rows:
         cells = [r["truth"], f"{r['critical_rpm']:.0f} ({r['shift_pct']:+.1f} %)"]
-        cells += [f"{r[f'{lab}@10']:.2f} / {r[f'{lab}@20']:.2f}" for lab in labels]
-        cells += [f"{r['exact@10']:.2f} / {r['exact@20']:.2f}"]
+        cells += [_cell(r, lab) for lab in labels]
+        cells += [_cell(r, "exact")]
         cells += [f"{r.get(f'{lab}_fa', np.nan):.2f}" for lab in labels if lab != "unbalance"]
         out.append("| " + " | ".join(cells) + " |")
     return "\n".join(out)
