@@ -258,12 +258,12 @@ def machine_main(quick: bool) -> dict:
     simulated_s = float(np.mean([f["t0_s"] for f in res.facts])) + DURATION
     t = time.perf_counter()          # the same settling, every step the record's own
     fine = simulate_machine_records(machine, batch, duration_s=DURATION, transient_s=transient,
-                                    settle_dt=1e-12)
+                                    settle_dt=0.0)
     fine_rate = len(batch) / (time.perf_counter() - t)
     coarse_diff = max(float(np.sqrt(np.mean((a - b) ** 2)) / np.sqrt(np.mean(
         (b - b.mean(-1, keepdims=True)) ** 2))) for a, b in zip(res.signals, fine.signals)
         if np.all(np.isfinite(a)) and np.all(np.isfinite(b)))
-    factors = sorted({round(f["settle_dt_s"] / f["dt_s"]) for f in res.facts})
+    factors = sorted({round(f["settle_dt_s"] / f["dt_s"]) for f in res.facts} - {1})
     t = time.perf_counter()          # the same records with no settling beyond the 0.5 s
     simulate_machine_records(machine, batch, duration_s=DURATION, transient_s=transient,
                              settle=False)
@@ -319,8 +319,8 @@ def print_machine(out: dict) -> None:
     print(f"{'  the same, every step fine, B = ' + largest:34s} "
           f"{out['machine_records_per_s_fine_settling']:10.2f}   (baseline: settling with the "
           f"record's step, not {'/'.join(map(str, out['machine_coarse_settle_factors']))} "
-          f"times it; largest difference {out['machine_coarse_vs_fine_max_rel_rms']:.1e} "
-          "of the signal's RMS)")
+          "times it (linear records: their own); largest difference "
+          f"{out['machine_coarse_vs_fine_max_rel_rms']:.1e} of the signal's RMS)")
     print(f"{'  the same, 0.5 s + 1 s each, B = ' + largest:34s} "
           f"{out['machine_records_per_s_without_settling']:10.2f}   (no settling: the "
           "integrator's speed)")

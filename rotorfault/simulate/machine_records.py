@@ -219,7 +219,7 @@ def simulate_machine_records(machine: MachineDescription, records: list[MachineR
     settle_dt : float or ndarray of shape (B,), optional
         Step (s) of the discarded start before its last :data:`FINE_SETTLE_S` (rounded down
         to a multiple of the record's step, at most the RK4 stability limit of its
-        linearised reduced model; at most the record's step: every step its own).  A record's
+        linearised reduced model; 0 or at most the record's step: every step its own).  A record's
         fact ``settle_dt_s`` gives its twin the record's settling; a twin stiffer than its
         record settles within its own limit instead (the window then differs by about what a
         coarse start leaves, under 1e-5 of the RMS in the tests).
@@ -267,8 +267,9 @@ def simulate_machine_records(machine: MachineDescription, records: list[MachineR
     step_cap = np.minimum(step_cap, stable)
     if settle_dt is not None:
         coarse_dt = np.broadcast_to(np.asarray(settle_dt, dtype=float), (len(records),))
-        if not np.all(np.isfinite(coarse_dt) & (coarse_dt > 0)):
-            raise ValueError(f"settle_dt={settle_dt} must be > 0 s (one value or one per record)")
+        if not np.all(np.isfinite(coarse_dt) & (coarse_dt >= 0)):
+            raise ValueError(f"settle_dt={settle_dt} must be >= 0 s (one value or one per "
+                             "record)")
         coarse_dt = np.minimum(coarse_dt, stable)     # a twin may be stiffer than its record
     elif settle:        # a linear record starts on its steady state: nothing to ring down
         # an oil film stiffens as the journal nears the wall, beyond its linearised rate
@@ -335,8 +336,7 @@ def _steady_facts(res, k: int, record: MachineRecord, n_probe: int, plan, transi
         "t0_s": float(res.t0[k]),
         "omega": float(record.omega),
         "dt_s": float(plan.dt[k]),
-        "settle_dt_s": float(plan.dt[k] * (1 if plan.n_coarse is None or plan.n_coarse[k] == 0
-                                           else plan.coarse[k])),
+        "settle_dt_s": float(plan.settle_dt[k]),
         "q": int(plan.q[k]),
         "n_modes": n_modes,
         "transient_s": transient_s,

@@ -71,6 +71,14 @@ class StepPlan:
         return -self.lead * self.dt
 
     @property
+    def settle_dt(self) -> np.ndarray:
+        """Step (s) of each record's coarse settling, ``coarse dt`` (``dt`` where it takes no
+        coarse step), shape ``(B,)``."""
+        if self.coarse is None or self.n_coarse is None:
+            return np.asarray(self.dt, dtype=float)
+        return np.where(np.asarray(self.n_coarse) > 0, self.coarse * self.dt, self.dt)
+
+    @property
     def n_settle(self) -> np.ndarray:
         """Steps integrated before the kept window (``n_transient + n_lead``)."""
         return self.n_transient + self.lead

@@ -82,7 +82,7 @@ def test_a_coarse_start_leaves_the_window_as_a_fine_one_would():
     recs = [_cracked(1500.0), replace(free, rub_clearance=stator, rub_stiffness=5e6)]
     coarse = simulate_machine_records(RIG, recs, fs=5120.0, duration_s=0.5, transient_s=0.3)
     fine = simulate_machine_records(RIG, recs, fs=5120.0, duration_s=0.5, transient_s=0.3,
-                                    settle_dt=1e-12)
+                                    settle_dt=0.0)
     for k, rec in enumerate(recs):
         fc, ff = coarse.facts[k], fine.facts[k]
         assert fc["status"] == ff["status"] == "ok"
