@@ -20,6 +20,7 @@ from .config_values import (
     ConfigError,
     Interval,
     check_choice,
+    check_choices,
     check_interval,
     check_keys,
     check_number,
@@ -116,7 +117,7 @@ class GenerationConfig:
     max_unbalance_e: float = 150e-6
     crack_depth: Interval = Interval(0.3, 0.8)
     crack_beta: Interval = Interval(0.0, 2 * math.pi)
-    crack_model: str = "cosine"
+    crack_model: str | tuple[str, ...] = "cosine"
     crack_reference: str = "response"
     rub_clearance_ratio: Interval = Interval(0.3, 0.9)
     rub_stiffness_factor: Interval = Interval(0.5, 2.0, True)
@@ -353,8 +354,8 @@ def parse_config(table: dict[str, Any]) -> GenerationConfig:
     if "beta_deg" in crack:
         kw["crack_beta"] = check_interval("crack.beta_deg", crack["beta_deg"], -720.0, 720.0,
                                           scale=math.pi / 180.0)
-    if "model" in crack:
-        kw["crack_model"] = check_choice("crack.model", crack["model"], BREATHING_MODELS)
+    if "model" in crack:                        # a list: each cracked record draws one
+        kw["crack_model"] = check_choices("crack.model", crack["model"], BREATHING_MODELS)
     if "reference" in crack:
         kw["crack_reference"] = check_choice("crack.reference", crack["reference"],
                                              BREATHING_REFERENCES)

@@ -65,6 +65,17 @@ def check_choice(key: str, value: Any, choices) -> Any:
     return value
 
 
+def check_choices(key: str, value: Any, choices) -> str | tuple[str, ...]:
+    """One of ``choices``, or a list of distinct ones (returned as a tuple; a list of one as
+    its element), else a :class:`ConfigError` naming them."""
+    names = value if isinstance(value, list) else [value]
+    if (not names or len(set(map(str, names))) != len(names)
+            or any(not isinstance(v, str) or v not in choices for v in names)):
+        raise ConfigError(f"{key}={value!r}; valid: {', '.join(choices)} (or a list of "
+                          "distinct ones)")
+    return tuple(names) if len(names) > 1 else names[0]
+
+
 def check_keys(where: str, table: dict, allowed: set[str]) -> None:
     for key in table:
         if key not in allowed:
@@ -72,5 +83,6 @@ def check_keys(where: str, table: dict, allowed: set[str]) -> None:
                               f"{', '.join(sorted(allowed))}")
 
 
-__all__ = ["ConfigError", "Interval", "check_choice", "check_interval", "check_keys",
+__all__ = ["ConfigError", "Interval", "check_choice", "check_choices", "check_interval",
+           "check_keys",
            "check_number"]

@@ -45,6 +45,26 @@ BREATHING_MODELS = {"cosine": 0, "switching": 1}
 BREATHING_REFERENCES = {"weight": 0, "response": 1}
 
 
+def breathing_law(laws: str | tuple[str, ...], rng: np.random.Generator | None = None) -> str:
+    """The breathing law of one cracked record: ``laws`` itself, or with several laws one of
+    them drawn uniformly from ``rng`` (``rng`` None: the first, the law of the record's other
+    draws).  A config names several so that a model does not learn one law's harmonics as the
+    crack's (another simulator's crack may breathe either way).
+
+    Examples
+    --------
+    >>> breathing_law("switching")
+    'switching'
+    >>> breathing_law(("cosine", "switching"), np.random.default_rng(0)) in BREATHING_MODELS
+    True
+    """
+    if isinstance(laws, str):
+        return laws
+    if not laws or any(law not in BREATHING_MODELS for law in laws):
+        raise ValueError(f"laws={laws!r} must be one or more of {', '.join(BREATHING_MODELS)}")
+    return laws[0] if rng is None else laws[int(rng.integers(len(laws)))]
+
+
 def crack_compliances(depth_ratio: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     """Dimensionless local bending compliances ``c55`` (opening, ``xi``) and ``c44`` (``eta``)
     of a straight-front crack of depth ``a / R`` (Papadopoulos table, PCHIP; physics.md 3.4).

@@ -258,6 +258,8 @@ def _config_from_dict(raw: dict[str, Any]) -> GenerationConfig:
     kw["randomise"] = {k: iv(v) for k, v in raw["randomise"].items()}
     kw["presets"] = tuple(raw["presets"])
     kw["liquids"] = tuple(raw["liquids"])
+    if isinstance(raw.get("crack_model"), list):            # several laws, drawn per record
+        kw["crack_model"] = tuple(raw["crack_model"])
     if raw.get("transient") is not None:
         from .config import TransientConfig
 

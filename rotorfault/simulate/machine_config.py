@@ -8,6 +8,7 @@ from dataclasses import replace
 from typing import Any
 
 from .config import ConfigError
+from .config_values import check_choices
 from .crack import BREATHING_MODELS, BREATHING_REFERENCES
 from .machine_description import MachineDescription
 from .machine_sampling import MachineGenerationConfig
@@ -123,17 +124,15 @@ def parse_machine_generation(raw: dict[str, Any], machine: MachineDescription, *
     if "swirl" in fluid:
         out["fluid_swirl"] = _pair("generate.fluid.swirl", fluid["swirl"], -1.0, 1.0)
     crack = _section(raw, "crack")
-    for key, choices in (("model", BREATHING_MODELS), ("reference", BREATHING_REFERENCES)):
-        if key in crack:
-            value = crack[key]
-            many = key == "model" and isinstance(value, list)    # drawn per cracked record
-            names = value if many else [value]
-            if (not names or len(set(map(str, names))) != len(names)
-                    or any(not isinstance(v, str) or v not in choices for v in names)):
-                raise ConfigError(f"generate.crack.{key}={value!r}; valid: "
-                                  f"{', '.join(choices)}"
-                                  + (" (or a list of distinct ones)" if key == "model" else ""))
-            out[f"crack_{key}"] = tuple(names) if many and len(names) > 1 else names[0]
+    if "model" in crack:                                         # a list: drawn per record
+        out["crack_model"] = check_choices("generate.crack.model", crack["model"],
+                                           BREATHING_MODELS)
+    if "reference" in crack:
+        value = crack["reference"]
+        if not isinstance(value, str) or value not in BREATHING_REFERENCES:
+            raise ConfigError(f"generate.crack.reference={value!r}; valid: "
+                              f"{', '.join(BREATHING_REFERENCES)}")
+        out["crack_reference"] = value
     cfg = replace(cfg, **out)
     fastest = machine.operation.speed_rpm[1] / 60.0
     if 10.0 * fastest > 0.38 * cfg.fs_hz:

@@ -36,6 +36,7 @@ import numpy as np
 import pandas as pd
 from threadpoolctl import threadpool_limits
 
+from .crack import breathing_law
 from .fe_linear import RPM
 from .machine_description import MachineDescription
 from .machine_records import MAX_SETTLE_S, simulate_machine_records
@@ -227,8 +228,7 @@ def sample_machine_scenario(cfg: MachineGenerationConfig, record_id: int, attemp
         bearing_damping_scale=_log_uniform(rng, *cfg.bearing_damping),
         shaft_damping_scale=_log_uniform(rng, *cfg.shaft_damping),
         disk_mass_scale=tuple(float(v) for v in rng.uniform(*cfg.disk_mass, len(disk_names))),
-        crack_model=(cfg.crack_model if isinstance(cfg.crack_model, str)
-                     else cfg.crack_model[0]),
+        crack_model=breathing_law(cfg.crack_model),
         crack_reference=cfg.crack_reference)
     info: dict[str, Any] = {"unbalance_ratio": ratio, "rub_orbit_cut": float("nan")}
     f = m.faults
@@ -254,7 +254,7 @@ def sample_machine_scenario(cfg: MachineGenerationConfig, record_id: int, attemp
     if needs_assumed_damping(m):        # drawn last: the other draws stay those of before
         rec["modal_damping"] = _log_uniform(rng, *cfg.assumed_damping)
     if labels.get("crack") and not isinstance(cfg.crack_model, str):   # after every other draw
-        rec["crack_model"] = cfg.crack_model[int(rng.integers(len(cfg.crack_model)))]
+        rec["crack_model"] = breathing_law(cfg.crack_model, rng)
     info["speed_rpm"] = rpm
     return MachineScenario(record_id, attempt, labels, MachineRecord(**rec), info)
 

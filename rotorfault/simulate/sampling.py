@@ -49,6 +49,7 @@ import numpy as np
 
 from .build import parameter_row, static_state
 from .config import GenerationConfig, default_bands, speed_band
+from .crack import breathing_law
 from .fluid import get_fluid
 from .labels import FAULT_LABELS, N_CLASSES, labels_of
 from .linear import first_critical_speed, unbalance_response
@@ -256,6 +257,8 @@ def sample_scenario(cfg: GenerationConfig, record_id: int, attempt: int = 0,
                     and lift_max < min_lift)
         k = MAX_PRECHECK_DRAWS // 2 if hopeless else k + 1
     _, record, info, failed = best
+    if labels["crack"] and not isinstance(cfg.crack_model, str):   # the attempt's last draw
+        record["crack_model"] = breathing_law(cfg.crack_model, rng)
     # checked once, the draw kept (the pre-checks read the drawn values, never the checked)
     record = validate_record(record, where=f"preset {record['preset']}")
     info.update(rotor_info)
@@ -303,7 +306,8 @@ def _draw(cfg: GenerationConfig, rng: np.random.Generator, rotor: dict[str, Any]
                    fluid_viscosity=liquid.kinematic_viscosity, fluid_swirl=swirl)
     if labels["crack"]:
         rec.update(crack_depth=depth, crack_beta=beta % (2 * math.pi),
-                   crack_model=cfg.crack_model, crack_reference=cfg.crack_reference)
+                   crack_model=breathing_law(cfg.crack_model),
+                   crack_reference=cfg.crack_reference)
     info: dict[str, Any] = {"unbalance_grade_mm_s": e * omega * 1e3,
                             "rub_clearance_ratio": np.nan, "lift_ratio_linear": np.nan,
                             "_lift_max": np.nan}

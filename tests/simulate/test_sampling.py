@@ -170,3 +170,30 @@ def test_unbalanced_design_draws_cells_per_record(tiny_table):
     designs = [record_design(cfg, i) for i in range(64)]
     assert {d.band for d in designs} == {"below", "near"}
     assert designs == [record_design(cfg, i) for i in range(64)]
+
+
+def test_a_list_of_breathing_laws_is_each_cracked_records_last_draw():
+    from rotorfault.simulate.config_values import ConfigError
+    from rotorfault.simulate.dataset_store import _config_from_dict
+
+    table = {"presets": ["lab", "seed001"], "seed": 5}
+    both = parse_config({**table, "crack": {"model": ["cosine", "switching"]}})
+    one = parse_config({**table, "crack": {"model": "switching"}})
+    assert both.crack_model == ("cosine", "switching") and one.crack_model == "switching"
+    assert parse_config({**table, "crack": {"model": ["switching"]}}).crack_model == "switching"
+    assert both.fingerprint() != one.fingerprint()
+    assert _config_from_dict(both.to_dict()) == both            # as dataset.json keeps it
+    drawn = []
+    for rid in range(64):
+        a, b = sample_scenario(both, rid), sample_scenario(one, rid)
+        assert a.info == b.info and a.record_seed == b.record_seed
+        if a.labels["crack"]:
+            # everything but the law is what a single law draws
+            assert {**a.record, "crack_model": "switching"} == b.record
+            drawn.append(a.record["crack_model"])
+        else:
+            assert a.record == b.record
+    assert len(drawn) == 32 and 0.3 < drawn.count("switching") / len(drawn) < 0.7
+    for bad in (["cosine", "cosine"], [], ["cosine", "hinge"], 3):
+        with pytest.raises(ConfigError, match="crack.model"):
+            parse_config({**table, "crack": {"model": bad}})
