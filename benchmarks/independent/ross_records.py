@@ -23,7 +23,8 @@ healthy or faulty by ISO 21940-11 (0.1-0.8 or 1.25-6 times U_per, log-uniform, s
 the unbalance planes with random phases), a crack is Mayes or Gasch, a rub's stator sits on the
 bearing centre line and cuts ``orbit_cut`` of the weight-loaded rub-free 1X orbit's radial
 swing (machine.md).  Weight and unbalance are raised over 1.5 s (a step load rings the first
-modes for seconds), then 2 s settle before the 1 s window.  Looseness and fluid are not
+modes for seconds), then 2 s settle before the 1 s window; ``--weightless`` leaves the weight
+out.  Looseness and fluid are not
 generated (ROSS has neither in this form).  Integration: ROSS's Newmark scheme on a
 16-mode pseudo-modal model at 10,240 Hz, decimated by 2.
 """
@@ -127,8 +128,10 @@ def _span(rng, value, log=False):
     return float(value)
 
 
-def simulate_record(desc, rotor, disk_nodes, probe, nodes, rid: int, seed: int) -> tuple:
-    """One record: (signals (2, n) or None, labels and parameters)."""
+def simulate_record(desc, rotor, disk_nodes, probe, nodes, rid: int, seed: int,
+                    weightless: bool = False) -> tuple:
+    """One record: (signals (2, n) or None, labels and parameters); ``weightless``: no
+    gravity whatever the description says."""
     from ross.faults import Crack, Rubbing
 
     rng = np.random.default_rng([seed, rid])
@@ -145,7 +148,7 @@ def simulate_record(desc, rotor, disk_nodes, probe, nodes, rid: int, seed: int) 
     mags = [float(ratio * u_per * s) for s in share]
     phases = [float(p) for p in rng.uniform(0, 2 * math.pi, len(planes))]
     unb_nodes = [disk_nodes[p] for p in planes]
-    gravity = bool(op.get("gravity", True))
+    gravity = bool(op.get("gravity", True)) and not weightless
     info = dict(record=rid, group=group, unbalance=unb, crack=int(crack), rub=int(rub),
                 looseness=0, rpm=rpm, unbalance_ratio=ratio, gravity=gravity)
     t = np.arange(0.0, SETTLE_S + WINDOW_S, 1.0 / FS_SIM)
@@ -215,6 +218,9 @@ def main(argv=None) -> int:
     p.add_argument("--n", type=int, default=80, help="records (default 80, 20 per group)")
     p.add_argument("--start", type=int, default=0, help="first record id (default 0)")
     p.add_argument("--seed", type=int, default=2026)
+    p.add_argument("--weightless", action="store_true",
+                   help="leave the weight out (as ROSS's own run_rubbing does): a stator on the "
+                        "bearing centre line then sits around the orbit, not below it")
     args = p.parse_args(argv)
     warnings.filterwarnings("ignore")
     desc = tomllib.loads(Path(args.machine).read_text())
@@ -225,7 +231,12 @@ def main(argv=None) -> int:
         stem = out / f"rec_{rid:04d}"
         if stem.with_suffix(".json").exists():
             continue                                    # resumable
-        xy, info = simulate_record(desc, rotor, disk_nodes, probe, nodes, rid, args.seed)
+        try:
+            xy, info = simulate_record(desc, rotor, disk_nodes, probe, nodes, rid, args.seed,
+                                       args.weightless)
+        except Warning as exc:          # ROSS's Newmark iteration did not converge
+            xy, info = None, {"record": rid, "group": GROUPS[rid % len(GROUPS)],
+                              "error": str(exc)}
         info["ok"] = xy is not None
         if xy is not None:
             t = np.arange(xy.shape[1]) / FS_OUT

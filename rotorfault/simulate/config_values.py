@@ -4,6 +4,7 @@ config parser runs on a key (one line naming the key and what is allowed)."""
 from __future__ import annotations
 
 import math
+from collections.abc import Hashable
 from dataclasses import dataclass
 from typing import Any
 
@@ -60,7 +61,7 @@ def check_interval(key: str, value: Any, low=None, high=None, *, low_open=False,
 
 def check_choice(key: str, value: Any, choices) -> Any:
     """``value`` if it is one of ``choices``, else a :class:`ConfigError` naming them."""
-    if value not in choices:
+    if not isinstance(value, Hashable) or value not in choices:      # a list is not a choice
         raise ConfigError(f"{key}={value!r} is not one of {', '.join(choices)}")
     return value
 
@@ -84,5 +85,4 @@ def check_keys(where: str, table: dict, allowed: set[str]) -> None:
 
 
 __all__ = ["ConfigError", "Interval", "check_choice", "check_choices", "check_interval",
-           "check_keys",
-           "check_number"]
+           "check_keys", "check_number"]

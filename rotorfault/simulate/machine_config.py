@@ -8,7 +8,7 @@ from dataclasses import replace
 from typing import Any
 
 from .config import ConfigError
-from .config_values import check_choices
+from .config_values import check_choice, check_choices
 from .crack import BREATHING_MODELS, BREATHING_REFERENCES
 from .machine_description import MachineDescription
 from .machine_sampling import MachineGenerationConfig
@@ -128,11 +128,8 @@ def parse_machine_generation(raw: dict[str, Any], machine: MachineDescription, *
         out["crack_model"] = check_choices("generate.crack.model", crack["model"],
                                            BREATHING_MODELS)
     if "reference" in crack:
-        value = crack["reference"]
-        if not isinstance(value, str) or value not in BREATHING_REFERENCES:
-            raise ConfigError(f"generate.crack.reference={value!r}; valid: "
-                              f"{', '.join(BREATHING_REFERENCES)}")
-        out["crack_reference"] = value
+        out["crack_reference"] = check_choice("generate.crack.reference", crack["reference"],
+                                              BREATHING_REFERENCES)
     cfg = replace(cfg, **out)
     fastest = machine.operation.speed_rpm[1] / 60.0
     if 10.0 * fastest > 0.38 * cfg.fs_hz:

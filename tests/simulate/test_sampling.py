@@ -197,3 +197,5 @@ def test_a_list_of_breathing_laws_is_each_cracked_records_last_draw():
     for bad in (["cosine", "cosine"], [], ["cosine", "hinge"], 3):
         with pytest.raises(ConfigError, match="crack.model"):
             parse_config({**table, "crack": {"model": bad}})
+    with pytest.raises(ConfigError, match="crack.reference"):       # one reference, no list
+        parse_config({**table, "crack": {"reference": ["weight"]}})
