@@ -24,7 +24,8 @@ the unbalance planes with random phases), a crack is Mayes or Gasch, a rub's sta
 bearing centre line and cuts ``orbit_cut`` of the weight-loaded rub-free 1X orbit's radial
 swing (machine.md).  Weight and unbalance are raised over 1.5 s (a step load rings the first
 modes for seconds), then 2 s settle before the 1 s window; ``--weightless`` leaves the weight
-out.  Looseness and fluid are not
+out.  Each JSON holds the record's parameters too, so that `rotorfault_records.py` can simulate
+the same scenarios with rotorfault.  Looseness and fluid are not
 generated (ROSS has neither in this form).  Integration: ROSS's Newmark scheme on a
 16-mode pseudo-modal model at 10,240 Hz, decimated by 2.
 """
@@ -150,7 +151,8 @@ def simulate_record(desc, rotor, disk_nodes, probe, nodes, rid: int, seed: int,
     unb_nodes = [disk_nodes[p] for p in planes]
     gravity = bool(op.get("gravity", True)) and not weightless
     info = dict(record=rid, group=group, unbalance=unb, crack=int(crack), rub=int(rub),
-                looseness=0, rpm=rpm, unbalance_ratio=ratio, gravity=gravity)
+                looseness=0, rpm=rpm, unbalance_ratio=ratio, gravity=gravity,
+                unbalance_planes=list(planes), unbalance_kg_m=mags, unbalance_phase_rad=phases)
     t = np.arange(0.0, SETTLE_S + WINDOW_S, 1.0 / FS_SIM)
     force, angle, _, _ = rotor.unbalance_force_over_time(unb_nodes, mags, phases, w, t,
                                                          return_all=True)
