@@ -3,7 +3,8 @@
 Scores every ``NAME.csv`` of a directory that has a ``NAME.json`` beside it (its truth:
 ``unbalance``, ``crack``, ``rub``, ``looseness`` as 0/1, ``rpm``, optionally ``group``) with a
 model, as ``rotorfault score MODEL FILE --rpm R`` does, on the clean records and with white
-noise added at 20 and 10 dB (rotorfault's noise model, seeded per record), and prints per
+noise added at 20 and 10 dB (rotorfault's noise model, seeded by the record's place in the
+sorted directory and the SNR), and prints per
 SNR the per-label accuracy, recall, false-alarm rate and exact match, then the share of
 records called each fault per group.  ``benchmarks/independent/ross_records.py`` makes such a
 directory with ROSS.

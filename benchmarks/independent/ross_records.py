@@ -186,10 +186,11 @@ def simulate_record(desc, rotor, disk_nodes, probe, nodes, rid: int, seed: int,
         zx, zy = resp.forced_resp[per * n_rub, 0], resp.forced_resp[per * n_rub + 1, 0]
         ph = np.linspace(0, 2 * np.pi, 721)
         radius = np.hypot((zx * np.exp(1j * ph)).real, sag + (zy * np.exp(1j * ph)).real)
-        cut = _span(rng, tab.get("orbit_cut", [0.1, 0.6]))
-        clearance = float(radius.max() - cut * (radius.max() - radius.min()))
-        if "clearance" in tab:
-            clearance = _span(rng, tab["clearance"])
+        if "clearance" in tab:                       # an absolute clearance (m)
+            cut, clearance = float("nan"), _span(rng, tab["clearance"])
+        else:
+            cut = _span(rng, tab.get("orbit_cut", [0.1, 0.6]))
+            clearance = float(radius.max() - cut * (radius.max() - radius.min()))
         kc, mu = _span(rng, tab["stiffness"], log=True), _span(rng, tab["friction"])
         elem = min(n_rub, len(nodes) - 2)       # ROSS rubs at an element's first node
         rb = Rubbing(rotor, elem, clearance, kc, 0.0, mu)
