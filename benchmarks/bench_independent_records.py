@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from rotorfault.pipelines.csv_io import write_record_csv
 from rotorfault.pipelines.score import load_scoring_model, score_file
 from rotorfault.simulate.noise import add_measurement_noise
 
@@ -60,8 +61,7 @@ def score_records(model_path: str, records, snrs) -> pd.DataFrame:
                     xy = add_measurement_noise(table[:, 1:3].T, snr,
                                                np.random.default_rng([k, int(round(snr))]))
                     path = Path(tmp) / f"{csv.stem}_{snr:g}.csv"
-                    np.savetxt(path, np.column_stack([table[:, 0], xy.T]), delimiter=",",
-                               header="t,x,y", comments="", fmt="%.9e")
+                    write_record_csv(path, table[:, 0], *xy)
                 res = score_file(model, path, rpm=float(truth["rpm"]), evidence=0)
                 if not res.ok:
                     print(f"{csv.name}: {res.error}", file=sys.stderr)

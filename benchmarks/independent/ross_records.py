@@ -119,6 +119,11 @@ def build_rotor(desc: dict, max_element_m: float = 0.05):
     return rotor, disk_nodes, node_of(desc["probe"][0]["position"]), nodes
 
 
+def _ramp(t: np.ndarray) -> np.ndarray:
+    """0 -> 1 over RAMP_S (raised cosine), then 1: how loads are applied."""
+    return np.where(t < RAMP_S, 0.5 * (1 - np.cos(np.pi * t / RAMP_S)), 1.0)
+
+
 def _loguniform(rng, lo, hi):
     return float(math.exp(rng.uniform(math.log(lo), math.log(hi))))
 
@@ -158,7 +163,7 @@ def simulate_record(desc, rotor, disk_nodes, probe, nodes, rid: int, seed: int,
                                                          return_all=True)
     if gravity:
         force = force + rotor.gravitational_force()[:, None]
-    force = force * np.where(t < RAMP_S, 0.5 * (1 - np.cos(np.pi * t / RAMP_S)), 1.0)[None, :]
+    force = force * _ramp(t)[None, :]
     ndof, per = rotor.ndof, rotor.number_dof
     laws = []
     if crack:
@@ -179,8 +184,7 @@ def simulate_record(desc, rotor, disk_nodes, probe, nodes, rid: int, seed: int,
             sag = 0.0
             if gravity:     # the static sag at the rub node: a weight-only run's last value
                 st = rotor.run_time_response(
-                    speed=w, F=(rotor.gravitational_force()[:, None] * np.where(
-                        t < RAMP_S, 0.5 * (1 - np.cos(np.pi * t / RAMP_S)), 1.0)[None, :]).T,
+                    speed=w, F=(rotor.gravitational_force()[:, None] * _ramp(t)[None, :]).T,
                     t=t, method="newmark", model_reduction={"num_modes": 16})
                 sag = float(st.yout[-1, per * n_rub + 1])
         zx, zy = resp.forced_resp[per * n_rub, 0], resp.forced_resp[per * n_rub + 1, 0]

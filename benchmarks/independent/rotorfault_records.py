@@ -23,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
+from rotorfault.pipelines.csv_io import write_record_csv
 from rotorfault.simulate.machine_file import load_machine
 from rotorfault.simulate.machine_records import simulate_machine_records
 from rotorfault.simulate.machine_reduction import MachineRecord
@@ -67,8 +68,8 @@ def main(argv=None) -> int:
                                    duration_s=DURATION_S)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    signals = np.asarray(res.signals)
-    for info, sig, fact in zip(infos, signals, res.facts):
+    flagged = 0
+    for info, sig, fact in zip(infos, np.asarray(res.signals), res.facts):
         stem = out / f"rec_{info['record']:04d}"
         xy = sig[:2]
         truth = dict(info, ok=bool(np.all(np.isfinite(xy))),
@@ -76,13 +77,10 @@ def main(argv=None) -> int:
         if info["rub"] and not truth["contact_fraction"] > 0:
             truth.update(rub=0, rub_inactive=True)       # not a rub in this code
         if truth["ok"]:
-            tmp = stem.with_suffix(".csv.tmp")
-            np.savetxt(tmp, np.column_stack([np.arange(xy.shape[1]) / FS_HZ, xy.T]),
-                       delimiter=",", header="t,x,y", comments="", fmt="%.9e")
-            tmp.replace(stem.with_suffix(".csv"))
+            write_record_csv(stem.with_suffix(".csv"), np.arange(xy.shape[1]) / FS_HZ, *xy)
         stem.with_suffix(".json").write_text(json.dumps(truth))
-    bad = sum(1 for i, s in zip(infos, signals) if not np.all(np.isfinite(s[:2])))
-    print(f"{len(infos)} scenarios -> {out} ({bad} flagged here)")
+        flagged += not truth["ok"]
+    print(f"{len(infos)} scenarios -> {out} ({flagged} flagged here)")
     return 0
 
 
