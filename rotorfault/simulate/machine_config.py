@@ -22,7 +22,7 @@ _SECTIONS = {
     "unbalance": {"healthy_ratio", "fault_ratio"},
     "looseness": {"kappa"},
     "fluid": {"swirl"},
-    "crack": {"model", "reference"},
+    "crack": {"model", "reference", "loss_factor"},
 }
 
 
@@ -130,6 +130,8 @@ def parse_machine_generation(raw: dict[str, Any], machine: MachineDescription, *
     if "reference" in crack:
         out["crack_reference"] = check_choice("generate.crack.reference", crack["reference"],
                                               BREATHING_REFERENCES)
+    if "loss_factor" in crack:                                   # drawn per cracked record
+        out["crack_loss"] = _pair("generate.crack.loss_factor", crack["loss_factor"], 0.0, 1.0)
     cfg = replace(cfg, **out)
     fastest = machine.operation.speed_rpm[1] / 60.0
     if 10.0 * fastest > 0.38 * cfg.fs_hz:

@@ -63,6 +63,10 @@ class MachineRecord:
         Axial position of the crack (m).
     crack_angle : float
         Angle of the crack normal at ``t = 0`` (rad); ``theta_c = omega t + crack_angle``.
+    crack_loss_scale : float
+        Factor in (0, 1] on the open crack's stiffness loss from the straight-front
+        compliance of its depth (physics.md 3.4): a curved front, or another code's way of
+        putting the compliance into the beam, loses less stiffness at the same depth.
     crack_model, crack_reference : str
         Breathing model (``"cosine"``, ``"switching"``) and how the opening is referenced
         (``"weight"``: the static bending at the crack; ``"response"``: the actual bending).
@@ -96,6 +100,7 @@ class MachineRecord:
     crack_depth: float = 0.0
     crack_position: float = 0.0
     crack_angle: float = 0.0
+    crack_loss_scale: float = 1.0
     crack_model: str = "cosine"
     crack_reference: str = "weight"
     rub_clearance: float | None = None
@@ -218,6 +223,8 @@ def check_record(machine: MachineDescription, rec: MachineRecord) -> None:
                          "[0, 1)")
     if not 0.0 <= rec.crack_depth <= 0.5:
         raise ValueError(f"crack_depth={rec.crack_depth} (a/D) must lie in [0, 0.5]")
+    if not 0.0 < rec.crack_loss_scale <= 1.0:
+        raise ValueError(f"crack_loss_scale={rec.crack_loss_scale!r} must lie in (0, 1]")
     if rec.crack_depth > 0 and not 0.0 < rec.crack_position < machine.length:
         raise ValueError(f"crack_position={rec.crack_position} m must lie inside the shaft")
     if rec.crack_model not in BREATHING_MODELS:
@@ -394,7 +401,9 @@ def reduce_record(machine: MachineDescription, rec: MachineRecord, n_modes: int
         # static bending at the crack: tension side = -curvature (weight-dominated breathing)
         kx = (q_static[jn + 2] - q_static[i + 2]) / le
         ky = (q_static[jn + 3] - q_static[i + 3]) / le
-        p.update(crack_on=1.0, crack_rxi=b_xi / (1 + b_xi), crack_reta=b_eta / (1 + b_eta),
+        loss = rec.crack_loss_scale
+        p.update(crack_on=1.0, crack_rxi=loss * b_xi / (1 + b_xi),
+                 crack_reta=loss * b_eta / (1 + b_eta),
                  crack_angle=rec.crack_angle,
                  crack_model=float(BREATHING_MODELS[rec.crack_model]),
                  crack_reference=float(BREATHING_REFERENCES[rec.crack_reference]),

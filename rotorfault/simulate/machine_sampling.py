@@ -91,6 +91,11 @@ class MachineGenerationConfig:
         draws one of them (uniformly, the attempt's last draw, so its other draws are those of
         a single law), so that a model does not learn one law's harmonics as the crack's.
     crack_reference : str
+    crack_loss : tuple of float
+        Range of the factor on a crack's open stiffness loss (log-uniform; the cracked
+        attempt's very last draw, and only when ``lo < hi``): ``(1, 1)`` is the straight-front
+        compliance of physics.md 3.4 itself.  A wider range covers cracks whose front, or whose
+        simulator, loses less stiffness at the same depth.
     transient : TransientConfig, optional
         Make every record a run-up or coast-down (:mod:`.machine_transient`) between
         ``speed_ratio`` times the nominal machine's first critical, sampled at its ``fs_hz``
@@ -118,6 +123,7 @@ class MachineGenerationConfig:
     fluid_swirl: tuple[float, float] = (0.3, 0.5)
     crack_model: str | tuple[str, ...] = "cosine"
     crack_reference: str = "response"
+    crack_loss: tuple[float, float] = (1.0, 1.0)
     transient: TransientConfig | None = None
     n_modes: int | None = field(default=None, compare=False)
 
@@ -149,6 +155,8 @@ class MachineGenerationConfig:
             d.pop("transient")          # steady configs keep their fingerprints
         if not needs_assumed_damping(self.machine):
             d.pop("assumed_damping")    # unused: a damped machine keeps its fingerprint
+        if tuple(self.crack_loss) == (1.0, 1.0):
+            d.pop("crack_loss")         # the nominal crack keeps the fingerprints of before
         d["machine_name"] = self.machine.name
         d["machine_hash"] = self.machine.source_hash
         d["machine_text"] = self.machine.source_text
@@ -255,6 +263,8 @@ def sample_machine_scenario(cfg: MachineGenerationConfig, record_id: int, attemp
         rec["modal_damping"] = _log_uniform(rng, *cfg.assumed_damping)
     if labels.get("crack") and not isinstance(cfg.crack_model, str):   # after every other draw
         rec["crack_model"] = breathing_law(cfg.crack_model, rng)
+    if labels.get("crack") and cfg.crack_loss[0] < cfg.crack_loss[1]:     # the very last
+        rec["crack_loss_scale"] = _log_uniform(rng, *cfg.crack_loss)
     info["speed_rpm"] = rpm
     return MachineScenario(record_id, attempt, labels, MachineRecord(**rec), info)
 
@@ -383,6 +393,7 @@ def _metadata_row(cfg: MachineGenerationConfig, scen: MachineScenario, facts: di
         "medium": rec.medium, "crack_depth": rec.crack_depth,
         "crack_position_m": rec.crack_position if rec.crack_depth > 0 else float("nan"),
         "crack_model": rec.crack_model if rec.crack_depth > 0 else "",
+        "crack_loss_scale": rec.crack_loss_scale if rec.crack_depth > 0 else float("nan"),
         "rub_clearance_m": rec.rub_clearance if rec.rub_clearance is not None else float("nan"),
         "rub_orbit_cut": scen.info["rub_orbit_cut"],
         "rub_stiffness": rec.rub_stiffness if rec.rub_clearance is not None else float("nan"),

@@ -88,8 +88,9 @@ def machine_nuisances(cfg: MachineGenerationConfig, record: MachineRecord,
     phase of every plane together), the bearing stiffness and damping and shaft damping
     factors, and the parameters of every *other* fault present: a stator's clearance
     (within ``exp(+-CLEARANCE_LOG_SPAN)`` of the record's), contact stiffness and friction;
-    a loose pedestal's gap and stiffness ratio; a crack's depth, angle and position; a
-    liquid's swirl.  Disk masses (+-5 % in the built-in config) are kept.
+    a loose pedestal's gap and stiffness ratio; a crack's depth, angle and position (and its
+    loss factor, where the config draws one); a liquid's swirl.  Disk masses (+-5 % in the
+    built-in config) are kept.
     """
     _check_fault(fault)
     total = sum(abs(u) for u in record.unbalance)
@@ -118,6 +119,8 @@ def machine_nuisances(cfg: MachineGenerationConfig, record: MachineRecord,
                 Nuisance("crack_angle", record.crack_angle, record.crack_angle - math.pi,
                          record.crack_angle + math.pi),
                 _span("crack_position", record.crack_position, f.crack.position, False)]
+        if cfg.crack_loss[0] < cfg.crack_loss[1]:
+            out.append(_span("crack_loss_scale", record.crack_loss_scale, cfg.crack_loss, True))
     if record.medium != "air":
         out.append(_span("fluid_swirl", record.fluid_swirl, cfg.fluid_swirl, False))
     return out

@@ -128,3 +128,50 @@ def test_a_list_of_breathing_laws_is_drawn_per_cracked_record_after_every_other_
     for bad in (["cosine", "cosine"], [], ["cosine", "hinge"], 3):
         with pytest.raises(ConfigError, match="generate.crack.model"):
             parse_machine_generation({"crack": {"model": bad}}, LAB)
+
+
+def test_a_crack_loss_factor_is_the_cracked_records_last_draw_and_weakens_its_2x():
+    from rotorfault.features.spectrum import order_lines
+    from rotorfault.simulate.config_values import ConfigError
+    from rotorfault.simulate.dataset_store import _machine_config_from_dict
+    from rotorfault.simulate.machine_config import parse_machine_generation
+    from rotorfault.simulate.machine_records import simulate_machine_records
+    from rotorfault.simulate.machine_reduction import MachineRecord
+
+    nominal = parse_machine_generation({}, LAB)
+    wide = parse_machine_generation({"crack": {"loss_factor": [0.1, 1.0]}}, LAB)
+    assert wide.crack_loss == (0.1, 1.0) and nominal.crack_loss == (1.0, 1.0)
+    assert "crack_loss" not in nominal.to_dict()            # fingerprints of before kept
+    assert wide.fingerprint() != nominal.fingerprint()
+    assert _machine_config_from_dict(wide.to_dict()) == wide
+    drawn = []
+    for rid in range(64):
+        a, b = sample_machine_scenario(wide, rid), sample_machine_scenario(nominal, rid)
+        assert dataclasses.replace(a.record, crack_loss_scale=1.0) == b.record
+        if a.labels["crack"]:
+            drawn.append(a.record.crack_loss_scale)
+        else:
+            assert a.record.crack_loss_scale == 1.0
+    assert len(drawn) == 32 and 0.1 <= min(drawn) and max(drawn) <= 1.0
+    assert 0.2 < np.mean(np.log(drawn) < math.log(math.sqrt(0.1))) < 0.8   # log-uniform
+    for bad in ([0.5, 1.5], [0.0, 1.0], [1.0, 0.5], 0.5):
+        with pytest.raises(ConfigError, match="generate.crack.loss_factor"):
+            parse_machine_generation({"crack": {"loss_factor": bad}}, LAB)
+    # physics: the 2X the crack adds (near half the first critical) falls with the loss it is
+    # given, and factor 1 is the straight-front crack itself
+    base = dict(omega=1700 * math.pi / 30, unbalance=(1e-5,), unbalance_phase=(0.0,),
+                crack_depth=0.4, crack_position=0.3, crack_model="cosine",
+                crack_reference="weight")
+    recs = [MachineRecord(**base), MachineRecord(**base, crack_loss_scale=1.0),
+            MachineRecord(**base, crack_loss_scale=0.25),
+            MachineRecord(**dict(base, crack_depth=0.0))]
+    sig = np.asarray(simulate_machine_records(LAB, recs, fs=2000.0, duration_s=1.0,
+                                              transient_s=1.0).signals)[:, :2]
+    assert np.array_equal(sig[0], sig[1])
+    two_x = [float(np.hypot(*order_lines(s, 2000.0, recs[0].omega / (2 * math.pi),
+                                         [2])[0][:, 0])) for s in sig]
+    assert two_x[3] < 0.05 * two_x[0]                       # linear rotor: no 2X uncracked
+    assert 0.15 * two_x[0] < two_x[2] < 0.35 * two_x[0]     # about proportional: 0.25
+    with pytest.raises(ValueError, match="crack_loss_scale"):
+        simulate_machine_records(LAB, [MachineRecord(**base, crack_loss_scale=0.0)],
+                                 fs=2000.0, duration_s=0.1)

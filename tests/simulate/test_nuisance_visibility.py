@@ -261,3 +261,25 @@ def test_other_faults_searched_adds_structures_and_keeps_the_records_own(tmp_pat
     assert rec["rub_clearance"] == pytest.approx(r_static + 0.5 * (r_free - r_static))
     with pytest.raises(ValueError, match="other_faults"):
         nuisance_dprime(ds, "crack", [rid], other_faults="all", **kw)
+
+
+def test_a_drawn_crack_loss_factor_is_unknown_to_an_observer_of_another_fault():
+    import dataclasses
+
+    rec = MachineRecord(omega=300.0, unbalance=(1e-5,), unbalance_phase=(0.0,),
+                        crack_depth=0.3, crack_position=0.16, crack_loss_scale=0.4,
+                        rub_clearance=1e-4)
+    labels = {"unbalance": 0, "crack": 1, "rub": 1}
+    names = [n.name for n in machine_nuisances(CFG, rec, labels, "rub")]
+    assert "crack_depth" in names and "crack_loss_scale" not in names   # nominal: fixed
+    wide = dataclasses.replace(CFG, crack_loss=(0.1, 1.0))
+    nuis = machine_nuisances(wide, rec, labels, "rub")
+    (loss,) = [n for n in nuis if n.name == "crack_loss_scale"]
+    assert loss.log and loss.value == pytest.approx(math.log(0.4))
+    assert (loss.low, loss.high) == pytest.approx((math.log(0.1), 0.0))
+    # the search moves it within its range, and the candidate is a valid record
+    x = np.array([n.value for n in nuis])
+    x[nuis.index(loss)] = loss.high
+    assert machine_candidate(rec, nuis, x, "rub").crack_loss_scale == 1.0
+    assert "crack_loss_scale" not in [n.name for n in machine_nuisances(wide, rec, labels,
+                                                                        "crack")]
