@@ -27,7 +27,7 @@ TREE_THREADS = 1
 
 class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
     """Which faults coexist: one gradient-boosted tree ensemble per label, calibrated and
-    thresholded per label on a held-out validation split.
+    thresholded per label on a held-out validation split (or cross-fitted over folds).
 
     Parameters
     ----------
@@ -45,7 +45,16 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
         the exact-match score) or its F1 (which, for a weakly separable label, calls most
         records positive: measured on the default data, crack false positives 0.64).
     validation_fraction : float, default 0.2
-        Share of the training records held out for calibration and thresholds.
+        Share of the training records held out for calibration and thresholds
+        (``n_folds = 1``).
+    n_folds : int, default 1
+        1: one ensemble per label fitted on the records outside the validation split.  k >= 2:
+        cross-fitting, as ``CalibratedClassifierCV(ensemble=True)`` does: the records (their
+        ``groups`` together) are dealt into k folds, each label gets k ensembles, each fitted
+        without one fold, and the calibration and threshold are fitted on the out-of-fold
+        predictions of every record; a prediction is the calibrated mean of the k ensembles.
+        Every record then serves both fitting and calibration, and the threshold rests on
+        all of them instead of a fifth: k times the fitting time, less variance.
     allow_nan : bool, default False
         Accept missing feature values (the tree ensemble routes them); otherwise NaN in ``X``
         raises ``ValueError``.
@@ -57,7 +66,7 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
 
     Attributes
     ----------
-    estimators_ : list of HistGradientBoostingClassifier
+    estimators_ : list of HistGradientBoostingClassifier (with ``n_folds >= 2``: of lists)
     calibrators_ : list of (LogisticRegression on the log-odds | IsotonicRegression) or None
     thresholds_ : ndarray of shape (n_labels,)
     label_names_ : list of str
@@ -82,7 +91,7 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
                  max_leaf_nodes: int = 31, l2_regularization: float = 0.0,
                  calibration: str | None = "sigmoid", tune_thresholds: bool = True,
                  threshold_metric: str = "accuracy",
-                 validation_fraction: float = 0.2, allow_nan: bool = False,
+                 validation_fraction: float = 0.2, n_folds: int = 1, allow_nan: bool = False,
                  label_names=None, random_state: int | None = None) -> None:
         self.max_iter = max_iter
         self.learning_rate = learning_rate
@@ -92,9 +101,14 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
         self.tune_thresholds = tune_thresholds
         self.threshold_metric = threshold_metric
         self.validation_fraction = validation_fraction
+        self.n_folds = n_folds
         self.allow_nan = allow_nan
         self.label_names = label_names
         self.random_state = random_state
+
+    def __setstate__(self, state: dict) -> None:
+        state.setdefault("n_folds", 1)          # a model saved before cross-fitting existed
+        super().__setstate__(state)
 
     # -- parameter checks (declarative, one place) -------------------------------------------
     def _check_params(self) -> None:
@@ -111,6 +125,7 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
         number("max_leaf_nodes", 2, 100_000, integer=True)
         number("l2_regularization", 0.0, 1e6)
         number("validation_fraction", 0.0, 0.9, low_open=True)
+        number("n_folds", 1, 100, integer=True)
         if self.calibration not in _CALIBRATIONS:
             raise ValueError(f"calibration={self.calibration!r} is not one of "
                              "'isotonic', 'sigmoid', None")
@@ -184,26 +199,41 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
         self.classes_ = [np.array([0, 1]) for _ in range(n_labels)]
         rng = np.random.RandomState(self.random_state)
         split_seed = rng.randint(2**31 - 1)
+        g = None if groups is None else np.asarray(groups)
+        if g is not None and g.shape != (X.shape[0],):
+            raise ValueError(f"groups must have shape ({X.shape[0]},), got {g.shape}")
+        if self.n_folds > 1:
+            thresholds = self._fit_folds(X, y, g, split_seed, rng)
+        else:
+            thresholds = self._fit_split(X, y, g, split_seed, rng)
+        self.thresholds_ = thresholds
+        self.n_iter_ = np.array([max(getattr(e, "n_iter_", 0) for e in
+                                     (est if isinstance(est, list) else [est]))
+                                 for est in self.estimators_])
+        return self
+
+    def _ensemble(self, seed: int) -> HistGradientBoostingClassifier:
+        return HistGradientBoostingClassifier(
+            max_iter=self.max_iter, learning_rate=self.learning_rate,
+            max_leaf_nodes=self.max_leaf_nodes, l2_regularization=self.l2_regularization,
+            early_stopping=False, random_state=seed)
+
+    def _fit_split(self, X, y, groups, split_seed, rng) -> np.ndarray:
+        """One validation split: ensembles on the rest, calibration and threshold on it."""
         if groups is None:
             idx_fit, idx_val = train_test_split(np.arange(X.shape[0]),
                                                 test_size=self.validation_fraction,
                                                 random_state=split_seed)
         else:
-            g = np.asarray(groups)
-            if g.shape != (X.shape[0],):
-                raise ValueError(f"groups must have shape ({X.shape[0]},), got {g.shape}")
             idx_fit, idx_val = next(GroupShuffleSplit(
                 n_splits=1, test_size=self.validation_fraction,
-                random_state=split_seed).split(X, groups=g))
+                random_state=split_seed).split(X, groups=groups))
         self.estimators_, self.calibrators_ = [], []
-        thresholds = np.full(n_labels, 0.5)
+        thresholds = np.full(y.shape[1], 0.5)
         with threadpool_limits(TREE_THREADS, user_api="openmp"):
-            for k in range(n_labels):
+            for k in range(y.shape[1]):
                 yk = y[:, k]
-                est = HistGradientBoostingClassifier(
-                    max_iter=self.max_iter, learning_rate=self.learning_rate,
-                    max_leaf_nodes=self.max_leaf_nodes, l2_regularization=self.l2_regularization,
-                    early_stopping=False, random_state=rng.randint(2**31 - 1))
+                est = self._ensemble(rng.randint(2**31 - 1))
                 if np.unique(yk[idx_fit]).size < 2 or np.unique(yk[idx_val]).size < 2:
                     # one class only in a split: fit on everything, no calibration possible
                     est.fit(X, yk) if np.unique(yk).size > 1 else None
@@ -220,16 +250,55 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
                 if self.tune_thresholds:
                     p = self._proba_one(k, X[idx_val])
                     thresholds[k] = _best_threshold(p, yk[idx_val], self.threshold_metric)
-        self.thresholds_ = thresholds
-        self.n_iter_ = np.array([e.n_iter_ if hasattr(e, "n_iter_") else 0
-                                 for e in self.estimators_])
-        return self
+        return thresholds
+
+    def _fit_folds(self, X, y, groups, split_seed, rng) -> np.ndarray:
+        """Cross-fitting over ``n_folds`` folds of whole groups (see ``n_folds``)."""
+        keys = np.arange(X.shape[0]) if groups is None else groups
+        uniq, inverse = np.unique(keys, return_inverse=True)
+        if uniq.size < self.n_folds:
+            raise ValueError(f"n_folds={self.n_folds} needs at least as many records (groups); "
+                             f"got {uniq.size}")
+        fold_of_group = np.empty(uniq.size, dtype=int)
+        fold_of_group[np.random.RandomState(split_seed).permutation(uniq.size)] = (
+            np.arange(uniq.size) % self.n_folds)
+        fold = fold_of_group[inverse]
+        self.estimators_, self.calibrators_ = [], []
+        thresholds = np.full(y.shape[1], 0.5)
+        with threadpool_limits(TREE_THREADS, user_api="openmp"):
+            for k in range(y.shape[1]):
+                yk = y[:, k]
+                if np.unique(yk).size < 2:                   # a constant label
+                    self.estimators_.append(float(yk[0]))
+                    self.calibrators_.append(None)
+                    continue
+                members, raw = [], np.empty(X.shape[0])
+                for f in range(self.n_folds):
+                    out = fold == f
+                    seed = rng.randint(2**31 - 1)
+                    if np.unique(yk[~out]).size < 2:         # this fold's rest: one class
+                        member: HistGradientBoostingClassifier | float = float(yk[~out][0])
+                        raw[out] = member
+                    else:
+                        member = self._ensemble(seed).fit(X[~out], yk[~out])
+                        raw[out] = member.predict_proba(X[out])[:, 1]
+                    members.append(member)
+                self.estimators_.append(members)
+                cal = (None if self.calibration is None
+                       else _fit_calibrator(self.calibration, raw, yk))
+                self.calibrators_.append(cal)
+                if self.tune_thresholds:
+                    p = raw if cal is None else _apply_calibrator(cal, raw)
+                    thresholds[k] = _best_threshold(p, yk, self.threshold_metric)
+        return thresholds
 
     def _proba_one(self, k: int, X: np.ndarray) -> np.ndarray:
         est = self.estimators_[k]
         if isinstance(est, float):                      # constant label seen in training
             return np.full(X.shape[0], est)
-        raw = est.predict_proba(X)[:, 1]
+        members = est if isinstance(est, list) else [est]
+        raw = np.mean([np.full(X.shape[0], m) if isinstance(m, float)
+                       else m.predict_proba(X)[:, 1] for m in members], axis=0)
         cal = self.calibrators_[k]
         return raw if cal is None else _apply_calibrator(cal, raw)
 

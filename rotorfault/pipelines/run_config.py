@@ -40,7 +40,7 @@ _SECTIONS = {
 _TRANSIENT_PROFILE_KEYS = ("profile", "speed_ratio", "ramp_s", "fs_hz")
 _FEATURE_PARAMS = {"max_iter", "learning_rate", "max_leaf_nodes", "l2_regularization",
                    "calibration", "tune_thresholds", "threshold_metric",
-                   "validation_fraction"}
+                   "validation_fraction", "n_folds"}
 #: Keys of ``[evaluate.nuisance]`` and their defaults (``records = 0``: no search).
 NUISANCE_DEFAULTS = {"records": 0, "snr_db": 10.0, "starts": 1, "generations": 20,
                      "population": 24, "measure": "contract", "other_faults": "kept",
@@ -222,6 +222,12 @@ def parse_run_config(raw: dict[str, Any], *, source: str = "<table>",
     if "feature" not in models:
         raise ConfigError("train.models must include \"feature\": score uses the feature model")
     feature_params = _params("train.feature", train.get("feature", {}), _FEATURE_PARAMS)
+    from ..models.feature_classifier import FeatureClassifier  # (scikit-learn: on demand)
+
+    try:                                    # the estimator's own checks, before any work
+        FeatureClassifier(**feature_params)._check_params()
+    except ValueError as exc:
+        raise ConfigError(f"train.feature: {exc}") from None
     cnn_params = _params("train.cnn", train.get("cnn", {}), _CNN_PARAMS)
     n_revs = cnn_params.get("n_revs", "auto")
     if n_revs != "auto" and (isinstance(n_revs, bool) or not isinstance(n_revs, int)

@@ -23,7 +23,11 @@ _NOT_APPLICABLE = {
 }
 
 
-@parametrize_with_checks([FeatureClassifier(max_iter=20, random_state=0)],
+@parametrize_with_checks([FeatureClassifier(max_iter=20, random_state=0),
+                          # (thresholds at 0.5: the generic checks expect predict to be
+                          # the argmax of predict_proba)
+                          FeatureClassifier(max_iter=10, n_folds=3, tune_thresholds=False,
+                                            random_state=0)],
                          expected_failed_checks=lambda est: _NOT_APPLICABLE)
 def test_sklearn_conformance(estimator, check):
     check(estimator)
@@ -188,3 +192,71 @@ def test_grouped_validation_split_keeps_a_records_rows_together(monkeypatch):
     assert not set(groups[fit_idx]) & set(groups[val_idx])
     with pytest.raises(ValueError, match="groups must have shape"):
         FeatureClassifier(max_iter=5).fit(X, Y, groups=groups[:10])
+
+
+def test_cross_fitting_holds_each_group_out_of_exactly_one_member(monkeypatch):
+    """With n_folds = k, each label has k ensembles; every group of rows is left out of
+    exactly one of them (its fold) and never split across folds, and the calibration sees
+    every record's out-of-fold prediction."""
+    from sklearn.ensemble import HistGradientBoostingClassifier
+
+    rng = np.random.default_rng(7)
+    n = 150
+    groups = np.repeat(np.arange(n), 2)                   # two rows per record
+    x = rng.normal(size=n)
+    X = np.column_stack([groups.astype(float), np.repeat(x, 2) + 0.01 * rng.normal(size=2 * n)])
+    Y = np.column_stack([np.repeat(x > 0, 2), np.repeat(rng.integers(0, 2, n), 2)]).astype(int)
+    trained_on = []
+    real_fit = HistGradientBoostingClassifier.fit
+
+    def spy(self, X, y, *args, **kw):
+        trained_on.append(set(np.asarray(X)[:, 0].astype(int)))
+        return real_fit(self, X, y, *args, **kw)
+
+    monkeypatch.setattr(HistGradientBoostingClassifier, "fit", spy)
+    clf = FeatureClassifier(max_iter=15, n_folds=4, random_state=0).fit(X, Y, groups=groups)
+    assert [len(e) for e in clf.estimators_] == [4, 4] and len(trained_on) == 8
+    for members in (trained_on[:4], trained_on[4:]):
+        left_out = [set(range(n)) - m for m in members]
+        assert sorted(len(s) for s in left_out) == [37, 37, 38, 38]      # folds of groups
+        assert set().union(*left_out) == set(range(n))                # each group once
+        assert sum(len(s) for s in left_out) == n
+    assert trained_on[:4] == trained_on[4:]                # one fold plan for every label
+    p = clf.predict_proba(X)
+    assert p.shape == (2 * n, 2) and np.all((p >= 0) & (p <= 1))
+    assert np.mean(clf.predict(X)[:, 0] == Y[:, 0]) > 0.9
+    # a fold plan needs at least k groups
+    with pytest.raises(ValueError, match="n_folds=4 needs at least"):
+        FeatureClassifier(max_iter=5, n_folds=4).fit(X[:12], Y[:12],
+                                                     groups=np.repeat([0, 1, 2], 4))
+    with pytest.raises(ValueError, match="n_folds=0 must be an integer"):
+        FeatureClassifier(n_folds=0).fit(X, Y)
+
+
+def test_cross_fitted_thresholds_vary_less_with_the_seed_than_one_split():
+    """The threshold of a weak label rests on every record's out-of-fold prediction instead
+    of a fifth of them: over six seeds it moves less, and the held-out accuracy with it."""
+    rng = np.random.default_rng(11)
+    n = 1000
+    y = rng.integers(0, 2, n)
+    X = np.column_stack([0.8 * y + rng.normal(size=n), rng.normal(size=(n, 2))])
+    Xtr, Xte, ytr, yte = X[:700], X[700:], y[:700], y[700:]
+    acc = {}
+    for k in (1, 5):
+        acc[k] = [np.mean(FeatureClassifier(max_iter=30, n_folds=k, random_state=s)
+                          .fit(Xtr, ytr).predict(Xte) == yte) for s in range(6)]
+    assert np.std(acc[5]) < np.std(acc[1])
+    assert np.mean(acc[5]) >= np.mean(acc[1]) - 0.005
+
+
+def test_a_model_saved_before_cross_fitting_loads_as_one_split():
+    import pickle
+
+    rng = np.random.default_rng(0)
+    X = rng.normal(size=(80, 3))
+    Y = (X[:, :2] > 0).astype(int)
+    clf = FeatureClassifier(max_iter=10, random_state=0).fit(X, Y)
+    del clf.__dict__["n_folds"]                              # as an older version pickled it
+    old = pickle.loads(pickle.dumps(clf))
+    assert old.get_params()["n_folds"] == 1
+    np.testing.assert_array_equal(old.predict_proba(X), clf.predict_proba(X))

@@ -246,6 +246,8 @@ def test_builtin_configs_are_valid_and_vary_the_rotor_widely():
     ({"features": {"train_snr_draws": 11}}, "features.train_snr_draws"),
     ({"train": {"models": ["cnn"]}}, "must include \"feature\""),
     ({"train": {"feature": {"trees": 3}}}, "unknown parameter"),
+    ({"train": {"feature": {"n_folds": 0}}}, "train.feature: n_folds=0"),
+    ({"train": {"feature": {"max_iter": 2.5}}}, "train.feature: max_iter=2.5"),
     ({"train": {"cnn": {"denoise": "median"}}}, "train.cnn.denoise"),
     ({"train": {"cnn": {"denoise": ["universal"]}}}, "train.cnn.denoise"),
     ({"features": {"denoise": {"rule": "sure"}}}, "features.denoise"),
