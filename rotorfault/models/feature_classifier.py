@@ -242,15 +242,19 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
                     continue
                 est.fit(X[idx_fit], yk[idx_fit])
                 self.estimators_.append(est)
-                cal = None
-                if self.calibration is not None:
-                    raw = est.predict_proba(X[idx_val])[:, 1]
-                    cal = _fit_calibrator(self.calibration, raw, yk[idx_val])
-                self.calibrators_.append(cal)
-                if self.tune_thresholds:
-                    p = self._proba_one(k, X[idx_val])
-                    thresholds[k] = _best_threshold(p, yk[idx_val], self.threshold_metric)
+                thresholds[k] = self._calibrate(est.predict_proba(X[idx_val])[:, 1],
+                                                yk[idx_val])
         return thresholds
+
+    def _calibrate(self, raw: np.ndarray, y: np.ndarray) -> float:
+        """Append the calibrator fitted on held-out scores ``raw`` of labels ``y`` and return
+        the label's threshold (0.5 untuned)."""
+        cal = None if self.calibration is None else _fit_calibrator(self.calibration, raw, y)
+        self.calibrators_.append(cal)
+        if not self.tune_thresholds:
+            return 0.5
+        p = raw if cal is None else _apply_calibrator(cal, raw)
+        return _best_threshold(p, y, self.threshold_metric)
 
     def _fit_folds(self, X, y, groups, split_seed, rng) -> np.ndarray:
         """Cross-fitting over ``n_folds`` folds of whole groups (see ``n_folds``)."""
@@ -284,12 +288,7 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
                         raw[out] = member.predict_proba(X[out])[:, 1]
                     members.append(member)
                 self.estimators_.append(members)
-                cal = (None if self.calibration is None
-                       else _fit_calibrator(self.calibration, raw, yk))
-                self.calibrators_.append(cal)
-                if self.tune_thresholds:
-                    p = raw if cal is None else _apply_calibrator(cal, raw)
-                    thresholds[k] = _best_threshold(p, yk, self.threshold_metric)
+                thresholds[k] = self._calibrate(raw, yk)
         return thresholds
 
     def _proba_one(self, k: int, X: np.ndarray) -> np.ndarray:

@@ -196,8 +196,8 @@ def test_grouped_validation_split_keeps_a_records_rows_together(monkeypatch):
 
 def test_cross_fitting_holds_each_group_out_of_exactly_one_member(monkeypatch):
     """With n_folds = k, each label has k ensembles; every group of rows is left out of
-    exactly one of them (its fold) and never split across folds, and the calibration sees
-    every record's out-of-fold prediction."""
+    exactly one of them (its fold), never split across folds, and the fold plan is the same
+    for every label."""
     from sklearn.ensemble import HistGradientBoostingClassifier
 
     rng = np.random.default_rng(7)
