@@ -93,9 +93,9 @@ class MachineGenerationConfig:
     crack_reference : str
     crack_loss : tuple of float
         Range of the factor on a crack's open stiffness loss (log-uniform; the cracked
-        attempt's very last draw, and only when ``lo < hi``): ``(1, 1)`` is the straight-front
-        compliance of physics.md 3.4 itself.  A wider range covers cracks whose front, or whose
-        simulator, loses less stiffness at the same depth.
+        attempt's very last draw; ``lo = hi`` fixes it, drawing nothing): ``(1, 1)`` is the
+        straight-front compliance of physics.md 3.4 itself.  A wider range covers cracks whose
+        front, or whose simulator, loses less stiffness at the same depth.
     transient : TransientConfig, optional
         Make every record a run-up or coast-down (:mod:`.machine_transient`) between
         ``speed_ratio`` times the nominal machine's first critical, sampled at its ``fs_hz``
@@ -263,8 +263,8 @@ def sample_machine_scenario(cfg: MachineGenerationConfig, record_id: int, attemp
         rec["modal_damping"] = _log_uniform(rng, *cfg.assumed_damping)
     if labels.get("crack") and not isinstance(cfg.crack_model, str):   # after every other draw
         rec["crack_model"] = breathing_law(cfg.crack_model, rng)
-    if labels.get("crack") and cfg.crack_loss[0] < cfg.crack_loss[1]:     # the very last
-        rec["crack_loss_scale"] = _log_uniform(rng, *cfg.crack_loss)
+    if labels.get("crack") and tuple(cfg.crack_loss) != (1.0, 1.0):      # the very last
+        rec["crack_loss_scale"] = _log_uniform(rng, *cfg.crack_loss)    # (lo = hi: fixed)
     info["speed_rpm"] = rpm
     return MachineScenario(record_id, attempt, labels, MachineRecord(**rec), info)
 

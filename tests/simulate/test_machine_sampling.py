@@ -154,6 +154,11 @@ def test_a_crack_loss_factor_is_the_cracked_records_last_draw_and_weakens_its_2x
             assert a.record.crack_loss_scale == 1.0
     assert len(drawn) == 32 and 0.1 <= min(drawn) and max(drawn) <= 1.0
     assert 0.2 < np.mean(np.log(drawn) < math.log(math.sqrt(0.1))) < 0.8   # log-uniform
+    fixed = parse_machine_generation({"crack": {"loss_factor": [0.5, 0.5]}}, LAB)
+    for rid in range(8):                      # a single factor is applied, and draws nothing
+        a, b = sample_machine_scenario(fixed, rid), sample_machine_scenario(nominal, rid)
+        assert a.record.crack_loss_scale == (0.5 if a.labels["crack"] else 1.0)
+        assert dataclasses.replace(a.record, crack_loss_scale=1.0) == b.record
     for bad in ([0.5, 1.5], [0.0, 1.0], [1.0, 0.5], 0.5):
         with pytest.raises(ConfigError, match="generate.crack.loss_factor"):
             parse_machine_generation({"crack": {"loss_factor": bad}}, LAB)
