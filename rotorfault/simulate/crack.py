@@ -6,6 +6,12 @@ breathing function ``0 <= f <= 1`` (1 = open) switches the change on and off:
 
 ``K_s(t) = k0 I - f R(theta_c) diag(dk_xi, dk_eta) R(theta_c)^T``.
 
+Its off-diagonal term ``-f (dk_xi - dk_eta) sin theta_c cos theta_c`` couples the two fixed
+directions: under the weight it makes the open crack's 2X a forward circle.  Some codes keep
+only the diagonal of ``K_s`` (ROSS's Mayes and Gasch cracks, ``ross/faults/crack.py``), which
+makes that 2X planar, along the weight; the ``"diagonal"`` coupling reproduces that
+simplification so that a model can be trained not to depend on which one a simulator uses.
+
 References
 ----------
 R. Gasch (1993), "A survey of the dynamic behaviour of a simple rotating shaft with a transverse
@@ -43,6 +49,9 @@ _C44 = PchipInterpolator(DEPTH_RATIOS, COMPLIANCE_C44)
 BREATHING_MODELS = {"cosine": 0, "switching": 1}
 #: How the opening angle is referenced (value: kernel code).
 BREATHING_REFERENCES = {"weight": 0, "response": 1}
+#: How the rotating stiffness loss enters the fixed axes (value: factor on its cross term):
+#: ``"full"`` is the law above, ``"diagonal"`` drops the cross term (see the module docstring).
+CRACK_COUPLINGS = {"full": 1.0, "diagonal": 0.0}
 
 
 def breathing_law(laws: str | tuple[str, ...], rng: np.random.Generator | None = None) -> str:
@@ -58,11 +67,31 @@ def breathing_law(laws: str | tuple[str, ...], rng: np.random.Generator | None =
     >>> breathing_law(("cosine", "switching"), np.random.default_rng(0)) in BREATHING_MODELS
     True
     """
-    if isinstance(laws, str):
-        return laws
-    if not laws or any(law not in BREATHING_MODELS for law in laws):
-        raise ValueError(f"laws={laws!r} must be one or more of {', '.join(BREATHING_MODELS)}")
-    return laws[0] if rng is None else laws[int(rng.integers(len(laws)))]
+    return _one_of(laws, BREATHING_MODELS, "laws", rng)
+
+
+def crack_coupling(couplings: str | tuple[str, ...],
+                   rng: np.random.Generator | None = None) -> str:
+    """The :data:`CRACK_COUPLINGS` entry of one cracked record, drawn as :func:`breathing_law`
+    draws a law.
+
+    Examples
+    --------
+    >>> crack_coupling("diagonal")
+    'diagonal'
+    >>> crack_coupling(("full", "diagonal"))
+    'full'
+    """
+    return _one_of(couplings, CRACK_COUPLINGS, "couplings", rng)
+
+
+def _one_of(values: str | tuple[str, ...], valid, what: str,
+            rng: np.random.Generator | None) -> str:
+    if isinstance(values, str):
+        return values
+    if not values or any(v not in valid for v in values):
+        raise ValueError(f"{what}={values!r} must be one or more of {', '.join(valid)}")
+    return values[0] if rng is None else values[int(rng.integers(len(values)))]
 
 
 def crack_compliances(depth_ratio: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
@@ -170,15 +199,16 @@ def opening_cosine(cos_c, sin_c, dx, dy, reference):
 
 
 @jit
-def cracked_shaft_force(dx, dy, cos_c, sin_c, opening, k0, dk_xi, dk_eta):
+def cracked_shaft_force(dx, dy, cos_c, sin_c, opening, k0, dk_xi, dk_eta, coupling):
     """Shaft restoring force ``K_s(t) d`` (N) for the deflection ``d = (dx, dy)`` (m).
 
     ``cos_c, sin_c`` are the cosine and sine of the crack angle ``theta_c``; ``dk_xi`` and
-    ``dk_eta`` are absolute stiffness changes (N/m); ``opening`` is ``f``.
+    ``dk_eta`` are absolute stiffness changes (N/m); ``opening`` is ``f``; ``coupling`` is
+    the factor on the cross term (1: the law, 0: its diagonal only; :data:`CRACK_COUPLINGS`).
     """
     c = cos_c
     s = sin_c
     kxx = k0 - opening * (dk_xi * c * c + dk_eta * s * s)
     kyy = k0 - opening * (dk_xi * s * s + dk_eta * c * c)
-    kxy = -opening * (dk_xi - dk_eta) * s * c
+    kxy = -coupling * opening * (dk_xi - dk_eta) * s * c
     return kxx * dx + kxy * dy, kxy * dx + kyy * dy

@@ -9,7 +9,7 @@ from typing import Any
 
 from .config import ConfigError
 from .config_values import check_choice, check_choices
-from .crack import BREATHING_MODELS, BREATHING_REFERENCES
+from .crack import BREATHING_MODELS, BREATHING_REFERENCES, CRACK_COUPLINGS
 from .machine_description import MachineDescription
 from .machine_sampling import MachineGenerationConfig
 
@@ -22,7 +22,7 @@ _SECTIONS = {
     "unbalance": {"healthy_ratio", "fault_ratio"},
     "looseness": {"kappa"},
     "fluid": {"swirl"},
-    "crack": {"model", "reference", "loss_factor"},
+    "crack": {"model", "reference", "loss_factor", "coupling"},
 }
 
 
@@ -132,6 +132,9 @@ def parse_machine_generation(raw: dict[str, Any], machine: MachineDescription, *
                                               BREATHING_REFERENCES)
     if "loss_factor" in crack:                                   # drawn per cracked record
         out["crack_loss"] = _pair("generate.crack.loss_factor", crack["loss_factor"], 0.0, 1.0)
+    if "coupling" in crack:                                      # a list: drawn per record
+        out["crack_coupling"] = check_choices("generate.crack.coupling", crack["coupling"],
+                                              CRACK_COUPLINGS)
     cfg = replace(cfg, **out)
     fastest = machine.operation.speed_rpm[1] / 60.0
     if 10.0 * fastest > 0.38 * cfg.fs_hz:

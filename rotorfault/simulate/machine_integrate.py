@@ -42,11 +42,11 @@ MACHINE_PARAM_NAMES = (
     "crack_reference", "crack_length", "crack_tx", "crack_ty", "rub_on", "rub_kc", "rub_delta",
     "rub_fric", "rub_rd", "rub_w", "rub_vs", "rub_cc", "loose_on", "loose_kb", "loose_kappa",
     "loose_gap", "loose_w", "fluid_swirl", "limit_eccentricity", "limit_penetration",
-    "limit_displacement",
+    "limit_displacement", "crack_cross",
 )
 (P_OMEGA, P_CRACK, P_RXI, P_RETA, P_CANGLE, P_CMODEL, P_CREF, P_CLEN, P_CTX, P_CTY, P_RUB,
  P_KC, P_DELTA, P_FRIC, P_RD, P_RW, P_VS, P_CC, P_LOOSE, P_KB, P_KAPPA, P_GAP, P_LW, P_SWIRL,
- P_LIM_ECC, P_LIM_PEN, P_LIM_DISP) = range(len(MACHINE_PARAM_NAMES))
+ P_LIM_ECC, P_LIM_PEN, P_LIM_DISP, P_CCROSS) = range(len(MACHINE_PARAM_NAMES))
 #: Terms of the switching breathing model's series (as the presets).
 CRACK_TERMS = 18
 #: Per-record statistics columns.
@@ -175,7 +175,7 @@ def machine_derivatives_speed(s, p, w, alpha, cos_u, sin_u, stiff, damp, gyro, f
                 gy += crack_k[i, j] * work[4 + j]
             # k0 = 0: the law returns minus the open crack's stiffness loss times deflection
             fx, fy = cracked_shaft_force(gx, gy, cos_c, sin_c, f_open, 0.0, p[P_RXI],
-                                         p[P_RETA])
+                                         p[P_RETA], p[P_CCROSS])
             _add_force(acc, rows_crack[i], rows_crack[4 + i], -fx, -fy, r)
     for k in range(rows_fluid.shape[0]):
         ma = fluid[k, 0]

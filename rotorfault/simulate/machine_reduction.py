@@ -27,7 +27,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from scipy.linalg import eigh
 
-from .crack import BREATHING_MODELS, BREATHING_REFERENCES, crack_compliances
+from .crack import BREATHING_MODELS, BREATHING_REFERENCES, CRACK_COUPLINGS, crack_compliances
 from .fe_linear import _film_jacobians, _relative, _scatter, static_deflection
 from .fe_rotor import FERotor, build_fe_rotor
 from .fluid import added_mass_damping, fluid_force, get_fluid
@@ -70,6 +70,10 @@ class MachineRecord:
     crack_model, crack_reference : str
         Breathing model (``"cosine"``, ``"switching"``) and how the opening is referenced
         (``"weight"``: the static bending at the crack; ``"response"``: the actual bending).
+    crack_coupling : str
+        How the open crack's stiffness loss, fixed to the shaft, enters the fixed axes:
+        ``"full"`` (the law of physics.md 3) or ``"diagonal"`` (its cross term dropped, as some
+        codes do; :data:`.crack.CRACK_COUPLINGS`).
     rub_clearance : float or None
         Radial clearance of the stator from the bearing centre line (m); None: no rub.
     rub_stiffness, rub_friction, rub_damping : float
@@ -103,6 +107,7 @@ class MachineRecord:
     crack_loss_scale: float = 1.0
     crack_model: str = "cosine"
     crack_reference: str = "weight"
+    crack_coupling: str = "full"
     rub_clearance: float | None = None
     rub_stiffness: float = 1e6
     rub_friction: float = 0.1
@@ -229,6 +234,9 @@ def check_record(machine: MachineDescription, rec: MachineRecord) -> None:
         raise ValueError(f"crack_position={rec.crack_position} m must lie inside the shaft")
     if rec.crack_model not in BREATHING_MODELS:
         raise ValueError(f"crack_model={rec.crack_model!r}; valid: {', '.join(BREATHING_MODELS)}")
+    if rec.crack_coupling not in CRACK_COUPLINGS:
+        raise ValueError(f"crack_coupling={rec.crack_coupling!r}; valid: "
+                         f"{', '.join(CRACK_COUPLINGS)}")
     if rec.crack_reference not in BREATHING_REFERENCES:
         raise ValueError(f"crack_reference={rec.crack_reference!r}; valid: "
                          f"{', '.join(BREATHING_REFERENCES)}")
@@ -407,7 +415,8 @@ def reduce_record(machine: MachineDescription, rec: MachineRecord, n_modes: int
                  crack_angle=rec.crack_angle,
                  crack_model=float(BREATHING_MODELS[rec.crack_model]),
                  crack_reference=float(BREATHING_REFERENCES[rec.crack_reference]),
-                 crack_length=le, crack_tx=-kx, crack_ty=-ky)
+                 crack_length=le, crack_tx=-kx, crack_ty=-ky,
+                 crack_cross=CRACK_COUPLINGS[rec.crack_coupling])
     # warm start: static equilibrium plus the 1X response of the reduced linear model (films
     # linearised, fluid included), i.e. the steady state the integration would settle to
     # without the nonlinear faults

@@ -36,7 +36,7 @@ import numpy as np
 import pandas as pd
 from threadpoolctl import threadpool_limits
 
-from .crack import breathing_law
+from .crack import breathing_law, crack_coupling
 from .fe_linear import RPM
 from .machine_description import MachineDescription
 from .machine_records import MAX_SETTLE_S, simulate_machine_records
@@ -96,6 +96,10 @@ class MachineGenerationConfig:
         attempt's very last draw; ``lo = hi`` fixes it, drawing nothing): ``(1, 1)`` is the
         straight-front compliance of physics.md 3.4 itself.  A wider range covers cracks whose
         front, or whose simulator, loses less stiffness at the same depth.
+    crack_coupling : str or tuple of str
+        How an open crack's stiffness loss enters the fixed axes (:data:`.crack.CRACK_COUPLINGS`:
+        ``"full"``, the law, or ``"diagonal"``, its cross term dropped as some codes do); a
+        tuple: each cracked attempt draws one, after every other draw.
     transient : TransientConfig, optional
         Make every record a run-up or coast-down (:mod:`.machine_transient`) between
         ``speed_ratio`` times the nominal machine's first critical, sampled at its ``fs_hz``
@@ -124,6 +128,7 @@ class MachineGenerationConfig:
     crack_model: str | tuple[str, ...] = "cosine"
     crack_reference: str = "response"
     crack_loss: tuple[float, float] = (1.0, 1.0)
+    crack_coupling: str | tuple[str, ...] = "full"
     transient: TransientConfig | None = None
     n_modes: int | None = field(default=None, compare=False)
 
@@ -157,6 +162,8 @@ class MachineGenerationConfig:
             d.pop("assumed_damping")    # unused: a damped machine keeps its fingerprint
         if tuple(self.crack_loss) == (1.0, 1.0):
             d.pop("crack_loss")         # the nominal crack keeps the fingerprints of before
+        if self.crack_coupling == "full":
+            d.pop("crack_coupling")     # so does the law's own coupling
         d["machine_name"] = self.machine.name
         d["machine_hash"] = self.machine.source_hash
         d["machine_text"] = self.machine.source_text
@@ -237,7 +244,7 @@ def sample_machine_scenario(cfg: MachineGenerationConfig, record_id: int, attemp
         shaft_damping_scale=_log_uniform(rng, *cfg.shaft_damping),
         disk_mass_scale=tuple(float(v) for v in rng.uniform(*cfg.disk_mass, len(disk_names))),
         crack_model=breathing_law(cfg.crack_model),
-        crack_reference=cfg.crack_reference)
+        crack_reference=cfg.crack_reference, crack_coupling=crack_coupling(cfg.crack_coupling))
     info: dict[str, Any] = {"unbalance_ratio": ratio, "rub_orbit_cut": float("nan")}
     f = m.faults
     if labels.get("crack"):
@@ -265,6 +272,8 @@ def sample_machine_scenario(cfg: MachineGenerationConfig, record_id: int, attemp
         rec["crack_model"] = breathing_law(cfg.crack_model, rng)
     if labels.get("crack") and tuple(cfg.crack_loss) != (1.0, 1.0):      # the very last
         rec["crack_loss_scale"] = _log_uniform(rng, *cfg.crack_loss)    # (lo = hi: fixed)
+    if labels.get("crack") and not isinstance(cfg.crack_coupling, str):    # after the loss
+        rec["crack_coupling"] = crack_coupling(cfg.crack_coupling, rng)
     info["speed_rpm"] = rpm
     return MachineScenario(record_id, attempt, labels, MachineRecord(**rec), info)
 
@@ -394,6 +403,7 @@ def _metadata_row(cfg: MachineGenerationConfig, scen: MachineScenario, facts: di
         "crack_position_m": rec.crack_position if rec.crack_depth > 0 else float("nan"),
         "crack_model": rec.crack_model if rec.crack_depth > 0 else "",
         "crack_loss_scale": rec.crack_loss_scale if rec.crack_depth > 0 else float("nan"),
+        "crack_coupling": rec.crack_coupling if rec.crack_depth > 0 else "",
         "rub_clearance_m": rec.rub_clearance if rec.rub_clearance is not None else float("nan"),
         "rub_orbit_cut": scen.info["rub_orbit_cut"],
         "rub_stiffness": rec.rub_stiffness if rec.rub_clearance is not None else float("nan"),

@@ -148,7 +148,8 @@ def rotor_derivatives_speed(s, p, w, alpha, cos_u, sin_u, cos_beta, sin_beta, ou
         sin_c = sin_u * cos_beta + cos_u * sin_beta
         cphi = opening_cosine(cos_c, sin_c, dx, dy, int(p[C_REF]))
         f_open = breathing_function(cphi, int(p[C_MODEL]), int(p[C_TERMS]), p[C_EXP])
-        fsx, fsy = cracked_shaft_force(dx, dy, cos_c, sin_c, f_open, k0, p[CK_XI], p[CK_ETA])
+        fsx, fsy = cracked_shaft_force(dx, dy, cos_c, sin_c, f_open, k0, p[CK_XI], p[CK_ETA],
+                                       1.0)
     else:
         fsx = k0 * dx
         fsy = k0 * dy

@@ -130,17 +130,31 @@ class TestCrackedShaftForce:
         rot = np.array([[math.cos(theta), -math.sin(theta)], [math.sin(theta), math.cos(theta)]])
         ks = k0 * np.eye(2) - f * rot @ np.diag([dxi, deta]) @ rot.T
         d = np.array([3e-6, -65e-6])
-        np.testing.assert_allclose(cracked_shaft_force(*d, *_cs(theta), f, k0, dxi, deta), ks @ d,
-                                   rtol=1e-13)
+        force = cracked_shaft_force(*d, *_cs(theta), f, k0, dxi, deta, 1.0)
+        np.testing.assert_allclose(force, ks @ d, rtol=1e-13)
+
+    @pytest.mark.parametrize("theta", [0.0, 0.4, 2.0, -1.1])
+    def test_diagonal_coupling_drops_only_the_cross_term(self, theta):
+        """coupling = 0 keeps K_s's diagonal (as ROSS's Mayes and Gasch cracks) and nothing else."""
+        k0, dxi, deta, f = 1.5e5, 0.04 * 1.5e5, 0.004 * 1.5e5, 0.7
+        rot = np.array([[math.cos(theta), -math.sin(theta)], [math.sin(theta), math.cos(theta)]])
+        ks = k0 * np.eye(2) - f * rot @ np.diag([dxi, deta]) @ rot.T
+        d = np.array([3e-6, -65e-6])
+        force = cracked_shaft_force(*d, *_cs(theta), f, k0, dxi, deta, 0.0)
+        np.testing.assert_allclose(force, np.diag(np.diag(ks)) @ d, rtol=1e-13)
+        if math.sin(2 * theta) != 0.0:          # the cross term is really there in the law
+            full = cracked_shaft_force(*d, *_cs(theta), f, k0, dxi, deta, 1.0)
+            assert abs(full[0] - force[0]) > 1e-3 * abs(force[0])
 
     def test_open_crack_softens_along_its_normal_only_by_dk_xi(self):
         k0, dxi, deta = 1.0, 0.3, 0.05
         theta = 0.9
         n = np.array([*_cs(theta)])
         t = np.array([-n[1], n[0]])
-        assert np.dot(cracked_shaft_force(*n, *_cs(theta), 1.0, k0, dxi, deta), n) == pytest.approx(
-            k0 - dxi, rel=1e-14)
-        assert np.dot(cracked_shaft_force(*t, *_cs(theta), 1.0, k0, dxi, deta), t) == pytest.approx(
-            k0 - deta, rel=1e-14)
+        def force(d, f):
+            return np.array(cracked_shaft_force(*d, *_cs(theta), f, k0, dxi, deta, 1.0))
+
+        assert np.dot(force(n, 1.0), n) == pytest.approx(k0 - dxi, rel=1e-14)
+        assert np.dot(force(t, 1.0), t) == pytest.approx(k0 - deta, rel=1e-14)
         # a closed crack (f = 0) is a sound shaft
-        np.testing.assert_allclose(cracked_shaft_force(*n, *_cs(theta), 0.0, k0, dxi, deta), n * k0)
+        np.testing.assert_allclose(force(n, 0.0), n * k0)

@@ -180,3 +180,56 @@ def test_a_crack_loss_factor_is_the_cracked_records_last_draw_and_weakens_its_2x
     with pytest.raises(ValueError, match="crack_loss_scale"):
         simulate_machine_records(LAB, [MachineRecord(**base, crack_loss_scale=0.0)],
                                  fs=2000.0, duration_s=0.1)
+
+
+def _whirl_2x(sig: np.ndarray, fs: float, omega: float) -> tuple[float, float]:
+    """Forward and backward amplitudes of the 2X line of an x/y pair over whole revolutions."""
+    t = np.arange(sig.shape[-1]) / fs
+    keep = t < math.floor(t[-1] * omega / (2 * math.pi)) * 2 * math.pi / omega
+    z = (sig[0] + 1j * sig[1])[keep]
+    return (abs(np.mean(z * np.exp(-2j * omega * t[keep]))),
+            abs(np.mean(z * np.exp(2j * omega * t[keep]))))
+
+
+def test_a_crack_coupling_list_is_drawn_last_and_the_diagonal_crack_whirls_planar():
+    from rotorfault.simulate.config_values import ConfigError
+    from rotorfault.simulate.dataset_store import _machine_config_from_dict
+    from rotorfault.simulate.machine_config import parse_machine_generation
+    from rotorfault.simulate.machine_records import simulate_machine_records
+    from rotorfault.simulate.machine_reduction import MachineRecord
+
+    nominal = parse_machine_generation({"crack": {"loss_factor": [0.3, 1.0]}}, LAB)
+    both = parse_machine_generation({"crack": {"loss_factor": [0.3, 1.0],
+                                               "coupling": ["full", "diagonal"]}}, LAB)
+    assert nominal.crack_coupling == "full" and both.crack_coupling == ("full", "diagonal")
+    assert "crack_coupling" not in nominal.to_dict()        # fingerprints of before kept
+    assert both.fingerprint() != nominal.fingerprint()
+    assert _machine_config_from_dict(both.to_dict()) == both
+    drawn = []
+    for rid in range(64):                    # the draw comes after every other, the loss too
+        a, b = sample_machine_scenario(both, rid), sample_machine_scenario(nominal, rid)
+        assert dataclasses.replace(a.record, crack_coupling="full") == b.record
+        if a.labels["crack"]:
+            drawn.append(a.record.crack_coupling)
+        else:
+            assert a.record.crack_coupling == "full"
+    assert 8 < drawn.count("diagonal") < 24 and len(drawn) == 32
+    fixed = parse_machine_generation({"crack": {"coupling": "diagonal"}}, LAB)
+    assert sample_machine_scenario(fixed, 1).record.crack_coupling == "diagonal"
+    for bad in ("none", ["full", "full"], [], 1.0):
+        with pytest.raises(ConfigError, match="generate.crack.coupling"):
+            parse_machine_generation({"crack": {"coupling": bad}}, LAB)
+    # physics: away from the 2X resonance the weight makes a full crack's 2X whirl forward
+    # (a circle for an isotropic shaft); the diagonal-only crack makes it planar
+    base = dict(omega=1200 * math.pi / 30, unbalance=(1e-5,), unbalance_phase=(0.0,),
+                crack_depth=0.4, crack_position=0.3, crack_model="cosine",
+                crack_reference="weight")
+    recs = [MachineRecord(**base), MachineRecord(**base, crack_coupling="diagonal")]
+    sig = np.asarray(simulate_machine_records(LAB, recs, fs=2000.0, duration_s=1.0,
+                                              transient_s=1.0).signals)[:, :2]
+    (fw_full, bw_full), (fw_diag, bw_diag) = (_whirl_2x(s, 2000.0, base["omega"]) for s in sig)
+    assert bw_full < 0.2 * fw_full                          # measured 0.07
+    assert 0.8 * fw_diag < bw_diag < 1.25 * fw_diag         # measured 0.97
+    with pytest.raises(ValueError, match="crack_coupling"):
+        simulate_machine_records(LAB, [MachineRecord(**base, crack_coupling="half")],
+                                 fs=2000.0, duration_s=0.1)
