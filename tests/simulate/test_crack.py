@@ -124,27 +124,19 @@ class TestBreathingFunction:
 
 class TestCrackedShaftForce:
     @pytest.mark.parametrize("theta", [0.0, 0.4, 2.0, -1.1])
-    def test_matches_rotated_diagonal_stiffness(self, theta):
-        """K_s = k0 I - f R(theta) diag(dk_xi, dk_eta) R(theta)^T, physics.md 3.2."""
+    def test_matches_rotated_diagonal_stiffness_or_its_diagonal(self, theta):
+        """K_s = k0 I - f R(theta) diag(dk_xi, dk_eta) R(theta)^T, physics.md 3.2; coupling = 0
+        keeps its diagonal only (as ROSS's Mayes and Gasch cracks) and nothing else."""
         k0, dxi, deta, f = 1.5e5, 0.04 * 1.5e5, 0.004 * 1.5e5, 0.7
         rot = np.array([[math.cos(theta), -math.sin(theta)], [math.sin(theta), math.cos(theta)]])
         ks = k0 * np.eye(2) - f * rot @ np.diag([dxi, deta]) @ rot.T
         d = np.array([3e-6, -65e-6])
-        force = cracked_shaft_force(*d, *_cs(theta), f, k0, dxi, deta, 1.0)
-        np.testing.assert_allclose(force, ks @ d, rtol=1e-13)
-
-    @pytest.mark.parametrize("theta", [0.0, 0.4, 2.0, -1.1])
-    def test_diagonal_coupling_drops_only_the_cross_term(self, theta):
-        """coupling = 0 keeps K_s's diagonal (as ROSS's Mayes and Gasch cracks) and nothing else."""
-        k0, dxi, deta, f = 1.5e5, 0.04 * 1.5e5, 0.004 * 1.5e5, 0.7
-        rot = np.array([[math.cos(theta), -math.sin(theta)], [math.sin(theta), math.cos(theta)]])
-        ks = k0 * np.eye(2) - f * rot @ np.diag([dxi, deta]) @ rot.T
-        d = np.array([3e-6, -65e-6])
-        force = cracked_shaft_force(*d, *_cs(theta), f, k0, dxi, deta, 0.0)
-        np.testing.assert_allclose(force, np.diag(np.diag(ks)) @ d, rtol=1e-13)
+        full = cracked_shaft_force(*d, *_cs(theta), f, k0, dxi, deta, 1.0)
+        np.testing.assert_allclose(full, ks @ d, rtol=1e-13)
+        diagonal = cracked_shaft_force(*d, *_cs(theta), f, k0, dxi, deta, 0.0)
+        np.testing.assert_allclose(diagonal, np.diag(np.diag(ks)) @ d, rtol=1e-13)
         if math.sin(2 * theta) != 0.0:          # the cross term is really there in the law
-            full = cracked_shaft_force(*d, *_cs(theta), f, k0, dxi, deta, 1.0)
-            assert abs(full[0] - force[0]) > 1e-3 * abs(force[0])
+            assert abs(full[0] - diagonal[0]) > 1e-3 * abs(diagonal[0])
 
     def test_open_crack_softens_along_its_normal_only_by_dk_xi(self):
         k0, dxi, deta = 1.0, 0.3, 0.05

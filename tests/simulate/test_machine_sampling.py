@@ -25,6 +25,22 @@ CFG = MachineGenerationConfig(machine=LAB, n_records=8, shard_size=8, duration_s
                               transient_s=0.2, max_attempts=2)
 
 
+def _drawn_last(drawing: MachineGenerationConfig, plain: MachineGenerationConfig, field: str,
+                crack_free: object) -> list:
+    """``field`` of the cracked records among the first 64 scenarios of ``drawing``, checking
+    that every record is otherwise ``plain``'s (the draw came after all others) and that the
+    crack-free records hold ``crack_free``."""
+    drawn = []
+    for rid in range(64):
+        a, b = sample_machine_scenario(drawing, rid), sample_machine_scenario(plain, rid)
+        assert dataclasses.replace(a.record, **{field: getattr(b.record, field)}) == b.record
+        if a.labels["crack"]:
+            drawn.append(getattr(a.record, field))
+        else:
+            assert getattr(a.record, field) == crack_free
+    return drawn
+
+
 def test_labels_are_the_machines_fault_tables_and_balanced_in_blocks():
     assert CFG.labels == ("unbalance", "crack", "rub", "looseness", "fluid")
     combos = {tuple(target_labels(CFG, i).values()) for i in range(32)}
@@ -115,15 +131,8 @@ def test_a_list_of_breathing_laws_is_drawn_per_cracked_record_after_every_other_
     from rotorfault.simulate.dataset_store import _machine_config_from_dict
 
     assert _machine_config_from_dict(both.to_dict()) == both       # as dataset.json keeps it
-    drawn = []
-    for rid in range(64):
-        a, b = sample_machine_scenario(both, rid), sample_machine_scenario(one, rid)
-        # the law is the record's last draw: everything else is what a single law draws
-        assert dataclasses.replace(a.record, crack_model="switching") == b.record
-        if a.labels["crack"]:
-            drawn.append(a.record.crack_model)
-        else:
-            assert a.record.crack_model == "cosine"
+    # the law is the record's last draw: everything else is what a single law draws
+    drawn = _drawn_last(both, one, "crack_model", "cosine")
     assert 0.3 < drawn.count("switching") / len(drawn) < 0.7 and len(drawn) == 32
     for bad in (["cosine", "cosine"], [], ["cosine", "hinge"], 3):
         with pytest.raises(ConfigError, match="generate.crack.model"):
@@ -144,14 +153,7 @@ def test_a_crack_loss_factor_is_the_cracked_records_last_draw_and_weakens_its_2x
     assert "crack_loss" not in nominal.to_dict()            # fingerprints of before kept
     assert wide.fingerprint() != nominal.fingerprint()
     assert _machine_config_from_dict(wide.to_dict()) == wide
-    drawn = []
-    for rid in range(64):
-        a, b = sample_machine_scenario(wide, rid), sample_machine_scenario(nominal, rid)
-        assert dataclasses.replace(a.record, crack_loss_scale=1.0) == b.record
-        if a.labels["crack"]:
-            drawn.append(a.record.crack_loss_scale)
-        else:
-            assert a.record.crack_loss_scale == 1.0
+    drawn = _drawn_last(wide, nominal, "crack_loss_scale", 1.0)
     assert len(drawn) == 32 and 0.1 <= min(drawn) and max(drawn) <= 1.0
     assert 0.2 < np.mean(np.log(drawn) < math.log(math.sqrt(0.1))) < 0.8   # log-uniform
     fixed = parse_machine_generation({"crack": {"loss_factor": [0.5, 0.5]}}, LAB)
@@ -205,14 +207,7 @@ def test_a_crack_coupling_list_is_drawn_last_and_the_diagonal_crack_whirls_plana
     assert "crack_coupling" not in nominal.to_dict()        # fingerprints of before kept
     assert both.fingerprint() != nominal.fingerprint()
     assert _machine_config_from_dict(both.to_dict()) == both
-    drawn = []
-    for rid in range(64):                    # the draw comes after every other, the loss too
-        a, b = sample_machine_scenario(both, rid), sample_machine_scenario(nominal, rid)
-        assert dataclasses.replace(a.record, crack_coupling="full") == b.record
-        if a.labels["crack"]:
-            drawn.append(a.record.crack_coupling)
-        else:
-            assert a.record.crack_coupling == "full"
+    drawn = _drawn_last(both, nominal, "crack_coupling", "full")   # after the loss too
     assert 8 < drawn.count("diagonal") < 24 and len(drawn) == 32
     fixed = parse_machine_generation({"crack": {"coupling": "diagonal"}}, LAB)
     assert sample_machine_scenario(fixed, 1).record.crack_coupling == "diagonal"
