@@ -4,13 +4,13 @@ described machine to CSV.
 The fault flags of ``simulate`` mean what they mean for a preset, on the machine's own fault
 tables (``shared/machine.md``): ``--unbalance-um E`` puts a mass eccentricity ``E`` on every
 unbalance plane's disk (``m_disk E``, all at ``--unbalance-phase-deg``), ``--crack-depth`` is
-``a/R`` (the description's ``a/D`` is half of it) at ``--crack-position-m`` (default: the
-middle of ``[faults.crack] position``), ``--rub-clearance-um`` is the stator's radial clearance
-at the ``[faults.rub]`` node, ``--looseness-gap-um`` loosens the ``[faults.looseness]``
-pedestal and ``--fluid`` immerses the ``[faults.fluid]`` disks.  A flag whose fault table the
-description lacks, or that only a preset has (``--bearing``, ``--fluid-density``,
-``--fluid-viscosity-cst``), is refused in one line.  ``--probe`` names one of the
-description's probes (default: the first).
+``a/R`` (the description's ``a/D`` is half of it) at ``--crack-position-m`` (default: the middle
+of ``[faults.crack] position``) with ``--crack-coupling`` (default ``full``),
+``--rub-clearance-um`` is the stator's radial clearance at the ``[faults.rub]`` node,
+``--looseness-gap-um`` loosens the ``[faults.looseness]`` pedestal and ``--fluid`` immerses the
+``[faults.fluid]`` disks.  A flag whose fault table the description lacks, or that only a preset
+has (``--bearing``, ``--fluid-density``, ``--fluid-viscosity-cst``), is refused in one line.
+``--probe`` names one of the description's probes (default: the first).
 """
 
 from __future__ import annotations
@@ -43,8 +43,9 @@ def check_machine_arguments(args: argparse.Namespace, machine: Any) -> None:
                              f"description of {machine.name!r}")
     if args.crack_depth is not None and not 0.0 < args.crack_depth <= 1.0:
         raise UsageError(f"--crack-depth={args.crack_depth} (a/R) must lie in (0, 1]")
-    if args.crack_position_m is not None and args.crack_depth is None:
-        raise UsageError("--crack-position-m needs --crack-depth")
+    for name in ("crack_position_m", "crack_coupling"):
+        if getattr(args, name) is not None and args.crack_depth is None:
+            raise UsageError(f"{option_flag(name)} needs --crack-depth")
     probes = [p.name for p in machine.probes]
     if args.probe is None:
         args.probe = probes[0]
@@ -87,6 +88,8 @@ def machine_record(args: argparse.Namespace, machine: Any, omega: float, omega_m
                    crack_angle=phase + opts.get("crack_beta", 0.0))
         if "crack_model" in opts:
             rec["crack_model"] = opts["crack_model"]
+        if args.crack_coupling is not None:
+            rec["crack_coupling"] = args.crack_coupling
     if args.rub_clearance_um is not None:
         rec.update(rub_clearance=opts["rub_clearance"],
                    rub_stiffness=opts.get("rub_stiffness", math.sqrt(math.prod(f.rub.stiffness))),

@@ -53,6 +53,10 @@ def add_simulate_parser(sub: argparse._SubParsersAction) -> None:
     s.add_argument("--crack-position-m", type=float,
                    help="with --machine: axial position of the crack (m; default the middle "
                    "of the description's [faults.crack] position)")
+    s.add_argument("--crack-coupling", choices=("full", "diagonal"),
+                   help="with --machine: the open crack's stiffness loss in fixed axes with "
+                   "its cross term (full, the default) or without it (diagonal, as ROSS's "
+                   "cracks: a planar 2X)")
     s.add_argument("--duration", type=float,
                    help="with --speed-rpm: kept seconds (default 1)")
     s.add_argument("--transient", type=float, help="discarded seconds (default: preset); "
@@ -97,6 +101,9 @@ def _check_arguments(args: argparse.Namespace) -> None:
         if args.crack_position_m is not None:
             raise UsageError("--crack-position-m applies to --machine (a preset's crack sits "
                              "in its shaft)")
+        if args.crack_coupling is not None:
+            raise UsageError("--crack-coupling applies to --machine (a preset's crack has "
+                             "the full coupling)")
         if args.probe is None:
             args.probe = "disk"
         from .csv_io import PROBES

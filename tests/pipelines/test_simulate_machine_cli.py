@@ -73,6 +73,7 @@ def test_machine_steady_record_with_faults_and_noise(tmp_path, capsys):
     (["--fluid-density", "900", "--fluid", "water"], "--fluid-density describes a preset"),
     (["--probe", "journal"], "--probe 'journal' is not a probe of 'lab rig'; valid: disk"),
     (["--crack-position-m", "0.1"], "--crack-position-m needs --crack-depth"),
+    (["--crack-coupling", "diagonal"], "--crack-coupling needs --crack-depth"),
     (["--crack-depth", "1.5"], "--crack-depth=1.5 (a/R) must lie in (0, 1]"),
     (["--crack-depth", "0.5", "--crack-position-m", "9"], "crack_position=9.0 m must lie"),
     (["--rub-stiffness", "1e6"], "--rub-stiffness needs --rub-clearance-um"),
@@ -110,6 +111,31 @@ def test_preset_probe_and_crack_position_are_checked(tmp_path, capsys):
     rc = main(["simulate", "--preset", "lab", "--speed-rpm", "3000", "--crack-depth", "0.3",
                "--crack-position-m", "0.2", "--out", str(tmp_path / "x.csv")])
     assert rc == 2 and "--crack-position-m applies to --machine" in capsys.readouterr().err
+    rc = main(["simulate", "--preset", "lab", "--speed-rpm", "3000", "--crack-depth", "0.3",
+               "--crack-coupling", "diagonal", "--out", str(tmp_path / "x.csv")])
+    assert rc == 2 and "--crack-coupling applies to --machine" in capsys.readouterr().err
+
+
+def test_crack_coupling_flag_makes_the_machines_2x_planar(tmp_path):
+    """--crack-coupling diagonal drops the cracked stiffness' cross term: away from the 2X
+    resonance the weight's 2X no longer whirls forward; the flag's choices are the law's."""
+    from rotorfault.simulate.crack import CRACK_COUPLINGS
+
+    whirl = {}
+    for coupling in CRACK_COUPLINGS:
+        out = tmp_path / f"{coupling}.csv"
+        assert main(["simulate", "--machine", LAB_FILE, "--speed-rpm", "1200", "--duration",
+                     "1", "--fs", "2000", "--crack-depth", "0.8", "--crack-coupling", coupling,
+                     "--transient", "1", "--out", str(out)]) == 0
+        df = pd.read_csv(out)
+        t, z = df["t"].to_numpy(), (df["x"] + 1j * df["y"]).to_numpy()
+        z = z - z.mean()
+        w = 2 * np.pi * 2 * 1200 / 60                  # 2X; 1 s holds whole revolutions
+        whirl[coupling] = (abs(np.mean(z * np.exp(-1j * w * t))),
+                           abs(np.mean(z * np.exp(1j * w * t))))
+    (fw_full, bw_full), (fw_diag, bw_diag) = whirl["full"], whirl["diagonal"]
+    assert bw_full < 0.3 * fw_full
+    assert 0.7 * fw_diag < bw_diag < 1.4 * fw_diag
 
 
 def _nonsynchronous_share(x: np.ndarray, fs: float, speed_hz: float) -> float:
