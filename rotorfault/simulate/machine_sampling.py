@@ -88,12 +88,13 @@ class MachineGenerationConfig:
     fluid_swirl : tuple of float
     crack_model : str or tuple of str
         Breathing law of a crack (physics.md 3.3); a tuple: each attempt of a cracked record
-        draws one of them (uniformly, the attempt's last draw, so its other draws are those of
-        a single law), so that a model does not learn one law's harmonics as the crack's.
+        draws one of them (uniformly, after its other draws but the loss factor and the
+        coupling, so its other draws are those of a single law), so that a model does not learn
+        one law's harmonics as the crack's.
     crack_reference : str
     crack_loss : tuple of float
-        Range of the factor on a crack's open stiffness loss (log-uniform; the cracked
-        attempt's very last draw; ``lo = hi`` fixes it, drawing nothing): ``(1, 1)`` is the
+        Range of the factor on a crack's open stiffness loss (log-uniform; drawn after the law,
+        before the coupling; ``lo = hi`` fixes it, drawing nothing): ``(1, 1)`` is the
         straight-front compliance of physics.md 3.4 itself.  A wider range covers cracks whose
         front, or whose simulator, loses less stiffness at the same depth.
     crack_coupling : str or tuple of str
@@ -270,7 +271,7 @@ def sample_machine_scenario(cfg: MachineGenerationConfig, record_id: int, attemp
         rec["modal_damping"] = _log_uniform(rng, *cfg.assumed_damping)
     if labels.get("crack") and not isinstance(cfg.crack_model, str):   # after every other draw
         rec["crack_model"] = breathing_law(cfg.crack_model, rng)
-    if labels.get("crack") and tuple(cfg.crack_loss) != (1.0, 1.0):      # the very last
+    if labels.get("crack") and tuple(cfg.crack_loss) != (1.0, 1.0):      # then the loss
         rec["crack_loss_scale"] = _log_uniform(rng, *cfg.crack_loss)    # (lo = hi: fixed)
     if labels.get("crack") and not isinstance(cfg.crack_coupling, str):    # after the loss
         rec["crack_coupling"] = crack_coupling(cfg.crack_coupling, rng)

@@ -90,6 +90,10 @@ def test_shard_relabels_inactive_faults_and_is_reproducible():
     again, meta2 = generate_machine_shard(CFG, 0)
     np.testing.assert_array_equal(sig, again)
     assert meta["class_id"].tolist() == meta2["class_id"].tolist()
+    cracked = meta["crack_depth"].to_numpy() > 0
+    assert cracked.any() and (~cracked).any()
+    assert set(meta.loc[cracked, "crack_coupling"]) == {"full"}     # CFG's: the law alone
+    assert set(meta.loc[~cracked, "crack_coupling"]) == {""}
 
 
 def test_machine_twins_measure_the_faults_effect():
@@ -139,7 +143,7 @@ def test_a_list_of_breathing_laws_is_drawn_per_cracked_record_after_every_other_
             parse_machine_generation({"crack": {"model": bad}}, LAB)
 
 
-def test_a_crack_loss_factor_is_the_cracked_records_last_draw_and_weakens_its_2x():
+def test_a_crack_loss_factor_is_drawn_after_the_others_and_weakens_its_2x():
     from rotorfault.features.spectrum import order_lines
     from rotorfault.simulate.config_values import ConfigError
     from rotorfault.simulate.dataset_store import _machine_config_from_dict
@@ -208,6 +212,10 @@ def test_a_crack_coupling_list_is_drawn_last_and_the_diagonal_crack_whirls_plana
     assert both.fingerprint() != nominal.fingerprint()
     assert _machine_config_from_dict(both.to_dict()) == both
     drawn = _drawn_last(both, nominal, "crack_coupling", "full")   # after the loss too
+    from rotorfault.pipelines.run_config import load_run_config
+
+    builtin = load_run_config(None, machine=LAB).generation      # the built-in machine config
+    assert builtin.crack_coupling == ("full", "diagonal")
     assert 8 < drawn.count("diagonal") < 24 and len(drawn) == 32
     fixed = parse_machine_generation({"crack": {"coupling": "diagonal"}}, LAB)
     assert sample_machine_scenario(fixed, 1).record.crack_coupling == "diagonal"
