@@ -269,7 +269,7 @@ def sample_machine_scenario(cfg: MachineGenerationConfig, record_id: int, attemp
                    fluid_swirl=_draw_span(rng, cfg.fluid_swirl))
     if needs_assumed_damping(m):        # drawn last: the other draws stay those of before
         rec["modal_damping"] = _log_uniform(rng, *cfg.assumed_damping)
-    if labels.get("crack") and not isinstance(cfg.crack_model, str):   # after every other draw
+    if labels.get("crack") and not isinstance(cfg.crack_model, str):   # the crack's own, last
         rec["crack_model"] = breathing_law(cfg.crack_model, rng)
     if labels.get("crack") and tuple(cfg.crack_loss) != (1.0, 1.0):      # then the loss
         rec["crack_loss_scale"] = _log_uniform(rng, *cfg.crack_loss)    # (lo = hi: fixed)

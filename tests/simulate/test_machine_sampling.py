@@ -28,8 +28,8 @@ CFG = MachineGenerationConfig(machine=LAB, n_records=8, shard_size=8, duration_s
 def _drawn_last(drawing: MachineGenerationConfig, plain: MachineGenerationConfig, field: str,
                 crack_free: object) -> list:
     """``field`` of the cracked records among the first 64 scenarios of ``drawing``, checking
-    that every record is otherwise ``plain``'s (the draw came after all others) and that the
-    crack-free records hold ``crack_free``."""
+    that every record is otherwise ``plain``'s (so the draw shifted none of the others: it
+    comes after them) and that the crack-free records hold ``crack_free``."""
     drawn = []
     for rid in range(64):
         a, b = sample_machine_scenario(drawing, rid), sample_machine_scenario(plain, rid)
