@@ -47,10 +47,9 @@ def scale_keys(text: str, keys: tuple[str, ...], factor: float) -> str:
     (bearing and pedestal coefficients, the shaft's Rayleigh beta, diameters)."""
     pattern = re.compile(r"^(\s*(" + "|".join(map(re.escape, keys)) +
                          r")\s*=\s*)([-+0-9.eE]+)", re.MULTILINE)
-    out, n = pattern.subn(lambda m: f"{m.group(1)}{float(m.group(3)) * factor:.6g}", text)
-    if n == 0:
-        raise ValueError(f"the description has none of {keys}")
-    return out
+    if not any(float(m.group(3)) != 0.0 for m in pattern.finditer(text)):
+        raise ValueError(f"the description has none of {keys}, or only zeros")
+    return pattern.sub(lambda m: f"{m.group(1)}{float(m.group(3)) * factor:.6g}", text)
 
 
 def refine_mesh(text: str, factor: int = 2) -> str:
@@ -73,7 +72,7 @@ def refine_mesh(text: str, factor: int = 2) -> str:
 
 def variants(text: str) -> dict[str, str]:
     """True machines: the description, then one mis-described property each (a property the
-    description does not have, e.g. no shaft damping, is left out)."""
+    description does not have or sets to zero, e.g. no shaft damping, is left out)."""
     support = ("kx", "ky")                       # pedestal stiffness
     bearing = ("kxx", "kyy", "kxy", "kyx")
     damping = ("cx", "cy", "cxx", "cyy", "cxy", "cyx")
@@ -81,6 +80,7 @@ def variants(text: str) -> dict[str, str]:
     for name, keys, factor in (("pedestals x0.7", support, 0.7),
                                ("pedestals x1.4", support, 1.4),
                                ("bearings x0.5", bearing, 0.5),
+                               ("bearings x2", bearing, 2.0),
                                ("support damping x0.4", damping, 0.4),
                                ("support damping x2.5", damping, 2.5),
                                ("shaft damping x0.3", ("beta",), 0.3),
@@ -89,8 +89,7 @@ def variants(text: str) -> dict[str, str]:
             changed = scale_keys(text, keys, factor)
         except ValueError:
             continue
-        if changed != text:                      # e.g. a shaft damping of 0 stays 0
-            out[name] = changed
+        out[name] = changed
     out["mesh x2"] = refine_mesh(text)
     return out
 
