@@ -225,6 +225,7 @@ def _score_inputs(items: Sequence[str]) -> tuple[list[Path], list[str]]:
 def cmd_score(args: argparse.Namespace) -> int:
     import pandas as pd
 
+    from ..features import kernel_cache
     from ..models.persistence import read_card
     from .score import results_frame
     from .score_batch import resolve_model_paths, score_files
@@ -247,6 +248,9 @@ def cmd_score(args: argparse.Namespace) -> int:
         print(f"rotorfault score: {line}", file=sys.stderr)
     if not paths:
         return 1
+    if kernel_cache.feature_kernels_compiled() is False:   # about half a minute of silence
+        print("rotorfault score: compiling the feature kernels, once after an install (about "
+              "half a minute; later runs load them)", file=sys.stderr)
     bar = ProgressBar(len(paths), label="score", unit="files") if len(paths) > 1 else None
     results = score_files(args.model, paths, workers=args.workers, scheduler=args.scheduler,
                           progress=(lambda d, n: bar.update(d)) if bar else None,

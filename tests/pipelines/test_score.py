@@ -356,3 +356,17 @@ def test_an_estimated_speed_carries_its_confidence_and_a_low_one_is_flagged(expo
     assert result["low_confidence_speed"] is True and result["speed_note"] == note
     assert result["speed_confidence"] == pytest.approx(low.speed_confidence)
     assert {"speed_rpm", "speed_source", "faults", "proba"} <= set(result)
+
+
+def test_score_says_when_it_compiles_its_kernels_first(exported, capsys, monkeypatch):
+    from rotorfault.features import kernel_cache
+
+    root, _, _ = exported
+    path, row = _good_file(exported)
+    args = ["score", str(root / "model"), str(path), "--rpm", str(row["speed_rpm"])]
+    for compiled in (False, True, None):
+        monkeypatch.setattr(kernel_cache, "feature_kernels_compiled", lambda c=compiled: c)
+        assert main(args) == 0
+        err = capsys.readouterr().err
+        assert ("compiling the feature kernels, once after an install" in err) is (
+            compiled is False), (compiled, err)
