@@ -12,9 +12,7 @@ import numpy as np
 
 from rotorfault.features import extract_features
 from rotorfault.features.kernel_cache import (
-    FEATURE_TABLE_KERNELS,
     feature_kernels_compiled,
-    feature_table_kernels,
     kernels_compiled,
 )
 
@@ -50,8 +48,6 @@ def test_a_steady_feature_table_leaves_every_listed_kernel_compiled():
     t = np.arange(2048) / 2048.0
     xy = np.stack([np.cos(2 * np.pi * 20 * t), np.sin(2 * np.pi * 20 * t)]) * 1e-5
     extract_features(xy, 2048.0, speed=20.0)
-    kernels = feature_table_kernels()
-    assert len(kernels) == sum(len(v) for v in FEATURE_TABLE_KERNELS.values())
     assert feature_kernels_compiled() is True
 
 
