@@ -40,7 +40,7 @@ from .simulate_command import add_simulate_parser
 
 def cmd_generate(args: argparse.Namespace) -> int:
     from ..simulate.config import load_config
-    from ..simulate.dataset import generate_dataset, inactive_summary, summarize
+    from ..simulate.dataset import fault_activity, generate_dataset, inactive_summary, summarize
 
     set_workers(args.workers)
     if Path(args.out).exists() and not Path(args.out).is_dir():
@@ -69,6 +69,9 @@ def cmd_generate(args: argparse.Namespace) -> int:
     print(f"\n{len(meta)} records, {int(meta['good'].sum())} good, "
           f"{int((~meta['good']).sum())} flagged ({reason_txt}), "
           f"{int((meta['relabelled'] != '').sum())} relabelled (fault not physically active)")
+    activity = fault_activity(meta)
+    print("physically active / drawn with the fault (good records): " + ", ".join(
+        f"{r.fault} {r.active}/{r.targets}" for r in activity.itertuples()))
     if "target_class_id" in meta and "preset" in meta:      # preset datasets
         print("\nshare of each fault's target records left inactive, by preset and speed band:")
         shares = inactive_summary(meta)

@@ -47,7 +47,7 @@ from ..models.training import (
     train_feature_model,
     training_snrs,
 )
-from ..simulate.dataset import Dataset, generate_dataset, load_dataset
+from ..simulate.dataset import Dataset, fault_activity, generate_dataset, load_dataset
 from ..simulate.machine_description import MachineDescription
 from ..simulate.machine_sampling import MachineGenerationConfig
 from ..simulate.visibility import VISIBILITY_VERSION  # the test set's key: not the train set's
@@ -264,6 +264,28 @@ def resolve_run_config(config: str | Path | RunConfig | None, *,
     return load_run_config(config, machine=desc)
 
 
+#: A note is logged for a fault active in fewer than this share of the training records drawn
+#: with it.
+ACTIVE_SHARE_NOTE = 0.25
+_NOT_ACTIVE = {"rub": "the rotor never touched the stator",
+               "looseness": "the loose housing never lifted",
+               "unbalance": "a fault-grade unbalance was out of reach"}
+
+
+def activity_notes(activity) -> list[str]:
+    """One line per fault of :func:`~rotorfault.simulate.dataset.fault_activity` that is
+    active in fewer than :data:`ACTIVE_SHARE_NOTE` of the training records drawn with it."""
+    notes = []
+    for r in activity.itertuples():
+        if r.targets and r.active_share < ACTIVE_SHARE_NOTE:
+            why = _NOT_ACTIVE.get(r.fault, "the fault never became physically active")
+            notes.append(f"note: {r.fault} is physically active in only {r.active} of the "
+                         f"{r.targets} training records drawn with it (in the others {why}, "
+                         f"so they are labelled without it): the model has few {r.fault} "
+                         "records to learn from")
+    return notes
+
+
 def run_pipeline(config: str | Path | RunConfig | None = None, out: str | Path | None = None,
                  *, executor: Any = None, log: Callable[[str], None] = print,
                  progress: bool = True,
@@ -336,6 +358,9 @@ def run_pipeline(config: str | Path | RunConfig | None = None, out: str | Path |
     if len(train.good) < 10 or len(test.good) < 1:
         raise ValueError(f"too few good records (train {len(train.good)}, test "
                          f"{len(test.good)}); enlarge generate.n_records / test.n_records")
+    activity = fault_activity(train.metadata)
+    for note in activity_notes(activity):
+        log(note)
 
     # 2. training features (raw and denoised), each record at its own drawn SNR ---------------
     variants = {"raw": None} | ({"denoised": cfg.denoise} if cfg.denoise else {})
@@ -449,6 +474,8 @@ def run_pipeline(config: str | Path | RunConfig | None = None, out: str | Path |
     metrics = _clean({
         "name": cfg.name, "config": cfg.source, "rotorfault_version": __version__,
         "labels": list(train.fault_labels), "n_train": int(len(train.good)),
+        "train_fault_activity": {r.fault: {"targets": r.targets, "active": r.active}
+                                 for r in activity.itertuples()},
         "machine": (None if not _is_machine(cfg) else
                     {"name": cfg.generation.machine.name,
                      "hash": cfg.generation.machine.source_hash,

@@ -456,5 +456,48 @@ def inactive_summary(metadata: pd.DataFrame) -> pd.DataFrame:
                              else c).reset_index(drop=True)
 
 
-__all__ = ["LABELS", "Dataset", "DatasetError", "generate_dataset", "inactive_summary",
-           "load_dataset", "summarize"]
+def fault_activity(metadata: pd.DataFrame) -> pd.DataFrame:
+    """How many good records drawn with each fault ended with it physically active.
+
+    A record drawn with a fault that never became active (no rub contact, no housing
+    lift-off) is labelled without it (column ``relabelled``): a dataset may hold far fewer
+    records of a fault than were drawn, on a machine whose housing seldom lifts for example.
+
+    Parameters
+    ----------
+    metadata : pandas.DataFrame
+        ``Dataset.metadata`` (presets or machine).
+
+    Returns
+    -------
+    table : pandas.DataFrame
+        One row per fault label of the metadata: ``fault``, ``targets`` (good records drawn
+        with it), ``active`` (good records labelled with it) and ``active_share``
+        (``active / targets``, NaN without targets).
+
+    Examples
+    --------
+    >>> meta = pd.DataFrame({"good": [True] * 4, "unbalance": [1, 0, 0, 0],
+    ...                      "crack": [0, 0, 0, 0], "rub": [1, 1, 0, 0],
+    ...                      "looseness": [1, 0, 0, 0],
+    ...                      "relabelled": ["", "looseness", "looseness", "rub,looseness"]})
+    >>> fault_activity(meta)[["fault", "targets", "active"]].values.tolist()[2:]
+    [['rub', 3, 2], ['looseness', 4, 1]]
+    """
+    missing = [c for c in ("good", "relabelled") if c not in metadata]
+    if missing:
+        raise ValueError(f"metadata lacks {', '.join(missing)}: not a dataset's metadata")
+    good = metadata[metadata["good"].to_numpy(dtype=bool)]
+    cleared = good["relabelled"].fillna("").str.split(",")
+    rows = []
+    for fault in (f for f in FAULT_LABELS if f in good):
+        active = good[fault].to_numpy().astype(int) == 1
+        targets = active | cleared.map(lambda v, f=fault: f in v).to_numpy(dtype=bool)
+        n = int(targets.sum())
+        rows.append({"fault": fault, "targets": n, "active": int(active.sum()),
+                     "active_share": float(active.sum() / n) if n else np.nan})
+    return pd.DataFrame(rows, columns=["fault", "targets", "active", "active_share"])
+
+
+__all__ = ["LABELS", "Dataset", "DatasetError", "fault_activity", "generate_dataset",
+           "inactive_summary", "load_dataset", "summarize"]

@@ -75,6 +75,8 @@ def test_generate_then_export_csv_round_trip(tmp_path, capsys, tiny_table, write
     assert "class" in out and "6 records" in out
     ds = load_dataset(data)
     assert len(ds) == 6
+    good = ds.metadata[ds.metadata["good"]]
+    assert f"rub {int(good['rub'].sum())}/" in out.split("physically active / drawn")[1]
     csvdir = tmp_path / "csv"
     assert main(["export-csv", str(data), "--out", str(csvdir)]) == 0
     labels = pd.read_csv(csvdir / "labels.csv")

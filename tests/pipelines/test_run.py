@@ -279,3 +279,30 @@ def test_run_cli_refuses_a_foreign_directory_and_a_bad_config(tmp_path, capsys):
     assert main(["run", "--config", str(good), "--out", str(tmp_path / "busy")]) == 2
     assert "not a rotorfault run directory" in capsys.readouterr().err
     assert (tmp_path / "busy" / "precious.txt").read_text() == "keep me"
+
+
+def test_metrics_count_the_training_records_each_fault_is_active_in(tiny_run):
+    root, metrics, _ = tiny_run
+    meta = load_dataset(root / "data" / "train").metadata
+    good = meta[meta["good"]]
+    activity = metrics["train_fault_activity"]
+    assert set(activity) == {"unbalance", "crack", "rub", "looseness"}
+    for fault, row in activity.items():
+        assert row["active"] == int(good[fault].sum())
+        cleared = good["relabelled"].str.split(",").map(lambda v, f=fault: f in v)
+        assert row["targets"] == row["active"] + int(cleared.sum())
+
+
+def test_a_fault_seldom_active_in_training_gets_a_note():
+    from rotorfault.pipelines.run import activity_notes
+    from rotorfault.simulate.dataset import fault_activity
+
+    n = 40
+    meta = pd.DataFrame({"good": [True] * n, "unbalance": [1] * n, "crack": [0] * n,
+                         "rub": [1] * 20 + [0] * 20,
+                         "looseness": [1] * 2 + [0] * (n - 2),
+                         "relabelled": [""] * 20 + ["looseness"] * 18 + ["rub"] * 2})
+    notes = activity_notes(fault_activity(meta))
+    assert len(notes) == 1                    # rub: 20 of 22; looseness: 2 of 20
+    assert notes[0].startswith("note: looseness is physically active in only 2 of the 20 ")
+    assert "the loose housing never lifted" in notes[0]

@@ -244,3 +244,12 @@ def test_inactive_summary_of_a_generated_dataset_matches_its_relabelled_column(r
         cleared = (meta["good"] & meta["relabelled"].str.contains(fault)).sum()
         assert round((table[f"{fault} inactive"].fillna(0)
                       * table[f"{fault} targets"]).sum()) == cleared
+
+
+def test_fault_activity_needs_a_datasets_metadata():
+    import pandas as pd
+
+    from rotorfault.simulate.dataset import fault_activity
+
+    with pytest.raises(ValueError, match="lacks relabelled"):
+        fault_activity(pd.DataFrame({"good": [True], "rub": [1]}))
