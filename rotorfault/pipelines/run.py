@@ -272,7 +272,7 @@ _NOT_ACTIVE = {"rub": "the rotor never touched the stator",
                "unbalance": "a fault-grade unbalance was out of reach"}
 
 
-def activity_notes(activity) -> list[str]:
+def activity_notes(activity: pd.DataFrame) -> list[str]:
     """One line per fault of :func:`~rotorfault.simulate.dataset.fault_activity` that is
     active in fewer than :data:`ACTIVE_SHARE_NOTE` of the training records drawn with it."""
     notes = []
