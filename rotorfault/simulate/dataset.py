@@ -404,6 +404,13 @@ def summarize(metadata: pd.DataFrame) -> pd.DataFrame:
     return table.sort_values("class_id").reset_index(drop=True)
 
 
+def _relabelled_without(relabelled: pd.Series, fault: str) -> np.ndarray:
+    """Records whose ``relabelled`` list (comma-separated) names ``fault``: drawn with it, the
+    fault never became physically active, so the label was cleared."""
+    return relabelled.fillna("").str.split(",").map(lambda names: fault in names).to_numpy(
+        dtype=bool)
+
+
 def inactive_summary(metadata: pd.DataFrame) -> pd.DataFrame:
     """Share of each fault's target records that ended physically inactive (label cleared,
     column ``relabelled``), per preset and speed band drawn for: where a fault cannot be made
@@ -443,7 +450,7 @@ def inactive_summary(metadata: pd.DataFrame) -> pd.DataFrame:
         bits = grp["target_class_id"].to_numpy().astype(int)
         for k, fault in enumerate(FAULT_LABELS):
             wanted = good & ((bits >> k) & 1 == 1)
-            cleared = grp["relabelled"].str.split(",").map(lambda v, f=fault: f in v).to_numpy()
+            cleared = _relabelled_without(grp["relabelled"], fault)
             row[f"{fault} targets"] = int(wanted.sum())
             row[f"{fault} inactive"] = (float((cleared & wanted).sum() / wanted.sum())
                                         if wanted.any() else np.nan)
@@ -488,11 +495,10 @@ def fault_activity(metadata: pd.DataFrame) -> pd.DataFrame:
     if missing:
         raise ValueError(f"metadata lacks {', '.join(missing)}: not a dataset's metadata")
     good = metadata[metadata["good"].to_numpy(dtype=bool)]
-    cleared = good["relabelled"].fillna("").str.split(",")
     rows = []
     for fault in (f for f in FAULT_LABELS if f in good):
         active = good[fault].to_numpy().astype(int) == 1
-        targets = active | cleared.map(lambda v, f=fault: f in v).to_numpy(dtype=bool)
+        targets = active | _relabelled_without(good["relabelled"], fault)
         n = int(targets.sum())
         rows.append({"fault": fault, "targets": n, "active": int(active.sum()),
                      "active_share": float(active.sum() / n) if n else np.nan})
