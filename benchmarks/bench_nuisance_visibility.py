@@ -49,12 +49,21 @@ from rotorfault.simulate.nuisance_visibility import (
     nuisance_dprime,
 )
 
+#: Unbalance labels a run of the benchmark can be restricted to (``--unbalance``).
+UNBALANCE = ("any", "healthy", "fault")
 
-def groups(meta: pd.DataFrame, fault: str) -> dict[str, tuple[pd.Index, pd.Index]]:
+
+def groups(meta: pd.DataFrame, fault: str,
+           unbalance: str = "any") -> dict[str, tuple[pd.Index, pd.Index]]:
     """The good test records with ``fault`` measured and those without it, by what else they
     hold (the model's false-alarm rate of a group is read on its records without the
-    fault)."""
+    fault); ``unbalance`` keeps only the records with that unbalance label ("healthy": 0,
+    "fault": 1) or all of them ("any")."""
+    if unbalance not in UNBALANCE:
+        raise ValueError(f"unbalance={unbalance!r} must be one of {UNBALANCE}")
     good = meta[meta["good"].astype(bool)]
+    if unbalance != "any":
+        good = good[good["unbalance"] == (1 if unbalance == "fault" else 0)]
     periodic = good["motion"].astype(str).str.fullmatch(r"P\d+")
     if fault == "rub":
         masks = {"rub, no crack": good["crack"] == 0, "rub and crack": good["crack"] == 1}
@@ -95,6 +104,8 @@ def main(argv: list[str] | None = None) -> int:
                          "the whole box of ranges (each as costly as the twin's)")
     ap.add_argument("--measure", default="contract", choices=MEASURES,
                     help="d' of the contract, or of the shaft-locked lines alone")
+    ap.add_argument("--unbalance", default="any", choices=UNBALANCE,
+                    help="only the records whose unbalance label is healthy (0) or fault (1)")
     ap.add_argument("--out", type=Path, help="write the per-record table (parquet) here")
     ap.add_argument("--json", action="store_true", help="print the summary as JSON")
     args = ap.parse_args(argv)
@@ -108,9 +119,10 @@ def main(argv: list[str] | None = None) -> int:
     decisions = model_outputs(args.run, ds, args.fault, args.snr).set_index("record_id")
     summary, tables = {"run": str(args.run), "fault": args.fault, "snr_db": args.snr,
                        "measure": args.measure, "starts": args.starts,
-                       "other_faults": args.other_faults, "groups": {}}, []
+                       "other_faults": args.other_faults, "unbalance": args.unbalance,
+                       "groups": {}}, []
     t0 = time.perf_counter()
-    for name, (ids, negatives) in groups(meta, args.fault).items():
+    for name, (ids, negatives) in groups(meta, args.fault, args.unbalance).items():
         ids = ids[: args.n] if args.n else ids
         if len(ids) == 0 or len(negatives) == 0:
             continue
@@ -155,6 +167,7 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps(summary, indent=2))
         return 0
     print(f"{args.fault} at {args.snr:g} dB, {args.measure} d', {args.starts} start(s), "
+          f"unbalance {args.unbalance}, "
           f"{args.run} ({summary['seconds']:.0f} s); recall "
           "of the model and of the ideal observer at the model's false alarms in the group")
     head = (f"{'group':30s} {'n':>4s} {'med d_twin':>10s} {'med d_nuis':>10s} "
