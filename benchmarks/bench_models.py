@@ -111,6 +111,9 @@ def parse_args(argv=None) -> argparse.Namespace:
                         help="leave out the feature-model candidates")
     parser.add_argument("--candidate-seeds", type=int, default=5,
                         help="model seeds per candidate (default %(default)s)")
+    parser.add_argument("--candidates", default=None,
+                        help="comma-separated candidate keys to fit (default: all; (a) and "
+                             "(g) always)")
     parser.add_argument("--extra-train-n", type=int, default=None,
                         help="records of the second training set of the '2x records' "
                              "candidate (default: --train-n; 0: leave that candidate out)")
@@ -127,6 +130,14 @@ def parse_args(argv=None) -> argparse.Namespace:
         parser.error("--extra-train-seed must differ from --train-seed and --test-seed")
     if args.candidate_seeds < 1:
         parser.error("--candidate-seeds must be >= 1")
+    if args.candidates is not None:
+        from models_candidates import VARIANTS
+        unknown = set(args.candidates.split(",")) - {v.key for v in VARIANTS}
+        if unknown:
+            parser.error(f"--candidates: unknown key(s) {', '.join(sorted(unknown))}; valid: "
+                         + ", ".join(v.key for v in VARIANTS))
+        if "2x" not in args.candidates.split(","):
+            args.extra_train_n = 0          # its second training set is not needed
     return args
 
 

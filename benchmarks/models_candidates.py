@@ -11,7 +11,9 @@ Variants: (a) the run's model (each training record at its drawn SNR and once no
 included; (e) half the training records; (f) three noise draws per training record (noise
 augmentation); (2x) twice the training records (a second training set of another seed);
 (g) wavelet-denoised features, with a90 per fault at 0 and 10 dB raw against denoised;
-(h) without the noise-free copy.
+(h) without the noise-free copy; (i) one validation split for the calibration and thresholds
+(``n_folds = 1``, the run's until stop 29, against its cross-fitting over five folds); (j) the
+label powerset (``label_powerset``).
 """
 
 from __future__ import annotations
@@ -54,13 +56,15 @@ class Variant:
     """One candidate: its columns (``relative``, ``phase``, ``planes`` or ``all``), its
     training rows (``all``, ``half``, ``noise``, ``more`` or ``noclean``: without the
     noise-free copy every other variant has, as the run does) and whether its features are
-    wavelet-denoised (training and test alike)."""
+    wavelet-denoised (training and test alike); ``params`` are classifier parameters set over
+    the run's."""
 
     key: str
     what: str
     columns: str = "relative"
     rows: str = "all"
     denoised: bool = False
+    params: tuple[tuple[str, object], ...] = ()
 
 
 VARIANTS = (
@@ -73,7 +77,12 @@ VARIANTS = (
     Variant("2x", "2x training records (second training seed)", rows="more"),
     Variant("g", f"wavelet-denoised features ({DENOISE})", denoised=True),
     Variant("h", "without the noise-free copy of each training record", rows="noclean"),
+    Variant("i", "one validation split (n_folds = 1)", params=(("n_folds", 1),)),
+    Variant("j", "+ the label powerset", params=(("label_powerset", True),)),
 )
+#: Variants the comparison needs whatever ``--candidates`` names: the reference and the
+#: denoised one (the denoising table compares them).
+REQUIRED_VARIANTS = ("a", "g")
 
 
 def run_planes() -> list[str]:
@@ -163,7 +172,10 @@ def candidates_section(rep: Report, st: Stages, work: Path, args, train: Dataset
         rep.text("the test set carries no fault visibilities: candidates skipped")
         return None
     seeds = [args.train_seed + k for k in range(args.candidate_seeds)]
-    variants = [v for v in VARIANTS if v.rows != "more" or extra is not None]
+    chosen = set(args.candidates.split(",")) | set(REQUIRED_VARIANTS) if args.candidates \
+        else {v.key for v in VARIANTS}
+    variants = [v for v in VARIANTS if (v.rows != "more" or extra is not None)
+                and v.key in chosen]
     params = json.dumps(RUN.feature_params, sort_keys=True)
     fparams = json.dumps(FeatureClassifier().get_params(), sort_keys=True, default=str)
     ids_all = tr_meta["record_id"].to_numpy()
@@ -200,7 +212,7 @@ def candidates_section(rep: Report, st: Stages, work: Path, args, train: Dataset
                     X, Y, g = data[v.key]
                     model = FeatureClassifier(allow_nan=True, random_state=seed,
                                               label_names=list(FAULT_LABELS),
-                                              **RUN.feature_params)
+                                              **{**RUN.feature_params, **dict(v.params)})
                     model.fit(X, Y, groups=g)
                     return model, {"n_rows": len(X), "n_records": int(np.unique(g).size)}
                 model, t_fit, _, card = cached_model(

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import numbers
+from dataclasses import dataclass
 
 import numpy as np
+from joblib import Parallel, delayed
 from sklearn.base import BaseEstimator, ClassifierMixin, MultiOutputMixin
 from sklearn.ensemble import HistGradientBoostingClassifier
 from sklearn.isotonic import IsotonicRegression
@@ -23,6 +25,11 @@ _THRESHOLD_METRICS = ("accuracy", "f1")
 #: against 1.2 s with one, while on an idle machine two threads save under 10 % (1.12 s
 #: against 1.23 s).  The fitted model is the same.
 TREE_THREADS = 1
+#: A label joins the label powerset (``label_powerset=True``) only if each of its two
+#: classes holds at least this share of the training rows.  A multiclass fit over nearly
+#: empty combinations diverges: on the two-disk rig's table (a loose housing lifted in 46 of
+#: 6,140 rows) it reached 0.30 accuracy on its own training rows, 1.00 without that label.
+POWERSET_MIN_SHARE = 0.05
 
 
 class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
@@ -55,12 +62,27 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
         predictions of every record; a prediction is the calibrated mean of the k ensembles.
         Every record then serves both fitting and calibration, and the threshold rests on
         all of them instead of a fifth: k times the fitting time, less variance.
+    fold_ensembles : bool, default True
+        With ``n_folds >= 2``: keep the k ensembles of each label and average them (True), or
+        refit one ensemble per label on every record after the out-of-fold calibration
+        (False, as ``CalibratedClassifierCV(ensemble=False)``): a model file and a prediction
+        k times smaller, one more fit per label.
     allow_nan : bool, default False
         Accept missing feature values (the tree ensemble routes them); otherwise NaN in ``X``
         raises ``ValueError``.
     label_names : sequence of str, optional
         Names of the columns of ``Y`` (default: ``unbalance, crack, rub, looseness`` when ``Y``
         has four columns, else ``label0, label1, ...``).
+    label_powerset : bool, default False
+        Also fit one multiclass tree ensemble over the combinations of the labels (the label
+        powerset), and score each label by the mean of its own ensemble's probability and the
+        powerset's marginal (the summed probability of the combinations that hold it),
+        before calibration and threshold.  The powerset sees which faults occur together
+        (a rub's harmonics read as a crack only where no rub is called); a label whose rarer
+        class holds under :data:`POWERSET_MIN_SHARE` of the rows stays out of it.
+    n_jobs : int or None, default None
+        Threads that fit the tree ensembles side by side (``None``: 1; -1: every core), each
+        ensemble on :data:`TREE_THREADS` OpenMP threads.  The model does not depend on it.
     random_state : int or None, default None
         Seed of the split and the ensembles: the same seed and data give the same model.
 
@@ -73,6 +95,11 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
     n_features_in_ : int
     feature_names_in_ : ndarray of str
         Present when ``X`` was a DataFrame.
+    powerset_labels_ : ndarray of int
+        Indices of the labels in the powerset (empty without ``label_powerset``).
+    powerset_estimators_ : list of HistGradientBoostingClassifier
+        The powerset's ensembles (one per fold; one without cross-fitting); their classes
+        are combinations coded as ``sum(2**j * label_j)`` over ``powerset_labels_``.
     feature_reference_ : ndarray of shape (n_features,)
         Median of each feature over the training records (NaN-aware): the "typical record"
         that :func:`~rotorfault.models.explain.feature_evidence` compares against.
@@ -91,8 +118,10 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
                  max_leaf_nodes: int = 31, l2_regularization: float = 0.0,
                  calibration: str | None = "sigmoid", tune_thresholds: bool = True,
                  threshold_metric: str = "accuracy",
-                 validation_fraction: float = 0.2, n_folds: int = 1, allow_nan: bool = False,
-                 label_names=None, random_state: int | None = None) -> None:
+                 validation_fraction: float = 0.2, n_folds: int = 1,
+                 fold_ensembles: bool = True, allow_nan: bool = False,
+                 label_names=None, label_powerset: bool = False, n_jobs: int | None = None,
+                 random_state: int | None = None) -> None:
         self.max_iter = max_iter
         self.learning_rate = learning_rate
         self.max_leaf_nodes = max_leaf_nodes
@@ -102,12 +131,20 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
         self.threshold_metric = threshold_metric
         self.validation_fraction = validation_fraction
         self.n_folds = n_folds
+        self.fold_ensembles = fold_ensembles
         self.allow_nan = allow_nan
         self.label_names = label_names
+        self.label_powerset = label_powerset
+        self.n_jobs = n_jobs
         self.random_state = random_state
 
     def __setstate__(self, state: dict) -> None:
         state.setdefault("n_folds", 1)          # a model saved before cross-fitting existed
+        state.setdefault("label_powerset", False)
+        state.setdefault("fold_ensembles", True)
+        state.setdefault("n_jobs", None)
+        state.setdefault("powerset_labels_", np.zeros(0, dtype=int))
+        state.setdefault("powerset_estimators_", [])
         super().__setstate__(state)
 
     # -- parameter checks (declarative, one place) -------------------------------------------
@@ -132,9 +169,12 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
         if self.threshold_metric not in _THRESHOLD_METRICS:
             raise ValueError(f"threshold_metric={self.threshold_metric!r}; valid: "
                              f"{', '.join(_THRESHOLD_METRICS)}")
-        for name in ("tune_thresholds", "allow_nan"):
+        for name in ("tune_thresholds", "allow_nan", "label_powerset", "fold_ensembles"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"{name} must be True or False")
+        if self.n_jobs is not None and (isinstance(self.n_jobs, bool) or not isinstance(
+                self.n_jobs, numbers.Integral) or self.n_jobs == 0 or self.n_jobs < -1):
+            raise ValueError(f"n_jobs={self.n_jobs!r} must be None, -1 or a positive integer")
 
     def _validate_y(self, Y) -> np.ndarray:
         if Y is None:
@@ -202,6 +242,9 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
         g = None if groups is None else np.asarray(groups)
         if g is not None and g.shape != (X.shape[0],):
             raise ValueError(f"groups must have shape ({X.shape[0]},), got {g.shape}")
+        self.powerset_labels_ = (_powerset_labels(y) if self.label_powerset
+                                 else np.zeros(0, dtype=int))
+        self.powerset_estimators_ = []
         if self.n_folds > 1:
             thresholds = self._fit_folds(X, y, g, split_seed, rng)
         else:
@@ -228,23 +271,51 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
             idx_fit, idx_val = next(GroupShuffleSplit(
                 n_splits=1, test_size=self.validation_fraction,
                 random_state=split_seed).split(X, groups=groups))
-        self.estimators_, self.calibrators_ = [], []
+        everything = np.arange(X.shape[0])
+        tasks, split_ok = [], []
+        for k in range(y.shape[1]):
+            yk = y[:, k]
+            seed = rng.randint(2**31 - 1)
+            ok = np.unique(yk[idx_fit]).size == 2 and np.unique(yk[idx_val]).size == 2
+            split_ok.append(ok)
+            # one class only in a split: fit on everything, no calibration possible
+            tasks.append(_Task(seed, yk, idx_fit if ok else everything,
+                               idx_val if ok else idx_val[:0]))
+        if self.powerset_labels_.size:
+            tasks.append(_Task(rng.randint(2**31 - 1),
+                               _combination_code(y[:, self.powerset_labels_]), idx_fit, idx_val,
+                               n_marginals=self.powerset_labels_.size))
+        fitted = self._fit_tasks(X, tasks)
+        self.estimators_ = [member for member, _ in fitted[:y.shape[1]]]
+        self.powerset_estimators_ = [member for member, _ in fitted[y.shape[1]:]]
+        joint = {int(k): fitted[-1][1][:, j] for j, k in enumerate(self.powerset_labels_)}
+        self.calibrators_ = []
         thresholds = np.full(y.shape[1], 0.5)
-        with threadpool_limits(TREE_THREADS, user_api="openmp"):
-            for k in range(y.shape[1]):
-                yk = y[:, k]
-                est = self._ensemble(rng.randint(2**31 - 1))
-                if np.unique(yk[idx_fit]).size < 2 or np.unique(yk[idx_val]).size < 2:
-                    # one class only in a split: fit on everything, no calibration possible
-                    est.fit(X, yk) if np.unique(yk).size > 1 else None
-                    self.estimators_.append(est if np.unique(yk).size > 1 else float(yk[0]))
-                    self.calibrators_.append(None)
-                    continue
-                est.fit(X[idx_fit], yk[idx_fit])
-                self.estimators_.append(est)
-                thresholds[k] = self._calibrate(est.predict_proba(X[idx_val])[:, 1],
-                                                yk[idx_val])
+        for k in range(y.shape[1]):
+            if not split_ok[k]:
+                self.calibrators_.append(None)
+                continue
+            raw = fitted[k][1] if k not in joint else 0.5 * (fitted[k][1] + joint[k])
+            thresholds[k] = self._calibrate(raw, y[idx_val, k])
         return thresholds
+
+    def _fit_tasks(self, X: np.ndarray, tasks: list[_Task]) -> list[tuple]:
+        """Fit every task's ensemble (``n_jobs`` threads, each tree ensemble on
+        :data:`TREE_THREADS`): ``(member, held-out scores)`` per task, in order.  The seeds
+        are drawn before, so the model does not depend on ``n_jobs``."""
+        def run(task: _Task) -> tuple:
+            target = task.target[task.rows]
+            if np.unique(target).size < 2:          # one class: a constant member
+                member = float(target[0]) if task.n_marginals == 0 else int(target[0])
+            else:
+                with threadpool_limits(TREE_THREADS, user_api="openmp"):
+                    member = self._ensemble(task.seed).fit(X[task.rows], target)
+            with threadpool_limits(TREE_THREADS, user_api="openmp"):
+                return member, _member_scores(member, X[task.held], task.n_marginals)
+
+        if self.n_jobs in (None, 1) or len(tasks) < 2:
+            return [run(t) for t in tasks]
+        return Parallel(n_jobs=self.n_jobs, prefer="threads")(delayed(run)(t) for t in tasks)
 
     def _calibrate(self, raw: np.ndarray, y: np.ndarray) -> float:
         """Append the calibrator fitted on held-out scores ``raw`` of labels ``y`` and return
@@ -267,39 +338,73 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
         fold_of_group[np.random.RandomState(split_seed).permutation(uniq.size)] = (
             np.arange(uniq.size) % self.n_folds)
         fold = fold_of_group[inverse]
-        self.estimators_, self.calibrators_ = [], []
+        outs = [np.flatnonzero(fold == f) for f in range(self.n_folds)]
+        rests = [np.flatnonzero(fold != f) for f in range(self.n_folds)]
+        tasks, owner = [], []
+        for k in range(y.shape[1]):
+            if np.unique(y[:, k]).size < 2:                  # a constant label
+                continue
+            for f in range(self.n_folds):
+                tasks.append(_Task(rng.randint(2**31 - 1), y[:, k], rests[f], outs[f]))
+                owner.append(k)
+        if self.powerset_labels_.size:
+            code = _combination_code(y[:, self.powerset_labels_])
+            for f in range(self.n_folds):
+                tasks.append(_Task(rng.randint(2**31 - 1), code, rests[f], outs[f],
+                                   n_marginals=self.powerset_labels_.size))
+                owner.append(-1)
+        n_fold_tasks = len(tasks)
+        if not self.fold_ensembles:             # one ensemble per model on every record
+            everything, nothing = np.arange(X.shape[0]), np.zeros(0, dtype=int)
+            for task, k in list(zip(tasks, owner))[::self.n_folds]:
+                tasks.append(_Task(rng.randint(2**31 - 1), task.target, everything, nothing,
+                                   n_marginals=task.n_marginals))
+                owner.append(k)
+        fitted = self._fit_tasks(X, tasks)
+        raws = {k: np.empty(X.shape[0]) for k in set(owner) if k >= 0}
+        members: dict[int, list] = {k: [] for k in raws}
+        joint = {int(k): np.empty(X.shape[0]) for k in self.powerset_labels_}
+        for i, (task, k, (member, scores)) in enumerate(zip(tasks, owner, fitted)):
+            keep = self.fold_ensembles or i >= n_fold_tasks
+            if k >= 0:
+                members[k] += [member] if keep else []
+                raws[k][task.held] = scores
+            else:
+                self.powerset_estimators_ += [member] if keep else []
+                for j, label in enumerate(self.powerset_labels_):
+                    joint[int(label)][task.held] = scores[:, j]
+        self.estimators_ = [members[k] if k in members else float(y[0, k])
+                            for k in range(y.shape[1])]
+        self.calibrators_ = []
         thresholds = np.full(y.shape[1], 0.5)
-        with threadpool_limits(TREE_THREADS, user_api="openmp"):
-            for k in range(y.shape[1]):
-                yk = y[:, k]
-                if np.unique(yk).size < 2:                   # a constant label
-                    self.estimators_.append(float(yk[0]))
-                    self.calibrators_.append(None)
-                    continue
-                members, raw = [], np.empty(X.shape[0])
-                for f in range(self.n_folds):
-                    out = fold == f
-                    seed = rng.randint(2**31 - 1)
-                    if np.unique(yk[~out]).size < 2:         # this fold's rest: one class
-                        member: HistGradientBoostingClassifier | float = float(yk[~out][0])
-                        raw[out] = member
-                    else:
-                        member = self._ensemble(seed).fit(X[~out], yk[~out])
-                        raw[out] = member.predict_proba(X[out])[:, 1]
-                    members.append(member)
-                self.estimators_.append(members)
-                thresholds[k] = self._calibrate(raw, yk)
+        for k in range(y.shape[1]):
+            if k not in raws:
+                self.calibrators_.append(None)
+                continue
+            raw = raws[k] if k not in joint else 0.5 * (raws[k] + joint[k])
+            thresholds[k] = self._calibrate(raw, y[:, k])
         return thresholds
 
-    def _proba_one(self, k: int, X: np.ndarray) -> np.ndarray:
+    def _proba_one(self, k: int, X: np.ndarray, joint: dict[int, np.ndarray]) -> np.ndarray:
         est = self.estimators_[k]
         if isinstance(est, float):                      # constant label seen in training
             return np.full(X.shape[0], est)
         members = est if isinstance(est, list) else [est]
         raw = np.mean([np.full(X.shape[0], m) if isinstance(m, float)
                        else m.predict_proba(X)[:, 1] for m in members], axis=0)
+        if k in joint:
+            raw = 0.5 * (raw + joint[k])
         cal = self.calibrators_[k]
         return raw if cal is None else _apply_calibrator(cal, raw)
+
+    def _powerset_proba(self, X: np.ndarray) -> dict[int, np.ndarray]:
+        """The powerset's marginal per powerset label: the mean over its ensembles."""
+        labels = self.powerset_labels_
+        if labels.size == 0 or not self.powerset_estimators_:
+            return {}
+        marginal = np.mean([_powerset_marginals(m, X, labels.size)
+                            for m in self.powerset_estimators_], axis=0)
+        return {int(k): marginal[:, j] for j, k in enumerate(labels)}
 
     def predict_proba(self, X) -> np.ndarray:
         """Probability of each label (calibrated).
@@ -323,7 +428,8 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
         X = validate_data(self, X, reset=False, dtype=np.float64,
                           ensure_all_finite="allow-nan" if self.allow_nan else True)
         with threadpool_limits(TREE_THREADS, user_api="openmp"):
-            return np.column_stack([self._proba_one(k, X)
+            joint = self._powerset_proba(X)
+            return np.column_stack([self._proba_one(k, X, joint)
                                     for k in range(len(self.estimators_))])
 
     def predict(self, X) -> np.ndarray:
@@ -351,6 +457,54 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
         if tags.classifier_tags is not None:
             tags.classifier_tags.multi_class = False      # 0/1 per label, never multiclass
         return tags
+
+
+@dataclass(frozen=True)
+class _Task:
+    """One tree ensemble to fit: its seed, the target column (0/1, or combination codes
+    with ``n_marginals`` powerset labels), the rows it is fitted on and those it scores
+    (held out: the validation split or its fold)."""
+
+    seed: int
+    target: np.ndarray
+    rows: np.ndarray
+    held: np.ndarray
+    n_marginals: int = 0
+
+
+def _member_scores(member, X: np.ndarray, n_marginals: int) -> np.ndarray:
+    """A member's scores on ``X``: P(label = 1), or the powerset's marginals."""
+    if X.shape[0] == 0:
+        return np.zeros((0, n_marginals)) if n_marginals else np.zeros(0)
+    if n_marginals:
+        return _powerset_marginals(member, X, n_marginals)
+    if isinstance(member, float):
+        return np.full(X.shape[0], member)
+    return member.predict_proba(X)[:, 1]
+
+
+def _powerset_labels(y: np.ndarray) -> np.ndarray:
+    """Indices of the labels whose rarer class holds at least :data:`POWERSET_MIN_SHARE` of
+    the rows; none unless at least two qualify (one label's powerset is the label itself)."""
+    share = y.mean(axis=0)
+    keep = np.flatnonzero(np.minimum(share, 1.0 - share) >= POWERSET_MIN_SHARE)
+    return keep if keep.size >= 2 else np.zeros(0, dtype=int)
+
+
+def _combination_code(y: np.ndarray) -> np.ndarray:
+    """Code of each row's label combination: ``sum(2**j * y[:, j])``."""
+    return (y.astype(int) << np.arange(y.shape[1])).sum(axis=1)
+
+
+def _powerset_marginals(member, X: np.ndarray, n_labels: int) -> np.ndarray:
+    """``(n_rows, n_labels)`` probability of each powerset label from one powerset ensemble
+    (or the single combination code a fold saw)."""
+    if not isinstance(member, HistGradientBoostingClassifier):
+        bits = (int(member) >> np.arange(n_labels)) & 1
+        return np.broadcast_to(bits.astype(float), (X.shape[0], n_labels)).copy()
+    proba = member.predict_proba(X)
+    bits = (member.classes_.astype(int)[:, None] >> np.arange(n_labels)) & 1
+    return proba @ bits.astype(float)
 
 
 def _best_threshold(p: np.ndarray, y: np.ndarray, metric: str = "f1") -> float:

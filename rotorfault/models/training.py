@@ -174,6 +174,8 @@ def train_feature_model(data: str | Path | Dataset, *, snr_range=(0.0, 40.0),
     ``denoise``: wavelet threshold rule applied before featurising (as in
     :func:`~rotorfault.features.extract_features`); a scorer applies the same.
     ``columns``: the feature columns the model sees (default: all, plus ``fluid``).
+    ``params`` go to the classifier; its ensembles are fitted on every core (``n_jobs=-1``)
+    unless they say otherwise (the model is the same either way).
 
     Returns
     -------
@@ -212,6 +214,7 @@ def train_feature_model(data: str | Path | Dataset, *, snr_range=(0.0, 40.0),
         X = X[list(columns)]
     groups = feats["record_id"].to_numpy()
     params.setdefault("label_names", list(ds.fault_labels))
+    params.setdefault("n_jobs", -1)
     model = FeatureClassifier(allow_nan=True, random_state=seed, **params).fit(
         X, Y, groups=groups if groups.size != np.unique(groups).size else None)
     info = _training_info(ds, meta, snr_range, denoise, int(np.unique(groups).size))

@@ -121,6 +121,7 @@ def train_transient_model(data: str | Path | Dataset, *, snr_range=(0.0, 40.0),
     X, Y, _ = feature_design(ds, features)
     X = X[list(TRANSIENT_INPUTS)]
     params.setdefault("label_names", list(ds.fault_labels))
+    params.setdefault("n_jobs", -1)                  # the same model on every core
     model = FeatureClassifier(allow_nan=True, random_state=seed, **params).fit(
         X, Y, groups=features["record_id"].to_numpy())
     info = {"n_records": int(features["record_id"].nunique()), "n_rows": int(len(X)),

@@ -40,7 +40,7 @@ _SECTIONS = {
 _TRANSIENT_PROFILE_KEYS = ("profile", "speed_ratio", "ramp_s", "fs_hz")
 _FEATURE_PARAMS = {"max_iter", "learning_rate", "max_leaf_nodes", "l2_regularization",
                    "calibration", "tune_thresholds", "threshold_metric",
-                   "validation_fraction", "n_folds"}
+                   "validation_fraction", "n_folds", "fold_ensembles", "label_powerset"}
 #: Keys of ``[evaluate.nuisance]`` and their defaults (``records = 0``: no search).
 NUISANCE_DEFAULTS = {"records": 0, "snr_db": 10.0, "starts": 1, "generations": 20,
                      "population": 24, "measure": "contract", "other_faults": "kept",

@@ -27,7 +27,9 @@ _NOT_APPLICABLE = {
                           # (thresholds at 0.5: the generic checks expect predict to be
                           # the argmax of predict_proba)
                           FeatureClassifier(max_iter=10, n_folds=3, tune_thresholds=False,
-                                            random_state=0)],
+                                            random_state=0),
+                          FeatureClassifier(max_iter=10, n_folds=2, tune_thresholds=False,
+                                            label_powerset=True, random_state=0)],
                          expected_failed_checks=lambda est: _NOT_APPLICABLE)
 def test_sklearn_conformance(estimator, check):
     check(estimator)
@@ -256,7 +258,116 @@ def test_a_model_saved_before_cross_fitting_loads_as_one_split():
     X = rng.normal(size=(80, 3))
     Y = (X[:, :2] > 0).astype(int)
     clf = FeatureClassifier(max_iter=10, random_state=0).fit(X, Y)
-    del clf.__dict__["n_folds"]                              # as an older version pickled it
+    expected = clf.predict_proba(X)
+    for name in ("n_folds", "label_powerset", "powerset_labels_", "powerset_estimators_"):
+        del clf.__dict__[name]                           # as an older version pickled it
     old = pickle.loads(pickle.dumps(clf))
-    assert old.get_params()["n_folds"] == 1
-    np.testing.assert_array_equal(old.predict_proba(X), clf.predict_proba(X))
+    assert old.get_params()["n_folds"] == 1 and old.get_params()["label_powerset"] is False
+    np.testing.assert_array_equal(old.predict_proba(X), expected)
+
+
+def _exclusive_faults(n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """Two faults that never occur together: one column says "a fault", one weakly which."""
+    c = rng.integers(0, 3, n)                       # none, the first alone, the second alone
+    Y = np.column_stack([c == 1, c == 2]).astype(int)
+    X = np.column_stack([Y.sum(axis=1) + 0.35 * rng.normal(size=n),
+                         0.6 * (Y[:, 0] - Y[:, 1]) + rng.normal(size=n), rng.normal(size=n)])
+    return X, Y
+
+
+def test_label_powerset_learns_which_combinations_never_occur():
+    """Per-label ensembles call both of two never-coexisting faults on up to 9 % of the records
+    (measured: 0.5 %, 3.1 %, 9.2 % over these three seeds); the powerset's marginals know the
+    combination is absent from training and call it on at most 0.1 %."""
+    both = {False: [], True: []}
+    for seed in range(3):
+        rng = np.random.default_rng(seed)
+        (Xtr, Ytr), (Xte, Yte) = _exclusive_faults(1500, rng), _exclusive_faults(3000, rng)
+        for joint in (False, True):
+            clf = FeatureClassifier(max_iter=40, random_state=0, label_powerset=joint)
+            pred = clf.fit(Xtr, Ytr).predict(Xte)
+            both[joint].append(np.mean(pred.sum(axis=1) == 2))
+            assert np.mean(pred == Yte) > 0.75
+    assert max(both[True]) <= 0.002
+    assert sum(both[False]) > 10 * sum(both[True]) + 0.01
+
+
+def test_label_powerset_leaves_out_a_rare_label_and_cross_fits_with_the_folds():
+    """A label whose rarer class is under POWERSET_MIN_SHARE stays out of the powerset (a
+    multiclass fit over nearly empty combinations diverges); with n_folds = k the powerset
+    has k ensembles, and its marginal is the summed probability of the combinations."""
+    from rotorfault.models.feature_classifier import POWERSET_MIN_SHARE, _powerset_marginals
+
+    rng = np.random.default_rng(4)
+    X, Y2 = _exclusive_faults(600, rng)
+    rare = (rng.random(600) < 0.5 * POWERSET_MIN_SHARE).astype(int)
+    Y = np.column_stack([Y2, rare])
+    clf = FeatureClassifier(max_iter=10, n_folds=3, random_state=0, label_powerset=True)
+    clf.fit(X, Y)
+    assert clf.powerset_labels_.tolist() == [0, 1]
+    assert len(clf.powerset_estimators_) == 3
+    for member in clf.powerset_estimators_:
+        assert set(member.classes_.tolist()) == {0, 1, 2}       # codes 1*a + 2*b; never 3
+        marg = _powerset_marginals(member, X[:50], 2)
+        proba = member.predict_proba(X[:50])
+        np.testing.assert_allclose(marg[:, 0], proba[:, list(member.classes_).index(1)])
+        np.testing.assert_allclose(marg[:, 1], proba[:, list(member.classes_).index(2)])
+    p = clf.predict_proba(X)
+    assert p.shape == (600, 3) and np.all((p >= 0) & (p <= 1))
+    # one label left: no powerset (it would be the label itself)
+    one = FeatureClassifier(max_iter=10, random_state=0, label_powerset=True)
+    assert one.fit(X, np.column_stack([Y2[:, 0], rare])).powerset_labels_.size == 0
+    assert one.powerset_estimators_ == []
+    with pytest.raises(ValueError, match="label_powerset must be True or False"):
+        FeatureClassifier(label_powerset="yes").fit(X, Y)
+
+
+def test_label_powerset_is_deterministic_and_off_by_default():
+    rng = np.random.default_rng(6)
+    X, Y = _exclusive_faults(400, rng)
+    a, b = (FeatureClassifier(max_iter=10, random_state=3, label_powerset=True).fit(X, Y)
+            for _ in range(2))
+    np.testing.assert_array_equal(a.predict_proba(X), b.predict_proba(X))
+    plain = FeatureClassifier(max_iter=10, random_state=3).fit(X, Y)
+    assert plain.label_powerset is False and plain.powerset_labels_.size == 0
+    assert not np.array_equal(plain.predict_proba(X), a.predict_proba(X))
+
+
+def test_fitting_on_several_threads_gives_the_same_model():
+    """The ensembles' seeds are drawn before they are fitted, so n_jobs changes only how
+    long the fit takes (one split, cross-fitting, with and without the powerset)."""
+    rng = np.random.default_rng(8)
+    X, Y = _exclusive_faults(300, rng)
+    for params in ({}, {"n_folds": 3}, {"n_folds": 3, "label_powerset": True},
+                   {"label_powerset": True}):
+        one, two = (FeatureClassifier(max_iter=10, random_state=1, n_jobs=jobs, **params)
+                    .fit(X, Y) for jobs in (None, 2))
+        np.testing.assert_array_equal(one.predict_proba(X), two.predict_proba(X))
+        np.testing.assert_array_equal(one.thresholds_, two.thresholds_)
+    for bad in (0, -2, 1.5, True):
+        with pytest.raises(ValueError, match="n_jobs="):
+            FeatureClassifier(n_jobs=bad).fit(X, Y)
+
+
+def test_refit_after_cross_fitting_keeps_the_out_of_fold_calibration():
+    """fold_ensembles=False refits one ensemble per label (and one powerset) on every record:
+    the calibration and thresholds rest on the same out-of-fold scores as with the k
+    ensembles (the fold seeds are the same), the model is about k times smaller, and it
+    predicts as well."""
+    import pickle
+
+    rng = np.random.default_rng(9)
+    (X, Y), (Xte, Yte) = _exclusive_faults(900, rng), _exclusive_faults(900, rng)
+    kept, refit = (FeatureClassifier(max_iter=20, n_folds=4, label_powerset=True,
+                                     fold_ensembles=keep, random_state=2).fit(X, Y)
+                   for keep in (True, False))
+    assert [len(m) for m in kept.estimators_] == [4, 4] and len(kept.powerset_estimators_) == 4
+    assert [len(m) for m in refit.estimators_] == [1, 1]
+    assert len(refit.powerset_estimators_) == 1
+    np.testing.assert_array_equal(kept.thresholds_, refit.thresholds_)
+    assert len(pickle.dumps(refit)) < 0.4 * len(pickle.dumps(kept))
+    acc = {name: np.mean(m.predict(Xte) == Yte) for name, m in
+           (("kept", kept), ("refit", refit))}
+    assert acc["refit"] > acc["kept"] - 0.03 and acc["refit"] > 0.75
+    with pytest.raises(ValueError, match="fold_ensembles must be True or False"):
+        FeatureClassifier(fold_ensembles=None).fit(X, Y)

@@ -33,6 +33,17 @@ def test_round_trip_gives_identical_predictions_and_a_card(fitted, tmp_path):
     assert card["n_features"] == 6 and len(card["thresholds"]) == 4
 
 
+def test_a_label_powerset_model_round_trips(fitted, tmp_path):
+    _, X = fitted
+    Y = np.column_stack([X[:, 0] > 0, X[:, 1] > 0]).astype(int)
+    clf = FeatureClassifier(max_iter=10, n_folds=2, label_powerset=True,
+                            random_state=0).fit(X, Y)
+    assert len(clf.powerset_estimators_) == 2
+    back = load(save(clf, tmp_path / "model"))
+    assert back.powerset_labels_.tolist() == [0, 1]
+    np.testing.assert_array_equal(back.predict_proba(X), clf.predict_proba(X))
+
+
 def test_tampered_model_file_is_refused(fitted, tmp_path):
     path = save(fitted[0], tmp_path / "model")
     blob = (path / "model.skops").read_bytes()
