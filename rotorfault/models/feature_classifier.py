@@ -78,8 +78,9 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
         powerset), and score each label by the mean of its own ensemble's probability and the
         powerset's marginal (the summed probability of the combinations that hold it),
         before calibration and threshold.  The powerset sees which faults occur together
-        (a rub's harmonics read as a crack only where no rub is called); a label whose rarer
-        class holds under :data:`POWERSET_MIN_SHARE` of the rows stays out of it.
+        (two faults that never coexist in training are then seldom called together); a
+        label whose rarer class holds under :data:`POWERSET_MIN_SHARE` of the rows stays out
+        of it.
     n_jobs : int or None, default None
         Threads that fit the tree ensembles side by side (``None``: 1; -1: every core), each
         ensemble on :data:`TREE_THREADS` OpenMP threads.  The model does not depend on it.
@@ -98,7 +99,8 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
     powerset_labels_ : ndarray of int
         Indices of the labels in the powerset (empty without ``label_powerset``).
     powerset_estimators_ : list of HistGradientBoostingClassifier
-        The powerset's ensembles (one per fold; one without cross-fitting); their classes
+        The powerset's ensembles (one per fold; one without cross-fitting or with
+        ``fold_ensembles=False``); their classes
         are combinations coded as ``sum(2**j * label_j)`` over ``powerset_labels_``.
     feature_reference_ : ndarray of shape (n_features,)
         Median of each feature over the training records (NaN-aware): the "typical record"
