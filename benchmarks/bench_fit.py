@@ -28,7 +28,7 @@ from rotorfault.models.persistence import load
 from rotorfault.models.training import feature_design
 from rotorfault.simulate.dataset import load_dataset
 
-#: Settings compared (classifier parameters over the run's own).
+#: Settings compared (classifier parameters over the run's own; the fold ensembles kept).
 SETTINGS = (("one split", {"n_folds": 1}),
             ("5 folds", {"n_folds": 5}),
             ("one split + powerset", {"n_folds": 1, "label_powerset": True}),
@@ -42,7 +42,8 @@ def training_table(run: Path) -> tuple[pd.DataFrame, np.ndarray, np.ndarray, dic
     X, Y, _ = feature_design(train, feats)
     model = load(run / "model")
     params = {k: v for k, v in model.get_params().items()
-              if k not in ("n_jobs", "n_folds", "label_powerset", "random_state")}
+              if k not in ("n_jobs", "n_folds", "fold_ensembles", "label_powerset",
+                           "random_state")}
     return X[list(model.feature_names_in_)], Y, feats["record_id"].to_numpy(), params
 
 

@@ -392,8 +392,7 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
         if isinstance(est, float):                      # constant label seen in training
             return np.full(X.shape[0], est)
         members = est if isinstance(est, list) else [est]
-        raw = np.mean([np.full(X.shape[0], m) if isinstance(m, float)
-                       else m.predict_proba(X)[:, 1] for m in members], axis=0)
+        raw = np.mean([_member_scores(m, X, 0) for m in members], axis=0)
         if k in joint:
             raw = 0.5 * (raw + joint[k])
         cal = self.calibrators_[k]
@@ -404,7 +403,7 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
         labels = self.powerset_labels_
         if labels.size == 0 or not self.powerset_estimators_:
             return {}
-        marginal = np.mean([_powerset_marginals(m, X, labels.size)
+        marginal = np.mean([_member_scores(m, X, labels.size)
                             for m in self.powerset_estimators_], axis=0)
         return {int(k): marginal[:, j] for j, k in enumerate(labels)}
 
