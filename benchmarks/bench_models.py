@@ -132,11 +132,12 @@ def parse_args(argv=None) -> argparse.Namespace:
         parser.error("--candidate-seeds must be >= 1")
     if args.candidates is not None:
         from models_candidates import VARIANTS
-        unknown = set(args.candidates.split(",")) - {v.key for v in VARIANTS}
+        args.candidates = frozenset(args.candidates.split(","))    # parsed once, here
+        unknown = args.candidates - {v.key for v in VARIANTS}
         if unknown:
             parser.error(f"--candidates: unknown key(s) {', '.join(sorted(unknown))}; valid: "
                          + ", ".join(v.key for v in VARIANTS))
-        if "2x" not in args.candidates.split(","):
+        if "2x" not in args.candidates:
             args.extra_train_n = 0          # its second training set is not needed
     return args
 

@@ -172,8 +172,8 @@ def candidates_section(rep: Report, st: Stages, work: Path, args, train: Dataset
         rep.text("the test set carries no fault visibilities: candidates skipped")
         return None
     seeds = [args.train_seed + k for k in range(args.candidate_seeds)]
-    chosen = set(args.candidates.split(",")) | set(REQUIRED_VARIANTS) if args.candidates \
-        else {v.key for v in VARIANTS}
+    chosen = (args.candidates | set(REQUIRED_VARIANTS) if args.candidates
+              else {v.key for v in VARIANTS})
     variants = [v for v in VARIANTS if (v.rows != "more" or extra is not None)
                 and v.key in chosen]
     params = json.dumps(RUN.feature_params, sort_keys=True)
