@@ -51,6 +51,11 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
         What the tuned threshold maximises per label: its accuracy (the per-label share of
         the exact-match score) or its F1 (which, for a weakly separable label, calls most
         records positive: measured on the default data, crack false positives 0.64).
+    max_false_alarm_rate : float or None, default None
+        A cap on each label's false-alarm rate: the tuned threshold is raised, where needed,
+        until at most this share of the label's negative validation (out-of-fold) records
+        score at or above it (a Neyman-Pearson bound on the alarm an operator sees; a label
+        already below it keeps its threshold).  None: no cap.
     validation_fraction : float, default 0.2
         Share of the training records held out for calibration and thresholds
         (``n_folds = 1``).
@@ -120,6 +125,7 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
                  max_leaf_nodes: int = 31, l2_regularization: float = 0.0,
                  calibration: str | None = "sigmoid", tune_thresholds: bool = True,
                  threshold_metric: str = "accuracy",
+                 max_false_alarm_rate: float | None = None,
                  validation_fraction: float = 0.2, n_folds: int = 1,
                  fold_ensembles: bool = True, allow_nan: bool = False,
                  label_names=None, label_powerset: bool = False, n_jobs: int | None = None,
@@ -131,6 +137,7 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
         self.calibration = calibration
         self.tune_thresholds = tune_thresholds
         self.threshold_metric = threshold_metric
+        self.max_false_alarm_rate = max_false_alarm_rate
         self.validation_fraction = validation_fraction
         self.n_folds = n_folds
         self.fold_ensembles = fold_ensembles
@@ -145,6 +152,7 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
         state.setdefault("label_powerset", False)
         state.setdefault("fold_ensembles", True)
         state.setdefault("n_jobs", None)
+        state.setdefault("max_false_alarm_rate", None)
         state.setdefault("powerset_labels_", np.zeros(0, dtype=int))
         state.setdefault("powerset_estimators_", [])
         super().__setstate__(state)
@@ -165,6 +173,8 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
         number("l2_regularization", 0.0, 1e6)
         number("validation_fraction", 0.0, 0.9, low_open=True)
         number("n_folds", 1, 100, integer=True)
+        if self.max_false_alarm_rate is not None:
+            number("max_false_alarm_rate", 0.0, 1.0, low_open=True)
         if self.calibration not in _CALIBRATIONS:
             raise ValueError(f"calibration={self.calibration!r} is not one of "
                              "'isotonic', 'sigmoid', None")
@@ -327,7 +337,7 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
         if not self.tune_thresholds:
             return 0.5
         p = raw if cal is None else _apply_calibrator(cal, raw)
-        return _best_threshold(p, y, self.threshold_metric)
+        return _best_threshold(p, y, self.threshold_metric, self.max_false_alarm_rate)
 
     def _fit_folds(self, X, y, groups, split_seed, rng) -> np.ndarray:
         """Cross-fitting over ``n_folds`` folds of whole groups (see ``n_folds``)."""
@@ -508,9 +518,20 @@ def _powerset_marginals(member, X: np.ndarray, n_labels: int) -> np.ndarray:
     return proba @ bits.astype(float)
 
 
-def _best_threshold(p: np.ndarray, y: np.ndarray, metric: str = "f1") -> float:
+def _best_threshold(p: np.ndarray, y: np.ndarray, metric: str = "f1",
+                    max_false_alarm_rate: float | None = None) -> float:
     """Threshold on ``p`` that maximises ``metric`` (``f1`` or ``accuracy``) on ``(p, y)``;
-    ties go to the candidate nearest 0.5 (the calibrated probabilities' natural cut)."""
+    ties go to the candidate nearest 0.5 (the calibrated probabilities' natural cut).  With
+    ``max_false_alarm_rate`` it is raised, where needed, to the lowest threshold whose
+    false-alarm rate on ``(p, y)`` is within it."""
+    best = _metric_threshold(p, y, metric)
+    if max_false_alarm_rate is None:
+        return best
+    return max(best, _neyman_pearson_threshold(p, y, max_false_alarm_rate))
+
+
+def _metric_threshold(p: np.ndarray, y: np.ndarray, metric: str) -> float:
+    """The threshold that maximises ``metric``, ties to the candidate nearest 0.5."""
     candidates = np.unique(np.concatenate([p, [0.5]]))
     best_t, best_score = 0.5, -1.0
     for t in sorted(candidates, key=lambda c: abs(c - 0.5)):
@@ -523,6 +544,19 @@ def _best_threshold(p: np.ndarray, y: np.ndarray, metric: str = "f1") -> float:
         if score > best_score + 1e-12:
             best_t, best_score = float(t), score
     return best_t
+
+
+def _neyman_pearson_threshold(p: np.ndarray, y: np.ndarray, alpha: float) -> float:
+    """The lowest threshold (most recall) that calls at most ``alpha`` of the negatives
+    (``p >= t``) positive: just above the negatives' score ranked ``floor(alpha n)`` from the
+    top, so ties there stay negative.  Without negatives 0 (no alarm can be false)."""
+    negatives = np.sort(p[y == 0])[::-1]
+    if negatives.size == 0:
+        return 0.0
+    allowed = int(np.floor(alpha * negatives.size + 1e-9))   # false alarms the rate allows
+    if allowed >= negatives.size:
+        return float(negatives[-1])
+    return float(np.nextafter(negatives[allowed], np.inf))
 
 
 def _fit_calibrator(method: str, raw: np.ndarray, y: np.ndarray):

@@ -39,7 +39,7 @@ _SECTIONS = {
 #: Keys of the run config's [transient] section that go to the generation's [transient].
 _TRANSIENT_PROFILE_KEYS = ("profile", "speed_ratio", "ramp_s", "fs_hz")
 _FEATURE_PARAMS = {"max_iter", "learning_rate", "max_leaf_nodes", "l2_regularization",
-                   "calibration", "tune_thresholds", "threshold_metric",
+                   "calibration", "tune_thresholds", "threshold_metric", "max_false_alarm_rate",
                    "validation_fraction", "n_folds", "fold_ensembles", "label_powerset"}
 #: Keys of ``[evaluate.nuisance]`` and their defaults (``records = 0``: no search).
 NUISANCE_DEFAULTS = {"records": 0, "snr_db": 10.0, "starts": 1, "generations": 20,

@@ -10,6 +10,7 @@ from sklearn.utils.estimator_checks import parametrize_with_checks
 
 from rotorfault.features.dataset import dataset_features
 from rotorfault.models import FeatureClassifier, multilabel_report
+from rotorfault.models.feature_classifier import _neyman_pearson_threshold
 from rotorfault.simulate.config import parse_config
 from rotorfault.simulate.dataset import generate_dataset
 from rotorfault.simulate.labels import FAULT_LABELS
@@ -169,6 +170,39 @@ def test_accuracy_thresholds_call_fewer_false_positives_on_a_weak_label():
         FeatureClassifier(threshold_metric="auc").fit(Xtr, Ytr)
 
 
+def test_false_alarm_cap_bounds_a_weak_labels_alarms_and_spares_a_strong_one():
+    """``max_false_alarm_rate`` raises a weakly separable label's threshold until few of its
+    negatives are called (on held-out records too), and leaves a well separated label, whose
+    accuracy threshold already calls fewer, as it was."""
+    rng = np.random.default_rng(3)
+    n = 3000
+    y_weak = rng.integers(0, 2, n)
+    X = np.column_stack([y_weak * 0.6 + rng.normal(size=n), rng.normal(size=(n, 3))])
+    Y = np.column_stack([y_weak, (X[:, 1] > 0).astype(int)])
+    Xtr, Xte, Ytr, Yte = X[:2000], X[2000:], Y[:2000], Y[2000:]
+    base = FeatureClassifier(max_iter=40, n_folds=3, random_state=0).fit(Xtr, Ytr)
+    capped = FeatureClassifier(max_iter=40, n_folds=3, random_state=0,
+                               max_false_alarm_rate=0.05).fit(Xtr, Ytr)
+
+    def false_alarms(m, k):
+        return np.mean(m.predict(Xte)[Yte[:, k] == 0, k])
+
+    assert false_alarms(base, 0) > 0.2                 # the accuracy optimum alarms often
+    assert false_alarms(capped, 0) < 0.08
+    assert capped.thresholds_[0] > base.thresholds_[0]
+    assert capped.thresholds_[1] == base.thresholds_[1]    # already below the cap
+    # on the scores it is chosen on, the cap is the lowest threshold within the rate
+    p = rng.uniform(size=200)
+    y = np.r_[np.zeros(100, int), np.ones(100, int)]
+    t = _neyman_pearson_threshold(p, y, 0.05)
+    negatives = np.sort(p[y == 0])[::-1]
+    assert np.sum((p >= t) & (y == 0)) == 5 and negatives[5] < t <= negatives[4]
+    assert _neyman_pearson_threshold(p, np.ones(200, int), 0.05) == 0.0
+    for bad in (0.0, 1.5, -0.1, True, "5%"):
+        with pytest.raises(ValueError, match="max_false_alarm_rate"):
+            FeatureClassifier(max_false_alarm_rate=bad).fit(Xtr, Ytr)
+
+
 def test_grouped_validation_split_keeps_a_records_rows_together(monkeypatch):
     """Rows of one record (e.g. two probe planes) never straddle the fit / validation split:
     the calibration then never sees a twin of a row it was fitted on."""
@@ -259,10 +293,12 @@ def test_a_model_saved_before_cross_fitting_loads_as_one_split():
     Y = (X[:, :2] > 0).astype(int)
     clf = FeatureClassifier(max_iter=10, random_state=0).fit(X, Y)
     expected = clf.predict_proba(X)
-    for name in ("n_folds", "label_powerset", "powerset_labels_", "powerset_estimators_"):
+    for name in ("n_folds", "label_powerset", "powerset_labels_", "powerset_estimators_",
+                 "max_false_alarm_rate"):
         del clf.__dict__[name]                           # as an older version pickled it
     old = pickle.loads(pickle.dumps(clf))
     assert old.get_params()["n_folds"] == 1 and old.get_params()["label_powerset"] is False
+    assert old.get_params()["max_false_alarm_rate"] is None
     np.testing.assert_array_equal(old.predict_proba(X), expected)
 
 

@@ -249,6 +249,8 @@ def test_builtin_configs_are_valid_and_vary_the_rotor_widely():
     ({"train": {"feature": {"n_folds": 0}}}, "train.feature: n_folds=0"),
     ({"train": {"feature": {"max_iter": 2.5}}}, "train.feature: max_iter=2.5"),
     ({"train": {"feature": {"label_powerset": 1}}}, "train.feature: label_powerset must be"),
+    ({"train": {"feature": {"max_false_alarm_rate": 0}}},
+     "train.feature: max_false_alarm_rate=0"),
     ({"train": {"cnn": {"denoise": "median"}}}, "train.cnn.denoise"),
     ({"train": {"cnn": {"denoise": ["universal"]}}}, "train.cnn.denoise"),
     ({"features": {"denoise": {"rule": "sure"}}}, "features.denoise"),
