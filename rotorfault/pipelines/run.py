@@ -35,8 +35,7 @@ import pandas as pd
 
 from .. import __version__
 from .._files import atomic_write
-from ..features.dataset import PROBE_CHANNELS, dataset_features, probe_channels
-from ..features.spectrum import order_spectrum
+from ..features.dataset import PROBE_CHANNELS, dataset_features
 from ..features.table import relative_feature_names
 from ..models.importance import feature_ranking
 from ..models.persistence import load, save
@@ -53,6 +52,7 @@ from ..simulate.machine_sampling import MachineGenerationConfig
 from ..simulate.visibility import VISIBILITY_VERSION  # the test set's key: not the train set's
 from .progress import ProgressBar
 from .run_config import RunConfig, load_run_config
+from .run_tables import json_clean, record_examples, report_tables, summary_table
 
 STEPS_FILE = "steps.json"
 #: Version of what each step writes; bump it when a step's code changes its output, so that
@@ -74,23 +74,10 @@ def _json_default(obj: Any) -> Any:
     if isinstance(obj, np.integer):
         return int(obj)
     if isinstance(obj, np.floating):
-        return _clean(float(obj))
+        return json_clean(float(obj))
     if isinstance(obj, np.ndarray):
         return obj.tolist()
     return str(obj)
-
-
-def _clean(obj: Any) -> Any:
-    """NaN/inf -> None, numpy scalars -> Python (strict JSON)."""
-    if isinstance(obj, dict):
-        return {str(k): _clean(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_clean(v) for v in obj]
-    if isinstance(obj, np.integer):
-        return int(obj)
-    if isinstance(obj, float | np.floating):
-        return float(obj) if math.isfinite(obj) else None
-    return obj
 
 
 class StepCache:
@@ -165,72 +152,6 @@ def _eval_probe(cfg: RunConfig) -> str:
 
 def _model_columns(cfg: RunConfig) -> list[str] | None:
     return relative_feature_names() + ["fluid"] if cfg.columns == "relative" else None
-
-
-def _report_tables(report: dict) -> dict[str, Any]:
-    """An evaluation report (DataFrames) as the plain structure of ``metrics.json``."""
-    per_label = {row["label"]: {k: row[k] for k in ("accuracy", "false_alarm_rate",
-                                                    "precision", "recall", "f1", "roc_auc",
-                                                    "recall_at_5pct_fa", "brier", "ece",
-                                                    "support")}
-                 for row in report["per_label"].to_dict("records")}
-    accuracy_by_snr = {str(g): {lab: float(v) for lab, v in row.items()}
-                       for g, row in report["label_accuracy_by_snr_db"].iterrows()}
-
-    def groups(key: str) -> dict[str, dict[str, float]]:
-        frame = report[key]
-        return {str(g): {"n": int(r["n"]), "exact_match": float(r["exact_match"]),
-                         "hamming_loss": float(r["hamming_loss"])}
-                for g, r in frame.iterrows()}
-
-    combos = report["combinations"]
-    names = sorted(set(combos.index) | set(combos.columns),
-                   key=lambda s: (s != "none", s.count("+"), s))
-    square = combos.reindex(index=names, columns=names, fill_value=0)
-    by_snr = {g: r["exact_match"] for g, r in groups("by_snr_db").items()}
-    reliability = {label: {"mean_proba": curve["mean_proba"].tolist(),
-                           "observed": curve["observed"].tolist(), "n": curve["n"].tolist()}
-                   for label, curve in report.get("reliability", {}).items()}
-    extra = {k: report[k] for k in ("visibility", "visibility_orbit", "visibility_locked")
-             if k in report}
-    return _clean({**extra,
-        "n": report["n"], "exact_match": report["exact_match"],
-        "hamming_loss": report["hamming_loss"], "per_label": per_label,
-        "reliability": reliability, "label_accuracy_by_snr": accuracy_by_snr,
-        "by_snr": {"raw": by_snr}, "by_medium": groups("by_medium"),
-        "by_speed_band": groups("by_speed_band"), "by_preset": groups("by_preset"),
-        "combinations": {"labels": names, "counts": square.to_numpy().astype(int).tolist()}})
-
-
-def _examples(ds: Dataset, probe: str) -> dict[str, dict[str, Any]]:
-    """One clean, dry record per single-fault class (and a healthy one) of the test set."""
-    meta = ds.metadata[ds.metadata["good"]]
-    faults = list(ds.fault_labels)
-    labels = meta[faults].to_numpy()
-    out = {}
-    for cls in ("healthy", *faults):
-        want = np.zeros(len(faults), dtype=int)
-        if cls != "healthy":
-            want[faults.index(cls)] = 1
-        match = meta[np.all(labels == want, axis=1)]
-        if match.empty:
-            continue
-        dry = match[match["fluid"] == 0] if "fluid" in match else match
-        row = (dry if not dry.empty else match).iloc[0]
-        rid = int(row["record_id"])
-        sig = ds.signals(rid, channels=probe_channels(ds, probe))[0].astype(float)
-        speed = float(row["speed_hz"])
-        orders, amp = order_spectrum(sig[1], ds.fs, speed)
-        keep = orders <= 10.5
-        per_rev = ds.fs / speed
-        tail = int(min(sig.shape[1], round(4 * per_rev)))
-        x, y = sig[0, -tail:], sig[1, -tail:]
-        out[cls] = {"orders": orders[keep], "amplitude_um": amp[keep] * 1e6,
-                    "x_um": (x - x.mean()) * 1e6, "y_um": (y - y.mean()) * 1e6,
-                    "speed_rpm": speed * 60.0,
-                    "medium": "fluid" if int(row.get("fluid", 0)) else "dry",
-                    "record_id": rid, "preset": str(row["preset"])}
-    return out
 
 
 def resolve_run_config(config: str | Path | RunConfig | None, *,
@@ -434,13 +355,13 @@ def run_pipeline(config: str | Path | RunConfig | None = None, out: str | Path |
             report = evaluate_model(mdir, test, snrs=snrs, probe=_eval_probe(cfg),
                                     progress=bar(len(test.good) * len(snrs), f"evaluate {name}")
                                     if name != "cnn" else None)
-            tables = _report_tables(report)
+            tables = report_tables(report)
             if name == "feature":
-                tables["top_features"] = _clean(_top_features(load(mdir), test, cfg))
+                tables["top_features"] = json_clean(_top_features(load(mdir), test, cfg))
                 other = _other_probe(cfg)
                 if other is not None:
                     moved = evaluate_model(mdir, test, snrs=[20.0, None], probe=other)
-                    tables["other_probe"] = {"probe": other, **_report_tables(moved)["by_snr"][
+                    tables["other_probe"] = {"probe": other, **report_tables(moved)["by_snr"][
                         "raw"]}
             _atomic_json(path, tables)
 
@@ -471,7 +392,7 @@ def run_pipeline(config: str | Path | RunConfig | None = None, out: str | Path |
         models["cnn"] = evals["cnn"]
     crit = train.metadata.loc[train.metadata["good"], "first_critical_rpm"]
     speed = train.metadata.loc[train.metadata["good"], "speed_ratio"]
-    metrics = _clean({
+    metrics = json_clean({
         "name": cfg.name, "config": cfg.source, "rotorfault_version": __version__,
         "labels": list(train.fault_labels), "n_train": int(len(train.good)),
         "train_fault_activity": {r.fault: {"targets": r.targets, "active": r.active}
@@ -506,7 +427,7 @@ def run_pipeline(config: str | Path | RunConfig | None = None, out: str | Path |
 
     t_rep = time.monotonic()
     metrics["timings_s"]["report"] = 0.0
-    report_path = render_report(metrics, _examples(test, _eval_probe(cfg)),
+    report_path = render_report(metrics, record_examples(test, _eval_probe(cfg)),
                                 root / "report.html",
                                 title=f"rotorfault run: {cfg.name}")
     metrics["timings_s"]["report"] = round(time.monotonic() - t_rep, 2)
@@ -549,55 +470,6 @@ def _top_features(model, test: Dataset, cfg: RunConfig) -> dict[str, list]:
                               top=cfg.top_features)
     return {lab: [[r["feature"], float(r["importance"])] for r in grp.to_dict("records")]
             for lab, grp in ranking.groupby("label", sort=False)}
-
-
-def summary_table(metrics: dict[str, Any]) -> str:
-    """A short text summary of a run (printed by ``rotorfault run``)."""
-    labels = metrics["labels"]
-    rows = []
-    for name, m in metrics["models"].items():
-        snr = m["by_snr"]["raw"]
-        row = {"model": name, "exact_match": m["exact_match"],
-               "hamming": m["hamming_loss"]}
-        for key in ("0", "20", "clean"):
-            if key in snr:
-                row[f"exact@{key}" + ("dB" if key != "clean" else "")] = snr[key]
-        if "denoised" in m["by_snr"] and "0" in m["by_snr"]["denoised"]:
-            row["exact@0dB_denoised"] = m["by_snr"]["denoised"]["0"]
-        for lab in labels:
-            row[f"F1 {lab}"] = m["per_label"][lab]["f1"]
-        rows.append(row)
-    frame = pd.DataFrame(rows)
-    text = frame.to_string(index=False, float_format=lambda v: f"{v:.3f}")
-    acc = metrics["models"]["feature"].get("label_accuracy_by_snr") or {}
-    if acc:
-        text += "\nper-label accuracy of the feature model by SNR: " + "; ".join(
-            f"{k}{' dB' if k != 'clean' else ''}: " + ", ".join(
-                f"{lab} {v:.3f}" for lab, v in row.items()) for k, row in acc.items())
-    other = metrics.get("other_probe")
-    if other:
-        text += (f"\nfeature model read from the {other['probe']} probe instead: exact match "
-                 + ", ".join(f"{v:.3f} at {k}{' dB' if k != 'clean' else ''}"
-                             for k, v in other.items() if k != "probe"))
-    vis = metrics.get("visibility")
-    if vis:
-        text += ("\nexact match over the records whose faults are all visible (d' >= "
-                 f"{vis['visible_dprime']:g}): " + ", ".join(
-                     f"{'–' if r['exact_match'] is None else format(r['exact_match'], '.3f')}"
-                     f" at {k}{' dB' if k != 'clean' else ''} ({vis['share_visible'][k]:.0%} "
-                     "of records)" for k, r in vis["exact_match_visible"].items()))
-        text += "\na90 (d' at 90 % recall; ideal observer ~2.9): " + ", ".join(
-            f"{lab} {'never' if r['a90'] is None else format(r['a90'], '.1f')}"
-            f" (false alarms {r['false_alarm_rate']:.3f})" for lab, r in vis["labels"].items())
-    nuis = metrics.get("visibility_nuisance")
-    if nuis and nuis.get("labels"):
-        text += (f"\nnuisance-searched d' at {nuis['snr_db']:g} dB (median, twin -> nearest "
-                 "fault-free record; model recall vs the ideal's at its false alarms): "
-                 + "; ".join(f"{lab} {g['median_dprime_twin']:.1f} -> "
-                             f"{g['median_dprime_nuisance']:.1f}, recall "
-                             f"{g['model_recall']:.2f} vs {g['ideal_recall_nuisance']:.2f} "
-                             f"(n {g['n']})" for lab, g in nuis["labels"].items()))
-    return text
 
 
 __all__ = ["StepCache", "resolve_run_config", "run_pipeline", "summary_table"]

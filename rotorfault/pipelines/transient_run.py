@@ -150,10 +150,11 @@ def run_transient(cfg: RunConfig, root: Path, cache: Any, *, executor: Any = Non
             at = evaluate_transient_model(load(mdir), test, snrs=[float(COMPARE_SNR)],
                                           probe=probe)
             tables["per_label_at_compare_snr"] = _per_label(at)
-        from .run import _atomic_json, _clean  # strict JSON (NaN -> null), atomically
+        from .run import _atomic_json  # strict JSON (NaN -> null), atomically
+        from .run_tables import json_clean
 
         eval_path.parent.mkdir(parents=True, exist_ok=True)
-        _atomic_json(eval_path, _clean(tables))
+        _atomic_json(eval_path, json_clean(tables))
 
     cache.run("evaluate_transient", [keys["train"], keys["test"], cfg.section("evaluate")],
               [eval_path], evaluate)
