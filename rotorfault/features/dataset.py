@@ -8,13 +8,44 @@ import numpy as np
 import pandas as pd
 
 from ..simulate.dataset import Dataset, load_dataset
-from .speed import speed_from_keyphasor
+from .plane_ratios import two_plane_features
+from .speed import estimate_speeds, speed_from_keyphasor
 from .table import extract_features
 
 #: Probe planes and their channels.
 PROBE_CHANNELS = {"disk": ("disk_x", "disk_y"), "journal": ("journal_x", "journal_y")}
 #: How the speed of each record is obtained.
 SPEED_SOURCES = ("keyphasor", "estimate")
+
+
+#: Joins two probe names into a two-plane probe (``"disk+journal"``: both planes read at once).
+PAIR_SEPARATOR = "+"
+
+
+def probe_pair(probe: str) -> tuple[str, str] | None:
+    """The two probe planes of a two-plane probe name (``"disk+journal"``), else None.
+
+    Examples
+    --------
+    >>> probe_pair("disk+journal"), probe_pair("disk")
+    (('disk', 'journal'), None)
+    """
+    if not isinstance(probe, str) or PAIR_SEPARATOR not in probe:
+        return None
+    parts = probe.split(PAIR_SEPARATOR)
+    if len(parts) != 2 or not all(parts) or parts[0] == parts[1]:
+        raise ValueError(f"probe {probe!r}: a two-plane probe is two different probe names "
+                         f"joined by {PAIR_SEPARATOR!r}, e.g. 'disk+journal'")
+    return parts[0], parts[1]
+
+
+def read_channels(dataset: Dataset, probe: str) -> tuple[str, ...]:
+    """The channels a feature table of ``probe`` reads: x, y of one probe, or of both planes
+    of a two-plane probe (:func:`probe_pair`)."""
+    pair = probe_pair(probe)
+    if pair is None:
+        return probe_channels(dataset, probe)
+    return probe_channels(dataset, pair[0]) + probe_channels(dataset, pair[1])
 
 
 def probe_channels(dataset: Dataset, probe: str) -> tuple[str, str]:
@@ -46,7 +77,9 @@ def dataset_features(dataset: Dataset | str, *, probe: str = "disk",
         From :func:`~rotorfault.simulate.load_dataset`.
     probe : str
         Probe plane whose x/y signals are used: ``"disk"`` or ``"journal"`` for the presets,
-        a probe name of the description for a machine dataset.
+        a probe name of the description for a machine dataset; two names joined by ``+``
+        (``"disk+journal"``) read both planes at once
+        (:func:`~rotorfault.features.plane_ratios.two_plane_features`).
     snr_db : float or array_like of shape (n_good,), optional
         Add measurement noise at this SNR first (reproducible per record); an array gives one
         SNR per good record, in ``dataset.good`` order.
@@ -67,7 +100,7 @@ def dataset_features(dataset: Dataset | str, *, probe: str = "disk",
         probe's name), then the feature columns.
     """
     ds = load_dataset(dataset) if not isinstance(dataset, Dataset) else dataset
-    channels = probe_channels(ds, probe)
+    channels = read_channels(ds, probe)
     if speed not in SPEED_SOURCES:
         raise ValueError(f"unknown speed source {speed!r}; valid: {', '.join(SPEED_SOURCES)}")
     ids = ds.good
@@ -90,7 +123,12 @@ def dataset_features(dataset: Dataset | str, *, probe: str = "disk",
             sp = np.array([speed_from_keyphasor(ds.keyphasor(int(r)), ds.fs) for r in chunk])
         else:
             sp = None
-        feats = extract_features(signals, ds.fs, speed=sp, denoise=denoise)
+        if len(channels) == 4:           # two planes: one speed for both
+            if sp is None:
+                sp = estimate_speeds(signals[:, :2], ds.fs).speed_hz
+            feats = two_plane_features(signals, ds.fs, sp, denoise=denoise)
+        else:
+            feats = extract_features(signals, ds.fs, speed=sp, denoise=denoise)
         if ds.machine is not None:        # which of the machine's probes: known context
             feats.insert(0, "probe", probe)
         feats.insert(0, "snr_db", np.nan if chunk_snr is None else chunk_snr)

@@ -264,5 +264,78 @@ def block_order_phasors(x, fs: float, *, speed_hz=None, keyphasor=None,
                         sigma2[:, speed_ok], counts[speed_ok])
 
 
+def steady_order_phasors(x, fs: float, speed_hz: float, orders) -> np.ndarray:
+    """Least-squares phasors of given orders over a steady record.
+
+    The fit holds the mean and every half order up to the highest wanted one on the samples
+    of the longest even number of whole revolutions (over which the half orders are
+    orthogonal, so a line the fit holds does not leak into another), with the shaft angle
+    ``theta = 2 pi speed_hz t``; no noise estimate (use :func:`block_order_phasors` for one).
+
+    Parameters
+    ----------
+    x : array_like of shape (n_channels, n_samples)
+        Signals (any unit).
+    fs : float
+        Sample rate (Hz).
+    speed_hz : float
+        Constant rotation frequency (Hz, > 0).
+    orders : sequence of float
+        Half orders (0.5, 1, 1.5, ...) whose phasors are returned.
+
+    Returns
+    -------
+    phasors : ndarray of shape (n_channels, len(orders)), complex
+        ``c`` with ``x(t) ~ Re(c exp(i k theta(t)))``; NaN where an order lies above
+        :data:`NYQUIST_SHARE` of ``fs`` or the record holds fewer than two revolutions.
+
+    Examples
+    --------
+    >>> fs, f = 2000.0, 25.0
+    >>> t = np.arange(3000) / fs
+    >>> sig = np.array([1.0 + 3.0 * np.cos(2 * np.pi * f * t + 0.5)
+    ...                 + 0.2 * np.cos(4 * np.pi * f * t - 1.0)])
+    >>> c = steady_order_phasors(sig, fs, f, [1, 2])
+    >>> np.allclose(c[0], [3.0 * np.exp(0.5j), 0.2 * np.exp(-1j)])
+    True
+    """
+    fs = check_fs(fs)
+    xa = np.asarray(x, dtype=np.float64)
+    if xa.ndim != 2 or xa.shape[-1] < 8 or not np.all(np.isfinite(xa)):
+        raise ValueError(f"x must be finite with shape (n_channels, n_samples >= 8), got "
+                         f"{np.shape(x)}")
+    if isinstance(speed_hz, bool) or not isinstance(speed_hz, int | float | np.floating) or \
+            not math.isfinite(speed_hz) or speed_hz <= 0:
+        raise ValueError(f"speed_hz={speed_hz!r} must be a positive number")
+    wanted = np.asarray(orders, dtype=float)
+    if wanted.ndim != 1 or wanted.size == 0 or np.any(wanted < 0.5) or np.any(
+            np.abs(2 * wanted - np.round(2 * wanted)) > 1e-9):
+        raise ValueError(f"orders must be half orders >= 0.5, got {orders!r}")
+    out = np.full((xa.shape[0], wanted.size), np.nan + 0j)
+    revs = 2 * int(speed_hz * (xa.shape[-1] - 1) / fs // 2)
+    if revs < 2:
+        return out
+    n = int(math.floor(revs * fs / speed_hz)) + 1
+    n = min(n, xa.shape[-1])
+    limit = NYQUIST_SHARE * fs / speed_hz
+    fitted = np.arange(1, int(round(2 * wanted.max())) + 1) / 2.0
+    fitted = fitted[fitted < limit]
+    if fitted.size == 0:
+        return out
+    theta = 2 * math.pi * speed_hz * np.arange(n) / fs
+    basis = np.empty((n, 1 + 2 * fitted.size))
+    basis[:, 0] = 1.0
+    basis[:, 1::2] = np.cos(theta[:, None] * fitted)
+    basis[:, 2::2] = np.sin(theta[:, None] * fitted)
+    # whole revolutions make the basis nearly orthogonal: the normal equations are well posed
+    coef = np.linalg.solve(basis.T @ basis, basis.T @ xa[:, :n].T)   # (1 + 2 m, n_channels)
+    phasors = coef[1::2].T - 1j * coef[2::2].T                     # (n_channels, m)
+    for j, order in enumerate(wanted):
+        k = np.flatnonzero(np.abs(fitted - order) < 1e-9)
+        if k.size:
+            out[:, j] = phasors[:, k[0]]
+    return out
+
+
 __all__ = ["DEFAULT_MAX_ORDER", "DRIFT_ORDERS", "MAX_NOISE_ORDERS", "NOISE_BLOCKS",
-           "NYQUIST_SHARE", "OrderPhasors", "block_order_phasors"]
+           "NYQUIST_SHARE", "OrderPhasors", "block_order_phasors", "steady_order_phasors"]

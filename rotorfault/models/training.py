@@ -11,7 +11,7 @@ import numpy as np
 import pandas as pd
 
 from .._files import replacing_directory
-from ..features.dataset import dataset_features, probe_channels
+from ..features.dataset import dataset_features, read_channels
 from ..features.wavelet import RULES, denoise_records
 from ..simulate.config import SPEED_BANDS  # speed bands of the design and the breakdown
 from ..simulate.dataset import Dataset, load_dataset
@@ -316,7 +316,7 @@ def evaluate_model(model: FeatureClassifier | str | Path, data: str | Path | Dat
     report = multilabel_report(Y, pred, clf.predict_proba(X), label_names=clf.label_names_,
                                groups=groups)
     if has_visibility(meta):
-        channels = cnn_channels(ds) if cnn else probe_channels(ds, probe)
+        channels = cnn_channels(ds) if cnn else read_channels(ds, probe)
         names = list(clf.label_names_)
         measures = {"visibility": fault_dprime}
         if has_orbit_visibility(meta, channels):    # the 1X orbit's shape counted too

@@ -35,7 +35,8 @@ import pandas as pd
 
 from .. import __version__
 from .._files import atomic_write
-from ..features.dataset import PROBE_CHANNELS, dataset_features
+from ..features.dataset import PROBE_CHANNELS, dataset_features, probe_pair
+from ..features.plane_ratios import SECOND_PLANE_PREFIX, plane_ratio_names
 from ..features.table import relative_feature_names
 from ..models.importance import feature_ranking
 from ..models.persistence import load, save
@@ -135,7 +136,10 @@ def _train_probes(cfg: RunConfig) -> list[str]:
 
 
 def _other_probe(cfg: RunConfig) -> str | None:
-    """A second probe plane the headline feature model is also evaluated on, if any."""
+    """A second probe plane the headline feature model is also evaluated on, if any (none for
+    a model that reads two planes at once)."""
+    if probe_pair(cfg.probe):
+        return None
     probes = ([p.name for p in cfg.generation.machine.probes] if _is_machine(cfg)
               else list(PROBE_CHANNELS))
     others = [p for p in probes if p != _eval_probe(cfg)]
@@ -151,7 +155,19 @@ def _eval_probe(cfg: RunConfig) -> str:
 
 
 def _model_columns(cfg: RunConfig) -> list[str] | None:
-    return relative_feature_names() + ["fluid"] if cfg.columns == "relative" else None
+    if cfg.columns != "relative":
+        return None
+    relative = relative_feature_names()
+    if probe_pair(cfg.probe):            # both planes' relative columns and their ratios
+        return (relative + [SECOND_PLANE_PREFIX + c for c in relative] + plane_ratio_names()
+                + ["fluid"])
+    return relative + ["fluid"]
+
+
+def _single_plane(probe: str) -> str:
+    """The plane a one-plane view of ``probe`` reads (the first of a two-plane probe)."""
+    pair = probe_pair(probe)
+    return probe if pair is None else pair[0]
 
 
 def resolve_run_config(config: str | Path | RunConfig | None, *,
@@ -427,7 +443,7 @@ def run_pipeline(config: str | Path | RunConfig | None = None, out: str | Path |
 
     t_rep = time.monotonic()
     metrics["timings_s"]["report"] = 0.0
-    report_path = render_report(metrics, record_examples(test, _eval_probe(cfg)),
+    report_path = render_report(metrics, record_examples(test, _single_plane(_eval_probe(cfg))),
                                 root / "report.html",
                                 title=f"rotorfault run: {cfg.name}")
     metrics["timings_s"]["report"] = round(time.monotonic() - t_rep, 2)

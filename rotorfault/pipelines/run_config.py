@@ -11,7 +11,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from ..features.dataset import PROBE_CHANNELS
+from ..features.dataset import PROBE_CHANNELS, probe_pair
 from ..features.wavelet import RULES
 from ..simulate.config import ConfigError, GenerationConfig, parse_config
 from ..simulate.machine_config import parse_machine_generation
@@ -22,7 +22,7 @@ from ..simulate.nuisance_visibility import MEASURES, OTHER_FAULTS
 #: Models ``run`` can train.
 MODELS = ("feature", "cnn")
 #: Probe planes the feature models learn from ("both": every record from each plane).
-PROBES = (*PROBE_CHANNELS, "both")
+PROBES = (*PROBE_CHANNELS, "both", "disk+journal")
 #: Feature column sets: every column, or the machine-independent subset.
 COLUMN_SETS = ("relative", "all")
 
@@ -151,6 +151,19 @@ def machine_run_name(machine_name: str) -> str:
     return slug if slug not in ("", ".", "..") else "machine"
 
 
+def _probe_pair_of(probe: Any, machine) -> bool:
+    """Whether ``probe`` names two different probes of a machine joined by ``+`` (both
+    planes read at once)."""
+    if machine is None or not isinstance(probe, str):
+        return False
+    try:
+        pair = probe_pair(probe)
+    except ValueError:
+        return False
+    names = {p.name for p in machine.probes}
+    return pair is not None and set(pair) <= names
+
+
 def parse_run_config(raw: dict[str, Any], *, source: str = "<table>",
                      machine: MachineDescription | None = None) -> RunConfig:
     """Validate a ``run`` config table (as read from TOML).
@@ -195,8 +208,9 @@ def parse_run_config(raw: dict[str, Any], *, source: str = "<table>",
         probes, default_probe, default_columns = PROBES, "both", "relative"
     feat = _table(raw, "features")
     probe = feat.get("probe", default_probe)
-    if probe not in probes:
-        raise ConfigError(f"features.probe={probe!r}; valid: {', '.join(probes)}")
+    if probe not in probes and not _probe_pair_of(probe, machine):
+        pairs = "" if machine is None else "; or two of its probes joined by '+'"
+        raise ConfigError(f"features.probe={probe!r}; valid: {', '.join(probes)}{pairs}")
     columns = feat.get("columns", default_columns)
     if columns not in COLUMN_SETS:
         raise ConfigError(f"features.columns={columns!r}; valid: {', '.join(COLUMN_SETS)}")

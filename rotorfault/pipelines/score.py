@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ..features.dataset import probe_pair
 from ..features.speed import estimate_speeds, speed_from_keyphasor
 from ..features.table import extract_features
 from ..models.explain import feature_evidence
@@ -195,6 +196,11 @@ def load_scoring_model(path: str | Path) -> ScoringModel:
     if not hasattr(model, "feature_names_in_"):
         raise ModelFileError(f"{path}: the model was trained without feature names")
     info = card.get("trained_on") or {}
+    if probe_pair(info.get("probe")):
+        raise ModelFileError(f"{path}: the model reads two probe planes at once "
+                             f"({info['probe']}); `score` reads one probe's x/y files, so it "
+                             "needs a model trained with features.probe set to one probe "
+                             "(or \"both\")")
     return ScoringModel(model=model,
                         record_s=float(info.get("record_duration_s") or DEFAULT_RECORD_S),
                         min_revolutions=float(info.get("min_revolutions")

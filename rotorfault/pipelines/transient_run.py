@@ -91,9 +91,9 @@ def run_transient(cfg: RunConfig, root: Path, cache: Any, *, executor: Any = Non
     """
     if cfg.transient is None or cfg.transient_test is None:
         raise ValueError("the run config has no [transient] section")
-    from .run import _eval_probe, _is_machine, _machine_card
+    from .run import _eval_probe, _is_machine, _machine_card, _single_plane
 
-    probe = _eval_probe(cfg) if _is_machine(cfg) else TRANSIENT_PROBE
+    probe = _single_plane(_eval_probe(cfg)) if _is_machine(cfg) else TRANSIENT_PROBE
     keys: dict[str, str] = {}
     datasets = {}
     for split, gcfg in (("train", cfg.transient), ("test", cfg.transient_test)):

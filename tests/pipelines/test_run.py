@@ -227,6 +227,33 @@ def test_nuisance_step_runs_alone_and_bounds_each_records_dprime(tiny_run, run_t
     assert "nuisance-searched" not in summary_table(metrics)
     run_pipeline(parse_run_config(run_table()), root, log=lines.append, progress=False)
 
+def test_a_two_plane_run_reads_both_probes_of_each_record_at_once(run_table, tmp_path):
+    """features.probe = "disk+journal": one feature row per record with both planes' relative
+    columns and their phasor ratios; d' over the four channels it reads; `score`, which reads
+    one probe's x/y, refuses the model in one line."""
+    from rotorfault.models.persistence import ModelFileError, load
+    from rotorfault.pipelines.score import load_scoring_model
+
+    table = run_table()
+    table["features"] = {"probe": "disk+journal", "denoise": "none"}
+    table["train"]["models"] = ["feature"]
+    res = run_pipeline(parse_run_config(table), tmp_path / "pair", log=lambda _: None,
+                       progress=False)
+    assert res["probe"] == "disk+journal" and res["other_probe"] is None
+    names = set(load(tmp_path / "pair" / "model").feature_names_in_)
+    assert {"x_ratio_2x", "plane2_x_ratio_2x", "plane_y_2x_logmag", "plane_x_1x_sin"} <= names
+    assert not any(n.endswith("_um") for n in names)           # relative columns only
+    assert res["visibility"]["channels"] == ["disk_x", "disk_y", "journal_x", "journal_y"]
+    rows = pd.read_parquet(tmp_path / "pair" / "features" / "train.parquet")
+    assert rows["record_id"].value_counts().max() == 2          # its drawn SNR and clean
+    with pytest.raises(ModelFileError, match="two probe planes at once"):
+        load_scoring_model(tmp_path / "pair" / "model")
+    for bad in ("disk+disk", "disk+rotor", "disk+journal+disk"):
+        table["features"]["probe"] = bad
+        with pytest.raises(ConfigError, match="features.probe"):
+            parse_run_config(table)
+
+
 def test_builtin_configs_are_valid_and_vary_the_rotor_widely():
     cfg = load_run_config(None)
     assert cfg.name == "default" and cfg.test.seed != cfg.generation.seed
