@@ -9,10 +9,10 @@ forces act at the stator (a disk); a breathing crack's act along the cracked ele
 lifting pedestal's at a bearing. One plane's order amplitudes cannot tell those sources apart
 where they make lines of similar size; the two planes' ratio can.
 
-Measured on the default run's data at stop 30 (a feature model reading both planes of each
-record with these ratios, against the run's model on the disk plane alone, same records): the
-crack's AUC among the lab preset's rubbing records went from 0.49 to 0.83 at 10 dB and from
-0.50 to 0.93 clean (``benchmarks/bench_two_planes.py``).
+Measured on the default run's data at stop 30 (``benchmarks/bench_two_planes.py``, two
+classifier seeds): a feature model that reads both planes of each record with these ratios
+finds the crack among the lab preset's rubbing records with an AUC of 0.77 at 10 dB and 0.93
+clean, against 0.49 and 0.50 for the same columns of the disk plane alone.
 
 The phasors are least-squares fits on the raw samples of the record's whole revolutions
 (:func:`~rotorfault.features.order_phasors.steady_order_phasors`), so every sample's noise is

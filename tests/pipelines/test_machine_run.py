@@ -228,3 +228,26 @@ assumed_damping = [0.05, 0.1]     # heavier than the default 1-3 %: settles fast
 def test_a_damped_machine_run_assumes_no_damping(machine_run):
     meta = load_dataset(machine_run / "data" / "test").metadata
     assert (meta["modal_damping"] == 0.0).all()
+
+
+def test_a_machine_run_config_may_read_two_of_its_probes_at_once(tmp_path):
+    """features.probe joins two of the description's probes with '+'; a probe it lacks, or
+    the same probe twice, is one clear error naming the key."""
+    from rotorfault.pipelines.run import _model_columns, _other_probe, resolve_run_config
+    from rotorfault.simulate.config import ConfigError
+
+    rig = tmp_path / "two_probes.toml"
+    rig.write_text(LAB.read_text().replace(
+        '[[probe]]\nname = "disk"\nposition = 0.16\n',
+        '[[probe]]\nname = "disk"\nposition = 0.16\n\n[[probe]]\nname = "left"\nposition = 0.05\n'))
+    cfg_file = tmp_path / "pair.toml"
+    cfg_file.write_text(TINY.split("[transient]")[0].replace(
+        "[features]\n", '[features]\nprobe = "disk+left"\n'))
+    cfg = resolve_run_config(cfg_file, machine=rig)
+    assert cfg.probe == "disk+left" and _other_probe(cfg) is None
+    assert _model_columns(cfg) is None                     # a machine: every column
+    for bad in ("disk+right", "disk+disk"):
+        cfg_file.write_text(cfg_file.read_text().replace(cfg.probe, bad))
+        with pytest.raises(ConfigError, match="features.probe"):
+            resolve_run_config(cfg_file, machine=rig)
+        cfg_file.write_text(cfg_file.read_text().replace(bad, "disk+left"))
