@@ -149,15 +149,20 @@ def test_feature_ranking_names_the_physical_evidence(fault_data):
     assert any(f.startswith("y_") for f in top["looseness"])           # vertical
 
 
+def _weak_and_strong_labels(n: int, separation: float, n_train: int):
+    """A weakly separable label (its feature shifted by ``separation`` sd) and a perfectly
+    separable one; ``(X_train, X_test, Y_train, Y_test)``."""
+    rng = np.random.default_rng(3)
+    y_weak = rng.integers(0, 2, n)
+    X = np.column_stack([y_weak * separation + rng.normal(size=n), rng.normal(size=(n, 3))])
+    Y = np.column_stack([y_weak, (X[:, 1] > 0).astype(int)])
+    return X[:n_train], X[n_train:], Y[:n_train], Y[n_train:]
+
+
 def test_accuracy_thresholds_call_fewer_false_positives_on_a_weak_label():
     """F1-tuned thresholds on a barely separable label call most records positive; the
     default accuracy-tuned ones do not, and score better per label."""
-    rng = np.random.default_rng(3)
-    n = 1200
-    y_weak = rng.integers(0, 2, n)
-    X = np.column_stack([y_weak * 0.4 + rng.normal(size=n), rng.normal(size=(n, 3))])
-    Y = np.column_stack([y_weak, (X[:, 1] > 0).astype(int)])
-    Xtr, Xte, Ytr, Yte = X[:800], X[800:], Y[:800], Y[800:]
+    Xtr, Xte, Ytr, Yte = _weak_and_strong_labels(1200, 0.4, 800)
     acc = FeatureClassifier(max_iter=40, random_state=0).fit(Xtr, Ytr)
     f1 = FeatureClassifier(max_iter=40, random_state=0, threshold_metric="f1").fit(Xtr, Ytr)
     fp = {name: np.mean(m.predict(Xte)[Yte[:, 0] == 0, 0]) for name, m in
@@ -174,12 +179,8 @@ def test_false_alarm_cap_bounds_a_weak_labels_alarms_and_spares_a_strong_one():
     """``max_false_alarm_rate`` raises a weakly separable label's threshold until few of its
     negatives are called (on held-out records too), and leaves a well separated label, whose
     accuracy threshold already calls fewer, as it was."""
-    rng = np.random.default_rng(3)
-    n = 3000
-    y_weak = rng.integers(0, 2, n)
-    X = np.column_stack([y_weak * 0.6 + rng.normal(size=n), rng.normal(size=(n, 3))])
-    Y = np.column_stack([y_weak, (X[:, 1] > 0).astype(int)])
-    Xtr, Xte, Ytr, Yte = X[:2000], X[2000:], Y[:2000], Y[2000:]
+    Xtr, Xte, Ytr, Yte = _weak_and_strong_labels(3000, 0.6, 2000)
+    rng = np.random.default_rng(4)
     base = FeatureClassifier(max_iter=40, n_folds=3, random_state=0).fit(Xtr, Ytr)
     capped = FeatureClassifier(max_iter=40, n_folds=3, random_state=0,
                                max_false_alarm_rate=0.05).fit(Xtr, Ytr)
