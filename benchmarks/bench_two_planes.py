@@ -15,7 +15,10 @@ records at each SNR, side by side:
 
 Per SNR it prints exact match, per-label accuracy and false alarms, the crack's AUC over all
 records and over the lab preset's rubbing records (where one plane's columns cannot tell a
-crack, stop 29), mean and spread over ``--seeds`` classifier seeds (seeds change the folds).
+crack, stop 29), mean and spread over ``--seeds`` classifier seeds.  A seed changes the folds,
+so the calibration and the thresholds; with the run's ``fold_ensembles = false`` the trees
+refitted on every record do not depend on it (no subsampling, no early stopping), so the
+AUCs do not move from seed to seed.
 
     python benchmarks/bench_two_planes.py                 # runs/default (`make demo` first)
     python benchmarks/bench_two_planes.py --run runs/study --seeds 0,1,2 --snr 10 --snr 20

@@ -42,7 +42,7 @@ def probe_pair(probe: str) -> tuple[str, str] | None:
 def read_channels(dataset: Dataset, probe: str) -> tuple[str, ...]:
     """The channels a feature table of ``probe`` reads: x, y of one probe, or of both planes
     of a two-plane probe (:func:`probe_pair`)."""
-    pair = probe_pair(probe)
+    pair = None if probe in dataset.probes else probe_pair(probe)
     if pair is None:
         return probe_channels(dataset, probe)
     return probe_channels(dataset, pair[0]) + probe_channels(dataset, pair[1])
@@ -124,9 +124,12 @@ def dataset_features(dataset: Dataset | str, *, probe: str = "disk",
         else:
             sp = None
         if len(channels) == 4:           # two planes: one speed for both
-            if sp is None:
+            estimated = sp is None
+            if estimated:
                 sp = estimate_speeds(signals[:, :2], ds.fs).speed_hz
             feats = two_plane_features(signals, ds.fs, sp, denoise=denoise)
+            if estimated:
+                feats["speed_estimated"] = feats["plane2_speed_estimated"] = 1.0
         else:
             feats = extract_features(signals, ds.fs, speed=sp, denoise=denoise)
         if ds.machine is not None:        # which of the machine's probes: known context

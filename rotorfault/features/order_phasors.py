@@ -27,6 +27,7 @@ amplitude, the building block of a generalised likelihood-ratio detector
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass
 
 import numpy as np
@@ -267,10 +268,12 @@ def block_order_phasors(x, fs: float, *, speed_hz=None, keyphasor=None,
 def steady_order_phasors(x, fs: float, speed_hz: float, orders) -> np.ndarray:
     """Least-squares phasors of given orders over a steady record.
 
-    The fit holds the mean and every half order up to the highest wanted one on the samples
-    of the longest even number of whole revolutions (over which the half orders are
-    orthogonal, so a line the fit holds does not leak into another), with the shaft angle
-    ``theta = 2 pi speed_hz t``; no noise estimate (use :func:`block_order_phasors` for one).
+    The fit holds the mean and every half order up to the highest wanted one, solved
+    together, on the samples of the longest even number of whole revolutions, with the shaft
+    angle ``theta = 2 pi speed_hz t``; over them a half order above the fitted ones is
+    orthogonal to the fit, while a line between the half orders (an oil whirl near 0.45X, a
+    1/3X) leaks into its neighbours by about its amplitude over its distance in orders times
+    the revolutions.  No noise estimate (use :func:`block_order_phasors` for one).
 
     Parameters
     ----------
@@ -304,19 +307,18 @@ def steady_order_phasors(x, fs: float, speed_hz: float, orders) -> np.ndarray:
     if xa.ndim != 2 or xa.shape[-1] < 8 or not np.all(np.isfinite(xa)):
         raise ValueError(f"x must be finite with shape (n_channels, n_samples >= 8), got "
                          f"{np.shape(x)}")
-    if isinstance(speed_hz, bool) or not isinstance(speed_hz, int | float | np.floating) or \
+    if isinstance(speed_hz, bool) or not isinstance(speed_hz, numbers.Real) or \
             not math.isfinite(speed_hz) or speed_hz <= 0:
         raise ValueError(f"speed_hz={speed_hz!r} must be a positive number")
     wanted = np.asarray(orders, dtype=float)
-    if wanted.ndim != 1 or wanted.size == 0 or np.any(wanted < 0.5) or np.any(
-            np.abs(2 * wanted - np.round(2 * wanted)) > 1e-9):
+    if wanted.ndim != 1 or wanted.size == 0 or not np.all(np.isfinite(wanted)) or np.any(
+            wanted < 0.5) or np.any(np.abs(2 * wanted - np.round(2 * wanted)) > 1e-9):
         raise ValueError(f"orders must be half orders >= 0.5, got {orders!r}")
     out = np.full((xa.shape[0], wanted.size), np.nan + 0j)
     revs = 2 * int(speed_hz * (xa.shape[-1] - 1) / fs // 2)
     if revs < 2:
         return out
-    n = int(math.floor(revs * fs / speed_hz)) + 1
-    n = min(n, xa.shape[-1])
+    n = min(int(math.floor(revs * fs / speed_hz)), xa.shape[-1])   # end-exclusive
     limit = NYQUIST_SHARE * fs / speed_hz
     fitted = np.arange(1, int(round(2 * wanted.max())) + 1) / 2.0
     fitted = fitted[fitted < limit]

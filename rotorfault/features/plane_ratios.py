@@ -36,8 +36,10 @@ PLANE_RATIO_ORDERS = (1.0, 2.0, 3.0)
 SECOND_PLANE_PREFIX = "plane2_"
 #: Directions of a probe plane's two signals, in order.
 DIRECTIONS = ("x", "y")
-#: A reference phasor smaller than this share of the record's largest phasor at any order
-#: (over both directions) is no reference: its ratio is NaN.
+#: A reference phasor smaller than this share of the reference plane's largest phasor at
+#: the requested orders (both directions) is no reference: its ratio is NaN (an exact zero,
+#: as of a simulated line that is absent; a noisy record's missing line reads as noise over
+#: noise, which the model learns as such).
 MIN_REFERENCE_SHARE = 1e-9
 
 
@@ -97,8 +99,8 @@ def plane_ratio_features(reference, other, fs: float, speed_hz, *,
         :func:`plane_ratio_names`: ``ln |r|``, ``cos arg r``, ``sin arg r`` of ``r =
         c_other / c_reference`` per direction and order, with ``c`` the least-squares phasor
         of the line (``x ~ Re(c exp(i k theta))``). NaN where the reference line is
-        absent (under :data:`MIN_REFERENCE_SHARE` of the record's largest line) or a record
-        holds fewer than two whole revolutions.
+        absent (under :data:`MIN_REFERENCE_SHARE` of the reference plane's largest line) or a
+        record holds fewer than two whole revolutions.
 
     Examples
     --------

@@ -53,9 +53,10 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
         records positive: measured on the default data, crack false positives 0.64).
     max_false_alarm_rate : float or None, default None
         A cap on each label's false-alarm rate: the tuned threshold is raised, where needed,
-        until at most this share of the label's negative validation (out-of-fold) records
-        score at or above it (a Neyman-Pearson bound on the alarm an operator sees; a label
-        already below it keeps its threshold).  None: no cap.
+        until at most this share of the label's negative validation (out-of-fold) rows
+        (records x training SNR copies) score at or above it: a Neyman-Pearson bound on the
+        alarm an operator sees.  A label already within it keeps its threshold; 1 bounds
+        nothing.  Needs ``tune_thresholds``.  None: no cap.
     validation_fraction : float, default 0.2
         Share of the training records held out for calibration and thresholds
         (``n_folds = 1``).
@@ -175,6 +176,9 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
         number("n_folds", 1, 100, integer=True)
         if self.max_false_alarm_rate is not None:
             number("max_false_alarm_rate", 0.0, 1.0, low_open=True)
+            if not self.tune_thresholds:
+                raise ValueError("max_false_alarm_rate bounds the tuned thresholds: it needs "
+                                 "tune_thresholds=True")
         if self.calibration not in _CALIBRATIONS:
             raise ValueError(f"calibration={self.calibration!r} is not one of "
                              "'isotonic', 'sigmoid', None")
@@ -554,8 +558,8 @@ def _neyman_pearson_threshold(p: np.ndarray, y: np.ndarray, alpha: float) -> flo
     if negatives.size == 0:
         return 0.0
     allowed = int(np.floor(alpha * negatives.size + 1e-9))   # false alarms the rate allows
-    if allowed >= negatives.size:
-        return float(negatives[-1])
+    if allowed >= negatives.size:                # every negative may alarm: no bound
+        return 0.0
     return float(np.nextafter(negatives[allowed], np.inf))
 
 

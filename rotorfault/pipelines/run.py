@@ -474,7 +474,8 @@ def _machine_card(cfg: RunConfig) -> dict[str, Any]:
         return {}
     m = cfg.generation.machine
     return {"machine": m.name, "machine_hash": m.source_hash,
-            "probes": [p.name for p in m.probes], "default_probe": _eval_probe(cfg)}
+            "probes": [p.name for p in m.probes],
+            "default_probe": _single_plane(_eval_probe(cfg))}   # a file holds one probe
 
 
 def _top_features(model, test: Dataset, cfg: RunConfig) -> dict[str, list]:

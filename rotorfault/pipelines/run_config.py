@@ -11,7 +11,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from ..features.dataset import PROBE_CHANNELS, probe_pair
+from ..features.dataset import PAIR_SEPARATOR, PROBE_CHANNELS, probe_pair
 from ..features.wavelet import RULES
 from ..simulate.config import ConfigError, GenerationConfig, parse_config
 from ..simulate.machine_config import parse_machine_generation
@@ -268,8 +268,12 @@ def parse_run_config(raw: dict[str, Any], *, source: str = "<table>",
     if len(set(eval_snrs)) != len(eval_snrs):
         raise ConfigError("evaluate.snr_db has repeated values")
     transient, transient_test = _transient_sets(raw, gen_table, name, seed, machine)
+    nuisance = _nuisance(ev.get("nuisance", {}), machine is not None)
+    if nuisance is not None and PAIR_SEPARATOR in str(probe):
+        raise ConfigError(f"evaluate.nuisance searches one probe plane's d'; features.probe="
+                          f"{probe!r} reads two: set evaluate.nuisance.records = 0 or one probe")
     return RunConfig(transient=transient, transient_test=transient_test, name=name, seed=seed,
-                     nuisance=_nuisance(ev.get("nuisance", {}), machine is not None),
+                     nuisance=nuisance,
                      generation=generation, test=test, probe=probe,
                      columns=columns, train_snr_db=train_snr, denoise=denoise,
                      train_clean_copy=clean_copy, train_snr_draws=draws,

@@ -196,7 +196,11 @@ def load_scoring_model(path: str | Path) -> ScoringModel:
     if not hasattr(model, "feature_names_in_"):
         raise ModelFileError(f"{path}: the model was trained without feature names")
     info = card.get("trained_on") or {}
-    if probe_pair(info.get("probe")):
+    try:
+        pair = probe_pair(info.get("probe"))
+    except ValueError as err:
+        raise ModelFileError(f"{path}: its card's probe: {err}") from None
+    if pair:
         raise ModelFileError(f"{path}: the model reads two probe planes at once "
                              f"({info['probe']}); `score` reads one probe's x/y files, so it "
                              "needs a model trained with features.probe set to one probe "

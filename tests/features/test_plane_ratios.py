@@ -128,3 +128,20 @@ def test_two_plane_features_are_each_planes_columns_and_their_ratios():
         two_plane_features(sig, FS, None)
     with pytest.raises(ValueError, match="two different probe names"):
         probe_pair("disk+")
+
+
+def test_steady_order_phasors_validate_their_arguments():
+    from rotorfault.features.order_phasors import steady_order_phasors
+
+    t = np.arange(2000) / FS
+    sig = _lines(t, 25.0, {1: (1.0, 1.0j)})
+    assert np.allclose(steady_order_phasors(sig, FS, np.int64(25), [1])[:, 0], [1.0, 1.0j])
+    for bad in ([np.nan], [np.inf], [0.25], []):
+        with pytest.raises(ValueError, match="half orders"):
+            steady_order_phasors(sig, FS, 25.0, bad)
+    for speed in (0.0, -3.0, float("nan"), True):
+        with pytest.raises(ValueError, match="speed_hz"):
+            steady_order_phasors(sig, FS, speed, [1])
+    with pytest.raises(ValueError, match="finite"):
+        steady_order_phasors(sig[0], FS, 25.0, [1])
+    assert np.isnan(steady_order_phasors(sig[:, :300], FS, 25.0, [1])).all()   # 1.5 revs

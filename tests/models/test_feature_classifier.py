@@ -199,6 +199,12 @@ def test_false_alarm_cap_bounds_a_weak_labels_alarms_and_spares_a_strong_one():
     negatives = np.sort(p[y == 0])[::-1]
     assert np.sum((p >= t) & (y == 0)) == 5 and negatives[5] < t <= negatives[4]
     assert _neyman_pearson_threshold(p, np.ones(200, int), 0.05) == 0.0
+    assert _neyman_pearson_threshold(p, y, 1.0) == 0.0         # every alarm allowed: no bound
+    loose = FeatureClassifier(max_iter=40, n_folds=3, random_state=0,
+                              max_false_alarm_rate=1.0).fit(Xtr, Ytr)
+    np.testing.assert_array_equal(loose.thresholds_, base.thresholds_)
+    with pytest.raises(ValueError, match="needs tune_thresholds"):
+        FeatureClassifier(max_false_alarm_rate=0.05, tune_thresholds=False).fit(Xtr, Ytr)
     for bad in (0.0, 1.5, -0.1, True, "5%"):
         with pytest.raises(ValueError, match="max_false_alarm_rate"):
             FeatureClassifier(max_false_alarm_rate=bad).fit(Xtr, Ytr)

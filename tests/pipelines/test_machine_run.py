@@ -233,7 +233,12 @@ def test_a_damped_machine_run_assumes_no_damping(machine_run):
 def test_a_machine_run_config_may_read_two_of_its_probes_at_once(tmp_path):
     """features.probe joins two of the description's probes with '+'; a probe it lacks, or
     the same probe twice, is one clear error naming the key."""
-    from rotorfault.pipelines.run import _model_columns, _other_probe, resolve_run_config
+    from rotorfault.pipelines.run import (
+        _machine_card,
+        _model_columns,
+        _other_probe,
+        resolve_run_config,
+    )
     from rotorfault.simulate.config import ConfigError
 
     rig = tmp_path / "two_probes.toml"
@@ -246,6 +251,7 @@ def test_a_machine_run_config_may_read_two_of_its_probes_at_once(tmp_path):
     cfg = resolve_run_config(cfg_file, machine=rig)
     assert cfg.probe == "disk+left" and _other_probe(cfg) is None
     assert _model_columns(cfg) is None                     # a machine: every column
+    assert _machine_card(cfg)["default_probe"] == "disk"    # a file holds one probe plane
     for bad in ("disk+right", "disk+disk"):
         cfg_file.write_text(cfg_file.read_text().replace(cfg.probe, bad))
         with pytest.raises(ConfigError, match="features.probe"):

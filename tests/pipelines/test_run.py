@@ -252,6 +252,10 @@ def test_a_two_plane_run_reads_both_probes_of_each_record_at_once(run_table, tmp
         table["features"]["probe"] = bad
         with pytest.raises(ConfigError, match="features.probe"):
             parse_run_config(table)
+    table["features"]["probe"] = "disk+journal"
+    table["evaluate"]["nuisance"] = {"records": 2}
+    with pytest.raises(ConfigError, match="evaluate.nuisance searches one probe plane"):
+        parse_run_config(table)
 
 
 def test_builtin_configs_are_valid_and_vary_the_rotor_widely():
