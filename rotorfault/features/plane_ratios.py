@@ -11,7 +11,7 @@ where they make lines of similar size; the two planes' ratio can.
 
 Measured on the default run's data at stop 30 (``benchmarks/bench_two_planes.py``, two
 classifier seeds): a feature model that reads both planes of each record with these ratios
-finds the crack among the lab preset's rubbing records with an AUC of 0.77 at 10 dB and 0.93
+finds the crack among the lab preset's rubbing records with an AUC of 0.80 at 10 dB and 0.91
 clean, against 0.49 and 0.50 for the same columns of the disk plane alone.
 
 The phasors are least-squares fits on the raw samples of the record's whole revolutions
