@@ -432,7 +432,8 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--probe", metavar="NAME", help="for a machine model: which of the "
                    "machine's probes the files come from (default: the first probe of its "
                    "description)")
-    c.add_argument("--columns", help="column mapping, e.g. t=time,x=probe_x,y=probe_y")
+    c.add_argument("--columns", help="column mapping, e.g. t=time,x=probe_x,y=probe_y "
+                   "(x2=,y2=: the second plane of a two-plane model)")
     c.add_argument("--out", help="write results to this .csv or .json file")
     c.add_argument("--max-windows", type=int, default=8,
                    help="score at most this many record-length windows per file (default 8)")

@@ -30,6 +30,7 @@ import numpy as np
 import pandas as pd
 
 from ..features.dataset import probe_pair
+from ..features.plane_ratios import two_plane_features
 from ..features.speed import estimate_speeds, speed_from_keyphasor
 from ..features.table import extract_features
 from ..models.explain import feature_evidence
@@ -158,6 +159,9 @@ class ScoringModel:
     default_probe: str | None = None
     #: ``steady`` or ``transient`` (a run-up model: its card's ``kind``).
     kind: str = "steady"
+    #: Probe planes a file must hold: 1 (``x, y``) or 2 (also ``x2, y2``: a model of
+    #: ``features.probe = "disk+journal"``).
+    planes: int = 1
 
     def resolve_probe(self, probe: str | None) -> str | None:
         """The probe a file is read as: ``probe`` or the model's default; ValueError (one line)
@@ -200,11 +204,6 @@ def load_scoring_model(path: str | Path) -> ScoringModel:
         pair = probe_pair(info.get("probe"))
     except ValueError as err:
         raise ModelFileError(f"{path}: its card's probe: {err}") from None
-    if pair:
-        raise ModelFileError(f"{path}: the model reads two probe planes at once "
-                             f"({info['probe']}); `score` reads one probe's x/y files, so it "
-                             "needs a model trained with features.probe set to one probe "
-                             "(or \"both\")")
     return ScoringModel(model=model,
                         record_s=float(info.get("record_duration_s") or DEFAULT_RECORD_S),
                         min_revolutions=float(info.get("min_revolutions")
@@ -214,7 +213,7 @@ def load_scoring_model(path: str | Path) -> ScoringModel:
                         sha256=str(card.get("sha256", "")), machine=info.get("machine"),
                         probes=tuple(info.get("probes") or ()),
                         default_probe=info.get("default_probe"),
-                        kind=str(card.get("kind", "steady")))
+                        kind=str(card.get("kind", "steady")), planes=2 if pair else 1)
 
 
 def _check_options(rpm, fs, units, fluid, max_windows) -> None:
@@ -387,7 +386,7 @@ def _score_into(res: ScoreResult, sm: ScoringModel, path: Path, *, rpm, fs, unit
     rows, speeds, sources, confidences = [], [], [], []
     for k, w in enumerate(read_windows(path, columns=columns, fs=fs, units=units,
                                        window=window, max_windows=max_windows + 1,
-                                       skip_roles=skip)):
+                                       skip_roles=skip, planes=sm.planes)):
         if k == max_windows:         # one more window exists: the file was cut
             res.truncated = True
             break
@@ -400,11 +399,13 @@ def _score_into(res: ScoreResult, sm: ScoringModel, path: Path, *, rpm, fs, unit
         if 20.0 * sp >= w.fs:
             raise ValueError(f"sample rate {w.fs:g} Hz is too low for {sp * 60:.0f} rpm: the "
                              f"10X line needs more than {20 * sp:g} Hz")
-        xy, fs_feat = model_rate_signals(np.stack([w.x, w.y]), w.fs, sm.fs_hz)
+        planes = [w.x, w.y] + ([w.x2, w.y2] if sm.planes == 2 else [])
+        xy, fs_feat = model_rate_signals(np.stack(planes), w.fs, sm.fs_hz)
         if 20.0 * sp >= fs_feat:
             raise ValueError(f"{sp * 60:.0f} rpm is too fast for this model's sample rate "
                              f"({fs_feat:g} Hz): its 10X line needs more than {20 * sp:g} Hz")
-        feats = extract_features(xy, fs_feat, speed=sp, denoise=sm.denoise)
+        feats = (two_plane_features(xy, fs_feat, sp, denoise=sm.denoise) if sm.planes == 2
+                 else extract_features(xy, fs_feat, speed=sp, denoise=sm.denoise))
         rows.append(feats)
         speeds.append(sp)
         sources.append(src)

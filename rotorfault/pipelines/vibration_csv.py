@@ -1,7 +1,8 @@
 """Reading measured vibration CSV files: column mapping, units, sample-rate checks, streaming.
 
 A file holds a header row and columns ``t,x,y`` (time in s, displacements), optionally
-``keyphasor``; other names are mapped with ``columns={"t": "time", "x": "probe_x", ...}``.
+``keyphasor``, and ``x2,y2`` for a second probe plane sampled with the first (read for a model
+of two planes); other names are mapped with ``columns={"t": "time", "x": "probe_x", ...}``.
 The file is read in chunks and cut into windows of a fixed number of samples, so a long
 recording never sits in memory whole.  Every problem is a :class:`VibrationFileError` with one
 line naming the file and what is wrong.
@@ -19,7 +20,9 @@ import pandas as pd
 #: Displacement units a file may be in, and their size in metres.
 UNITS = {"m": 1.0, "mm": 1e-3, "um": 1e-6}
 #: Column roles and their default names.
-ROLES = ("t", "x", "y", "keyphasor")
+ROLES = ("t", "x", "y", "keyphasor", "x2", "y2")
+#: The roles of a second probe plane.
+SECOND_PLANE_ROLES = ("x2", "y2")
 #: Largest allowed deviation of a time stamp from the uniform grid, in sample periods.
 TIME_JITTER = 0.25
 #: Rows read per chunk.
@@ -36,13 +39,16 @@ class VibrationFileError(ValueError):
 
 @dataclass(frozen=True)
 class Window:
-    """A stretch of a vibration file: x/y in metres, the sample rate, the keyphasor."""
+    """A stretch of a vibration file: x/y in metres, the sample rate, the keyphasor, and x/y
+    of a second probe plane when it was read."""
 
     x: np.ndarray
     y: np.ndarray
     fs: float
     start_s: float
     keyphasor: np.ndarray | None
+    x2: np.ndarray | None = None
+    y2: np.ndarray | None = None
 
 
 def parse_column_map(text: str | None) -> dict[str, str]:
@@ -50,8 +56,8 @@ def parse_column_map(text: str | None) -> dict[str, str]:
 
     Examples
     --------
-    >>> parse_column_map("t=time, x=probe_x,y=probe_y")
-    {'t': 'time', 'x': 'probe_x', 'y': 'probe_y', 'keyphasor': 'keyphasor'}
+    >>> parse_column_map("t=time, x=probe_x,y=probe_y")["y"]
+    'probe_y'
     """
     mapping = {role: role for role in ROLES}
     if not text:
@@ -98,7 +104,8 @@ def _numeric(chunk: pd.DataFrame, path: Path, first_row: int) -> pd.DataFrame:
 def read_windows(path: str | Path, *, columns: dict[str, str] | None = None,
                  fs: float | None = None, units: str = "m", window: int,
                  max_windows: int | None = None, chunk_rows: int = CHUNK_ROWS,
-                 skip_roles: tuple[str, ...] = (), check_fs: bool = True) -> Iterator[Window]:
+                 skip_roles: tuple[str, ...] = (), check_fs: bool = True,
+                 planes: int = 1) -> Iterator[Window]:
     """Consecutive windows of ``window`` samples of a vibration CSV file, read in chunks.
 
     Parameters
@@ -123,19 +130,23 @@ def read_windows(path: str | Path, *, columns: dict[str, str] | None = None,
         Optional columns not to read (e.g. ``("keyphasor",)`` when the speed is given).
     check_fs : bool
         With ``fs`` and a ``t`` column, check they agree to :data:`FS_TOLERANCE`.
+    planes : {1, 2}
+        Probe planes to read: ``x, y``, or also ``x2, y2`` (then required).
 
     Yields
     ------
     Window
     """
     path = Path(path)
-    cols = parse_column_map(None) if columns is None else columns
+    cols = {**parse_column_map(None), **(columns or {})}     # unnamed roles: their default
     if units not in UNITS:
         raise ValueError(f"unknown units {units!r}; valid: {', '.join(UNITS)}")
     if fs is not None and not (np.isfinite(fs) and fs > 0):
         raise ValueError(f"fs={fs} must be a positive number of Hz")
     if window < 8:
         raise ValueError(f"window={window} must be at least 8 samples")
+    if planes not in (1, 2) or isinstance(planes, bool):
+        raise ValueError(f"planes={planes!r} must be 1 or 2")
     if not path.is_file():
         raise VibrationFileError(f"{path}: no such file")
     if path.stat().st_size == 0:
@@ -147,14 +158,18 @@ def read_windows(path: str | Path, *, columns: dict[str, str] | None = None,
                                  ) from None
     raw_names = [str(c) for c in header.columns]
     names = [c.strip() for c in raw_names]
-    need = ["x", "y"] + ([] if fs is not None else ["t"])
+    need = ["x", "y"] + (list(SECOND_PLANE_ROLES) if planes == 2 else []) + (
+        [] if fs is not None else ["t"])
     missing = [f"{cols[r]!r}" + (f" (as {r})" if cols[r] != r else "")
                for r in need if cols[r] not in names]
     if missing:
         hint = "" if fs is not None or cols["t"] in names else "; or give --fs"
+        if planes == 2 and any(cols[r] not in names for r in SECOND_PLANE_ROLES):
+            hint += ("; the model reads two probe planes: x2, y2 are the second plane's "
+                     "x and y (--columns x2=NAME,y2=NAME)")
         raise VibrationFileError(f"{path}: missing column(s) {', '.join(missing)}; the file "
                                  f"has {', '.join(names) or 'no columns'}{hint}")
-    skip = set(skip_roles)
+    skip = set(skip_roles) | (set(SECOND_PLANE_ROLES) if planes == 1 else set())
     use = {r: cols[r] for r in ROLES if cols[r] in names and r not in skip
            and (r != "t" or fs is None or check_fs)}
     raw_of = {n: raw for n, raw in zip(names, raw_names)}
@@ -255,8 +270,10 @@ def _cut(buf: dict[str, list[np.ndarray]], n: int, scale: float, fs: float,
         a = np.concatenate(chunks) if len(chunks) > 1 else chunks[0]
         parts[r] = a[:n]
         buf[r] = [a[n:]]
+    second = {r: parts[r] * scale for r in SECOND_PLANE_ROLES if r in parts}
     return Window(x=parts["x"] * scale, y=parts["y"] * scale, fs=fs, start_s=start,
-                  keyphasor=parts.get("keyphasor"))
+                  keyphasor=parts.get("keyphasor"), **second)
 
 
-__all__ = ["ROLES", "UNITS", "VibrationFileError", "Window", "parse_column_map", "read_windows"]
+__all__ = ["ROLES", "SECOND_PLANE_ROLES", "UNITS", "VibrationFileError", "Window",
+           "parse_column_map", "read_windows"]

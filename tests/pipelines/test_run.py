@@ -229,10 +229,13 @@ def test_nuisance_step_runs_alone_and_bounds_each_records_dprime(tiny_run, run_t
 
 def test_a_two_plane_run_reads_both_probes_of_each_record_at_once(run_table, tmp_path):
     """features.probe = "disk+journal": one feature row per record with both planes' relative
-    columns and their phasor ratios; d' over the four channels it reads; `score`, which reads
-    one probe's x/y, refuses the model in one line."""
-    from rotorfault.models.persistence import ModelFileError, load
-    from rotorfault.pipelines.score import load_scoring_model
+    columns and their phasor ratios; d' over the four channels it reads; `score` reads a file
+    of both planes (x2, y2) as the run read the record, and a file of one plane is one clear
+    error."""
+    from rotorfault.features.dataset import dataset_features
+    from rotorfault.models.persistence import load
+    from rotorfault.models.training import feature_design
+    from rotorfault.pipelines.score import load_scoring_model, score_file
 
     table = run_table()
     table["features"] = {"probe": "disk+journal", "denoise": "none"}
@@ -246,8 +249,26 @@ def test_a_two_plane_run_reads_both_probes_of_each_record_at_once(run_table, tmp
     assert res["visibility"]["channels"] == ["disk_x", "disk_y", "journal_x", "journal_y"]
     rows = pd.read_parquet(tmp_path / "pair" / "features" / "train.parquet")
     assert rows["record_id"].value_counts().max() == 2          # its drawn SNR and clean
-    with pytest.raises(ModelFileError, match="two probe planes at once"):
-        load_scoring_model(tmp_path / "pair" / "model")
+    # `score` reads a file with both planes (x2, y2: the journal) as the run read the record
+    sm = load_scoring_model(tmp_path / "pair" / "model")
+    assert sm.planes == 2
+    test = load_dataset(tmp_path / "pair" / "data" / "test")
+    rid = int(test.good[0])
+    sig = test.signals(rid, channels=["disk_x", "disk_y", "journal_x", "journal_y"])[0]
+    speed = float(test.metadata.set_index("record_id").loc[rid, "speed_hz"])
+    frame = pd.DataFrame({"t": np.arange(sig.shape[1]) / test.fs, "x": sig[0], "y": sig[1],
+                          "journal_x": sig[2], "journal_y": sig[3]})
+    path = tmp_path / "two_planes.csv"
+    frame.to_csv(path, index=False)
+    res = score_file(sm, path, rpm=speed * 60, columns={"x2": "journal_x", "y2": "journal_y"})
+    assert res.ok, res.error
+    feats = dataset_features(test.subset([rid]), probe="disk+journal")
+    X, _, _ = feature_design(test.subset([rid]), feats)
+    expected = sm.model.predict_proba(X.assign(fluid=0.0)[list(sm.model.feature_names_in_)])[0]
+    np.testing.assert_allclose([res.proba[k] for k in sm.labels], expected, atol=0.02)
+    frame[["t", "x", "y"]].to_csv(path, index=False)            # one plane only
+    res = score_file(sm, path, rpm=speed * 60)
+    assert not res.ok and "reads two probe planes" in res.error and "x2" in res.error
     for bad in ("disk+disk", "disk+rotor", "disk+journal+disk"):
         table["features"]["probe"] = bad
         with pytest.raises(ConfigError, match="features.probe"):
