@@ -107,10 +107,8 @@ def main(argv: list[str] | None = None) -> int:
     rows = []
     draws = training_snrs(train, snr_range, 0, clean=True)
     for variant in VARIANTS:
-        fits = []
-        if variant == "run":
-            fits = [run_model]
-        else:
+        fits = [run_model] if variant == "run" else []
+        if variant != "run":
             parts = [plane_table(train, s, columns, variant) for s in draws]
             X = pd.concat([p[0] for p in parts], ignore_index=True)
             Y = np.concatenate([p[1] for p in parts])
