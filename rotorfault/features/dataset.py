@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 
 from ..simulate.dataset import Dataset, load_dataset
-from .plane_ratios import two_plane_features
+from .plane_ratios import SECOND_PLANE_PREFIX, two_plane_features
 from .speed import estimate_speeds, speed_from_keyphasor
 from .table import extract_features
 
@@ -143,3 +143,53 @@ def dataset_features(dataset: Dataset | str, *, probe: str = "disk",
     if not frames:
         raise ValueError(f"{ds.path} has no good records to featurise")
     return pd.concat(frames, ignore_index=True)
+
+
+def one_plane_rows(table: pd.DataFrame, probe: str) -> pd.DataFrame:
+    """The one-plane feature table held in a two-plane one: each plane's columns as rows.
+
+    A two-plane table (:func:`dataset_features` of ``probe="disk+journal"``) holds, per
+    record, the first plane's columns, the second plane's with ``plane2_`` and the ratios of
+    the two.  Its first-plane columns are the first plane's one-plane features and its
+    ``plane2_`` columns the second plane's, so stacking the two (ratios dropped) is the table a
+    one-plane model of both planes trains on (``probe="both"``), with no feature computed
+    again.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        A two-plane feature table: ``record_id``, ``snr_db``, for a machine dataset
+        ``probe``, then the columns of :func:`~rotorfault.features.plane_ratios.two_plane_features`.
+    probe : str
+        Its two-plane probe name (``"disk+journal"``); a machine table's ``probe`` column
+        becomes the name of each row's plane.
+
+    Returns
+    -------
+    rows : pandas.DataFrame
+        The first plane's rows, then the second plane's: ``record_id``, ``snr_db``
+        (``probe``), then the one-plane columns.
+    """
+    pair = probe_pair(probe)
+    if pair is None:
+        raise ValueError(f"probe {probe!r} is not two probe planes joined by "
+                         f"{PAIR_SEPARATOR!r}")
+    keys = ["record_id", "snr_db"]
+    missing = [k for k in keys if k not in table]
+    second = [c for c in table.columns if c.startswith(SECOND_PLANE_PREFIX)]
+    if missing or not second:
+        raise ValueError("not a two-plane feature table: "
+                         + (f"no {', '.join(missing)} column" if missing else
+                            f"no {SECOND_PLANE_PREFIX}* columns"))
+    names = [c[len(SECOND_PLANE_PREFIX):] for c in second]
+    absent = [n for n in names if n not in table]
+    if absent:
+        raise ValueError(f"not a two-plane feature table: {SECOND_PLANE_PREFIX}{absent[0]} "
+                         f"has no first-plane column {absent[0]!r}")
+    first = table[keys + names].copy()
+    other = table[keys + second].rename(columns=dict(zip(second, names)))
+    if "probe" in table:                 # a machine table: which plane each row is
+        first.insert(len(keys), "probe", pair[0])
+        other.insert(len(keys), "probe", pair[1])
+    return pd.concat([first, other], ignore_index=True)
+

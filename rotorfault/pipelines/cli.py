@@ -26,8 +26,8 @@ from .cli_args import (
     UsageError,
     check_output_file,
     denoise_choices,
+    export_probe_choices,
     lazy_choices,
-    probe_choices,
     set_workers,
 )
 from .dask_cluster import executor
@@ -144,6 +144,7 @@ def cmd_export_csv(args: argparse.Namespace) -> int:
         raise UsageError(f"--out {final}: directory {final.parent} does not exist")
     meta = ds.metadata
     good = meta[meta["good"]]
+    planes = args.probe.split("+")          # "disk+journal": x, y and x2, y2
     if args.probe == "housing":
         good = good[good["housing_free"]]
         print(f"--probe housing: exporting the {len(good)} records with a free (loose) "
@@ -154,10 +155,12 @@ def cmd_export_csv(args: argparse.Namespace) -> int:
         for k, (_, row) in enumerate(good.iterrows()):
             rid = int(row["record_id"])
             sig = ds.signals(rid, snr_db=args.snr)[0]
-            x, y = probe_xy(sig, args.probe, channels=ds.channels)
+            x, y = probe_xy(sig, planes[0], channels=ds.channels)
+            second = (probe_xy(sig, planes[1], channels=ds.channels) if len(planes) == 2
+                      else None)
             name = f"record-{rid:06d}.csv"
             kp = ds.keyphasor(rid) if args.keyphasor else None
-            write_record_csv(out / name, ds.time, x, y, keyphasor=kp)
+            write_record_csv(out / name, ds.time, x, y, keyphasor=kp, second_plane=second)
             rows.append({"file": name, "record_id": rid,
                          **{lab: int(row[lab]) for lab in LABELS},
                          "class_name": row["class_name"], "speed_rpm": row["speed_rpm"],
@@ -230,7 +233,7 @@ def cmd_score(args: argparse.Namespace) -> int:
 
     from ..features import kernel_cache
     from ..models.persistence import read_card
-    from .score import results_frame
+    from .score import ONE_PLANE_MODEL_DIR, results_frame
     from .score_batch import resolve_model_paths, score_files
     from .vibration_csv import parse_column_map
 
@@ -281,6 +284,13 @@ def cmd_score(args: argparse.Namespace) -> int:
         if moved:
             print("note: resampled to the model's sample rate: " + ", ".join(moved[:5])
                   + (f" and {len(moved) - 5} more" if len(moved) > 5 else ""))
+        one_plane = [Path(r.file).name for r in good
+                     if Path(r.model).name == ONE_PLANE_MODEL_DIR]
+        if one_plane:
+            print(f"note: {', '.join(one_plane[:5])}"
+                  + (f" and {len(one_plane) - 5} more" if len(one_plane) > 5 else "")
+                  + " hold one probe plane (no x2, y2): scored by the model's one-plane model "
+                  f"({ONE_PLANE_MODEL_DIR}/); the two-plane model reads files with both planes")
         for r in good:
             if r.low_confidence_speed:         # the results may be for the wrong speed
                 print(f"note: {Path(r.file).name}: {r.speed_note()}")
@@ -393,7 +403,9 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("dir", help="dataset directory")
     e.add_argument("--out", required=True, help="output directory")
     e.add_argument("--snr", type=float, help="add white noise at this SNR (dB)")
-    lazy_choices(e.add_argument("--probe", default="disk"), probe_choices)
+    lazy_choices(e.add_argument("--probe", default="disk", help="the probe plane (x, y); "
+                                "disk+journal: both planes, the journal's as x2, y2"),
+                 export_probe_choices)
     e.add_argument("--keyphasor", action="store_true", help="add a keyphasor column")
     e.add_argument("--overwrite", action="store_true", help="replace a non-empty --out")
     e.set_defaults(func=cmd_export_csv)

@@ -81,6 +81,12 @@ def probe_choices() -> tuple[str, ...]:
     return PROBES
 
 
+def export_probe_choices() -> tuple[str, ...]:
+    from .csv_io import PLANE_PAIRS, PROBES
+
+    return PROBES + PLANE_PAIRS
+
+
 def denoise_choices() -> tuple[str, ...]:
     from ..features.wavelet import RULES
 
@@ -118,4 +124,4 @@ def snr_range_argument(text: str) -> tuple[float, float] | None:
 
 __all__ = ["FEATURE_TABLE_ATTR", "LazyChoices", "UsageError", "check_output_file",
            "denoise_choices", "fluid_choices", "lazy_choices", "preset_choices",
-           "probe_choices", "set_workers", "snr_range_argument"]
+           "export_probe_choices", "probe_choices", "set_workers", "snr_range_argument"]

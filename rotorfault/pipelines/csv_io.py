@@ -1,4 +1,5 @@
-"""CSV files of one record: header ``t,x,y`` (seconds, metres), optional ``keyphasor``."""
+"""CSV files of one record: header ``t,x,y`` (seconds, metres), optional ``x2,y2`` (a second
+probe plane) and ``keyphasor``."""
 
 from __future__ import annotations
 
@@ -11,6 +12,8 @@ from ..simulate.records import CHANNELS
 
 #: Probe planes a CSV can be taken from.
 PROBES = ("disk", "journal", "housing")
+#: The two planes a two-plane CSV holds (``x, y`` of the first, ``x2, y2`` of the second).
+PLANE_PAIRS = ("disk+journal",)
 
 
 def probe_xy(signals: np.ndarray, probe: str, channels=CHANNELS) -> tuple[np.ndarray, np.ndarray]:
@@ -34,12 +37,17 @@ def probe_xy(signals: np.ndarray, probe: str, channels=CHANNELS) -> tuple[np.nda
 
 
 def write_record_csv(path: str | Path, t: np.ndarray, x: np.ndarray, y: np.ndarray, *,
-                     keyphasor: np.ndarray | None = None) -> None:
-    """Write one record atomically (temporary file, then rename)."""
+                     keyphasor: np.ndarray | None = None,
+                     second_plane: tuple[np.ndarray, np.ndarray] | None = None) -> None:
+    """Write one record atomically (temporary file, then rename); ``second_plane`` (x, y of a
+    second probe plane) adds the ``x2,y2`` columns a two-plane model reads."""
     path = Path(path)
-    cols = [t, x, y] + ([keyphasor] if keyphasor is not None else [])
-    header = "t,x,y" + (",keyphasor" if keyphasor is not None else "")
+    second = list(second_plane) if second_plane is not None else []
+    cols = [t, x, y] + second + ([keyphasor] if keyphasor is not None else [])
+    header = ("t,x,y" + (",x2,y2" if second else "")
+              + (",keyphasor" if keyphasor is not None else ""))
     data = np.column_stack(cols)
-    fmt = ["%.7f", "%.9e", "%.9e"] + (["%g"] if keyphasor is not None else [])
+    fmt = (["%.7f", "%.9e", "%.9e"] + ["%.9e"] * len(second)
+           + (["%g"] if keyphasor is not None else []))
     atomic_write(path, lambda tmp: np.savetxt(tmp, data, delimiter=",", header=header,
                                               comments="", fmt=fmt))

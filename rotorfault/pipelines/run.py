@@ -11,6 +11,8 @@ Layout of ``runs/<name>/``::
     features/train.parquet      training features (each record at its own drawn SNR)
     features/train_denoised.parquet
     model/                      the feature model (what rotorfault score uses)
+    model/one_plane/            with a two-plane probe: the one-plane model of both planes,
+                                which scores the files that hold one probe plane
     model_denoised/  model_cnn/
     data/transient_train/  data/transient_test/  model_transient/  eval/transient.json
                                 with a [transient] section: run-up datasets and the
@@ -35,7 +37,7 @@ import pandas as pd
 
 from .. import __version__
 from .._files import atomic_write
-from ..features.dataset import PROBE_CHANNELS, dataset_features, probe_pair
+from ..features.dataset import PROBE_CHANNELS, dataset_features, one_plane_rows, probe_pair
 from ..features.plane_ratios import SECOND_PLANE_PREFIX, plane_ratio_names
 from ..features.table import relative_feature_names
 from ..models.importance import feature_ranking
@@ -54,6 +56,7 @@ from ..simulate.visibility import VISIBILITY_VERSION  # the test set's key: not 
 from .progress import ProgressBar
 from .run_config import RunConfig, load_run_config
 from .run_tables import json_clean, record_examples, report_tables, summary_table
+from .score import ONE_PLANE_MODEL_DIR
 
 STEPS_FILE = "steps.json"
 #: Version of what each step writes; bump it when a step's code changes its output, so that
@@ -154,11 +157,11 @@ def _eval_probe(cfg: RunConfig) -> str:
     return "disk" if cfg.probe == "both" else cfg.probe
 
 
-def _model_columns(cfg: RunConfig) -> list[str] | None:
+def _model_columns(cfg: RunConfig, *, one_plane: bool = False) -> list[str] | None:
     if cfg.columns != "relative":
         return None
     relative = relative_feature_names()
-    if probe_pair(cfg.probe):            # both planes' relative columns and their ratios
+    if probe_pair(cfg.probe) and not one_plane:   # both planes' columns and their ratios
         return (relative + [SECOND_PLANE_PREFIX + c for c in relative] + plane_ratio_names()
                 + ["fluid"])
     return relative + ["fluid"]
@@ -358,23 +361,36 @@ def run_pipeline(config: str | Path | RunConfig | None = None, out: str | Path |
                             **_machine_card(cfg))
                 save(model, mdir, data_fingerprint=info["data_fingerprint"],
                      extra={"trained_on": info})
-            inputs = [keys[f"features_{variant}"], cfg.section("feature"), columns]
-        keys[f"train_{name}"] = cache.run(f"train_{name}", inputs, [mdir / "card.json"], fit)
+                if variant == "raw" and cfg.one_plane_model:
+                    _fit_one_plane(cfg, train, table, mdir / ONE_PLANE_MODEL_DIR)
+            inputs = [keys[f"features_{variant}"], cfg.section("feature"), columns,
+                      {"one_plane_model": cfg.one_plane_model} if variant == "raw" else {}]
+        outputs = [mdir / "card.json"] + ([mdir / ONE_PLANE_MODEL_DIR / "card.json"]
+                                          if name == "feature" and cfg.one_plane_model else [])
+        keys[f"train_{name}"] = cache.run(f"train_{name}", inputs, outputs, fit)
 
     # 4. evaluate on the held-out test set ----------------------------------------------------
     evals: dict[str, dict] = {}
-    for name, mdir in model_dirs.items():
+    eval_dirs = dict(model_dirs)
+    if cfg.one_plane_model:
+        eval_dirs["feature_one_plane"] = model_dirs["feature"] / ONE_PLANE_MODEL_DIR
+        keys["train_feature_one_plane"] = keys["train_feature"]
+    for name, mdir in eval_dirs.items():
         path = root / "eval" / f"{name}.json"
 
         def evaluate(name=name, mdir=mdir, path=path) -> None:
             snrs = list(cfg.eval_snr_db)
-            report = evaluate_model(mdir, test, snrs=snrs, probe=_eval_probe(cfg),
+            probe = (_single_plane(cfg.probe) if name == "feature_one_plane"
+                     else _eval_probe(cfg))
+            report = evaluate_model(mdir, test, snrs=snrs, probe=probe,
                                     progress=bar(len(test.good) * len(snrs), f"evaluate {name}")
                                     if name != "cnn" else None)
             tables = report_tables(report)
             if name == "feature":
                 tables["top_features"] = json_clean(_top_features(load(mdir), test, cfg))
-                other = _other_probe(cfg)
+            if name in ("feature", "feature_one_plane"):
+                other = (probe_pair(cfg.probe)[1] if name == "feature_one_plane"
+                         else _other_probe(cfg))
                 if other is not None:
                     moved = evaluate_model(mdir, test, snrs=[20.0, None], probe=other)
                     tables["other_probe"] = {"probe": other, **report_tables(moved)["by_snr"][
@@ -388,9 +404,11 @@ def run_pipeline(config: str | Path | RunConfig | None = None, out: str | Path |
     # 4a. the nuisance-searched d' of a few test records ([evaluate.nuisance]) ---------------
     from .nuisance_step import run_nuisance
 
-    nuisance = run_nuisance(cfg.nuisance, root, cache, test, model_dirs["feature"],
-                            [keys["train_feature"], keys["generate_test"]], _eval_probe(cfg),
-                            bar)
+    one_plane = cfg.one_plane_model          # a two-plane model's d' search: its one-plane model
+    nuisance = run_nuisance(cfg.nuisance, root, cache, test,
+                            eval_dirs["feature_one_plane" if one_plane else "feature"],
+                            [keys["train_feature"], keys["generate_test"]],
+                            _single_plane(cfg.probe) if one_plane else _eval_probe(cfg), bar)
 
     # 4b. the transient model, when the config has a [transient] section ---------------------
     transient = None
@@ -404,6 +422,8 @@ def run_pipeline(config: str | Path | RunConfig | None = None, out: str | Path |
     models = {"feature": dict(evals["feature"])}
     if "feature_denoised" in evals:
         models["feature"]["by_snr"]["denoised"] = evals["feature_denoised"]["by_snr"]["raw"]
+    if "feature_one_plane" in evals:
+        models["feature_one_plane"] = evals["feature_one_plane"]
     if "cnn" in evals:
         models["cnn"] = evals["cnn"]
     crit = train.metadata.loc[train.metadata["good"], "first_critical_rpm"]
@@ -476,6 +496,23 @@ def _machine_card(cfg: RunConfig) -> dict[str, Any]:
     return {"machine": m.name, "machine_hash": m.source_hash,
             "probes": [p.name for p in m.probes],
             "default_probe": _single_plane(_eval_probe(cfg))}   # a file holds one probe
+
+
+def _fit_one_plane(cfg: RunConfig, train: Dataset, table: pd.DataFrame, mdir: Path) -> None:
+    """Train and save the one-plane model of a two-plane run: the two-plane table's planes as
+    rows (:func:`~rotorfault.features.dataset.one_plane_rows`, no feature computed again),
+    the feature model's parameters, a card that reads one plane of either probe."""
+    pair = probe_pair(cfg.probe)
+    model, info = train_feature_model(train, features=one_plane_rows(table, cfg.probe),
+                                      seed=cfg.seed, columns=_model_columns(cfg, one_plane=True),
+                                      **cfg.feature_params)
+    card = _machine_card(cfg)
+    if card:                          # it knows the two planes it was trained on
+        card.update(probes=list(pair), default_probe=pair[0])
+    info.update(snr_range=list(cfg.train_snr_db) if cfg.train_snr_db else None, denoise=None,
+                probe="all" if _is_machine(cfg) else "both", columns=cfg.columns,
+                planes_of=cfg.probe, **card)
+    save(model, mdir, data_fingerprint=info["data_fingerprint"], extra={"trained_on": info})
 
 
 def _top_features(model, test: Dataset, cfg: RunConfig) -> dict[str, list]:

@@ -30,7 +30,7 @@ _TOP = {"name", "seed", "generate", "test", "features", "train", "evaluate", "tr
 _SECTIONS = {
     "test": {"seed", "n_records"},
     "features": {"probe", "columns", "train_snr_db", "denoise", "train_clean_copy",
-                 "train_snr_draws"},
+                 "train_snr_draws", "one_plane_model"},
     "train": {"models", "feature", "cnn"},
     "evaluate": {"snr_db", "top_features", "importance_repeats", "nuisance"},
     "transient": {"n_records", "seed", "test_seed", "test_n_records", "shard_size", "presets",
@@ -74,6 +74,9 @@ class RunConfig:
     transient_test: GenerationConfig | None = None   #: its held-out test set
     #: ``[evaluate.nuisance]`` (:data:`NUISANCE_DEFAULTS`'s keys), None when ``records = 0``
     nuisance: dict[str, Any] | None = None
+    #: With a two-plane probe: also train a one-plane model of both planes (``model/one_plane``),
+    #: which scores the files that hold one probe plane.
+    one_plane_model: bool = False
 
     def section(self, name: str) -> dict[str, Any]:
         """The JSON-able inputs of a pipeline step (what its cache key is made of)."""
@@ -225,6 +228,13 @@ def parse_run_config(raw: dict[str, Any], *, source: str = "<table>",
     if not isinstance(clean_copy, bool):
         raise ConfigError(f"features.train_clean_copy={clean_copy!r} must be true or false")
     draws = _int("features.train_snr_draws", feat.get("train_snr_draws", 1), 1)
+    pair = PAIR_SEPARATOR in str(probe)
+    one_plane = feat.get("one_plane_model", pair)
+    if not isinstance(one_plane, bool):
+        raise ConfigError(f"features.one_plane_model={one_plane!r} must be true or false")
+    if one_plane and not pair:
+        raise ConfigError(f"features.one_plane_model = true needs a two-plane features.probe "
+                          f"(two probes joined by '+'); {probe!r} is already one plane")
     if draws > 10:
         raise ConfigError(f"features.train_snr_draws={draws} must be at most 10")
     train = _table(raw, "train")
@@ -269,14 +279,17 @@ def parse_run_config(raw: dict[str, Any], *, source: str = "<table>",
         raise ConfigError("evaluate.snr_db has repeated values")
     transient, transient_test = _transient_sets(raw, gen_table, name, seed, machine)
     nuisance = _nuisance(ev.get("nuisance", {}), machine is not None)
-    if nuisance is not None and PAIR_SEPARATOR in str(probe):
-        raise ConfigError(f"evaluate.nuisance searches one probe plane's d'; features.probe="
-                          f"{probe!r} reads two: set evaluate.nuisance.records = 0 or one probe")
+    if nuisance is not None and pair and not one_plane:
+        raise ConfigError(f"evaluate.nuisance searches one probe plane's d' (of the one-plane "
+                          f"model); features.probe={probe!r} reads two and "
+                          "features.one_plane_model = false: set evaluate.nuisance.records = 0,"
+                          " one probe, or one_plane_model = true")
     return RunConfig(transient=transient, transient_test=transient_test, name=name, seed=seed,
                      nuisance=nuisance,
                      generation=generation, test=test, probe=probe,
                      columns=columns, train_snr_db=train_snr, denoise=denoise,
                      train_clean_copy=clean_copy, train_snr_draws=draws,
+                     one_plane_model=one_plane,
                      models=tuple(models),
                      feature_params=feature_params,
                      cnn_params=cnn_params, eval_snr_db=tuple(eval_snrs),

@@ -13,6 +13,10 @@ transient (:mod:`~rotorfault.pipelines.score_transient`): a transient model (car
 transient``) reads it whole as a run-up (``mode = transient``); a steady model scores its
 windows as usual and says so (``mode = steady-windows`` and a one-line ``mode_note``).
 
+A two-plane model (``features.probe = "disk+journal"``) reads files with ``x2, y2`` beside
+``x, y``; a run's two-plane model holds a one-plane model in :data:`ONE_PLANE_MODEL_DIR`, which
+scores each file that holds one probe plane (:meth:`ScoringModel.for_file`).
+
 Many files at once (worker processes, a Dask cluster, a run directory's two models):
 :mod:`~rotorfault.pipelines.score_batch`, whose ``score_files`` and ``resolve_model_paths``
 are importable from here too.
@@ -37,7 +41,7 @@ from ..models.explain import feature_evidence
 from ..models.feature_classifier import FeatureClassifier
 from ..models.persistence import ModelFileError, load, read_card
 from ..simulate.labels import PRESET_PROBES
-from .vibration_csv import UNITS, VibrationFileError, read_windows
+from .vibration_csv import UNITS, VibrationFileError, probe_planes, read_windows
 
 #: Windows scored per file at most (a longer recording is cut there).
 MAX_WINDOWS = 8
@@ -51,6 +55,9 @@ MIN_RATE_RATIO = 0.25
 MAX_RATE_RATIO = 64.0
 #: Rates closer than this (relative) to the model's are used as they are.
 RATE_TOLERANCE = 0.01
+#: Where a two-plane model directory holds its one-plane model (``model/one_plane``): the one
+#: that scores files with one probe plane.
+ONE_PLANE_MODEL_DIR = "one_plane"
 
 
 @dataclass
@@ -86,8 +93,11 @@ class ScoreResult:
     #: The first critical speed measured in a transient (rev/min; NaN otherwise).
     critical_rpm: float = math.nan
     #: The model directory that scored the file (of a run directory: its ``model`` or, for a
-    #: run-up or coast-down, its ``model_transient``).
+    #: run-up or coast-down, its ``model_transient``; ``model/one_plane`` for a file of one
+    #: probe plane given to a two-plane model).
     model: str = ""
+    #: Probe planes the model read: 1 (``x, y``) or 2 (also ``x2, y2``).
+    planes: int = 1
 
     @property
     def ok(self) -> bool:
@@ -139,7 +149,7 @@ class ScoreResult:
                 "speed_note": self.speed_note(), "probe": self.probe, "mode": self.mode,
                 "mode_note": self.mode_note,
                 "critical_rpm": None if math.isnan(self.critical_rpm) else self.critical_rpm,
-                "model": self.model}
+                "model": self.model, "planes": self.planes}
 
 
 @dataclass(frozen=True)
@@ -162,6 +172,18 @@ class ScoringModel:
     #: Probe planes a file must hold: 1 (``x, y``) or 2 (also ``x2, y2``: a model of
     #: ``features.probe = "disk+journal"``).
     planes: int = 1
+    #: A two-plane model's one-plane model (:data:`ONE_PLANE_MODEL_DIR`), which reads the
+    #: files that hold one probe plane; None when it has none.
+    one_plane: ScoringModel | None = None
+
+    def for_file(self, path: str | Path, columns: dict[str, str] | None = None
+                 ) -> ScoringModel:
+        """The model that reads ``path``: this one, or for a file of one probe plane (no
+        ``x2, y2`` columns, under their names in ``columns``) given to a two-plane model, its
+        one-plane model when it has one."""
+        if self.planes == 2 and self.one_plane is not None and probe_planes(path, columns) == 1:
+            return self.one_plane
+        return self
 
     def resolve_probe(self, probe: str | None) -> str | None:
         """The probe a file is read as: ``probe`` or the model's default; ValueError (one line)
@@ -193,6 +215,9 @@ def load_scoring_model(path: str | Path) -> ScoringModel:
     """
     card = read_card(path)
     model = load(path)
+    one_plane = None
+    if (Path(path) / ONE_PLANE_MODEL_DIR / "card.json").exists():
+        one_plane = load_scoring_model(Path(path) / ONE_PLANE_MODEL_DIR)
     if not isinstance(model, FeatureClassifier):
         raise ModelFileError(f"{path}: a {type(model).__name__} reads the waveforms of several "
                              "probes; scoring one probe's x/y files needs a feature model "
@@ -213,7 +238,8 @@ def load_scoring_model(path: str | Path) -> ScoringModel:
                         sha256=str(card.get("sha256", "")), machine=info.get("machine"),
                         probes=tuple(info.get("probes") or ()),
                         default_probe=info.get("default_probe"),
-                        kind=str(card.get("kind", "steady")), planes=2 if pair else 1)
+                        kind=str(card.get("kind", "steady")), planes=2 if pair else 1,
+                        one_plane=one_plane if pair else None)
 
 
 def _check_options(rpm, fs, units, fluid, max_windows) -> None:
@@ -238,7 +264,8 @@ def score_file(model: ScoringModel, path: str | Path, *, rpm: float | None = Non
     Parameters
     ----------
     model : ScoringModel
-        From :func:`load_scoring_model`.
+        From :func:`load_scoring_model` (a two-plane model with a one-plane model reads a file
+        of one probe plane with that one: :meth:`ScoringModel.for_file`).
     path : path
         CSV file (:mod:`~rotorfault.pipelines.vibration_csv` format).
     rpm : float, optional
@@ -265,8 +292,9 @@ def score_file(model: ScoringModel, path: str | Path, *, rpm: float | None = Non
         With ``error`` set (and nothing else) when the file cannot be scored.
     """
     _check_options(rpm, fs, units, fluid, max_windows)
+    model = model.for_file(path, columns)
     probe = model.resolve_probe(probe)
-    res = ScoreResult(file=str(path), labels=model.labels, probe=probe)
+    res = ScoreResult(file=str(path), labels=model.labels, probe=probe, model=model.path)
     try:
         _score_into(res, model, Path(path), rpm=rpm, fs=fs, units=units, fluid=fluid,
                     columns=columns, max_windows=max_windows, evidence=evidence, probe=probe)
@@ -284,7 +312,7 @@ def score_file(model: ScoringModel, path: str | Path, *, rpm: float | None = Non
 
 def _failed(res: ScoreResult, message: str) -> ScoreResult:
     return ScoreResult(file=res.file, labels=res.labels, error=message, probe=res.probe,
-                       mode=res.mode)
+                       mode=res.mode, model=res.model)
 
 
 def _window_speed(w, rpm):
@@ -415,10 +443,12 @@ def _score_into(res: ScoreResult, sm: ScoringModel, path: Path, *, rpm, fs, unit
         res.features_fs_hz = fs_feat
         res.duration_s += w.x.size / w.fs
     X = pd.concat(rows, ignore_index=True).assign(fluid=float(fluid))
+    res.planes = sm.planes
     context = ["fluid"]
-    for name in sm.probes:             # a machine model knows which probe it reads
-        X[f"probe_{name}"] = float(name == probe)
-        context.append(f"probe_{name}")
+    for name in clf.feature_names_in_:  # a machine model knows which probe it reads
+        if name.startswith("probe_"):
+            X[name] = float(name == f"probe_{probe}")
+            context.append(name)
     X = X[list(clf.feature_names_in_)]
     p = clf.predict_proba(X)
     mean = p.mean(axis=0)

@@ -1,6 +1,7 @@
 """Scoring many vibration files (``rotorfault score``): in this process, in local worker
 processes or on a Dask cluster, with one model or with a run directory's two
-(:func:`resolve_model_paths`: run-ups and coast-downs to its transient model).  One file is
+(:func:`resolve_model_paths`: run-ups and coast-downs to its transient model; a two-plane
+model reads a file of one probe plane with its one-plane model).  One file is
 scored by :func:`~rotorfault.pipelines.score.score_file`; both names are re-exported by
 :mod:`rotorfault.pipelines.score`.
 """
@@ -14,6 +15,7 @@ from pathlib import Path
 from ..models.persistence import ModelFileError
 from .score import (
     MAX_WINDOWS,
+    ONE_PLANE_MODEL_DIR,
     ScoreResult,
     ScoringModel,
     _check_options,
@@ -124,6 +126,8 @@ def score_files(model_path: str | Path, paths: Sequence[str | Path], *,
         if mpath is not None:                     # fail fast, once, on a bad model or probe
             loaded[mpath] = load_scoring_model(mpath)
             loaded[mpath].resolve_probe(options.get("probe"))
+            if loaded[mpath].one_plane is not None:   # it reads the files of one plane
+                loaded[mpath].one_plane.resolve_probe(options.get("probe"))
     names = [str(Path(p).resolve()) if scheduler is not None else str(p) for p in paths]
     total = len(names)
     routes = _route(names, steady, transient, options)
@@ -151,7 +155,10 @@ def score_files(model_path: str | Path, paths: Sequence[str | Path], *,
                 out.append(_result_or_failure(fut, name))
                 tick(k + 1)
     for res, route in zip(out, routes):
-        res.model = route
+        if Path(res.model).name != ONE_PLANE_MODEL_DIR:   # (else: the route's one-plane model)
+            res.model = route
+        else:
+            res.model = str(Path(route) / ONE_PLANE_MODEL_DIR)
     return out
 
 

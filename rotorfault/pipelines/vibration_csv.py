@@ -101,6 +101,19 @@ def _numeric(chunk: pd.DataFrame, path: Path, first_row: int) -> pd.DataFrame:
     return out
 
 
+def probe_planes(path: str | Path, columns: dict[str, str] | None = None) -> int:
+    """Probe planes a vibration CSV file holds by its header: 2 when it has the second plane's
+    ``x2`` and ``y2`` columns (under their names in ``columns``), else 1 (also for a file
+    that cannot be read: reading its windows says why)."""
+    cols = {**parse_column_map(None), **(columns or {})}
+    try:
+        header = pd.read_csv(path, nrows=0, skipinitialspace=True)
+    except (OSError, ValueError, UnicodeDecodeError, pd.errors.ParserError):
+        return 1
+    names = {str(c).strip() for c in header.columns}
+    return 2 if all(cols[r] in names for r in SECOND_PLANE_ROLES) else 1
+
+
 def read_windows(path: str | Path, *, columns: dict[str, str] | None = None,
                  fs: float | None = None, units: str = "m", window: int,
                  max_windows: int | None = None, chunk_rows: int = CHUNK_ROWS,
@@ -276,4 +289,4 @@ def _cut(buf: dict[str, list[np.ndarray]], n: int, scale: float, fs: float,
 
 
 __all__ = ["ROLES", "SECOND_PLANE_ROLES", "UNITS", "VibrationFileError", "Window",
-           "parse_column_map", "read_windows"]
+           "parse_column_map", "probe_planes", "read_windows"]

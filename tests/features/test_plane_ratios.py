@@ -145,3 +145,32 @@ def test_steady_order_phasors_validate_their_arguments():
     with pytest.raises(ValueError, match="finite"):
         steady_order_phasors(sig[0], FS, 25.0, [1])
     assert np.isnan(steady_order_phasors(sig[:, :300], FS, 25.0, [1])).all()   # 1.5 revs
+
+
+def test_one_plane_rows_of_a_two_plane_table_are_each_planes_one_plane_table(tmp_path,
+                                                                             tiny_table):
+    """The one-plane model of a two-plane run trains on the two-plane table's planes as rows:
+    they are exactly what a one-plane table of each probe holds."""
+    import pandas as pd
+
+    from rotorfault.features.dataset import dataset_features, one_plane_rows
+    from rotorfault.simulate import generate_dataset
+    from rotorfault.simulate.config import parse_config
+
+    tiny_table["record"]["duration_s"] = 0.3            # enough revolutions for features
+    ds = generate_dataset(tmp_path / "d", parse_config({**tiny_table, "n_records": 4}))
+    pair = dataset_features(ds, probe="disk+journal")
+    rows = one_plane_rows(pair, "disk+journal")
+    expected = pd.concat([dataset_features(ds, probe="disk"),
+                          dataset_features(ds, probe="journal")], ignore_index=True)
+    assert list(rows.columns) == list(expected.columns)
+    pd.testing.assert_frame_equal(rows, expected)
+    machine_like = pair.assign(probe="ab")                      # a machine table: each plane
+    named = one_plane_rows(machine_like, "a+b")                 # named in its probe column
+    assert list(named["probe"]) == ["a"] * len(pair) + ["b"] * len(pair)
+    with pytest.raises(ValueError, match="not two probe planes"):
+        one_plane_rows(pair, "disk")
+    with pytest.raises(ValueError, match="no plane2_"):
+        one_plane_rows(expected, "disk+journal")
+    with pytest.raises(ValueError, match="no record_id"):
+        one_plane_rows(pair.drop(columns="record_id"), "disk+journal")

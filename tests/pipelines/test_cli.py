@@ -89,6 +89,15 @@ def test_generate_then_export_csv_round_trip(tmp_path, capsys, tiny_table, write
     row = ds.metadata.iloc[int(first["record_id"])]
     for lab in ("unbalance", "crack", "rub", "looseness", "fluid"):
         assert first[lab] == row[lab]
+    # both probe planes, as a two-plane model reads them: the journal's as x2, y2
+    assert main(["export-csv", str(data), "--out", str(tmp_path / "two"),
+                 "--probe", "disk+journal", "--keyphasor"]) == 0
+    two = pd.read_csv(tmp_path / "two" / first["file"])
+    assert list(two.columns) == ["t", "x", "y", "x2", "y2", "keyphasor"]
+    channels = list(ds.channels)
+    for col, ch in (("x", "disk_x"), ("x2", "journal_x"), ("y2", "journal_y")):
+        np.testing.assert_allclose(two[col], sig[channels.index(ch)], rtol=1e-7, atol=1e-15)
+    assert pd.read_csv(tmp_path / "two" / "labels.csv")["probe"].iloc[0] == "disk+journal"
 
 
 def test_generate_bad_config_fails_before_work(tmp_path, capsys, tiny_table, write_toml):

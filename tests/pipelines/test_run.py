@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -235,13 +237,13 @@ def test_a_two_plane_run_reads_both_probes_of_each_record_at_once(run_table, tmp
     from rotorfault.features.dataset import dataset_features
     from rotorfault.models.persistence import load
     from rotorfault.models.training import feature_design
-    from rotorfault.pipelines.score import load_scoring_model, score_file
+    from rotorfault.pipelines.score import load_scoring_model, score_file, score_files
 
     table = run_table()
     table["features"] = {"probe": "disk+journal", "denoise": "none"}
     table["train"]["models"] = ["feature"]
-    res = run_pipeline(parse_run_config(table), tmp_path / "pair", log=lambda _: None,
-                       progress=False)
+    res = res_run = run_pipeline(parse_run_config(table), tmp_path / "pair",
+                                 log=lambda _: None, progress=False)
     assert res["probe"] == "disk+journal" and res["other_probe"] is None
     names = set(load(tmp_path / "pair" / "model").feature_names_in_)
     assert {"x_ratio_2x", "plane2_x_ratio_2x", "plane_y_2x_logmag", "plane_x_1x_sin"} <= names
@@ -266,9 +268,33 @@ def test_a_two_plane_run_reads_both_probes_of_each_record_at_once(run_table, tmp
     X, _, _ = feature_design(test.subset([rid]), feats)
     expected = sm.model.predict_proba(X.assign(fluid=0.0)[list(sm.model.feature_names_in_)])[0]
     np.testing.assert_allclose([res.proba[k] for k in sm.labels], expected, atol=0.02)
-    frame[["t", "x", "y"]].to_csv(path, index=False)            # one plane only
-    res = score_file(sm, path, rpm=speed * 60)
+    frame[["t", "x", "y"]].to_csv(path, index=False)            # one plane only: an error
+    res = score_file(dataclasses.replace(sm, one_plane=None), path, rpm=speed * 60)
     assert not res.ok and "reads two probe planes" in res.error and "x2" in res.error
+    # ... for a two-plane model alone; the run's reads it with its one-plane model
+    # (model/one_plane), trained on the planes of the two-plane table as rows and evaluated
+    # beside it
+    one = sm.one_plane
+    assert one is not None and sm.for_file(path) is one and sm.for_file(tmp_path / "no") is one
+    assert one.planes == 1 and not any(n.startswith("plane") for n in one.model.feature_names_in_)
+    assert score_file(sm, path, rpm=speed * 60).proba == score_file(one, path,
+                                                                      rpm=speed * 60).proba
+    assert "feature_one_plane" in res_run["models"]
+    assert set(res_run["models"]["feature_one_plane"]["by_snr"]["raw"]) == set(
+        res_run["models"]["feature"]["by_snr"]["raw"])
+    assert res_run["models"]["feature_one_plane"]["other_probe"]["probe"] == "journal"
+    (two,) = score_files(tmp_path / "pair", [path], rpm=speed * 60)
+    assert two.ok and two.planes == 1 and Path(two.model).name == "one_plane"
+    feats = dataset_features(test.subset([rid]), probe="disk")
+    X, _, _ = feature_design(test.subset([rid]), feats)
+    expected = one.model.predict_proba(X.assign(fluid=0.0)[list(one.model.feature_names_in_)])
+    np.testing.assert_allclose([two.proba[k] for k in one.labels], expected[0], atol=0.02)
+    frame.to_csv(path, index=False)                             # both planes: the pair model
+    (both,) = score_files(tmp_path / "pair", [path], rpm=speed * 60,
+                          columns={"x2": "journal_x", "y2": "journal_y"})
+    assert both.ok and both.planes == 2 and Path(both.model).name == "model"
+    table["features"]["one_plane_model"] = False
+    assert not parse_run_config(table).one_plane_model
     for bad in ("disk+disk", "disk+rotor", "disk+journal+disk"):
         table["features"]["probe"] = bad
         with pytest.raises(ConfigError, match="features.probe"):
@@ -276,6 +302,11 @@ def test_a_two_plane_run_reads_both_probes_of_each_record_at_once(run_table, tmp
     table["features"]["probe"] = "disk+journal"
     table["evaluate"]["nuisance"] = {"records": 2}
     with pytest.raises(ConfigError, match="evaluate.nuisance searches one probe plane"):
+        parse_run_config(table)                     # no one-plane model to search with
+    table["features"]["one_plane_model"] = True
+    assert parse_run_config(table).nuisance["records"] == 2
+    table["features"]["probe"] = "disk"
+    with pytest.raises(ConfigError, match="one_plane_model = true needs a two-plane"):
         parse_run_config(table)
 
 
