@@ -131,12 +131,49 @@ def bin_positions(curve: pd.DataFrame) -> np.ndarray:
     return np.where(np.isfinite(hi), 0.5 * (lo + hi), lo)
 
 
+def monotone_recall(curve: pd.DataFrame) -> np.ndarray:
+    """A PoD curve's recall made non-decreasing in d': the least-squares fit, weighted by each
+    bin's records, among non-decreasing curves (pool adjacent violators; NaN for empty bins).
+
+    A detector's probability of detection does not fall as the fault gets more visible, so a
+    bin below an earlier one is that bin's sampling noise (or a plateau): pooling them reads
+    the level both hold together, and one lucky record in a near-empty low bin cannot stand
+    for the curve.
+
+    Examples
+    --------
+    >>> curve = pod_curve([0.5, 1.5, 1.5, 2.5, 2.5, 2.5], [1, 0, 0, 1, 1, 1],
+    ...                   edges=[0, 1, 2, 3])
+    >>> monotone_recall(curve)          # recall 1, 0, 1: the first two bins pooled
+    array([0.33333333, 0.33333333, 1.        ])
+    """
+    missing = [c for c in _CURVE_COLUMNS if c not in curve]
+    if missing:
+        raise ValueError(f"curve lacks {', '.join(missing)} (make it with pod_curve)")
+    n = curve["n"].to_numpy(float)
+    recall = curve["recall"].to_numpy(float)
+    keep = n > 0
+    out = np.full(recall.shape, np.nan)
+    blocks: list[list[float]] = []               # [weighted mean, weight, bins] per block
+    for value, weight in zip(recall[keep], n[keep]):
+        blocks.append([value, weight, 1])
+        while len(blocks) > 1 and blocks[-2][0] > blocks[-1][0]:
+            v2, w2, c2 = blocks.pop()
+            v1, w1, c1 = blocks.pop()
+            blocks.append([(v1 * w1 + v2 * w2) / (w1 + w2), w1 + w2, c1 + c2])
+    out[keep] = np.repeat([b[0] for b in blocks], [b[2] for b in blocks])
+    return np.round(out, 12)
+
+
 def a90(curve: pd.DataFrame, level: float = POD_LEVEL) -> float | None:
-    """The d' where a PoD curve first reaches ``level``, interpolated linearly between the
-    positions (:func:`bin_positions`) of consecutive non-empty bins.
+    """The d' where a PoD curve reaches ``level``: on its :func:`monotone_recall`, interpolated
+    linearly between the positions (:func:`bin_positions`) of consecutive non-empty bins.
 
     Returns the position of the first non-empty bin if that already reaches ``level``, and
-    None if no bin does.
+    None if no bin does.  On the monotone curve, a near-empty low bin that happened to detect
+    its one record, or a bin that reaches ``level`` where the bins beyond it (holding more
+    records) fall back below it, gives no a90: recall at and beyond an a90 holds ``level``
+    over those bins together.
 
     Examples
     --------
@@ -145,6 +182,8 @@ def a90(curve: pd.DataFrame, level: float = POD_LEVEL) -> float | None:
     2.3
     >>> a90(pod_curve([0.5], [0], edges=[0, 1])) is None
     True
+    >>> a90(pod_curve([0.5, 1.5, 1.5, 1.5], [1, 0, 1, 1], edges=[0, 1, 2])) is None
+    True
     """
     if not 0.0 < level <= 1.0:
         raise ValueError(f"level={level!r} must lie in (0, 1]")
@@ -152,7 +191,7 @@ def a90(curve: pd.DataFrame, level: float = POD_LEVEL) -> float | None:
     if missing:
         raise ValueError(f"curve lacks {', '.join(missing)} (make it with pod_curve)")
     keep = curve["n"].to_numpy() > 0
-    x, y = bin_positions(curve)[keep], curve["recall"].to_numpy(float)[keep]
+    x, y = bin_positions(curve)[keep], monotone_recall(curve)[keep]
     for i in range(x.size):
         if y[i] >= level:
             if i == 0:
@@ -408,4 +447,5 @@ def pod_table(report: Mapping) -> pd.DataFrame:
 
 __all__ = ["DEFAULT_ALPHA", "DPRIME_EDGES", "POD_LEVEL", "VISIBLE_DPRIME", "a90",
            "bin_positions", "blind_bin_check", "exact_match_visible", "false_alarm_rate",
-           "ideal_pod_curve", "ideal_recall", "pod_curve", "pod_table", "visibility_report"]
+           "ideal_pod_curve", "ideal_recall", "monotone_recall", "pod_curve", "pod_table",
+           "visibility_report"]

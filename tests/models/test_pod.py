@@ -58,6 +58,28 @@ def test_a90_interpolates_and_is_none_when_never_reached():
     assert a90(pod_curve([0.5, 4.0], [0, 0])) is None
 
 
+def test_a90_reads_the_monotone_curve_not_a_lucky_bin():
+    """A near-empty low bin that detected its one record, or a bin at 0.9 with a larger bin
+    beyond it below 0.9, is sampling noise of a curve that does not fall: pooled, the level
+    both hold (weighted by records) decides."""
+    from rotorfault.models.visibility import monotone_recall
+
+    edges = [0, 1, 5, 20, np.inf]
+    lucky = pod_curve([0.5] + [3.0] * 10 + [10.0] * 20 + [60.0] * 100,
+                      [1] + [1] * 5 + [0] * 5 + [1] * 18 + [0] * 2 + [1] * 87 + [0] * 13,
+                      edges=edges)
+    assert lucky["recall"].tolist() == [1.0, 0.5, 0.9, 0.87]
+    fitted = monotone_recall(lucky)
+    assert np.all(np.diff(fitted) >= 0)
+    np.testing.assert_allclose(fitted, [6 / 11, 6 / 11, 105 / 120, 105 / 120])
+    assert a90(lucky) is None                       # the bins past d' = 5 hold 0.875
+    # a rising curve is its own monotone fit, and its a90 as before
+    rising = pod_curve([0.5] * 10 + [3.0] * 10, [1] * 2 + [0] * 8 + [1] * 10, edges=edges)
+    np.testing.assert_allclose(monotone_recall(rising)[:2], rising["recall"][:2])
+    assert np.isnan(monotone_recall(rising)[2:]).all()      # empty bins stay NaN
+    assert a90(rising) == pytest.approx(0.5 + 2.5 * 0.7 / 0.8)
+
+
 def test_false_alarm_rate_is_the_positive_share_of_the_negatives():
     assert false_alarm_rate([0, 0, 0, 0, 1], [1, 1, 0, 0, 0]) == 0.5
     assert math.isnan(false_alarm_rate([1, 1], [0, 1]))
