@@ -240,7 +240,7 @@ def main(argv=None) -> int:
                            lambda: make_dataset(work, "train", args.extra_train_n,
                                                 args.extra_train_seed))
         candidates_section(rep, st, work, args, train, tr_meta, te_meta, test_raw, test_den,
-                           extra)
+                           extra, test)
     goals_table(rep, results, names, rotor_table, context)
     conds = conditions(models)
     severity_table(rep, results, conds, te_meta)

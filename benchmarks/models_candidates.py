@@ -1,9 +1,9 @@
 """Feature-model candidates of ``bench_models.py`` (issue 11 part 4: choose by measurement,
-keep what helps): the run's feature model (``rotorfault run``'s default design: both probe
-planes as rows, the machine-independent columns, its classifier parameters) against variants
-of its inputs and of its training rows, each fitted with several model seeds on the same
-training set and scored on the test set at 10 dB, so that a difference counts only where it
-is larger than the seed-to-seed spread.
+keep what helps): the run's one-plane feature model (``rotorfault run``'s ``model/one_plane``
+and its default until stop 30: both probe planes as rows, the machine-independent columns, its
+classifier parameters) against variants of its inputs and of its training rows, each fitted
+with several model seeds on the same training set and scored on the test set at 10 dB, so that
+a difference counts only where it is larger than the seed-to-seed spread.
 
 Variants: (a) the run's model (each training record at its drawn SNR and once noise-free,
 ``features.train_clean_copy``); (b) + cos/sin of the phase columns; (c) + plane comparison
@@ -13,7 +13,9 @@ augmentation); (2x) twice the training records (a second training set of another
 (g) wavelet-denoised features, with a90 per fault at 0 and 10 dB raw against denoised;
 (h) without the noise-free copy; (i) one validation split for the calibration and thresholds
 (``n_folds = 1``, the run's until stop 29, against its cross-fitting over five folds); (j) the
-label powerset (``label_powerset``).
+label powerset (``label_powerset``); (k) both planes of each record at once and their phasor
+ratios (``features.probe = "disk+journal"``, the run's model since stop 31), scored on the test
+records' two-plane features.
 """
 
 from __future__ import annotations
@@ -28,7 +30,8 @@ from models_data import DENOISE, TRAIN_SNR, cached_model, design, features, good
 from models_report import Report, Stages, exact
 from models_visibility import a90_at, visible
 
-from rotorfault.features.dataset import PROBE_CHANNELS
+from rotorfault.features.dataset import PROBE_CHANNELS, probe_pair
+from rotorfault.features.plane_ratios import SECOND_PLANE_PREFIX, plane_ratio_names
 from rotorfault.features.table import relative_feature_names
 from rotorfault.models import FeatureClassifier
 from rotorfault.models.visibility import VISIBLE_DPRIME
@@ -49,6 +52,8 @@ SEED_SPREAD_256 = 0.03
 PLANE_ORDERS = ("0p5x", "1x", "2x", "3x")
 #: Noise draws per training record of the augmentation variant.
 NOISE_DRAWS = 3
+#: The two planes the two-plane variant reads at once (the run's, when it reads two).
+PAIR = RUN.probe if probe_pair(RUN.probe) else "disk+journal"
 
 
 @dataclass(frozen=True)
@@ -57,7 +62,8 @@ class Variant:
     training rows (``all``, ``half``, ``noise``, ``more`` or ``noclean``: without the
     noise-free copy every other variant has, as the run does) and whether its features are
     wavelet-denoised (training and test alike); ``params`` are classifier parameters set over
-    the run's."""
+    the run's; ``probe``: two planes read at once (one row per record, e.g. ``disk+journal``),
+    "" for the one-plane rows of :func:`run_planes`."""
 
     key: str
     what: str
@@ -65,10 +71,11 @@ class Variant:
     rows: str = "all"
     denoised: bool = False
     params: tuple[tuple[str, object], ...] = ()
+    probe: str = ""
 
 
 VARIANTS = (
-    Variant("a", "the run's model: relative columns, both planes"),
+    Variant("a", "the run's one-plane model: relative columns, both planes as rows"),
     Variant("b", "+ cos/sin of the phase columns", columns="phase"),
     Variant("c", "+ plane comparison: log y/x at 0.5X, 1X, 2X, 3X", columns="planes"),
     Variant("d", "all columns (absolute amplitudes included)", columns="all"),
@@ -79,6 +86,8 @@ VARIANTS = (
     Variant("h", "without the noise-free copy of each training record", rows="noclean"),
     Variant("i", "one validation split (n_folds = 1)", params=(("n_folds", 1),)),
     Variant("j", "+ the label powerset", params=(("label_powerset", True),)),
+    Variant("k", f"both planes at once and their ratios ({PAIR}: the run's model)",
+            probe=PAIR),
 )
 #: Variants the comparison needs whatever ``--candidates`` names: the reference and the
 #: denoised one (the denoising table compares them).
@@ -86,8 +95,11 @@ REQUIRED_VARIANTS = ("a", "g")
 
 
 def run_planes() -> list[str]:
-    """Probe planes the run's feature model trains on (one row per record and plane)."""
-    return list(PROBE_CHANNELS) if RUN.probe == "both" else [RUN.probe]
+    """Probe planes the run's one-plane feature model trains on (one row per record and plane):
+    both, for a run of both planes as rows or at once (its ``model/one_plane``)."""
+    if RUN.probe == "both" or probe_pair(RUN.probe):
+        return list(PROBE_CHANNELS)
+    return [RUN.probe]
 
 
 def phase_encoding(X: pd.DataFrame) -> pd.DataFrame:
@@ -112,8 +124,16 @@ def plane_ratios(X: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(out, index=X.index)
 
 
-def candidate_inputs(X_all: pd.DataFrame, columns: str) -> pd.DataFrame:
-    """Model inputs of a column set from the full design (every feature + ``fluid``)."""
+def candidate_inputs(X_all: pd.DataFrame, columns: str, *, pair: bool = False
+                     ) -> pd.DataFrame:
+    """Model inputs of a column set from the full design (every feature + ``fluid``); with
+    ``pair`` a two-plane design, whose relative set is both planes' and their ratios."""
+    if pair:
+        if columns != "relative":
+            raise ValueError(f"a two-plane candidate takes the relative columns, not {columns!r}")
+        relative = relative_feature_names()
+        return X_all[relative + [SECOND_PLANE_PREFIX + c for c in relative]
+                     + plane_ratio_names() + ["fluid"]]
     if columns == "all":
         return X_all
     base = X_all[relative_feature_names() + ["fluid"]]
@@ -134,16 +154,17 @@ def drawn_snrs(ds: Dataset, seed: int, draw: int) -> np.ndarray:
 
 def training_rows(work: Path, ds: Dataset, meta: pd.DataFrame, seed: int, *, draws: int = 1,
                   denoised: bool = False, id_offset: int = 0,
-                  clean: bool = RUN.train_clean_copy):
+                  clean: bool = RUN.train_clean_copy, probe: str = ""):
     """Full design, labels and groups (record ids + ``id_offset``) of a training set: one row
     per good record, plane and noise draw, and with ``clean`` (the run's default) one more
-    noise-free row per record and plane."""
+    noise-free row per record and plane; ``probe``: two planes at once, one row per record
+    (and draw) instead of one per plane."""
     Xs, Ys, groups = [], [], []
     for draw in range(draws + int(clean)):
         snrs = drawn_snrs(ds, seed, draw) if draw < draws else None
         tag = ("clean" if snrs is None else "drawn0-40" + (f"-draw{draw}" if draw else "")) + (
             f"-{DENOISE}" if denoised else "")
-        for plane in run_planes():
+        for plane in [probe] if probe else run_planes():
             feats = features(work, ds, tag, snrs, DENOISE if denoised else None, probe=plane)
             X, Y = design(meta, feats)
             Xs.append(X)
@@ -164,7 +185,8 @@ def _mean_sd(values) -> str:
 
 def candidates_section(rep: Report, st: Stages, work: Path, args, train: Dataset,
                        tr_meta: pd.DataFrame, te_meta: pd.DataFrame, test_raw: dict,
-                       test_den: dict, extra: Dataset | None) -> pd.DataFrame | None:
+                       test_den: dict, extra: Dataset | None, test: Dataset
+                       ) -> pd.DataFrame | None:
     """Fit every variant with ``args.candidate_seeds`` model seeds, print the comparison
     tables; returns the summary table (None when the test set has no visibilities)."""
     rep.heading("Feature-model candidates (issue 11 part 4)")
@@ -187,16 +209,17 @@ def candidates_section(rep: Report, st: Stages, work: Path, args, train: Dataset
         X, Y, g = training_rows(work, train, tr_meta, args.train_seed,
                                 draws=NOISE_DRAWS if v.rows == "noise" else 1,
                                 denoised=v.denoised,
-                                clean=RUN.train_clean_copy and v.rows != "noclean")
+                                clean=RUN.train_clean_copy and v.rows != "noclean",
+                                probe=v.probe)
         if v.rows == "half":
             keep = np.isin(g, half)
             X, Y, g = X[keep].reset_index(drop=True), Y[keep], g[keep]
         if v.rows == "more":
             X2, Y2, g2 = training_rows(work, extra, good_meta(extra), args.extra_train_seed,
-                                       id_offset=int(ids_all.max()) + 1)
+                                       id_offset=int(ids_all.max()) + 1, probe=v.probe)
             X, Y, g = pd.concat([X, X2], ignore_index=True), np.vstack([Y, Y2]), \
                 np.concatenate([g, g2])
-        return candidate_inputs(X, v.columns), Y, g
+        return candidate_inputs(X, v.columns, pair=bool(v.probe)), Y, g
 
     def fit_all():
         out, data = {}, {}
@@ -223,11 +246,21 @@ def candidates_section(rep: Report, st: Stages, work: Path, args, train: Dataset
     fitted = st.run(f"feature-model candidates ({len(variants)} variants x {len(seeds)} "
                     "model seeds)", fit_all)
 
+    test_pair: dict[tuple[str, float], pd.DataFrame] = {}
+
+    def test_table(v: Variant, snr: float) -> pd.DataFrame:
+        if not v.probe:
+            return (test_den if v.denoised else test_raw)[snr]
+        if (v.probe, snr) not in test_pair:           # the test records' two-plane features
+            tag = "clean" if snr is None else f"snr{snr:g}"
+            test_pair[v.probe, snr] = features(work, test, tag, snr, probe=v.probe)
+        return test_pair[v.probe, snr]
+
     def predict(v: Variant, seed: int, snr: float) -> np.ndarray:
         model = fitted[v.key, seed][0]
-        table = (test_den if v.denoised else test_raw)[snr]
-        X, _ = design(te_meta, table)
-        return model.predict(candidate_inputs(X, v.columns)[list(model.feature_names_in_)])
+        X, _ = design(te_meta, test_table(v, snr))
+        X = candidate_inputs(X, v.columns, pair=bool(v.probe))
+        return model.predict(X[list(model.feature_names_in_)])
 
     preds = {(v.key, s, snr): predict(v, s, snr) for v in variants for s in seeds
              for snr in A90_SNRS}
@@ -292,7 +325,8 @@ def candidates_section(rep: Report, st: Stages, work: Path, args, train: Dataset
                   f"difference of the means over the seeds where that is larger. Model seeds "
                   f"change the validation split and the boosting; "
                   f"the training noise draws stay those of the training seed. Every variant "
-                  f"is scored on the disk-probe test features."))
+                  f"is scored on the disk-probe test features, (k) on the disk and journal "
+                  f"planes' (the visible records stay those of the disk probes' d')."))
     rep.table(pd.DataFrame(label_rows), f"per-label accuracy and false-alarm rate at "
               f"{CANDIDATE_SNR:g} dB (mean ± sd over model seeds)")
     rows = []

@@ -257,3 +257,56 @@ def test_a_machine_run_config_may_read_two_of_its_probes_at_once(tmp_path):
         with pytest.raises(ConfigError, match="features.probe"):
             resolve_run_config(cfg_file, machine=rig)
         cfg_file.write_text(cfg_file.read_text().replace(bad, "disk+left"))
+
+
+def test_a_two_probe_machine_run_scores_each_file_with_the_planes_it_holds(tmp_path,
+                                                                          monkeypatch):
+    """A machine run of two of its probes at once ("disk+left") also trains its one-plane
+    model of those two probes: a file of both planes is read by the two-plane model, a file
+    of one by the one-plane model as the probe given (the probe context columns say which),
+    and a probe outside the pair is refused in one line."""
+    import numpy as np
+
+    from rotorfault.pipelines.score import load_scoring_model, score_file, score_files
+
+    rig = tmp_path / "three_probes.toml"
+    rig.write_text(LAB.read_text().replace(
+        '[[probe]]\nname = "disk"\nposition = 0.16\n',
+        '[[probe]]\nname = "disk"\nposition = 0.16\n\n[[probe]]\nname = "left"\n'
+        'position = 0.05\n\n[[probe]]\nname = "right"\nposition = 0.27\n'))
+    cfg = tmp_path / "pair.toml"
+    cfg.write_text(TINY.split("[transient]")[0].replace(
+        "[features]\n", '[features]\nprobe = "disk+left"\ndenoise = "none"\n').replace(
+        "[train.feature]", '[train]\nmodels = ["feature"]\n\n[train.feature]'))
+    out = tmp_path / "run"
+    assert main(["run", "--machine", str(rig), "--config", str(cfg), "--out", str(out)]) == 0
+    sm = load_scoring_model(out / "model")
+    one = sm.one_plane
+    assert sm.planes == 2 and one is not None and one.planes == 1
+    assert one.probes == ("disk", "left") and one.default_probe == "disk"
+    assert {"probe_disk", "probe_left", "probe_right"} <= set(one.model.feature_names_in_)
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["models"]["feature_one_plane"]["other_probe"]["probe"] == "left"
+    test = load_dataset(out / "data" / "test")
+    rid = int(test.good[0])
+    sig = test.signals(rid, channels=["disk_x", "disk_y", "left_x", "left_y"])[0]
+    speed = float(test.metadata.set_index("record_id").loc[rid, "speed_rpm"])
+    both = tmp_path / "both.csv"
+    write_record_csv(both, test.time, sig[0], sig[1], second_plane=(sig[2], sig[3]))
+    left = tmp_path / "left.csv"
+    write_record_csv(left, test.time, sig[2], sig[3])
+    res = score_file(sm, both, rpm=speed)
+    assert res.ok and res.planes == 2 and res.model == str(out / "model")
+    seen = []                                               # what the one-plane model reads
+    read = one.model.predict_proba
+    monkeypatch.setattr(one.model, "predict_proba", lambda X: (seen.append(X), read(X))[1])
+    as_left = score_file(sm, left, rpm=speed, probe="left")
+    assert as_left.ok and as_left.planes == 1 and as_left.probe == "left"
+    assert as_left.model == str(out / "model" / "one_plane")
+    context = seen[0][["probe_disk", "probe_left", "probe_right"]].to_numpy()  # (then evidence)
+    np.testing.assert_array_equal(context, [[0.0, 1.0, 0.0]] * len(context))
+    seen.clear()
+    as_disk = score_file(sm, left, rpm=speed)               # the default probe: disk
+    assert as_disk.probe == "disk" and seen[0]["probe_disk"].eq(1.0).all()
+    with pytest.raises(ValueError, match="not a probe of machine"):
+        score_files(out, [left], rpm=speed, probe="right")   # the pair's model does not know it
