@@ -273,7 +273,7 @@ def evaluate_model(model: FeatureClassifier | str | Path, data: str | Path | Dat
     else:
         clf = model
     ds = data if isinstance(data, Dataset) else load_dataset(data)
-    if probe in (None, "both"):      # "both": trained on each plane; a machine: its first probe
+    if probe in (None, "both", "all"):   # trained on each plane: the first (a machine's first)
         probe = ds.probes[0]
     if ids is not None:
         ids = np.asarray(ids, dtype=int)

@@ -287,6 +287,11 @@ def test_a_two_probe_machine_run_scores_each_file_with_the_planes_it_holds(tmp_p
     assert {"probe_disk", "probe_left", "probe_right"} <= set(one.model.feature_names_in_)
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["models"]["feature_one_plane"]["other_probe"]["probe"] == "left"
+    from rotorfault.models.training import evaluate_model
+
+    again = evaluate_model(out / "model" / "one_plane", out / "data" / "test", snrs=[20.0])
+    assert again["exact_match"] == pytest.approx(   # read on its first probe, as the run did
+        metrics["models"]["feature_one_plane"]["by_snr"]["raw"]["20"])
     test = load_dataset(out / "data" / "test")
     rid = int(test.good[0])
     sig = test.signals(rid, channels=["disk_x", "disk_y", "left_x", "left_y"])[0]
