@@ -6,8 +6,9 @@ On a finished preset run (its training and test sets, the run's classifier setti
 feature models are fitted on the same records and noise draws and scored on the same test
 records at each SNR, side by side:
 
-- ``run``: the run's own model (``models/`` of the run; with ``features.probe = "both"`` it
-  learnt each record once from each plane), read on the disk plane;
+- ``run``: the run's one-plane model (``model/one_plane`` of a two-plane run, the built-in
+  default since stop 31, else ``model/`` of a run of ``features.probe = "both"``: it learnt
+  each record once from each plane), read on the disk plane;
 - ``disk``: the same columns, fitted on the disk plane's rows alone;
 - ``both planes``: one row per record with both planes' columns side by side;
 - ``both planes + ratios``: and the journal / disk phasor ratios at 1X, 2X, 3X: the model
@@ -80,7 +81,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--snr", type=float, action="append",
                     help="test SNR in dB (repeatable; default 0, 10, 20 and clean)")
     args = ap.parse_args(argv)
-    needed = [args.run / "data" / "train", args.run / "data" / "test", args.run / "model"]
+    model_dir = args.run / "model"                 # the run's one-plane model, the reference
+    if (model_dir / "one_plane" / "card.json").exists():   # (a two-plane run holds it there)
+        model_dir = model_dir / "one_plane"
+    needed = [args.run / "data" / "train", args.run / "data" / "test", model_dir]
     if not all(p.exists() for p in needed):
         print(f"{args.run} is not a finished `rotorfault run` directory (run `make demo` "
               "first)", file=sys.stderr)

@@ -242,8 +242,10 @@ def evaluate_model(model: FeatureClassifier | str | Path, data: str | Path | Dat
 
     ``denoise``: wavelet rule applied before featurising (default: the one on a saved model's
     card).  ``ids``: evaluate only these good records (e.g. a held-out split).  ``probe``:
-    the probe plane whose x/y the feature model reads (``disk`` or ``journal``; default: the
-    one on a saved model's card, else ``disk``).
+    the probe plane whose x/y the feature model reads (``disk`` or ``journal``, a machine's
+    probe name, or two joined by ``+`` for a two-plane model; default: the one on a saved
+    model's card, for a model trained on each plane, ``both`` or ``all``, its default probe,
+    else the dataset's first probe).
 
     Returns
     -------
@@ -270,6 +272,8 @@ def evaluate_model(model: FeatureClassifier | str | Path, data: str | Path | Dat
             denoise = trained_on.get("denoise")
         if probe is None:
             probe = trained_on.get("probe")
+            if probe in ("both", "all"):     # trained on each plane: the one it reads first
+                probe = trained_on.get("default_probe") or probe
     else:
         clf = model
     ds = data if isinstance(data, Dataset) else load_dataset(data)

@@ -284,8 +284,9 @@ def cmd_score(args: argparse.Namespace) -> int:
         if moved:
             print("note: resampled to the model's sample rate: " + ", ".join(moved[:5])
                   + (f" and {len(moved) - 5} more" if len(moved) > 5 else ""))
-        one_plane = [Path(r.file).name for r in good
-                     if Path(r.model).name == ONE_PLANE_MODEL_DIR]
+        companion = str(Path(resolve_model_paths(Path(args.model).resolve())[0])
+                        / ONE_PLANE_MODEL_DIR)       # a two-plane model's one-plane model
+        one_plane = [Path(r.file).name for r in good if r.model == companion]
         if one_plane:
             print(f"note: {', '.join(one_plane[:5])}"
                   + (f" and {len(one_plane) - 5} more" if len(one_plane) > 5 else "")
@@ -427,8 +428,9 @@ def build_parser() -> argparse.ArgumentParser:
     c = sub.add_parser("score", help="score vibration CSV files with a trained model",
                        description="Fault probabilities, decisions, speed and evidence for "
                        "measured vibration CSV files (header row; columns t,x,y and optional "
-                       "keyphasor). Bad files are reported one line each; the others are "
-                       "scored; the exit code is 1 when any failed.")
+                       "x2,y2, a second probe plane, and keyphasor). Bad files are reported "
+                       "one line each; the others are scored; the exit code is 1 when any "
+                       "failed.")
     c.add_argument("model", help="model directory (rotorfault train --model feature), or a "
                    "run directory (runs/NAME): its model, and its model_transient for the "
                    "files whose speed changes (run-ups, coast-downs)")
@@ -443,7 +445,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="1 if the rotor runs immersed in a liquid (default 0: dry)")
     c.add_argument("--probe", metavar="NAME", help="for a machine model: which of the "
                    "machine's probes the files come from (default: the first probe of its "
-                   "description)")
+                   "description, or of the two planes a two-plane model reads)")
     c.add_argument("--columns", help="column mapping, e.g. t=time,x=probe_x,y=probe_y "
                    "(x2=,y2=: the second plane of a two-plane model)")
     c.add_argument("--out", help="write results to this .csv or .json file")

@@ -133,7 +133,8 @@ def visibility_section(metrics: Mapping) -> str:
         "noise standard deviation, summed over the channels the model reads. An ideal "
         "detector that knew both waveforms detects it with recall Phi(d' - z<sub>alpha</sub>) "
         "at false-alarm rate alpha: 0.9 at 5 % needs d' = 2.9. a90: the d' where the model's "
-        "recall reaches 0.9 (interpolated over the bins). Below d' = 1 no detector sees the "
+        "recall reaches 0.9 (interpolated over the bins of the recall made non-decreasing: "
+        "bins that fall below an earlier one pooled). Below d' = 1 no detector sees the "
         "fault: a model's recall there above the ideal observer's means leaked labels.")
     em_note = _note(
         f"Exact match over the records whose present crack, rub and looseness all have d' "

@@ -61,7 +61,7 @@ from .score import ONE_PLANE_MODEL_DIR
 STEPS_FILE = "steps.json"
 #: Version of what each step writes; bump it when a step's code changes its output, so that
 #: existing run directories redo that step (the package version covers releases).
-STEP_SCHEMA = {"generate": 1, "features": 3, "train": 3, "evaluate": 9}   # evaluate 9: locked d'
+STEP_SCHEMA = {"generate": 1, "features": 3, "train": 3, "evaluate": 10}  # 10: monotone a90
 
 
 def _hash(obj: Any) -> str:
@@ -358,7 +358,7 @@ def run_pipeline(config: str | Path | RunConfig | None = None, out: str | Path |
                                                   columns=columns, **cfg.feature_params)
                 info.update(snr_range=list(cfg.train_snr_db) if cfg.train_snr_db else None,
                             denoise=variants[variant], probe=cfg.probe, columns=cfg.columns,
-                            **_machine_card(cfg))
+                            **_machine_card(cfg, planes_read=True))
                 save(model, mdir, data_fingerprint=info["data_fingerprint"],
                      extra={"trained_on": info})
                 if variant == "raw" and cfg.one_plane_model:
@@ -487,14 +487,16 @@ def _check_stable(machine: MachineDescription) -> None:
             "lower operation.speed_rpm")
 
 
-def _machine_card(cfg: RunConfig) -> dict[str, Any]:
+def _machine_card(cfg: RunConfig, *, planes_read: bool = False) -> dict[str, Any]:
     """What a machine model's card records: the machine, a hash of its description, its
-    probes (empty for preset runs)."""
+    probes (empty for preset runs).  ``planes_read``: the card of a model of a two-plane
+    probe's planes (the two-plane model, its one-plane model), which knows those two only."""
     if not _is_machine(cfg):
         return {}
     m = cfg.generation.machine
+    pair = probe_pair(cfg.probe) if planes_read else None
     return {"machine": m.name, "machine_hash": m.source_hash,
-            "probes": [p.name for p in m.probes],
+            "probes": list(pair) if pair else [p.name for p in m.probes],
             "default_probe": _single_plane(_eval_probe(cfg))}   # a file holds one probe
 
 
@@ -502,13 +504,10 @@ def _fit_one_plane(cfg: RunConfig, train: Dataset, table: pd.DataFrame, mdir: Pa
     """Train and save the one-plane model of a two-plane run: the two-plane table's planes as
     rows (:func:`~rotorfault.features.dataset.one_plane_rows`, no feature computed again),
     the feature model's parameters, a card that reads one plane of either probe."""
-    pair = probe_pair(cfg.probe)
     model, info = train_feature_model(train, features=one_plane_rows(table, cfg.probe),
                                       seed=cfg.seed, columns=_model_columns(cfg, one_plane=True),
                                       **cfg.feature_params)
-    card = _machine_card(cfg)
-    if card:                          # it knows the two planes it was trained on
-        card.update(probes=list(pair), default_probe=pair[0])
+    card = _machine_card(cfg, planes_read=True)      # it knows the two planes it read
     info.update(snr_range=list(cfg.train_snr_db) if cfg.train_snr_db else None, denoise=None,
                 probe="all" if _is_machine(cfg) else "both", columns=cfg.columns,
                 planes_of=cfg.probe, **card)

@@ -234,7 +234,8 @@ def parse_run_config(raw: dict[str, Any], *, source: str = "<table>",
         raise ConfigError(f"features.one_plane_model={one_plane!r} must be true or false")
     if one_plane and not pair:
         raise ConfigError(f"features.one_plane_model = true needs a two-plane features.probe "
-                          f"(two probes joined by '+'); {probe!r} is already one plane")
+                          f"(two probes joined by '+'); a model of {probe!r} reads one plane "
+                          "already")
     if draws > 10:
         raise ConfigError(f"features.train_snr_draws={draws} must be at most 10")
     train = _table(raw, "train")

@@ -178,9 +178,10 @@ class ScoringModel:
 
     def for_file(self, path: str | Path, columns: dict[str, str] | None = None
                  ) -> ScoringModel:
-        """The model that reads ``path``: this one, or for a file of one probe plane (no
-        ``x2, y2`` columns, under their names in ``columns``) given to a two-plane model, its
-        one-plane model when it has one."""
+        """The model that reads ``path``: this one, or for a file of one probe plane (neither
+        ``x2`` nor ``y2``, under their names in ``columns``, and no mapping of them) given to
+        a two-plane model, its one-plane model when it has one
+        (:func:`~rotorfault.pipelines.vibration_csv.probe_planes`)."""
         if self.planes == 2 and self.one_plane is not None and probe_planes(path, columns) == 1:
             return self.one_plane
         return self
@@ -284,7 +285,8 @@ def score_file(model: ScoringModel, path: str | Path, *, rpm: float | None = Non
         Features of evidence kept per label (0: none).
     probe : str, optional
         For a machine model: which of its probes the file comes from (default: the model's
-        default probe, the first of the description); refused if the model does not know it.
+        default probe, the first of the description, or of the two planes a two-plane model
+        reads); refused if the model does not know it.
 
     Returns
     -------
@@ -292,9 +294,10 @@ def score_file(model: ScoringModel, path: str | Path, *, rpm: float | None = Non
         With ``error`` set (and nothing else) when the file cannot be scored.
     """
     _check_options(rpm, fs, units, fluid, max_windows)
-    model = model.for_file(path, columns)
+    model = model.for_file(path, columns)     # (a two-plane run's models know the same probes)
     probe = model.resolve_probe(probe)
-    res = ScoreResult(file=str(path), labels=model.labels, probe=probe, model=model.path)
+    res = ScoreResult(file=str(path), labels=model.labels, probe=probe, model=model.path,
+                      planes=model.planes)
     try:
         _score_into(res, model, Path(path), rpm=rpm, fs=fs, units=units, fluid=fluid,
                     columns=columns, max_windows=max_windows, evidence=evidence, probe=probe)
@@ -312,7 +315,7 @@ def score_file(model: ScoringModel, path: str | Path, *, rpm: float | None = Non
 
 def _failed(res: ScoreResult, message: str) -> ScoreResult:
     return ScoreResult(file=res.file, labels=res.labels, error=message, probe=res.probe,
-                       mode=res.mode, model=res.model)
+                       mode=res.mode, model=res.model, planes=res.planes)
 
 
 def _window_speed(w, rpm):
@@ -443,11 +446,11 @@ def _score_into(res: ScoreResult, sm: ScoringModel, path: Path, *, rpm, fs, unit
         res.features_fs_hz = fs_feat
         res.duration_s += w.x.size / w.fs
     X = pd.concat(rows, ignore_index=True).assign(fluid=float(fluid))
-    res.planes = sm.planes
     context = ["fluid"]
+    read_as = probe if sm.planes == 1 else None   # a two-plane row reads the pair: none of them
     for name in clf.feature_names_in_:  # a machine model knows which probe it reads
         if name.startswith("probe_"):
-            X[name] = float(name == f"probe_{probe}")
+            X[name] = float(name == f"probe_{read_as}")
             context.append(name)
     X = X[list(clf.feature_names_in_)]
     p = clf.predict_proba(X)

@@ -15,7 +15,6 @@ from pathlib import Path
 from ..models.persistence import ModelFileError
 from .score import (
     MAX_WINDOWS,
-    ONE_PLANE_MODEL_DIR,
     ScoreResult,
     ScoringModel,
     _check_options,
@@ -126,8 +125,6 @@ def score_files(model_path: str | Path, paths: Sequence[str | Path], *,
         if mpath is not None:                     # fail fast, once, on a bad model or probe
             loaded[mpath] = load_scoring_model(mpath)
             loaded[mpath].resolve_probe(options.get("probe"))
-            if loaded[mpath].one_plane is not None:   # it reads the files of one plane
-                loaded[mpath].one_plane.resolve_probe(options.get("probe"))
     names = [str(Path(p).resolve()) if scheduler is not None else str(p) for p in paths]
     total = len(names)
     routes = _route(names, steady, transient, options)
@@ -154,11 +151,8 @@ def score_files(model_path: str | Path, paths: Sequence[str | Path], *,
             for k, (name, fut) in enumerate(zip(names, futures)):
                 out.append(_result_or_failure(fut, name))
                 tick(k + 1)
-    for res, route in zip(out, routes):
-        if Path(res.model).name != ONE_PLANE_MODEL_DIR:   # (else: the route's one-plane model)
-            res.model = route
-        else:
-            res.model = str(Path(route) / ONE_PLANE_MODEL_DIR)
+    for res, route in zip(out, routes):       # (score_file names the model that read it: the
+        res.model = res.model or route        # route's, or its one-plane model)
     return out
 
 

@@ -102,16 +102,20 @@ def _numeric(chunk: pd.DataFrame, path: Path, first_row: int) -> pd.DataFrame:
 
 
 def probe_planes(path: str | Path, columns: dict[str, str] | None = None) -> int:
-    """Probe planes a vibration CSV file holds by its header: 2 when it has the second plane's
-    ``x2`` and ``y2`` columns (under their names in ``columns``), else 1 (also for a file
-    that cannot be read: reading its windows says why)."""
+    """Probe planes a vibration CSV file is meant to hold, by its header: 2 when it has a
+    column of the second plane (``x2`` or ``y2``, under their names in ``columns``) or
+    ``columns`` maps one to another name, else 1 (also for a file that cannot be read:
+    reading its windows says why).  A file with only one of the two, or a mapping naming a
+    column the file lacks, counts as 2, so that reading it names what is missing."""
     cols = {**parse_column_map(None), **(columns or {})}
+    if any(cols[r] != r for r in SECOND_PLANE_ROLES):    # mapped to a column of the file's
+        return 2
     try:
         header = pd.read_csv(path, nrows=0, skipinitialspace=True)
     except (OSError, ValueError, UnicodeDecodeError, pd.errors.ParserError):
         return 1
     names = {str(c).strip() for c in header.columns}
-    return 2 if all(cols[r] in names for r in SECOND_PLANE_ROLES) else 1
+    return 2 if any(cols[r] in names for r in SECOND_PLANE_ROLES) else 1
 
 
 def read_windows(path: str | Path, *, columns: dict[str, str] | None = None,

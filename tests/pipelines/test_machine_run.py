@@ -283,7 +283,7 @@ def test_a_two_probe_machine_run_scores_each_file_with_the_planes_it_holds(tmp_p
     sm = load_scoring_model(out / "model")
     one = sm.one_plane
     assert sm.planes == 2 and one is not None and one.planes == 1
-    assert one.probes == ("disk", "left") and one.default_probe == "disk"
+    assert one.probes == sm.probes == ("disk", "left") and one.default_probe == "disk"
     assert {"probe_disk", "probe_left", "probe_right"} <= set(one.model.feature_names_in_)
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["models"]["feature_one_plane"]["other_probe"]["probe"] == "left"
@@ -302,6 +302,8 @@ def test_a_two_probe_machine_run_scores_each_file_with_the_planes_it_holds(tmp_p
     write_record_csv(left, test.time, sig[2], sig[3])
     res = score_file(sm, both, rpm=speed)
     assert res.ok and res.planes == 2 and res.model == str(out / "model")
+    with pytest.raises(ValueError, match="not a probe of machine"):
+        score_file(sm, both, rpm=speed, probe="right")      # it reads disk and left only
     seen = []                                               # what the one-plane model reads
     read = one.model.predict_proba
     monkeypatch.setattr(one.model, "predict_proba", lambda X: (seen.append(X), read(X))[1])

@@ -229,7 +229,7 @@ def test_nuisance_step_runs_alone_and_bounds_each_records_dprime(tiny_run, run_t
     assert "nuisance-searched" not in summary_table(metrics)
     run_pipeline(parse_run_config(run_table()), root, log=lines.append, progress=False)
 
-def test_a_two_plane_run_reads_both_probes_of_each_record_at_once(run_table, tmp_path):
+def test_a_two_plane_run_reads_both_probes_of_each_record_at_once(run_table, tmp_path, capsys):
     """features.probe = "disk+journal": one feature row per record with both planes' relative
     columns and their phasor ratios; d' over the four channels it reads; `score` reads a file
     of both planes (x2, y2) as the run read the record, and a file of one plane is one clear
@@ -293,6 +293,21 @@ def test_a_two_plane_run_reads_both_probes_of_each_record_at_once(run_table, tmp
     (both,) = score_files(tmp_path / "pair", [path], rpm=speed * 60,
                           columns={"x2": "journal_x", "y2": "journal_y"})
     assert both.ok and both.planes == 2 and Path(both.model).name == "model"
+    # a file meant as two planes that lacks one (or a mapping of a column it lacks) is the
+    # two-plane model's one clear error, not silently read as one plane
+    frame.drop(columns="journal_y").to_csv(path, index=False)
+    part = score_file(sm, path, rpm=speed * 60, columns={"x2": "journal_x"})
+    assert not part.ok and part.planes == 2 and "'y2'" in part.error
+    frame[["t", "x", "y"]].to_csv(path, index=False)
+    mapped = score_file(sm, path, rpm=speed * 60, columns={"x2": "jx", "y2": "jy"})
+    assert not mapped.ok and "'jx' (as x2)" in mapped.error
+    # the command line says which files its one-plane model read (not when given it alone)
+    capsys.readouterr()
+    assert main(["score", str(tmp_path / "pair"), str(path), "--rpm", str(speed * 60)]) == 0
+    assert "hold one probe plane (no x2, y2)" in capsys.readouterr().out
+    assert main(["score", str(tmp_path / "pair" / "model" / "one_plane"), str(path),
+                 "--rpm", str(speed * 60)]) == 0
+    assert "hold one probe plane" not in capsys.readouterr().out
     table["features"]["one_plane_model"] = False
     assert not parse_run_config(table).one_plane_model
     for bad in ("disk+disk", "disk+rotor", "disk+journal+disk"):
