@@ -293,19 +293,19 @@ def test_train_holdout_is_what_evaluate_scores(tmp_path, capsys, tiny_table, wri
 
 def _stage_choices(name: str) -> tuple[str, ...]:
     from rotorfault.features.wavelet import RULES
-    from rotorfault.pipelines.csv_io import PROBES
+    from rotorfault.pipelines.csv_io import PLANE_PAIRS, PROBES
     from rotorfault.simulate.fluid import FLUIDS
     from rotorfault.simulate.presets import preset_names
 
-    return {"preset": tuple(preset_names()), "fluid": tuple(sorted(FLUIDS)), "probe": PROBES,
-            "denoise": tuple(RULES)}[name]
+    return {"preset": tuple(preset_names()), "fluid": tuple(sorted(FLUIDS)),
+            "export probe": PROBES + PLANE_PAIRS, "denoise": tuple(RULES)}[name]
 
 
 @pytest.mark.parametrize(("argv", "choices"), [
     (["simulate", "--speed-rpm", "1", "--out", "x.csv", "--preset", "nope"], "preset"),
     (["simulate", "--preset", "lab", "--speed-rpm", "1", "--out", "x.csv", "--fluid", "mud"],
      "fluid"),
-    (["export-csv", "d", "--out", "o", "--probe", "z"], "probe"),
+    (["export-csv", "d", "--out", "o", "--probe", "z"], "export probe"),
     (["features", "d", "--out", "f.parquet", "--denoise", "hard"], "denoise"),
     (["train", "--data", "d", "--out", "m", "--denoise", "hard"], "denoise"),
 ])
