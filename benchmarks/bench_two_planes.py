@@ -40,6 +40,7 @@ from rotorfault.features.plane_ratios import SECOND_PLANE_PREFIX, plane_ratio_na
 from rotorfault.models import FeatureClassifier
 from rotorfault.models.persistence import load
 from rotorfault.models.training import feature_design, training_snrs
+from rotorfault.pipelines.score import ONE_PLANE_MODEL_DIR
 from rotorfault.simulate.dataset import Dataset, load_dataset
 
 VARIANTS = ("run", "disk", "both planes", "both planes + ratios")
@@ -82,8 +83,8 @@ def main(argv: list[str] | None = None) -> int:
                     help="test SNR in dB (repeatable; default 0, 10, 20 and clean)")
     args = ap.parse_args(argv)
     model_dir = args.run / "model"                 # the run's one-plane model, the reference
-    if (model_dir / "one_plane" / "card.json").exists():   # (a two-plane run holds it there)
-        model_dir = model_dir / "one_plane"
+    if (model_dir / ONE_PLANE_MODEL_DIR / "card.json").exists():   # (of a two-plane run)
+        model_dir = model_dir / ONE_PLANE_MODEL_DIR
     needed = [args.run / "data" / "train", args.run / "data" / "test", model_dir]
     if not all(p.exists() for p in needed):
         print(f"{args.run} is not a finished `rotorfault run` directory (run `make demo` "

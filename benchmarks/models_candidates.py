@@ -30,8 +30,8 @@ from models_data import DENOISE, TRAIN_SNR, cached_model, design, features, good
 from models_report import Report, Stages, exact
 from models_visibility import a90_at, visible
 
-from rotorfault.features.dataset import PROBE_CHANNELS, probe_pair
-from rotorfault.features.plane_ratios import SECOND_PLANE_PREFIX, plane_ratio_names
+from rotorfault.features.dataset import PRESET_PLANE_PAIR, PROBE_CHANNELS, probe_pair
+from rotorfault.features.plane_ratios import two_plane_names
 from rotorfault.features.table import relative_feature_names
 from rotorfault.models import FeatureClassifier
 from rotorfault.models.visibility import VISIBLE_DPRIME
@@ -53,7 +53,7 @@ PLANE_ORDERS = ("0p5x", "1x", "2x", "3x")
 #: Noise draws per training record of the augmentation variant.
 NOISE_DRAWS = 3
 #: The two planes the two-plane variant reads at once (the run's, when it reads two).
-PAIR = RUN.probe if probe_pair(RUN.probe) else "disk+journal"
+PAIR = RUN.probe if probe_pair(RUN.probe) else PRESET_PLANE_PAIR
 
 
 @dataclass(frozen=True)
@@ -131,9 +131,7 @@ def candidate_inputs(X_all: pd.DataFrame, columns: str, *, pair: bool = False
     if pair:
         if columns != "relative":
             raise ValueError(f"a two-plane candidate takes the relative columns, not {columns!r}")
-        relative = relative_feature_names()
-        return X_all[relative + [SECOND_PLANE_PREFIX + c for c in relative]
-                     + plane_ratio_names() + ["fluid"]]
+        return X_all[two_plane_names(relative_feature_names()) + ["fluid"]]
     if columns == "all":
         return X_all
     base = X_all[relative_feature_names() + ["fluid"]]

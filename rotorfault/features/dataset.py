@@ -20,6 +20,8 @@ SPEED_SOURCES = ("keyphasor", "estimate")
 
 #: Joins two probe names into a two-plane probe (``"disk+journal"``: both planes read at once).
 PAIR_SEPARATOR = "+"
+#: The presets' two planes read at once.
+PRESET_PLANE_PAIR = PAIR_SEPARATOR.join(PROBE_CHANNELS)
 
 
 def probe_pair(probe: str) -> tuple[str, str] | None:

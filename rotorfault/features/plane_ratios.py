@@ -54,6 +54,18 @@ def plane_ratio_names(orders=PLANE_RATIO_ORDERS) -> list[str]:
             for part in ("logmag", "cos", "sin")]
 
 
+def two_plane_names(names) -> list[str]:
+    """The columns of a two-plane table (:func:`two_plane_features`) that a one-plane column
+    set ``names`` makes: those of the first plane, of the second (prefixed
+    :data:`SECOND_PLANE_PREFIX`), then the ratios (:func:`plane_ratio_names`).
+
+    >>> two_plane_names(["x_ratio_2x"])[:2]
+    ['x_ratio_2x', 'plane2_x_ratio_2x']
+    """
+    names = list(names)
+    return names + [SECOND_PLANE_PREFIX + n for n in names] + plane_ratio_names()
+
+
 def _check_orders(orders) -> tuple[float, ...]:
     try:
         out = tuple(float(o) for o in orders)
@@ -181,4 +193,4 @@ def two_plane_features(signals, fs: float, speed, denoise=None) -> pd.DataFrame:
 
 
 __all__ = ["PLANE_RATIO_ORDERS", "SECOND_PLANE_PREFIX", "plane_ratio_features",
-           "plane_ratio_names", "two_plane_features"]
+           "plane_ratio_names", "two_plane_features", "two_plane_names"]

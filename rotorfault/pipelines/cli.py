@@ -129,6 +129,7 @@ def cmd_presets(args: argparse.Namespace) -> int:
 def cmd_export_csv(args: argparse.Namespace) -> int:
     import pandas as pd
 
+    from ..features.dataset import probe_pair
     from ..simulate.dataset import load_dataset
     from ..simulate.labels import LABELS
     from .csv_io import probe_xy, write_record_csv
@@ -144,7 +145,7 @@ def cmd_export_csv(args: argparse.Namespace) -> int:
         raise UsageError(f"--out {final}: directory {final.parent} does not exist")
     meta = ds.metadata
     good = meta[meta["good"]]
-    planes = args.probe.split("+")          # "disk+journal": x, y and x2, y2
+    planes = probe_pair(args.probe) or (args.probe,)   # "disk+journal": x, y and x2, y2
     if args.probe == "housing":
         good = good[good["housing_free"]]
         print(f"--probe housing: exporting the {len(good)} records with a free (loose) "

@@ -8,12 +8,13 @@ from pathlib import Path
 import numpy as np
 
 from .._files import atomic_write
+from ..features.dataset import PRESET_PLANE_PAIR
 from ..simulate.records import CHANNELS
 
 #: Probe planes a CSV can be taken from.
 PROBES = ("disk", "journal", "housing")
 #: The two planes a two-plane CSV holds (``x, y`` of the first, ``x2, y2`` of the second).
-PLANE_PAIRS = ("disk+journal",)
+PLANE_PAIRS = (PRESET_PLANE_PAIR,)
 
 
 def probe_xy(signals: np.ndarray, probe: str, channels=CHANNELS) -> tuple[np.ndarray, np.ndarray]:

@@ -38,7 +38,7 @@ import pandas as pd
 from .. import __version__
 from .._files import atomic_write
 from ..features.dataset import PROBE_CHANNELS, dataset_features, one_plane_rows, probe_pair
-from ..features.plane_ratios import SECOND_PLANE_PREFIX, plane_ratio_names
+from ..features.plane_ratios import two_plane_names
 from ..features.table import relative_feature_names
 from ..models.importance import feature_ranking
 from ..models.persistence import load, save
@@ -162,8 +162,7 @@ def _model_columns(cfg: RunConfig, *, one_plane: bool = False) -> list[str] | No
         return None
     relative = relative_feature_names()
     if probe_pair(cfg.probe) and not one_plane:   # both planes' columns and their ratios
-        return (relative + [SECOND_PLANE_PREFIX + c for c in relative] + plane_ratio_names()
-                + ["fluid"])
+        return two_plane_names(relative) + ["fluid"]
     return relative + ["fluid"]
 
 
@@ -356,25 +355,23 @@ def run_pipeline(config: str | Path | RunConfig | None = None, out: str | Path |
                 table = pd.read_parquet(feature_paths[variant])
                 model, info = train_feature_model(train, features=table, seed=cfg.seed,
                                                   columns=columns, **cfg.feature_params)
-                info.update(snr_range=list(cfg.train_snr_db) if cfg.train_snr_db else None,
-                            denoise=variants[variant], probe=cfg.probe, columns=cfg.columns,
-                            **_machine_card(cfg, planes_read=True))
+                info.update(_feature_card(cfg, denoise=variants[variant], probe=cfg.probe))
                 save(model, mdir, data_fingerprint=info["data_fingerprint"],
                      extra={"trained_on": info})
-                if variant == "raw" and cfg.one_plane_model:
-                    _fit_one_plane(cfg, train, table, mdir / ONE_PLANE_MODEL_DIR)
-            inputs = [keys[f"features_{variant}"], cfg.section("feature"), columns,
-                      {"one_plane_model": cfg.one_plane_model} if variant == "raw" else {}]
-        outputs = [mdir / "card.json"] + ([mdir / ONE_PLANE_MODEL_DIR / "card.json"]
-                                          if name == "feature" and cfg.one_plane_model else [])
-        keys[f"train_{name}"] = cache.run(f"train_{name}", inputs, outputs, fit)
+            inputs = [keys[f"features_{variant}"], cfg.section("feature"), columns]
+        keys[f"train_{name}"] = cache.run(f"train_{name}", inputs, [mdir / "card.json"], fit)
+    if cfg.one_plane_model:      # the two-plane model's one-plane model, inside its directory
+        one_dir = model_dirs["feature"] / ONE_PLANE_MODEL_DIR
+        keys["train_feature_one_plane"] = cache.run(
+            "train_feature_one_plane", [keys["train_feature"], _model_columns(cfg, one_plane=True)],
+            [one_dir / "card.json"],
+            lambda: _fit_one_plane(cfg, train, pd.read_parquet(feature_paths["raw"]), one_dir))
 
     # 4. evaluate on the held-out test set ----------------------------------------------------
     evals: dict[str, dict] = {}
     eval_dirs = dict(model_dirs)
     if cfg.one_plane_model:
         eval_dirs["feature_one_plane"] = model_dirs["feature"] / ONE_PLANE_MODEL_DIR
-        keys["train_feature_one_plane"] = keys["train_feature"]
     for name, mdir in eval_dirs.items():
         path = root / "eval" / f"{name}.json"
 
@@ -407,8 +404,8 @@ def run_pipeline(config: str | Path | RunConfig | None = None, out: str | Path |
     one_plane = cfg.one_plane_model          # a two-plane model's d' search: its one-plane model
     nuisance = run_nuisance(cfg.nuisance, root, cache, test,
                             eval_dirs["feature_one_plane" if one_plane else "feature"],
-                            [keys["train_feature"], keys["generate_test"]],
-                            _single_plane(cfg.probe) if one_plane else _eval_probe(cfg), bar)
+                            [keys["train_feature_one_plane" if one_plane else "train_feature"],
+                             keys["generate_test"]], _single_plane(_eval_probe(cfg)), bar)
 
     # 4b. the transient model, when the config has a [transient] section ---------------------
     transient = None
@@ -507,11 +504,16 @@ def _fit_one_plane(cfg: RunConfig, train: Dataset, table: pd.DataFrame, mdir: Pa
     model, info = train_feature_model(train, features=one_plane_rows(table, cfg.probe),
                                       seed=cfg.seed, columns=_model_columns(cfg, one_plane=True),
                                       **cfg.feature_params)
-    card = _machine_card(cfg, planes_read=True)      # it knows the two planes it read
-    info.update(snr_range=list(cfg.train_snr_db) if cfg.train_snr_db else None, denoise=None,
-                probe="all" if _is_machine(cfg) else "both", columns=cfg.columns,
-                planes_of=cfg.probe, **card)
+    info.update(_feature_card(cfg, denoise=None, probe="all" if _is_machine(cfg) else "both"),
+                planes_of=cfg.probe)                  # it knows the two planes it read
     save(model, mdir, data_fingerprint=info["data_fingerprint"], extra={"trained_on": info})
+
+
+def _feature_card(cfg: RunConfig, *, denoise: str | None, probe: str) -> dict[str, Any]:
+    """What a run's feature model's card records of its training (its ``trained_on``)."""
+    return {"snr_range": list(cfg.train_snr_db) if cfg.train_snr_db else None,
+            "denoise": denoise, "probe": probe, "columns": cfg.columns,
+            **_machine_card(cfg, planes_read=True)}
 
 
 def _top_features(model, test: Dataset, cfg: RunConfig) -> dict[str, list]:

@@ -11,7 +11,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from ..features.dataset import PAIR_SEPARATOR, PROBE_CHANNELS, probe_pair
+from ..features.dataset import PRESET_PLANE_PAIR, PROBE_CHANNELS, probe_pair
 from ..features.wavelet import RULES
 from ..simulate.config import ConfigError, GenerationConfig, parse_config
 from ..simulate.machine_config import parse_machine_generation
@@ -22,7 +22,7 @@ from ..simulate.nuisance_visibility import MEASURES, OTHER_FAULTS
 #: Models ``run`` can train.
 MODELS = ("feature", "cnn")
 #: Probe planes the feature models learn from ("both": every record from each plane).
-PROBES = (*PROBE_CHANNELS, "both", "disk+journal")
+PROBES = (*PROBE_CHANNELS, "both", PRESET_PLANE_PAIR)
 #: Feature column sets: every column, or the machine-independent subset.
 COLUMN_SETS = ("relative", "all")
 
@@ -228,7 +228,8 @@ def parse_run_config(raw: dict[str, Any], *, source: str = "<table>",
     if not isinstance(clean_copy, bool):
         raise ConfigError(f"features.train_clean_copy={clean_copy!r} must be true or false")
     draws = _int("features.train_snr_draws", feat.get("train_snr_draws", 1), 1)
-    pair = PAIR_SEPARATOR in str(probe)
+    pair = (_probe_pair_of(probe, machine) if machine is not None and probe not in probes
+            else probe_pair(probe) is not None and machine is None)   # two planes at once
     one_plane = feat.get("one_plane_model", pair)
     if not isinstance(one_plane, bool):
         raise ConfigError(f"features.one_plane_model={one_plane!r} must be true or false")

@@ -216,9 +216,6 @@ def load_scoring_model(path: str | Path) -> ScoringModel:
     """
     card = read_card(path)
     model = load(path)
-    one_plane = None
-    if (Path(path) / ONE_PLANE_MODEL_DIR / "card.json").exists():
-        one_plane = load_scoring_model(Path(path) / ONE_PLANE_MODEL_DIR)
     if not isinstance(model, FeatureClassifier):
         raise ModelFileError(f"{path}: a {type(model).__name__} reads the waveforms of several "
                              "probes; scoring one probe's x/y files needs a feature model "
@@ -230,6 +227,9 @@ def load_scoring_model(path: str | Path) -> ScoringModel:
         pair = probe_pair(info.get("probe"))
     except ValueError as err:
         raise ModelFileError(f"{path}: its card's probe: {err}") from None
+    one_plane = None
+    if pair and (Path(path) / ONE_PLANE_MODEL_DIR / "card.json").exists():
+        one_plane = load_scoring_model(Path(path) / ONE_PLANE_MODEL_DIR)
     return ScoringModel(model=model,
                         record_s=float(info.get("record_duration_s") or DEFAULT_RECORD_S),
                         min_revolutions=float(info.get("min_revolutions")
@@ -240,7 +240,7 @@ def load_scoring_model(path: str | Path) -> ScoringModel:
                         probes=tuple(info.get("probes") or ()),
                         default_probe=info.get("default_probe"),
                         kind=str(card.get("kind", "steady")), planes=2 if pair else 1,
-                        one_plane=one_plane if pair else None)
+                        one_plane=one_plane)
 
 
 def _check_options(rpm, fs, units, fluid, max_windows) -> None:

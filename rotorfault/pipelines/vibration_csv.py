@@ -107,15 +107,30 @@ def probe_planes(path: str | Path, columns: dict[str, str] | None = None) -> int
     ``columns`` maps one to another name, else 1 (also for a file that cannot be read:
     reading its windows says why).  A file with only one of the two, or a mapping naming a
     column the file lacks, counts as 2, so that reading it names what is missing."""
-    cols = {**parse_column_map(None), **(columns or {})}
+    cols = _role_columns(columns)
     if any(cols[r] != r for r in SECOND_PLANE_ROLES):    # mapped to a column of the file's
         return 2
     try:
-        header = pd.read_csv(path, nrows=0, skipinitialspace=True)
-    except (OSError, ValueError, UnicodeDecodeError, pd.errors.ParserError):
+        names = {c.strip() for c in _header(Path(path))}
+    except (OSError, VibrationFileError):
         return 1
-    names = {str(c).strip() for c in header.columns}
     return 2 if any(cols[r] in names for r in SECOND_PLANE_ROLES) else 1
+
+
+def _role_columns(columns: dict[str, str] | None) -> dict[str, str]:
+    """Role -> column name: ``columns`` over the defaults (an unnamed role keeps its own)."""
+    return {**parse_column_map(None), **(columns or {})}
+
+
+def _header(path: Path) -> list[str]:
+    """The column names of a CSV file's header row, as written; VibrationFileError when it
+    cannot be read as CSV."""
+    try:
+        header = pd.read_csv(path, nrows=0, skipinitialspace=True)
+    except (pd.errors.EmptyDataError, pd.errors.ParserError, UnicodeDecodeError) as exc:
+        raise VibrationFileError(f"{path}: not a readable CSV file ({str(exc).splitlines()[0]})"
+                                 ) from None
+    return [str(c) for c in header.columns]
 
 
 def read_windows(path: str | Path, *, columns: dict[str, str] | None = None,
@@ -155,7 +170,7 @@ def read_windows(path: str | Path, *, columns: dict[str, str] | None = None,
     Window
     """
     path = Path(path)
-    cols = {**parse_column_map(None), **(columns or {})}     # unnamed roles: their default
+    cols = _role_columns(columns)
     if units not in UNITS:
         raise ValueError(f"unknown units {units!r}; valid: {', '.join(UNITS)}")
     if fs is not None and not (np.isfinite(fs) and fs > 0):
@@ -168,12 +183,7 @@ def read_windows(path: str | Path, *, columns: dict[str, str] | None = None,
         raise VibrationFileError(f"{path}: no such file")
     if path.stat().st_size == 0:
         raise VibrationFileError(f"{path}: the file is empty")
-    try:
-        header = pd.read_csv(path, nrows=0, skipinitialspace=True)
-    except (pd.errors.EmptyDataError, pd.errors.ParserError, UnicodeDecodeError) as exc:
-        raise VibrationFileError(f"{path}: not a readable CSV file ({str(exc).splitlines()[0]})"
-                                 ) from None
-    raw_names = [str(c) for c in header.columns]
+    raw_names = _header(path)
     names = [c.strip() for c in raw_names]
     need = ["x", "y"] + (list(SECOND_PLANE_ROLES) if planes == 2 else []) + (
         [] if fs is not None else ["t"])

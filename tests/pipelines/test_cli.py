@@ -95,7 +95,7 @@ def test_generate_then_export_csv_round_trip(tmp_path, capsys, tiny_table, write
     two = pd.read_csv(tmp_path / "two" / first["file"])
     assert list(two.columns) == ["t", "x", "y", "x2", "y2", "keyphasor"]
     channels = list(ds.channels)
-    for col, ch in (("x", "disk_x"), ("x2", "journal_x"), ("y2", "journal_y")):
+    for col, ch in (("x", "disk_x"), ("y", "disk_y"), ("x2", "journal_x"), ("y2", "journal_y")):
         np.testing.assert_allclose(two[col], sig[channels.index(ch)], rtol=1e-7, atol=1e-15)
     assert pd.read_csv(tmp_path / "two" / "labels.csv")["probe"].iloc[0] == "disk+journal"
 
