@@ -58,10 +58,11 @@ def score_records(model_path: str, records, snrs) -> pd.DataFrame:
             for snr in snrs:
                 path = csv
                 if snr is not None:
-                    xy = add_measurement_noise(table[:, 1:3].T, snr,
+                    xy = add_measurement_noise(table[:, 1:5].T, snr,   # one plane or two
                                                np.random.default_rng([k, int(round(snr))]))
                     path = Path(tmp) / f"{csv.stem}_{snr:g}.csv"
-                    write_record_csv(path, table[:, 0], *xy)
+                    write_record_csv(path, table[:, 0], *xy[:2],
+                                     second_plane=tuple(xy[2:4]) if len(xy) == 4 else None)
                 res = score_file(model, path, rpm=float(truth["rpm"]), evidence=0)
                 if not res.ok:
                     print(f"{csv.name}: {res.error}", file=sys.stderr)

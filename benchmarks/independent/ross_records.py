@@ -49,8 +49,8 @@ GROUPS = ("unbalance", "crack", "rub", "crack+rub")
 
 
 def build_rotor(desc: dict, max_element_m: float = 0.05):
-    """The ROSS rotor of a description; returns (rotor, node of each disk by name, probe
-    node, node positions)."""
+    """The ROSS rotor of a description; returns (rotor, node of each disk by name, the node
+    of each probe in the description's order, node positions)."""
     import ross as rs
 
     mat = desc["material"]
@@ -116,7 +116,7 @@ def build_rotor(desc: dict, max_element_m: float = 0.05):
         else:
             bearings.append(rs.BearingElement(n=node_of(b["position"]), **coef))
     rotor = rs.Rotor(shaft, disks, bearings, point_mass_elements=masses)
-    return rotor, disk_nodes, node_of(desc["probe"][0]["position"]), nodes
+    return rotor, disk_nodes, [node_of(p["position"]) for p in desc["probe"]], nodes
 
 
 def _ramp(t: np.ndarray) -> np.ndarray:
@@ -134,10 +134,10 @@ def _span(rng, value, log=False):
     return float(value)
 
 
-def simulate_record(desc, rotor, disk_nodes, probe, nodes, rid: int, seed: int,
+def simulate_record(desc, rotor, disk_nodes, probes, nodes, rid: int, seed: int,
                     weightless: bool = False) -> tuple:
-    """One record: (signals (2, n) or None, labels and parameters); ``weightless``: no
-    gravity whatever the description says."""
+    """One record: (signals (2 per probe node of ``probes``, n) or None, labels and
+    parameters); ``weightless``: no gravity whatever the description says."""
     from ross.faults import Crack, Rubbing
 
     rng = np.random.default_rng([seed, rid])
@@ -208,7 +208,7 @@ def simulate_record(desc, rotor, disk_nodes, probe, nodes, rid: int, seed: int,
         res = rotor.run_time_response(speed=w, F=force.T, t=t, method="newmark",
                                       model_reduction={"num_modes": 16}, **kw)
     keep = slice(int(round(SETTLE_S * FS_SIM)), None, int(FS_SIM / FS_OUT))
-    xy = np.stack([res.yout[keep, per * probe], res.yout[keep, per * probe + 1]])
+    xy = np.stack([res.yout[keep, per * p + d] for p in probes for d in (0, 1)])
     if not np.all(np.isfinite(xy)):
         return None, info
     if rub:
@@ -225,13 +225,19 @@ def main(argv=None) -> int:
     p.add_argument("--n", type=int, default=80, help="records (default 80, 20 per group)")
     p.add_argument("--start", type=int, default=0, help="first record id (default 0)")
     p.add_argument("--seed", type=int, default=2026)
+    p.add_argument("--two-probes", action="store_true",
+                   help="write the first two probes of the description (t,x,y,x2,y2), as a "
+                        "two-plane model reads them; default the first probe (t,x,y)")
     p.add_argument("--weightless", action="store_true",
                    help="leave the weight out (as ROSS's own run_rubbing does): a stator on the "
                         "bearing centre line then sits around the orbit, not below it")
     args = p.parse_args(argv)
     warnings.filterwarnings("ignore")
     desc = tomllib.loads(Path(args.machine).read_text())
-    rotor, disk_nodes, probe, nodes = build_rotor(desc)
+    rotor, disk_nodes, probe_nodes, nodes = build_rotor(desc)
+    if args.two_probes and len(probe_nodes) < 2:
+        raise SystemExit(f"{args.machine}: --two-probes needs a description with two probes")
+    probes = probe_nodes[:2] if args.two_probes else probe_nodes[:1]
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     for rid in range(args.start, args.start + args.n):
@@ -239,7 +245,7 @@ def main(argv=None) -> int:
         if stem.with_suffix(".json").exists():
             continue                                    # resumable
         try:
-            xy, info = simulate_record(desc, rotor, disk_nodes, probe, nodes, rid, args.seed,
+            xy, info = simulate_record(desc, rotor, disk_nodes, probes, nodes, rid, args.seed,
                                        args.weightless)
         except Warning as exc:          # ROSS's Newmark iteration did not converge
             xy, info = None, {"record": rid, "group": GROUPS[rid % len(GROUPS)],
@@ -248,7 +254,8 @@ def main(argv=None) -> int:
         if xy is not None:
             t = np.arange(xy.shape[1]) / FS_OUT
             tmp = stem.with_suffix(".csv.tmp")
-            np.savetxt(tmp, np.column_stack([t, xy.T]), delimiter=",", header="t,x,y",
+            np.savetxt(tmp, np.column_stack([t, xy.T]), delimiter=",",
+                       header="t,x,y" + (",x2,y2" if len(probes) == 2 else ""),
                        comments="", fmt="%.9e")
             tmp.replace(stem.with_suffix(".csv"))
         stem.with_suffix(".json").write_text(json.dumps(info))
