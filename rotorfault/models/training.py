@@ -327,10 +327,18 @@ def evaluate_model(model: FeatureClassifier | str | Path, data: str | Path | Dat
             measures["visibility_orbit"] = fault_dprime_orbit
         if has_locked_visibility(meta, channels):   # only the lines locked to the shaft
             measures["visibility_locked"] = fault_dprime_locked
+        # where the shortfall sits: by preset (or machine), and by whether the record's
+        # unbalance is fault grade (a large 1X raises the noise of a record at a given SNR
+        # and, on a nonlinear support or against a stator, the harmonics of a fault-free rotor)
+        vis_groups = {"preset": meta["preset"].to_numpy()}
+        if "unbalance" in names:
+            vis_groups["unbalance"] = np.where(Y[:, names.index("unbalance")] == 1,
+                                               "fault grade", "within grade")
         for key, measure in measures.items():
             dprime = {f: measure(meta, f, snr, channels=channels)
                       for f in VISIBILITY_FAULTS if f in names}
-            report[key] = {**visibility_report(Y, pred, names, dprime, snr),
+            report[key] = {**visibility_report(Y, pred, names, dprime, snr,
+                                               groups=vis_groups),
                            "channels": list(channels)}
     return report
 

@@ -290,7 +290,8 @@ def _records(curve: pd.DataFrame) -> list[dict[str, float | int | None]]:
 def visibility_report(Y_true: ArrayLike, Y_pred: ArrayLike, label_names: Sequence[str],
                       dprime: Mapping[str, ArrayLike], snr_db: ArrayLike, *,
                       edges: Sequence[float] = DPRIME_EDGES,
-                      threshold: float = VISIBLE_DPRIME) -> dict:
+                      threshold: float = VISIBLE_DPRIME,
+                      groups: Mapping[str, ArrayLike] | None = None) -> dict:
     """PoD curves, a90, false alarms and exact match over visible records.
 
     Parameters
@@ -306,6 +307,9 @@ def visibility_report(Y_true: ArrayLike, Y_pred: ArrayLike, label_names: Sequenc
         The row's SNR (dB; ``inf``: clean).
     edges, threshold
         d' bins (:data:`DPRIME_EDGES`) and the visibility threshold (:data:`VISIBLE_DPRIME`).
+    groups : mapping name -> array_like of shape (n,), optional
+        A grouping of the rows (e.g. the preset, whether the record's unbalance is fault
+        grade): the exact match over visible records is also reported inside each group.
 
     Returns
     -------
@@ -320,8 +324,11 @@ def visibility_report(Y_true: ArrayLike, Y_pred: ArrayLike, label_names: Sequenc
         :func:`blind_bin_check`);
         ``exact_match_visible`` (:func:`exact_match_visible`), ``share_visible`` (SNR key ->
         share of rows whose present faults are all visible), ``dprime_edges`` and
-        ``visible_dprime``.  PoD curves and false alarms are over the noisy rows (the test
-        SNRs together); clean rows count in the exact match only.
+        ``visible_dprime``; with ``groups``, ``exact_match_visible_by``: group name -> group
+        value -> :func:`exact_match_visible` over that group's rows (where the shortfall
+        sits: the model or the physics of a kind of record).  PoD curves and false alarms are
+        over the noisy rows (the test SNRs together); clean rows count in the exact match
+        only.
     """
     yt, yp = np.asarray(Y_true), np.asarray(Y_pred)
     names = list(label_names)
@@ -338,6 +345,12 @@ def visibility_report(Y_true: ArrayLike, Y_pred: ArrayLike, label_names: Sequenc
         raise ValueError(f"dprime must map some of {', '.join(names)} to arrays "
                          f"(unknown: {', '.join(unknown)})")
     _check_edges(edges)
+    group_values = {}
+    for gname, values in (groups or {}).items():
+        arr = np.asarray(values, dtype=object)
+        if arr.shape != (n,):
+            raise ValueError(f"groups[{gname!r}] must have shape ({n},), got {arr.shape}")
+        group_values[str(gname)] = arr.astype(str)
     noisy = np.isfinite(snr)
     keys = _snr_keys(snr)
     vis_labels = [lab for lab in names if lab in dprime]
@@ -380,11 +393,19 @@ def visibility_report(Y_true: ArrayLike, Y_pred: ArrayLike, label_names: Sequenc
     visible = np.all((present == 0) | (np.nan_to_num(dmat, nan=-1.0) >= threshold), axis=1)
     share = {key: float(visible[keys == key].mean())
              for key in sorted(set(keys), key=_key_order)}
-    return {"labels": labels,
-            "exact_match_visible": exact_match_visible(yt, yp, present, dmat, snr,
-                                                       threshold=threshold),
-            "share_visible": share, "dprime_edges": [float(e) for e in edges],
-            "visible_dprime": float(threshold)}
+    out = {"labels": labels,
+           "exact_match_visible": exact_match_visible(yt, yp, present, dmat, snr,
+                                                      threshold=threshold),
+           "share_visible": share, "dprime_edges": [float(e) for e in edges],
+           "visible_dprime": float(threshold)}
+    if group_values:
+        out["exact_match_visible_by"] = {
+            gname: {value: exact_match_visible(yt[arr == value], yp[arr == value],
+                                               present[arr == value], dmat[arr == value],
+                                               snr[arr == value], threshold=threshold)
+                    for value in sorted(set(arr))}
+            for gname, arr in group_values.items()}
+    return out
 
 
 def blind_bin_check(label_report: Mapping, *, n_sigma: float = 3.0) -> dict[str, float | bool]:

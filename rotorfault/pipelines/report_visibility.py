@@ -44,6 +44,18 @@ def validate_visibility(where: str, vis) -> None:
     for key, row in vis["exact_match_visible"].items():
         _snr_position(f"{where}['exact_match_visible']", key)
         _require(f"{where}['exact_match_visible'][{key!r}]", row, ("exact_match", "n"))
+    by = vis.get("exact_match_visible_by")
+    if by is None:
+        return
+    _check_kind(f"{where}['exact_match_visible_by']", by, Mapping)
+    for gname, values in by.items():
+        _check_kind(f"{where}['exact_match_visible_by'][{gname!r}]", values, Mapping)
+        for value, snrs in values.items():
+            at = f"{where}['exact_match_visible_by'][{gname!r}][{value!r}]"
+            _check_kind(at, snrs, Mapping)
+            for key, row in snrs.items():
+                _snr_position(at, key)
+                _require(f"{at}[{key!r}]", row, ("exact_match", "n"))
 
 
 #: Keys of each fault's row of ``visibility_nuisance`` (:func:`~rotorfault.models.
@@ -141,8 +153,40 @@ def visibility_section(metrics: Mapping) -> str:
         f"&ge; {threshold:g} (records with none of them included), against over all records.")
     return (note + _pod_figure(models, labels) + _label_table(models, labels)
             + "<h3>Exact match over visible records</h3>" + em_note + _snr_table(models)
-            + _orbit_section(metrics, labels) + _locked_section(metrics, labels)
-            + _nuisance_section(metrics))
+            + _group_section(models) + _orbit_section(metrics, labels)
+            + _locked_section(metrics, labels) + _nuisance_section(metrics))
+
+
+#: Titles of the groupings of ``exact_match_visible_by`` the report knows (others by name).
+_GROUP_TITLES = {"preset": "preset", "unbalance": "unbalance"}
+
+
+def _group_section(models: Mapping) -> str:
+    """Exact match over the visible records inside each group of each model's
+    ``exact_match_visible_by`` (by preset, by fault-grade unbalance): the kinds of record
+    where the visible shortfall sits; empty where no model has groups."""
+    grouped = {m: model["visibility"]["exact_match_visible_by"] for m, model in models.items()
+               if model["visibility"].get("exact_match_visible_by")}
+    if not grouped:
+        return ""
+    keys = sorted({k for by in grouped.values() for values in by.values()
+                   for snrs in values.values() for k in snrs},
+                  key=lambda k: _snr_position("", k))
+    head = ["model", "group", ""] + [k if k == "clean" else f"{k} dB" for k in keys]
+    rows = []
+    for mname, by in grouped.items():
+        for gname, values in by.items():
+            for value, snrs in values.items():
+                rows.append([_esc(mname), _esc(_GROUP_TITLES.get(gname, gname)), _esc(value)]
+                            + [f"{_num(snrs[k]['exact_match'])} <small>(n "
+                               f"{_int(snrs[k]['n'])})</small>" if k in snrs else "&ndash;"
+                               for k in keys])
+    note = _note(
+        "The same exact match over visible records inside each kind of record: by preset "
+        "(or machine), and by whether the record's unbalance is fault grade. A fault-grade "
+        "unbalance makes a large 1X: at a given SNR the noise is larger in proportion, and on "
+        "an oil film or against a stator a fault-free rotor then makes harmonics of its own.")
+    return "<h3>Visible records by kind</h3>" + note + _table(head, rows)
 
 
 def _nuisance_section(metrics: Mapping) -> str:

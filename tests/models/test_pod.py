@@ -163,6 +163,36 @@ def test_exact_match_visible_keeps_the_records_whose_faults_all_show():
     assert len(table) == 2 * (len(DPRIME_EDGES) - 1)
 
 
+def test_exact_match_visible_by_group_is_the_same_measure_inside_each_group():
+    rng = np.random.default_rng(3)
+    n = 200
+    Y = rng.integers(0, 2, (n, 4))
+    P = np.where(rng.random((n, 4)) < 0.8, Y, 1 - Y)
+    crack = np.where(Y[:, 1] == 1, rng.uniform(0, 40, n), np.nan)
+    rub = np.where(Y[:, 2] == 1, rng.uniform(0, 40, n), np.nan)
+    snr = rng.choice([0.0, 10.0, np.inf], n)
+    preset = rng.choice(["lab", "seed001"], n)
+    unbalance = np.where(Y[:, 0] == 1, "fault grade", "within grade")
+    rep = visibility_report(Y, P, LABELS, {"crack": crack, "rub": rub}, snr,
+                            groups={"preset": preset, "unbalance": unbalance})
+    by = rep["exact_match_visible_by"]
+    assert set(by) == {"preset", "unbalance"}
+    assert set(by["unbalance"]) == {"fault grade", "within grade"}
+    for gname, values in (("preset", preset), ("unbalance", unbalance)):
+        for value, snrs in by[gname].items():
+            sel = values == value
+            assert snrs == exact_match_visible(Y[sel], P[sel], Y[sel][:, 1:3],
+                                               np.column_stack([crack, rub])[sel], snr[sel])
+        # the groups split the visible records: their counts add up to the whole
+        for key, row in rep["exact_match_visible"].items():
+            parts = [snrs[key] for snrs in by[gname].values() if key in snrs]
+            assert sum(r["n"] for r in parts) == row["n"]
+            hits = sum(r["n"] * r["exact_match"] for r in parts if r["n"])
+            assert hits == pytest.approx(row["n"] * row["exact_match"])
+    assert "exact_match_visible_by" not in visibility_report(
+        Y, P, LABELS, {"crack": crack, "rub": rub}, snr)
+
+
 @pytest.mark.parametrize("call, message", [
     (lambda: pod_curve([1.0, np.nan], [1, 0]), "without NaN"),
     (lambda: pod_curve([1.0], [2]), "0/1"),
@@ -180,6 +210,9 @@ def test_exact_match_visible_keeps_the_records_whose_faults_all_show():
                                [np.nan]), "snr_db"),
     (lambda: visibility_report([[0, 1, 0]], [[0, 1, 0]], LABELS, {"crack": [1.0]}, [0.0]),
      "shape"),
+    (lambda: visibility_report([[0, 1, 0, 0]], [[0, 1, 0, 0]], LABELS, {"crack": [1.0]},
+                               [0.0], groups={"preset": ["lab", "lab"]}),
+     r"groups\['preset'\] must have shape \(1,\)"),
     (lambda: blind_bin_check({"blind": {}}, n_sigma=0), "n_sigma"),
 ])
 def test_bad_arguments_are_clear_value_errors(call, message):

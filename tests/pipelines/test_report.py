@@ -247,6 +247,27 @@ def test_visibility_section_draws_the_pod_figure_and_its_tables(tmp_path):
     assert "7.7" in section and "never" in section            # a90 per label, or never
     assert "0.587" in section and "0.190" in section          # visible-only exact match, share
     assert "0.161" in section                                 # the CNN's false-alarm rate
+    assert "Visible records by kind" not in section           # no groups in these metrics
+
+
+def test_visibility_section_shows_the_visible_records_by_kind(tmp_path):
+    m = _metrics()
+    vis = _visibility()
+    vis["exact_match_visible_by"] = {
+        "preset": {"lab": {"10": {"exact_match": 0.823, "n": 40}},
+                   "seed001": {"10": {"exact_match": 0.556, "n": 20}}},
+        "unbalance": {"fault grade": {"10": {"exact_match": 0.443, "n": 25},
+                                      "clean": {"exact_match": 0.614, "n": 70}}}}
+    m["models"]["feature"]["visibility"] = vis
+    text = render_report(m, _examples(), tmp_path / "r.html").read_text(encoding="utf-8")
+    section = text.split('<h2 id="visibility">')[1].split("<h2 ")[0]
+    kinds = section.split("Visible records by kind")[1]
+    for cell in ("seed001", "0.556", "fault grade", "0.443", "0.614", "(n 25)"):
+        assert cell in kinds
+    # a malformed group names its key
+    vis["exact_match_visible_by"]["preset"]["lab"]["10"] = {"n": 40}
+    with pytest.raises(ValueError, match="'exact_match'"):
+        render_report(m, _examples(), tmp_path / "r2.html")
 
 
 def test_report_without_visibility_says_why(report):

@@ -101,6 +101,12 @@ def test_metrics_json_keeps_the_visibility_contract(tiny_run):
     for key, row in vis["exact_match_visible"].items():
         assert set(row) == {"exact_match", "n"} and 0 < row["n"] <= len(test.good)
         assert row["n"] == round(vis["share_visible"][key] * len(test.good))
+    # the same measure by preset and by fault-grade unbalance: the groups split the records
+    by = vis["exact_match_visible_by"]
+    assert set(by) == {"preset", "unbalance"} and set(by["preset"]) <= {"lab", "seed001"}
+    for values in by.values():
+        for key, row in vis["exact_match_visible"].items():
+            assert sum(snrs[key]["n"] for snrs in values.values() if key in snrs) == row["n"]
     # noise-free, every fault with an effect is visible; at 0 dB fewer than at 20 dB
     assert vis["share_visible"]["0"] <= vis["share_visible"]["20"] <= 1.0
     assert vis["channels"] == ["disk_x", "disk_y"]               # what the feature model reads
