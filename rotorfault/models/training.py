@@ -332,8 +332,11 @@ def evaluate_model(model: FeatureClassifier | str | Path, data: str | Path | Dat
         # and, on a nonlinear support or against a stator, the harmonics of a fault-free rotor)
         vis_groups = {"preset": meta["preset"].to_numpy()}
         if "unbalance" in names:
-            vis_groups["unbalance"] = np.where(Y[:, names.index("unbalance")] == 1,
-                                               "fault grade", "within grade")
+            grade = np.where(Y[:, names.index("unbalance")] == 1, "fault grade",
+                             "within grade")
+            vis_groups["unbalance"] = grade
+            vis_groups["preset_unbalance"] = np.char.add(
+                np.char.add(vis_groups["preset"].astype(str), ", "), grade)
         for key, measure in measures.items():
             dprime = {f: measure(meta, f, snr, channels=channels)
                       for f in VISIBILITY_FAULTS if f in names}

@@ -158,7 +158,8 @@ def visibility_section(metrics: Mapping) -> str:
 
 
 #: Titles of the groupings of ``exact_match_visible_by`` the report knows (others by name).
-_GROUP_TITLES = {"preset": "preset", "unbalance": "unbalance"}
+_GROUP_TITLES = {"preset": "preset", "unbalance": "unbalance",
+                 "preset_unbalance": "preset, unbalance"}
 
 
 def _group_section(models: Mapping) -> str:
@@ -183,9 +184,10 @@ def _group_section(models: Mapping) -> str:
                                for k in keys])
     note = _note(
         "The same exact match over visible records inside each kind of record: by preset "
-        "(or machine), and by whether the record's unbalance is fault grade. A fault-grade "
-        "unbalance makes a large 1X: at a given SNR the noise is larger in proportion, and on "
-        "an oil film or against a stator a fault-free rotor then makes harmonics of its own.")
+        "(or machine), by whether the record's unbalance is fault grade, and by both. A "
+        "fault-grade unbalance makes a large 1X: at a given SNR the noise is larger in "
+        "proportion, a crack under a whirl much larger than its sag hardly breathes, and on "
+        "an oil film or against a stator a fault-free rotor makes harmonics of its own.")
     return "<h3>Visible records by kind</h3>" + note + _table(head, rows)
 
 

@@ -103,7 +103,10 @@ def test_metrics_json_keeps_the_visibility_contract(tiny_run):
         assert row["n"] == round(vis["share_visible"][key] * len(test.good))
     # the same measure by preset and by fault-grade unbalance: the groups split the records
     by = vis["exact_match_visible_by"]
-    assert set(by) == {"preset", "unbalance"} and set(by["preset"]) <= {"lab", "seed001"}
+    assert set(by) == {"preset", "unbalance", "preset_unbalance"}
+    assert set(by["preset"]) <= {"lab", "seed001"}
+    assert set(by["preset_unbalance"]) <= {f"{p}, {g}" for p in by["preset"]
+                                           for g in ("fault grade", "within grade")}
     for values in by.values():
         for key, row in vis["exact_match_visible"].items():
             assert sum(snrs[key]["n"] for snrs in values.values() if key in snrs) == row["n"]
