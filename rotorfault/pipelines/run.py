@@ -61,7 +61,7 @@ from .score import ONE_PLANE_MODEL_DIR
 STEPS_FILE = "steps.json"
 #: Version of what each step writes; bump it when a step's code changes its output, so that
 #: existing run directories redo that step (the package version covers releases).
-STEP_SCHEMA = {"generate": 1, "features": 3, "train": 3, "evaluate": 11}  # 11: visible by group
+STEP_SCHEMA = {"generate": 1, "features": 3, "train": 3, "evaluate": 12}  # 12: visible by kind
 
 
 def _hash(obj: Any) -> str:
