@@ -181,6 +181,37 @@ def _mean_sd(values) -> str:
     return f"{v.mean():.3f} ± {sd:.3f}"
 
 
+def record_kinds(te_meta: pd.DataFrame, Y_te: np.ndarray) -> np.ndarray:
+    """Kind of each test record: its preset and whether its unbalance is fault grade (as the
+    run's ``exact_match_visible_by['preset_unbalance']``)."""
+    grade = np.where(Y_te[:, FAULT_LABELS.index("unbalance")] == 1, "fault grade",
+                     "within grade")
+    return np.char.add(np.char.add(te_meta["preset"].to_numpy().astype(str), ", "), grade)
+
+
+def kind_table(rep: Report, variants, seeds, preds, te_meta: pd.DataFrame, Y_te: np.ndarray,
+               vis: dict) -> None:
+    """Exact match over the visible records of each kind (preset x unbalance grade) at each
+    of :data:`A90_SNRS`, mean ± sd over the model seeds: where the visible shortfall sits."""
+    kinds = record_kinds(te_meta, Y_te)
+    rows = []
+    for kind in sorted(set(kinds)):
+        for snr in A90_SNRS:
+            sel = (kinds == kind) & vis[snr]
+            row = {"kind": kind, "SNR": f"{snr:g} dB", "visible records": int(sel.sum())}
+            for v in variants:
+                row[f"({v.key})"] = _mean_sd(
+                    [exact(Y_te[sel], preds[v.key, s, snr][sel]) for s in seeds]
+                    if sel.any() else [np.nan])
+            rows.append(row)
+    rep.table(pd.DataFrame(rows), "exact match on the visible records, by kind of record",
+              note=("kind: the record's preset and whether its unbalance is fault grade. A "
+                    "fault-grade unbalance makes a large 1X: the noise of a record at a given "
+                    "SNR grows with it, a crack under a whirl much larger than its sag hardly "
+                    "breathes, and an oil film or a stator then makes harmonics of a fault-free "
+                    "rotor's own."))
+
+
 def candidates_section(rep: Report, st: Stages, work: Path, args, train: Dataset,
                        tr_meta: pd.DataFrame, te_meta: pd.DataFrame, test_raw: dict,
                        test_den: dict, extra: Dataset | None, test: Dataset
@@ -327,6 +358,7 @@ def candidates_section(rep: Report, st: Stages, work: Path, args, train: Dataset
                   f"planes' (the visible records stay those of the disk probes' d')."))
     rep.table(pd.DataFrame(label_rows), f"per-label accuracy and false-alarm rate at "
               f"{CANDIDATE_SNR:g} dB (mean ± sd over model seeds)")
+    kind_table(rep, variants, seeds, preds, te_meta, Y_te, vis)
     rows = []
     den = next(v for v in variants if v.denoised)
     for fault in VISIBILITY_FAULTS:
