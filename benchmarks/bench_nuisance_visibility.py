@@ -19,7 +19,8 @@ A model near the nuisance-searched ideal is at the limit of what a steady record
     python benchmarks/bench_nuisance_visibility.py --run runs/default --other-faults searched
 
 The run is a ``rotorfault run`` directory, of the presets or of a machine (its ``data/test``
-and ``model``; the feature model reads the first probe, as d' does). Cost:
+and ``model``; the feature model reads the first probe, as d' does: for a run whose model
+reads two planes at once, its one-plane model ``model/one_plane`` on the pair's first). Cost:
 ``generations * population`` simulations per record (480 by default: for a 1 s
 lab-rig record on two cores, 23-29 s), times ``--starts``, plus the screen's
 ``population * (starts - 1)``.
@@ -36,10 +37,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from rotorfault.features.dataset import dataset_features
+from rotorfault.features.dataset import dataset_features, probe_pair
 from rotorfault.models.nuisance_summary import ideal_accuracy, ideal_recall
-from rotorfault.models.persistence import load
+from rotorfault.models.persistence import load, read_card
 from rotorfault.models.training import feature_design
+from rotorfault.pipelines.score import ONE_PLANE_MODEL_DIR
 from rotorfault.simulate.dataset import load_dataset
 from rotorfault.simulate.nuisance_visibility import (
     GENERATIONS,
@@ -76,11 +78,28 @@ def groups(meta: pd.DataFrame, fault: str,
             for name, m in masks.items()}
 
 
-def model_outputs(run: Path, ds, fault: str, snr_db: float) -> pd.DataFrame:
-    """The run's feature model on the test set at ``snr_db``: each record's decision for
-    ``fault`` (``pred``) and its label (``truth``)."""
-    model = load(run / "model")
-    feats = dataset_features(ds, snr_db=snr_db, probe=ds.probes[0])
+def one_plane_model(run: Path) -> tuple[Path, str]:
+    """The feature model that reads one probe plane, and that probe, as d' reads it: the run's
+    model, or for a model of two planes at once (``disk+journal``) its one-plane model
+    (``model/one_plane``) on the pair's first plane, as the run's nuisance step does."""
+    trained_on = read_card(run / "model").get("trained_on") or {}
+    probe = trained_on.get("probe")
+    pair = probe_pair(probe) if isinstance(probe, str) else None
+    if pair is None:
+        return run / "model", probe if probe not in (None, "both", "all") else None
+    one = run / "model" / ONE_PLANE_MODEL_DIR
+    if not one.exists():
+        raise SystemExit(f"{run}/model reads two planes ({probe}) and has no one-plane model "
+                         f"({ONE_PLANE_MODEL_DIR}/): d' here reads one plane")
+    return one, pair[0]
+
+
+def model_outputs(path: Path, probe: str, ds, fault: str, snr_db: float) -> pd.DataFrame:
+    """A one-plane feature model (``path``, :func:`one_plane_model`) on the test set's
+    ``probe`` at ``snr_db``: each record's decision for ``fault`` (``pred``) and its label
+    (``truth``)."""
+    model = load(path)
+    feats = dataset_features(ds, snr_db=snr_db, probe=probe)
     X, Y, meta = feature_design(ds, feats)
     j = list(model.label_names_).index(fault)
     pred = model.predict(X[list(model.feature_names_in_)])[:, j]
@@ -116,8 +135,12 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     ds = load_dataset(test)
     meta = ds.metadata.set_index("record_id", drop=False)
-    decisions = model_outputs(args.run, ds, args.fault, args.snr).set_index("record_id")
-    summary, tables = {"run": str(args.run), "fault": args.fault, "snr_db": args.snr,
+    model_path, probe = one_plane_model(args.run)
+    probe = probe or ds.probes[0]
+    decisions = model_outputs(model_path, probe, ds, args.fault, args.snr).set_index(
+        "record_id")
+    summary, tables = {"run": str(args.run), "model": str(model_path), "probe": probe,
+                       "fault": args.fault, "snr_db": args.snr,
                        "measure": args.measure, "starts": args.starts,
                        "other_faults": args.other_faults, "unbalance": args.unbalance,
                        "groups": {}}, []
@@ -133,7 +156,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{name}: {len(ids)} records ...", file=sys.stderr, flush=True)
         res = nuisance_dprime(ds, args.fault, ids, snr_db=args.snr,
                               generations=args.generations, population=args.population,
-                              measure=args.measure, starts=args.starts,
+                              measure=args.measure, starts=args.starts, probe=probe,
                               other_faults=args.other_faults)
         res["group"] = name
         res["model_found"] = decisions.loc[res["record_id"], "pred"].to_numpy()
