@@ -41,7 +41,6 @@ confusions) and ``models_candidates`` (feature-model candidates).
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import tempfile
 import time
@@ -59,13 +58,22 @@ from models_breakdown import (  # noqa: E402
     separability_table,
     severity_table,
 )
-from models_candidates import candidates_section  # noqa: E402
+from models_candidates import (  # noqa: E402
+    MAIN_VARIANTS,
+    PAIR,
+    candidates_section,
+    drawn_snrs,
+    fit_rows,
+    variant,
+    variant_key,
+    variant_model,
+    variant_rows,
+)
 from models_cnn import cnn_design, train_cnns  # noqa: E402
 from models_context import context_table  # noqa: E402
 from models_data import (  # noqa: E402
     DENOISE,
     SNRS,
-    TRAIN_SNR,
     cached_model,
     data_tables,
     design,
@@ -79,8 +87,6 @@ from models_scores import goals_table, snr_tables  # noqa: E402
 from models_subsets import learning_curve_table, rotor_range_table  # noqa: E402
 from models_visibility import visibility_tables  # noqa: E402
 
-from rotorfault.models import FeatureClassifier  # noqa: E402
-from rotorfault.models.training import train_feature_model  # noqa: E402
 from rotorfault.simulate.breathing import crack_breathing_statistics  # noqa: E402
 from rotorfault.simulate.labels import FAULT_LABELS  # noqa: E402
 
@@ -166,39 +172,57 @@ def main(argv=None) -> int:
     context = context_table(rep, tr_meta, te_meta, args.train_seed)
     flagged_table(rep, train, test)
 
-    # -- features --
-    train_snr = np.random.default_rng(args.train_seed).uniform(*TRAIN_SNR, train.good.size)
-    f_raw = st.run("features: train, raw, SNR drawn 0-40 dB",
-                   lambda: features(work, train, "drawn0-40", train_snr))
-    f_den = st.run(f"features: train, denoised ({DENOISE}), SNR drawn 0-40 dB",
-                   lambda: features(work, train, f"drawn0-40-{DENOISE}", train_snr, DENOISE))
+    # -- features and the feature models: the run's model (both planes at once and their
+    # ratios, its classifier parameters, each training record at its drawn SNR and once
+    # noise-free), raw and denoised; candidate (k) and (kg) with the training seed --
+    train_snr = drawn_snrs(train, args.train_seed, 0)
+    main_rows = {}
+
+    def train_rows(name: str):
+        if name not in main_rows:
+            main_rows[name] = variant_rows(work, args, train, tr_meta,
+                                           variant(MAIN_VARIANTS[name]))
+        return main_rows[name]
+
+    st.run("features: train, raw, SNR drawn 0-40 dB, and clean", lambda: train_rows("feature"))
+    st.run(f"features: train, denoised ({DENOISE}), SNR drawn 0-40 dB, and clean",
+           lambda: train_rows("feature+denoise"))
     test_raw, test_den = {}, {}
 
     def test_features():
         for snr in SNRS:
             tag = "clean" if snr is None else f"snr{snr:g}"
-            test_raw[snr] = features(work, test, tag, snr)
-            test_den[snr] = features(work, test, f"{tag}-{DENOISE}", snr, DENOISE)
+            test_raw[snr] = features(work, test, tag, snr, probe=PAIR)
+            test_den[snr] = features(work, test, f"{tag}-{DENOISE}", snr, DENOISE, probe=PAIR)
 
     st.run(f"features: test, raw + denoised, {len(SNRS)} conditions", test_features)
 
     # -- models --
-    # the key holds the estimator's default parameters: a changed default refits
-    fparams = json.dumps(FeatureClassifier().get_params(), sort_keys=True, default=str)
-    fkey = (f"{train.info['fingerprint']}|{args.train_n}|{args.train_seed}|{TRAIN_SNR}|"
-            f"{fparams}")
+    fkey = variant_key(args, train, variant(MAIN_VARIANTS["feature"]))
     fm_raw, t_raw, c_raw, _ = st.run(
-        "train feature model (raw)", lambda: cached_model(
-            work, f"feature-raw-n{args.train_n}", fkey + "|raw",
-            lambda: train_feature_model(train, features=f_raw, seed=args.train_seed)))
+        "train feature model (raw)", lambda: variant_model(
+            work, args, train, tr_meta, variant(MAIN_VARIANTS["feature"]), args.train_seed,
+            rows=lambda: train_rows("feature")))
     fm_den, t_den, c_den, _ = st.run(
-        "train feature model (denoised)", lambda: cached_model(
-            work, f"feature-{DENOISE}-n{args.train_n}", fkey + f"|{DENOISE}",
-            lambda: train_feature_model(train, features=f_den, seed=args.train_seed)))
+        "train feature model (denoised)", lambda: variant_model(
+            work, args, train, tr_meta, variant(MAIN_VARIANTS["feature+denoise"]),
+            args.train_seed, rows=lambda: train_rows("feature+denoise")))
+
+    def fit_subset(ids, name: str):
+        """The main raw model's design fitted on some training records (cached)."""
+        v = variant(MAIN_VARIANTS["feature"])
+
+        def fit():
+            X, Y, g = train_rows("feature")
+            keep = np.isin(g, ids)
+            return fit_rows(X[keep].reset_index(drop=True), Y[keep], g[keep],
+                            args.train_seed, v)
+        return cached_model(work, f"feature-{name}-n{args.train_n}", f"{fkey}|{name}", fit)
+
     models = {"feature": fm_raw, "feature+denoise": fm_den}
     cnn_denoise: dict[str, str | None] = {}       # CNN models and the denoising of their inputs
-    train_times = [("feature model (raw)", t_raw, c_raw, len(f_raw), ""),
-                   ("feature model (denoised)", t_den, c_den, len(f_den), "")]
+    train_times = [("feature model (raw)", t_raw, c_raw, int(train.good.size), ""),
+                   ("feature model (denoised)", t_den, c_den, int(train.good.size), "")]
     layout = None
     if not args.skip_cnn:
         cnns, cnn_denoise, cnn_times, layout = train_cnns(
@@ -229,10 +253,8 @@ def main(argv=None) -> int:
                              "note": note} for m, t, c, n, note in train_times]))
     snr_tables(rep, results, names, models, len(te_meta), args.test_seed)
     visibility_tables(rep, results, names, te_meta, SNRS)
-    rotor_table = rotor_range_table(rep, st, work, args, train, tr_meta, te_meta, f_raw,
-                                    test_raw, fkey)
-    learning_curve_table(rep, st, work, args, train, tr_meta, te_meta, f_raw, test_raw, fkey,
-                         fm_raw, t_raw)
+    rotor_table = rotor_range_table(rep, st, args, tr_meta, te_meta, test_raw, fit_subset)
+    learning_curve_table(rep, st, tr_meta, te_meta, test_raw, fit_subset, fm_raw, t_raw)
     if not args.skip_candidates:
         extra = None
         if args.extra_train_n > 0:

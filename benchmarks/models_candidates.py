@@ -88,7 +88,11 @@ VARIANTS = (
     Variant("j", "+ the label powerset", params=(("label_powerset", True),)),
     Variant("k", f"both planes at once and their ratios ({PAIR}: the run's model)",
             probe=PAIR),
+    Variant("kg", f"(k) on wavelet-denoised features ({DENOISE})", probe=PAIR, denoised=True),
 )
+#: The variants the benchmark's main feature models are (seeded with the training seed): the
+#: run's model, raw and denoised; their fits are shared with the candidates.
+MAIN_VARIANTS = {"feature": "k", "feature+denoise": "kg"}
 #: Variants the comparison needs whatever ``--candidates`` names: the reference and the
 #: denoised one (the denoising table compares them).
 REQUIRED_VARIANTS = ("a", "g")
@@ -212,6 +216,67 @@ def kind_table(rep: Report, variants, seeds, preds, te_meta: pd.DataFrame, Y_te:
                     "rotor's own."))
 
 
+def variant(key: str) -> Variant:
+    """The variant of that key."""
+    return next(v for v in VARIANTS if v.key == key)
+
+
+def variant_rows(work: Path, args, train: Dataset, tr_meta: pd.DataFrame, v: Variant,
+                 extra: Dataset | None = None, keep=None):
+    """Model inputs, labels and groups (record ids) of a variant's training rows; ``keep``:
+    only these training records (a subset: a held-out range, a learning-curve point)."""
+    X, Y, g = training_rows(work, train, tr_meta, args.train_seed,
+                            draws=NOISE_DRAWS if v.rows == "noise" else 1,
+                            denoised=v.denoised,
+                            clean=RUN.train_clean_copy and v.rows != "noclean",
+                            probe=v.probe)
+    if v.rows == "half":
+        ids_all = tr_meta["record_id"].to_numpy()
+        keep = ids_all[: len(ids_all) // 2]        # whole balanced blocks of the generator
+    if keep is not None:
+        m = np.isin(g, keep)
+        X, Y, g = X[m].reset_index(drop=True), Y[m], g[m]
+    if v.rows == "more":
+        ids_all = tr_meta["record_id"].to_numpy()
+        X2, Y2, g2 = training_rows(work, extra, good_meta(extra), args.extra_train_seed,
+                                   id_offset=int(ids_all.max()) + 1, probe=v.probe)
+        X, Y, g = pd.concat([X, X2], ignore_index=True), np.vstack([Y, Y2]), \
+            np.concatenate([g, g2])
+    return candidate_inputs(X, v.columns, pair=bool(v.probe)), Y, g
+
+
+def variant_key(args, train: Dataset, v: Variant, extra: Dataset | None = None) -> str:
+    """Cache key of a variant's fits (the training set, the run's parameters, the variant)."""
+    params = json.dumps(RUN.feature_params, sort_keys=True)
+    fparams = json.dumps(FeatureClassifier().get_params(), sort_keys=True, default=str)
+    key = (f"{train.info['fingerprint']}|{args.train_n}|{args.train_seed}|{TRAIN_SNR}|"
+           f"{run_planes()}|{params}|{fparams}|{v}")
+    if v.rows == "more":
+        key += f"|{extra.info['fingerprint']}|{args.extra_train_seed}"
+    return key
+
+
+def fit_rows(X: pd.DataFrame, Y: np.ndarray, g: np.ndarray, seed: int, v: Variant):
+    """The run's feature classifier (its parameters, and the variant's) on these rows."""
+    model = FeatureClassifier(allow_nan=True, random_state=seed, label_names=list(FAULT_LABELS),
+                              **{**RUN.feature_params, **dict(v.params)})
+    model.fit(X, Y, groups=g)
+    return model, {"n_rows": len(X), "n_records": int(np.unique(g).size)}
+
+
+def variant_model(work: Path, args, train: Dataset, tr_meta: pd.DataFrame, v: Variant,
+                  seed: int, extra: Dataset | None = None, rows=None):
+    """A variant fitted with one model seed (cached under ``--work``): ``(model, fit s,
+    cached?, card)``; ``rows``: a callable returning its training rows (built only if the
+    fit is not cached; default :func:`variant_rows`)."""
+    def fit():
+        X, Y, g = rows() if rows is not None else variant_rows(work, args, train, tr_meta, v,
+                                                               extra)
+        return fit_rows(X, Y, g, seed, v)
+    return cached_model(work, f"candidate-{v.key}-seed{seed}-n{args.train_n}",
+                        f"{variant_key(args, train, v, extra)}|{seed}", fit)
+
+
 def candidates_section(rep: Report, st: Stages, work: Path, args, train: Dataset,
                        tr_meta: pd.DataFrame, te_meta: pd.DataFrame, test_raw: dict,
                        test_den: dict, extra: Dataset | None, test: Dataset
@@ -227,48 +292,22 @@ def candidates_section(rep: Report, st: Stages, work: Path, args, train: Dataset
               else {v.key for v in VARIANTS})
     variants = [v for v in VARIANTS if (v.rows != "more" or extra is not None)
                 and v.key in chosen]
-    params = json.dumps(RUN.feature_params, sort_keys=True)
-    fparams = json.dumps(FeatureClassifier().get_params(), sort_keys=True, default=str)
-    ids_all = tr_meta["record_id"].to_numpy()
-    half = ids_all[: len(ids_all) // 2]           # whole balanced blocks of the generator
     vis = {snr: visible(te_meta, snr) for snr in A90_SNRS}
     Y_te = te_meta[list(FAULT_LABELS)].to_numpy().astype(int)
 
-    def train_set(v: Variant):
-        X, Y, g = training_rows(work, train, tr_meta, args.train_seed,
-                                draws=NOISE_DRAWS if v.rows == "noise" else 1,
-                                denoised=v.denoised,
-                                clean=RUN.train_clean_copy and v.rows != "noclean",
-                                probe=v.probe)
-        if v.rows == "half":
-            keep = np.isin(g, half)
-            X, Y, g = X[keep].reset_index(drop=True), Y[keep], g[keep]
-        if v.rows == "more":
-            X2, Y2, g2 = training_rows(work, extra, good_meta(extra), args.extra_train_seed,
-                                       id_offset=int(ids_all.max()) + 1, probe=v.probe)
-            X, Y, g = pd.concat([X, X2], ignore_index=True), np.vstack([Y, Y2]), \
-                np.concatenate([g, g2])
-        return candidate_inputs(X, v.columns, pair=bool(v.probe)), Y, g
-
     def fit_all():
-        out, data = {}, {}
+        out = {}
         for v in variants:
-            key = (f"{train.info['fingerprint']}|{args.train_n}|{args.train_seed}|{TRAIN_SNR}|"
-                   f"{run_planes()}|{params}|{fparams}|{v}")
-            if v.rows == "more":
-                key += f"|{extra.info['fingerprint']}|{args.extra_train_seed}"
+            data = []                                 # the rows, built once for every seed
+
+            def rows(v=v, data=data):
+                if not data:
+                    data.append(variant_rows(work, args, train, tr_meta, v, extra))
+                return data[0]
+
             for seed in seeds:
-                def fit(v=v, seed=seed):
-                    if v.key not in data:             # built once, for the first seed
-                        data[v.key] = train_set(v)
-                    X, Y, g = data[v.key]
-                    model = FeatureClassifier(allow_nan=True, random_state=seed,
-                                              label_names=list(FAULT_LABELS),
-                                              **{**RUN.feature_params, **dict(v.params)})
-                    model.fit(X, Y, groups=g)
-                    return model, {"n_rows": len(X), "n_records": int(np.unique(g).size)}
-                model, t_fit, _, card = cached_model(
-                    work, f"candidate-{v.key}-seed{seed}-n{args.train_n}", f"{key}|{seed}", fit)
+                model, t_fit, _, card = variant_model(work, args, train, tr_meta, v, seed,
+                                                      extra, rows=rows)
                 out[v.key, seed] = (model, t_fit, card)
         return out
 

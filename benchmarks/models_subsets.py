@@ -4,30 +4,23 @@ control trained on a random half) and the learning curve."""
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import pandas as pd
-from models_data import cached_model, design
+from models_data import design
 from models_report import Report, Stages, exact, snr_name
 
 from rotorfault.models import holdout_split
-from rotorfault.models.training import train_feature_model
-from rotorfault.simulate.dataset import Dataset
 
 
-def rotor_range_table(rep: Report, st: Stages, work: Path, args, train: Dataset,
-                      tr_meta: pd.DataFrame, te_meta: pd.DataFrame, f_raw: pd.DataFrame,
-                      test_raw: dict, fkey: str) -> pd.DataFrame:
+def rotor_range_table(rep: Report, st: Stages, args, tr_meta: pd.DataFrame,
+                      te_meta: pd.DataFrame, test_raw: dict, fit_subset) -> pd.DataFrame:
     """The "Held-out rotor parameter range" section; returns its table (the goals read
-    it)."""
+    it).  ``fit_subset(record_ids, name)``: the main feature model's design fitted on those
+    training records (cached under ``name``), ``(model, fit s, cached?, card)``."""
     def rotor_splits():
         out = []
         params = [p.strip() for p in args.rotor_params.split(",") if p.strip()]
         half = tr_meta.sample(frac=0.5, random_state=args.train_seed)["record_id"].to_numpy()
-        ctrl, t_ctrl, _, _ = cached_model(
-            work, f"feature-raw-half-n{args.train_n}", fkey + "|half",
-            lambda: train_feature_model(train, seed=args.train_seed,
-                                        features=f_raw[f_raw["record_id"].isin(half)]))
+        ctrl, t_ctrl, _, _ = fit_subset(half, "raw-half")
         for param in params:
             col = f"factor_{param}"
             lo_ids, hi_ids = holdout_split(tr_meta, "rotor", test_fraction=0.5,
@@ -38,12 +31,7 @@ def rotor_range_table(rep: Report, st: Stages, work: Path, args, train: Dataset,
                 ("low", "high"),)
             for fit_side, test_side in directions:
                 ids = lo_ids if fit_side == "low" else hi_ids
-                clf, t_fit, _, _ = cached_model(
-                    work, f"feature-raw-{param}-{fit_side}-n{args.train_n}",
-                    fkey + f"|rotor|{param}|{fit_side}",
-                    lambda ids=ids: train_feature_model(
-                        train, seed=args.train_seed,
-                        features=f_raw[f_raw["record_id"].isin(ids)]))
+                clf, t_fit, _, _ = fit_subset(ids, f"raw-{param}-{fit_side}")
                 v = te_meta[col].to_numpy()
                 tmask = v > thr if test_side == "high" else v <= thr
                 row = {"factor": param, "train on": f"{fit_side} half",
@@ -74,10 +62,11 @@ def rotor_range_table(rep: Report, st: Stages, work: Path, args, train: Dataset,
     return rotor_table
 
 
-def learning_curve_table(rep: Report, st: Stages, work: Path, args, train: Dataset,
-                         tr_meta: pd.DataFrame, te_meta: pd.DataFrame, f_raw: pd.DataFrame,
-                         test_raw: dict, fkey: str, fm_raw, t_raw: float) -> None:
-    """The "Learning curve" section (the main raw feature model is its last point)."""
+def learning_curve_table(rep: Report, st: Stages, tr_meta: pd.DataFrame,
+                         te_meta: pd.DataFrame, test_raw: dict, fit_subset, fm_raw,
+                         t_raw: float) -> None:
+    """The "Learning curve" section (the main raw feature model is its last point;
+    ``fit_subset`` as :func:`rotor_range_table`'s)."""
     def learning_curve():
         out = []
         ids_all = tr_meta["record_id"].to_numpy()
@@ -89,11 +78,7 @@ def learning_curve_table(rep: Report, st: Stages, work: Path, args, train: Datas
             else:
                 # the first n records: whole balanced blocks of the generator
                 ids = ids_all[:n]
-                clf, t_fit, _, _ = cached_model(
-                    work, f"feature-raw-first{n}-n{args.train_n}", fkey + f"|first{n}",
-                    lambda ids=ids: train_feature_model(
-                        train, seed=args.train_seed,
-                        features=f_raw[f_raw["record_id"].isin(ids)]))
+                clf, t_fit, _, _ = fit_subset(ids, f"raw-first{n}")
             row = {"train records": n, "fit s": t_fit}
             for snr in (None, 20.0, 10.0, 0.0):
                 X, Y = design(te_meta, test_raw[snr], clf.feature_names_in_)

@@ -9,6 +9,7 @@ import numpy as np
 import pandas as pd
 from models_report import Report, snr_name
 
+from rotorfault.features.dataset import PRESET_PLANE_PAIR, PROBE_CHANNELS, probe_pair
 from rotorfault.models.training import CNN_CHANNELS
 from rotorfault.models.visibility import (
     VISIBLE_DPRIME,
@@ -28,11 +29,16 @@ from rotorfault.simulate.visibility import (
     has_visibility,
 )
 
+#: The channels the main feature models read: both planes of the run's pair at once.
+FEATURE_CHANNELS = tuple(c for plane in probe_pair(PRESET_PLANE_PAIR) for c in
+                         PROBE_CHANNELS[plane])
+
 
 def read_channels(name: str) -> tuple[str, ...]:
-    """The probe channels a model of the benchmark reads (the CNN both planes, the feature
-    models the disk plane)."""
-    return CNN_CHANNELS if name.startswith("cnn") else DEFAULT_READ_CHANNELS
+    """The probe channels a model of the benchmark reads, which its d' sums over: the CNN's
+    and the main feature models' both planes (disk and journal).  The candidates' visible
+    records stay those of the disk plane (:data:`DEFAULT_READ_CHANNELS`)."""
+    return CNN_CHANNELS if name.startswith("cnn") else FEATURE_CHANNELS
 
 
 #: The d' measures of the benchmark: the contract's, the orbit-aware and the shaft-locked.
@@ -89,7 +95,7 @@ def visibility_tables(rep: Report, results: dict, names: list[str], te_meta: pd.
 
 def _visibility_pass(rep: Report, results: dict, names: list[str], te_meta: pd.DataFrame,
                      snrs, *, kind: str) -> None:
-    det_rows, em_rows = [], []
+    det_rows, em_rows, kind_rows = [], [], []
     for name in names:
         channels = read_channels(name)
         Ys, Ps, ds, ss = [], [], {f: [] for f in VISIBILITY_FAULTS}, []
@@ -100,9 +106,22 @@ def _visibility_pass(rep: Report, results: dict, names: list[str], te_meta: pd.D
             for f, d in dprimes(te_meta, snr, channels, kind=kind).items():
                 ds[f].append(d)
             ss.append(np.full(len(Y), np.inf if snr is None else float(snr)))
-        vis = visibility_report(np.concatenate(Ys), np.concatenate(Ps), FAULT_LABELS,
+        Y_all = np.concatenate(Ys)
+        grade = np.where(Y_all[:, FAULT_LABELS.index("unbalance")] == 1, "fault grade",
+                         "within grade")
+        preset = np.tile(te_meta["preset"].to_numpy().astype(str), len(snrs))
+        vis = visibility_report(Y_all, np.concatenate(Ps), FAULT_LABELS,
                                 {f: np.concatenate(v) for f, v in ds.items()},
-                                np.concatenate(ss))
+                                np.concatenate(ss),
+                                groups={"kind": np.char.add(np.char.add(preset, ", "), grade)})
+        for kind_name, by_snr in vis["exact_match_visible_by"]["kind"].items():
+            row = {"model": name, "kind": kind_name}
+            for snr in snrs:
+                key = "clean" if snr is None else f"{snr:g}"
+                em = by_snr.get(key, {"exact_match": np.nan, "n": 0})
+                row[snr_name(snr)] = em["exact_match"]
+                row[f"{snr_name(snr)} n"] = em["n"]
+            kind_rows.append(row)
         for lab, r in vis["labels"].items():
             blind = blind_bin_check(r)
             det_rows.append({"model": name, "label": lab, "a90": r["a90"] or np.nan,
@@ -122,8 +141,8 @@ def _visibility_pass(rep: Report, results: dict, names: list[str], te_meta: pd.D
     rep.table(pd.DataFrame(det_rows), "a90 and false alarms (the noisy test SNRs together)",
               note="a90: the d' where the model's recall reaches 0.9 (interpolated over d' "
                    "bins; '-': never); ideal a90: the ideal observer's at the model's "
-                   "false-alarm rate (about 2.9). d' of the channels each model reads (feature "
-                   "models: the disk probes; CNN: disk and journal). d'<1: in the lowest bin "
+                   "false-alarm rate (about 2.9). d' of the channels each model reads (the "
+                   "feature models and the CNN: disk and journal probes). d'<1: in the lowest bin "
                    "no detector sees the fault, so the recall there must not exceed the ideal "
                    "observer's (beyond binomial noise): 'ABOVE IDEAL' would mean leaked labels "
                    "or a wrong d'.")
@@ -133,3 +152,9 @@ def _visibility_pass(rep: Report, results: dict, names: list[str], te_meta: pd.D
                   "at that SNR (and records with none of them); `share`: their share of the "
                   "test set, so the model (exact match) and the physics (share) show side by "
                   "side."))
+    if kind != "contract":                 # by kind: once, against the contract's d'
+        return
+    rep.table(pd.DataFrame(kind_rows), "exact match on visible records, by kind of record",
+              note=("kind: the record's preset and whether its unbalance is fault grade (as "
+                    "the run's visibility.exact_match_visible_by.preset_unbalance); n: visible "
+                    "records of that kind at that SNR."))

@@ -128,6 +128,14 @@ def summary_table(metrics: dict[str, Any]) -> str:
                      f"{'–' if r['exact_match'] is None else format(r['exact_match'], '.3f')}"
                      f" at {k}{' dB' if k != 'clean' else ''} ({vis['share_visible'][k]:.0%} "
                      "of records)" for k, r in vis["exact_match_visible"].items()))
+        kinds = (vis.get("exact_match_visible_by") or {}).get("preset_unbalance") or {}
+        key = "10" if any("10" in snrs for snrs in kinds.values()) else next(
+            (k for snrs in kinds.values() for k in snrs), None)
+        if key is not None:            # where the visible shortfall sits
+            text += (f"\n  by kind at {key}{' dB' if key != 'clean' else ''}: " + ", ".join(
+                f"{kind} {'–' if r['exact_match'] is None else format(r['exact_match'], '.3f')}"
+                f" (n {r['n']})" for kind, snrs in kinds.items()
+                if (r := snrs.get(key)) and r["n"]))
         text += "\na90 (d' at 90 % recall; ideal observer ~2.9): " + ", ".join(
             f"{lab} {'never' if r['a90'] is None else format(r['a90'], '.1f')}"
             f" (false alarms {r['false_alarm_rate']:.3f})" for lab, r in vis["labels"].items())
