@@ -2,6 +2,12 @@
 wavelet-denoised features) and the waveform CNN (on raw and on wavelet-denoised waveforms) on
 generated data; print every table.
 
+The feature models are the run's (``rotorfault run``'s ``model``): both probe planes of each
+record at once and their phasor ratios (``features.probe = "disk+journal"``), the relative
+columns, the built-in default config's classifier parameters, each training record once at its
+drawn SNR and once noise-free; their d' sums over both planes.  They are candidates (k) and
+(kg) of the candidates section fitted with the training seed (one fit, shared).
+
 Data: two datasets from the built-in default generation config (both presets, dry and
 immersed, every fault combination, rotor parameters randomised), one to train on and one with
 another seed to test on.  Training records carry measurement noise at an SNR drawn per record

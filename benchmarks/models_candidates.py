@@ -15,7 +15,8 @@ augmentation); (2x) twice the training records (a second training set of another
 (``n_folds = 1``, the run's until stop 29, against its cross-fitting over five folds); (j) the
 label powerset (``label_powerset``); (k) both planes of each record at once and their phasor
 ratios (``features.probe = "disk+journal"``, the run's model since stop 31), scored on the test
-records' two-plane features.
+records' two-plane features; (kg) (k) on wavelet-denoised features.  (k) and (kg) with the
+training seed are also the benchmark's main feature models (:data:`MAIN_VARIANTS`).
 """
 
 from __future__ import annotations
