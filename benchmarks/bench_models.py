@@ -182,13 +182,10 @@ def main(argv=None) -> int:
     # ratios, its classifier parameters, each training record at its drawn SNR and once
     # noise-free), raw and denoised; candidate (k) and (kg) with the training seed --
     train_snr = drawn_snrs(train, args.train_seed, 0)
-    main_rows = {}
+    main = {name: variant(key) for name, key in MAIN_VARIANTS.items()}
 
     def train_rows(name: str):
-        if name not in main_rows:
-            main_rows[name] = variant_rows(work, args, train, tr_meta,
-                                           variant(MAIN_VARIANTS[name]))
-        return main_rows[name]
+        return variant_rows(work, args, train, tr_meta, main[name])   # built once
 
     st.run("features: train, raw, SNR drawn 0-40 dB, and clean", lambda: train_rows("feature"))
     st.run(f"features: train, denoised ({DENOISE}), SNR drawn 0-40 dB, and clean",
@@ -204,26 +201,23 @@ def main(argv=None) -> int:
     st.run(f"features: test, raw + denoised, {len(SNRS)} conditions", test_features)
 
     # -- models --
-    fkey = variant_key(args, train, variant(MAIN_VARIANTS["feature"]))
+    fkey = variant_key(args, train, main["feature"])
     fm_raw, t_raw, c_raw, _ = st.run(
         "train feature model (raw)", lambda: variant_model(
-            work, args, train, tr_meta, variant(MAIN_VARIANTS["feature"]), args.train_seed,
-            rows=lambda: train_rows("feature")))
+            work, args, train, tr_meta, main["feature"], args.train_seed))
     fm_den, t_den, c_den, _ = st.run(
         "train feature model (denoised)", lambda: variant_model(
-            work, args, train, tr_meta, variant(MAIN_VARIANTS["feature+denoise"]),
-            args.train_seed, rows=lambda: train_rows("feature+denoise")))
+            work, args, train, tr_meta, main["feature+denoise"], args.train_seed))
 
     def fit_subset(ids, name: str):
         """The main raw model's design fitted on some training records (cached)."""
-        v = variant(MAIN_VARIANTS["feature"])
-
         def fit():
             X, Y, g = train_rows("feature")
             keep = np.isin(g, ids)
             return fit_rows(X[keep].reset_index(drop=True), Y[keep], g[keep],
-                            args.train_seed, v)
-        return cached_model(work, f"feature-{name}-n{args.train_n}", f"{fkey}|{name}", fit)
+                            args.train_seed, main["feature"])
+        return cached_model(work, f"main-{main['feature'].key}-{name}-n{args.train_n}",
+                            f"{fkey}|{name}", fit)
 
     models = {"feature": fm_raw, "feature+denoise": fm_den}
     cnn_denoise: dict[str, str | None] = {}       # CNN models and the denoising of their inputs

@@ -27,22 +27,28 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from models_data import DENOISE, TRAIN_SNR, cached_model, design, features, good_meta
+from models_data import (
+    DENOISE,
+    PAIR,
+    RUN,
+    TRAIN_SNR,
+    cached_model,
+    design,
+    features,
+    good_meta,
+)
 from models_report import Report, Stages, exact
 from models_visibility import a90_at, visible
 
-from rotorfault.features.dataset import PRESET_PLANE_PAIR, PROBE_CHANNELS, probe_pair
+from rotorfault.features.dataset import PROBE_CHANNELS, probe_pair
 from rotorfault.features.plane_ratios import two_plane_names
 from rotorfault.features.table import relative_feature_names
 from rotorfault.models import FeatureClassifier
-from rotorfault.models.visibility import VISIBLE_DPRIME
-from rotorfault.pipelines.run_config import load_run_config
+from rotorfault.models.visibility import UNBALANCE_KIND_NOTE, VISIBLE_DPRIME, record_kinds
 from rotorfault.simulate.dataset import Dataset
 from rotorfault.simulate.labels import FAULT_LABELS
 from rotorfault.simulate.visibility import VISIBILITY_FAULTS, has_visibility
 
-#: The design of ``rotorfault run``'s feature model (built-in default run config).
-RUN = load_run_config(None)
 #: Test SNR (dB) of the comparison; a90 of the denoising comparison also at 0 dB.
 CANDIDATE_SNR = 10.0
 A90_SNRS = (0.0, 10.0)
@@ -53,8 +59,6 @@ SEED_SPREAD_256 = 0.03
 PLANE_ORDERS = ("0p5x", "1x", "2x", "3x")
 #: Noise draws per training record of the augmentation variant.
 NOISE_DRAWS = 3
-#: The two planes the two-plane variant reads at once (the run's, when it reads two).
-PAIR = RUN.probe if probe_pair(RUN.probe) else PRESET_PLANE_PAIR
 
 
 @dataclass(frozen=True)
@@ -186,35 +190,24 @@ def _mean_sd(values) -> str:
     return f"{v.mean():.3f} ± {sd:.3f}"
 
 
-def record_kinds(te_meta: pd.DataFrame, Y_te: np.ndarray) -> np.ndarray:
-    """Kind of each test record: its preset and whether its unbalance is fault grade (as the
-    run's ``exact_match_visible_by['preset_unbalance']``)."""
-    grade = np.where(Y_te[:, FAULT_LABELS.index("unbalance")] == 1, "fault grade",
-                     "within grade")
-    return np.char.add(np.char.add(te_meta["preset"].to_numpy().astype(str), ", "), grade)
-
-
 def kind_table(rep: Report, variants, seeds, preds, te_meta: pd.DataFrame, Y_te: np.ndarray,
                vis: dict) -> None:
     """Exact match over the visible records of each kind (preset x unbalance grade) at each
     of :data:`A90_SNRS`, mean ± sd over the model seeds: where the visible shortfall sits."""
-    kinds = record_kinds(te_meta, Y_te)
+    kinds = record_kinds(te_meta["preset"].to_numpy(),
+                         Y_te[:, FAULT_LABELS.index("unbalance")])["preset_unbalance"]
     rows = []
     for kind in sorted(set(kinds)):
         for snr in A90_SNRS:
             sel = (kinds == kind) & vis[snr]
             row = {"kind": kind, "SNR": f"{snr:g} dB", "visible records": int(sel.sum())}
             for v in variants:
-                row[f"({v.key})"] = _mean_sd(
-                    [exact(Y_te[sel], preds[v.key, s, snr][sel]) for s in seeds]
-                    if sel.any() else [np.nan])
+                row[f"({v.key})"] = (_mean_sd([exact(Y_te[sel], preds[v.key, s, snr][sel])
+                                               for s in seeds]) if sel.any() else "-")
             rows.append(row)
     rep.table(pd.DataFrame(rows), "exact match on the visible records, by kind of record",
-              note=("kind: the record's preset and whether its unbalance is fault grade. A "
-                    "fault-grade unbalance makes a large 1X: the noise of a record at a given "
-                    "SNR grows with it, a crack under a whirl much larger than its sag hardly "
-                    "breathes, and an oil film or a stator then makes harmonics of a fault-free "
-                    "rotor's own."))
+              note="kind: the record's preset and whether its unbalance is fault grade. "
+                   + UNBALANCE_KIND_NOTE)
 
 
 def variant(key: str) -> Variant:
@@ -222,10 +215,18 @@ def variant(key: str) -> Variant:
     return next(v for v in VARIANTS if v.key == key)
 
 
+#: Training rows of each variant, built once per benchmark run (the main models and the
+#: candidates share them).
+_ROWS: dict[tuple[str, str, int], tuple[pd.DataFrame, np.ndarray, np.ndarray]] = {}
+
+
 def variant_rows(work: Path, args, train: Dataset, tr_meta: pd.DataFrame, v: Variant,
-                 extra: Dataset | None = None, keep=None):
-    """Model inputs, labels and groups (record ids) of a variant's training rows; ``keep``:
-    only these training records (a subset: a held-out range, a learning-curve point)."""
+                 extra: Dataset | None = None):
+    """Model inputs, labels and groups (record ids) of a variant's training rows (built once
+    per training set and variant)."""
+    memo = (train.info["fingerprint"], v.key, args.train_seed)
+    if memo in _ROWS:
+        return _ROWS[memo]
     X, Y, g = training_rows(work, train, tr_meta, args.train_seed,
                             draws=NOISE_DRAWS if v.rows == "noise" else 1,
                             denoised=v.denoised,
@@ -233,9 +234,7 @@ def variant_rows(work: Path, args, train: Dataset, tr_meta: pd.DataFrame, v: Var
                             probe=v.probe)
     if v.rows == "half":
         ids_all = tr_meta["record_id"].to_numpy()
-        keep = ids_all[: len(ids_all) // 2]        # whole balanced blocks of the generator
-    if keep is not None:
-        m = np.isin(g, keep)
+        m = np.isin(g, ids_all[: len(ids_all) // 2])   # whole balanced blocks of the generator
         X, Y, g = X[m].reset_index(drop=True), Y[m], g[m]
     if v.rows == "more":
         ids_all = tr_meta["record_id"].to_numpy()
@@ -243,15 +242,18 @@ def variant_rows(work: Path, args, train: Dataset, tr_meta: pd.DataFrame, v: Var
                                    id_offset=int(ids_all.max()) + 1, probe=v.probe)
         X, Y, g = pd.concat([X, X2], ignore_index=True), np.vstack([Y, Y2]), \
             np.concatenate([g, g2])
-    return candidate_inputs(X, v.columns, pair=bool(v.probe)), Y, g
+    _ROWS[memo] = (candidate_inputs(X, v.columns, pair=bool(v.probe)), Y, g)
+    return _ROWS[memo]
 
 
 def variant_key(args, train: Dataset, v: Variant, extra: Dataset | None = None) -> str:
     """Cache key of a variant's fits (the training set, the run's parameters, the variant)."""
     params = json.dumps(RUN.feature_params, sort_keys=True)
     fparams = json.dumps(FeatureClassifier().get_params(), sort_keys=True, default=str)
+    design = (f"{v.key}|{v.columns}|{v.rows}|{v.denoised}|{v.params}|{v.probe}|{DENOISE}|"
+              f"{NOISE_DRAWS}|clean={RUN.train_clean_copy}")     # not the description
     key = (f"{train.info['fingerprint']}|{args.train_n}|{args.train_seed}|{TRAIN_SNR}|"
-           f"{run_planes()}|{params}|{fparams}|{v}")
+           f"{run_planes()}|{params}|{fparams}|{design}")
     if v.rows == "more":
         key += f"|{extra.info['fingerprint']}|{args.extra_train_seed}"
     return key
@@ -266,14 +268,12 @@ def fit_rows(X: pd.DataFrame, Y: np.ndarray, g: np.ndarray, seed: int, v: Varian
 
 
 def variant_model(work: Path, args, train: Dataset, tr_meta: pd.DataFrame, v: Variant,
-                  seed: int, extra: Dataset | None = None, rows=None):
+                  seed: int, extra: Dataset | None = None):
     """A variant fitted with one model seed (cached under ``--work``): ``(model, fit s,
-    cached?, card)``; ``rows``: a callable returning its training rows (built only if the
-    fit is not cached; default :func:`variant_rows`)."""
+    cached?, card)``; its training rows (:func:`variant_rows`) are built only if the fit is
+    not cached."""
     def fit():
-        X, Y, g = rows() if rows is not None else variant_rows(work, args, train, tr_meta, v,
-                                                               extra)
-        return fit_rows(X, Y, g, seed, v)
+        return fit_rows(*variant_rows(work, args, train, tr_meta, v, extra), seed, v)
     return cached_model(work, f"candidate-{v.key}-seed{seed}-n{args.train_n}",
                         f"{variant_key(args, train, v, extra)}|{seed}", fit)
 
@@ -299,31 +299,28 @@ def candidates_section(rep: Report, st: Stages, work: Path, args, train: Dataset
     def fit_all():
         out = {}
         for v in variants:
-            data = []                                 # the rows, built once for every seed
-
-            def rows(v=v, data=data):
-                if not data:
-                    data.append(variant_rows(work, args, train, tr_meta, v, extra))
-                return data[0]
-
             for seed in seeds:
                 model, t_fit, _, card = variant_model(work, args, train, tr_meta, v, seed,
-                                                      extra, rows=rows)
+                                                      extra)
                 out[v.key, seed] = (model, t_fit, card)
         return out
 
     fitted = st.run(f"feature-model candidates ({len(variants)} variants x {len(seeds)} "
                     "model seeds)", fit_all)
 
-    test_pair: dict[tuple[str, float], pd.DataFrame] = {}
+    test_pair: dict[tuple[str, bool, float], pd.DataFrame] = {}
 
     def test_table(v: Variant, snr: float) -> pd.DataFrame:
-        if not v.probe:
+        """The test records' features as the variant reads them (its planes, its denoising;
+        the one-plane variants read the first plane's columns of the two-plane tables)."""
+        if not v.probe or v.probe == PAIR:
             return (test_den if v.denoised else test_raw)[snr]
-        if (v.probe, snr) not in test_pair:           # the test records' two-plane features
-            tag = "clean" if snr is None else f"snr{snr:g}"
-            test_pair[v.probe, snr] = features(work, test, tag, snr, probe=v.probe)
-        return test_pair[v.probe, snr]
+        if (v.probe, v.denoised, snr) not in test_pair:   # another pair's features
+            tag = ("clean" if snr is None else f"snr{snr:g}") + (
+                f"-{DENOISE}" if v.denoised else "")
+            test_pair[v.probe, v.denoised, snr] = features(
+                work, test, tag, snr, DENOISE if v.denoised else None, probe=v.probe)
+        return test_pair[v.probe, v.denoised, snr]
 
     def predict(v: Variant, seed: int, snr: float) -> np.ndarray:
         model = fitted[v.key, seed][0]

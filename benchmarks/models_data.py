@@ -13,8 +13,9 @@ import numpy as np
 import pandas as pd
 from models_report import CACHE_LOG, Report
 
-from rotorfault.features.dataset import dataset_features
+from rotorfault.features.dataset import PRESET_PLANE_PAIR, dataset_features, probe_pair
 from rotorfault.models import ModelFileError, load, read_card, save
+from rotorfault.pipelines.run_config import load_run_config
 from rotorfault.simulate.config import SPEED_BANDS, load_config
 from rotorfault.simulate.dataset import Dataset, generate_dataset, inactive_summary
 from rotorfault.simulate.labels import FAULT_LABELS
@@ -24,6 +25,10 @@ SNRS = (0.0, 5.0, 10.0, 20.0, 30.0, 40.0, None)
 #: Training SNR range (dB), drawn uniformly per record.
 TRAIN_SNR = (0.0, 40.0)
 DENOISE = "universal"
+#: The design of ``rotorfault run``'s feature model (built-in default run config).
+RUN = load_run_config(None)
+#: The two planes the run's model reads at once (the benchmark's main feature models).
+PAIR = RUN.probe if probe_pair(RUN.probe) else PRESET_PLANE_PAIR
 
 
 def atomic_parquet(frame: pd.DataFrame, path: Path) -> None:

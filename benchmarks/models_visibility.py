@@ -7,15 +7,18 @@ from __future__ import annotations
 
 import numpy as np
 import pandas as pd
+from models_data import PAIR
 from models_report import Report, snr_name
 
-from rotorfault.features.dataset import PRESET_PLANE_PAIR, PROBE_CHANNELS, probe_pair
+from rotorfault.features.dataset import PROBE_CHANNELS, probe_pair
 from rotorfault.models.training import CNN_CHANNELS
 from rotorfault.models.visibility import (
+    UNBALANCE_KIND_NOTE,
     VISIBLE_DPRIME,
     a90,
     blind_bin_check,
     pod_curve,
+    record_kinds,
     visibility_report,
 )
 from rotorfault.simulate.labels import FAULT_LABELS
@@ -30,8 +33,7 @@ from rotorfault.simulate.visibility import (
 )
 
 #: The channels the main feature models read: both planes of the run's pair at once.
-FEATURE_CHANNELS = tuple(c for plane in probe_pair(PRESET_PLANE_PAIR) for c in
-                         PROBE_CHANNELS[plane])
+FEATURE_CHANNELS = tuple(c for plane in probe_pair(PAIR) for c in PROBE_CHANNELS[plane])
 
 
 def read_channels(name: str) -> tuple[str, ...]:
@@ -106,15 +108,16 @@ def _visibility_pass(rep: Report, results: dict, names: list[str], te_meta: pd.D
             for f, d in dprimes(te_meta, snr, channels, kind=kind).items():
                 ds[f].append(d)
             ss.append(np.full(len(Y), np.inf if snr is None else float(snr)))
-        Y_all = np.concatenate(Ys)
-        grade = np.where(Y_all[:, FAULT_LABELS.index("unbalance")] == 1, "fault grade",
-                         "within grade")
-        preset = np.tile(te_meta["preset"].to_numpy().astype(str), len(snrs))
-        vis = visibility_report(Y_all, np.concatenate(Ps), FAULT_LABELS,
+        # rows: one block of the test records (te_meta's order) per SNR
+        kinds = record_kinds(np.tile(te_meta["preset"].to_numpy(), len(snrs)),
+                             np.tile(te_meta["unbalance"].to_numpy(), len(snrs)))
+        vis = visibility_report(np.concatenate(Ys), np.concatenate(Ps), FAULT_LABELS,
                                 {f: np.concatenate(v) for f, v in ds.items()},
                                 np.concatenate(ss),
-                                groups={"kind": np.char.add(np.char.add(preset, ", "), grade)})
-        for kind_name, by_snr in vis["exact_match_visible_by"]["kind"].items():
+                                groups={"kind": kinds["preset_unbalance"]}
+                                if kind == "contract" else None)
+        for kind_name, by_snr in (vis.get("exact_match_visible_by") or {}).get(
+                "kind", {}).items():
             row = {"model": name, "kind": kind_name}
             for snr in snrs:
                 key = "clean" if snr is None else f"{snr:g}"
@@ -157,4 +160,4 @@ def _visibility_pass(rep: Report, results: dict, names: list[str], te_meta: pd.D
     rep.table(pd.DataFrame(kind_rows), "exact match on visible records, by kind of record",
               note=("kind: the record's preset and whether its unbalance is fault grade (as "
                     "the run's visibility.exact_match_visible_by.preset_unbalance); n: visible "
-                    "records of that kind at that SNR."))
+                    "records of that kind at that SNR. " + UNBALANCE_KIND_NOTE))

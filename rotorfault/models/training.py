@@ -26,7 +26,7 @@ from ..simulate.visibility import (
 from .feature_classifier import FeatureClassifier
 from .metrics import multilabel_report
 from .persistence import load, read_card, save
-from .visibility import pod_table, visibility_report
+from .visibility import pod_table, record_kinds, visibility_report
 from .waveform_cnn import WaveformCNN, cnn_inputs
 
 #: Probe channels the CNN reads.
@@ -327,21 +327,14 @@ def evaluate_model(model: FeatureClassifier | str | Path, data: str | Path | Dat
             measures["visibility_orbit"] = fault_dprime_orbit
         if has_locked_visibility(meta, channels):   # only the lines locked to the shaft
             measures["visibility_locked"] = fault_dprime_locked
-        # where the shortfall sits: by preset (or machine), and by whether the record's
-        # unbalance is fault grade (a large 1X raises the noise of a record at a given SNR
-        # and, on a nonlinear support or against a stator, the harmonics of a fault-free rotor)
-        vis_groups = {"preset": meta["preset"].to_numpy()}
-        if "unbalance" in names:
-            grade = np.where(Y[:, names.index("unbalance")] == 1, "fault grade",
-                             "within grade")
-            vis_groups["unbalance"] = grade
-            vis_groups["preset_unbalance"] = np.char.add(
-                np.char.add(vis_groups["preset"].astype(str), ", "), grade)
+        # where the shortfall sits (the contract's d' only): by preset and unbalance grade
+        kinds = (record_kinds(meta["preset"].to_numpy(), Y[:, names.index("unbalance")])
+                 if "unbalance" in names else {"preset": meta["preset"].to_numpy()})
         for key, measure in measures.items():
             dprime = {f: measure(meta, f, snr, channels=channels)
                       for f in VISIBILITY_FAULTS if f in names}
             report[key] = {**visibility_report(Y, pred, names, dprime, snr,
-                                               groups=vis_groups),
+                                               groups=kinds if key == "visibility" else None),
                            "channels": list(channels)}
     return report
 

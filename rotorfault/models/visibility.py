@@ -408,6 +408,49 @@ def visibility_report(Y_true: ArrayLike, Y_pred: ArrayLike, label_names: Sequenc
     return out
 
 
+#: Names of the two unbalance grades of :func:`record_kinds` (label 1 and 0).
+UNBALANCE_GRADES = ("fault grade", "within grade")
+#: Why the unbalance grade is one of the groupings (the report and the benchmarks say it).
+UNBALANCE_KIND_NOTE = (
+    "A fault-grade unbalance makes a large 1X: at a given SNR the noise grows with it, a crack "
+    "under a whirl much larger than its sag hardly breathes (physics.md 3.5), and on an oil "
+    "film or against a stator a fault-free rotor makes harmonics of its own.")
+
+
+def record_kinds(preset: ArrayLike, unbalance: ArrayLike) -> dict[str, np.ndarray]:
+    """Groupings of records for :func:`visibility_report`'s ``groups``: where a visible
+    shortfall sits, by preset and by unbalance grade (why: :data:`UNBALANCE_KIND_NOTE`).
+
+    Parameters
+    ----------
+    preset : array_like of shape (n,)
+        The record's preset (or machine) name.
+    unbalance : array_like of shape (n,)
+        Its 0/1 unbalance label (1: fault grade).
+
+    Returns
+    -------
+    groups : dict
+        ``preset``, ``unbalance`` (:data:`UNBALANCE_GRADES`) and ``preset_unbalance``
+        (``"<preset>, <grade>"``), each an array of str of shape (n,).
+
+    Examples
+    --------
+    >>> record_kinds(["lab", "seed001"], [1, 0])["preset_unbalance"].tolist()
+    ['lab, fault grade', 'seed001, within grade']
+    """
+    names = np.asarray(preset).astype(str)
+    label = np.asarray(unbalance)
+    if names.ndim != 1 or label.shape != names.shape:
+        raise ValueError(f"preset and unbalance must be 1-D of the same length, got "
+                         f"{names.shape} and {label.shape}")
+    if not np.all(np.isin(label, (0, 1))):
+        raise ValueError("unbalance must hold 0/1 labels")
+    grade = np.where(label == 1, *UNBALANCE_GRADES)
+    return {"preset": names, "unbalance": grade,
+            "preset_unbalance": np.char.add(np.char.add(names, ", "), grade)}
+
+
 def blind_bin_check(label_report: Mapping, *, n_sigma: float = 3.0) -> dict[str, float | bool]:
     """Whether a model's recall in the lowest d' bin (d' < 1: nothing can see the fault
     there) stays within what the ideal observer gets there.
@@ -466,7 +509,7 @@ def pod_table(report: Mapping) -> pd.DataFrame:
     return pd.concat(frames, ignore_index=True)[["label", *_CURVE_COLUMNS, "ideal_recall"]]
 
 
-__all__ = ["DEFAULT_ALPHA", "DPRIME_EDGES", "POD_LEVEL", "VISIBLE_DPRIME", "a90",
-           "bin_positions", "blind_bin_check", "exact_match_visible", "false_alarm_rate",
-           "ideal_pod_curve", "ideal_recall", "monotone_recall", "pod_curve", "pod_table",
-           "visibility_report"]
+__all__ = ["DEFAULT_ALPHA", "DPRIME_EDGES", "POD_LEVEL", "UNBALANCE_GRADES",
+           "UNBALANCE_KIND_NOTE", "VISIBLE_DPRIME", "a90", "bin_positions", "blind_bin_check",
+           "exact_match_visible", "false_alarm_rate", "ideal_pod_curve", "ideal_recall",
+           "monotone_recall", "pod_curve", "pod_table", "record_kinds", "visibility_report"]

@@ -7,6 +7,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from numbers import Real
 
+from ..models.visibility import UNBALANCE_KIND_NOTE
 from .report_figures import _pod_figure
 from .report_format import (
     _check_kind,
@@ -47,12 +48,12 @@ def validate_visibility(where: str, vis) -> None:
     by = vis.get("exact_match_visible_by")
     if by is None:
         return
-    _check_kind(f"{where}['exact_match_visible_by']", by, Mapping)
+    _check_kind(f"{where}['exact_match_visible_by']", by, dict)
     for gname, values in by.items():
-        _check_kind(f"{where}['exact_match_visible_by'][{gname!r}]", values, Mapping)
+        _check_kind(f"{where}['exact_match_visible_by'][{gname!r}]", values, dict)
         for value, snrs in values.items():
             at = f"{where}['exact_match_visible_by'][{gname!r}][{value!r}]"
-            _check_kind(at, snrs, Mapping)
+            _check_kind(at, snrs, dict)
             for key, row in snrs.items():
                 _snr_position(at, key)
                 _require(f"{at}[{key!r}]", row, ("exact_match", "n"))
@@ -184,10 +185,8 @@ def _group_section(models: Mapping) -> str:
                                for k in keys])
     note = _note(
         "The same exact match over visible records inside each kind of record: by preset "
-        "(or machine), by whether the record's unbalance is fault grade, and by both. A "
-        "fault-grade unbalance makes a large 1X: at a given SNR the noise is larger in "
-        "proportion, a crack under a whirl much larger than its sag hardly breathes, and on "
-        "an oil film or against a stator a fault-free rotor makes harmonics of its own.")
+        "(or machine), by whether the record's unbalance is fault grade, and by both. "
+        + _esc(UNBALANCE_KIND_NOTE))
     return "<h3>Visible records by kind</h3>" + note + _table(head, rows)
 
 

@@ -12,6 +12,7 @@ import pandas as pd
 from ..features.dataset import probe_channels
 from ..features.spectrum import order_spectrum
 from ..simulate.dataset import Dataset
+from .report_format import _snr_position
 
 
 def json_clean(obj: Any) -> Any:
@@ -93,6 +94,21 @@ def record_examples(ds: Dataset, probe: str) -> dict[str, dict[str, Any]]:
     return out
 
 
+def _kinds_line(vis: dict[str, Any]) -> str:
+    """Where the visible shortfall sits, for the summary: the exact match over the visible
+    records of each kind (``exact_match_visible_by.preset_unbalance``) at 10 dB, or at the
+    lowest test SNR without 10 dB; empty where no kind has visible records there."""
+    kinds = (vis.get("exact_match_visible_by") or {}).get("preset_unbalance") or {}
+    keys = {k for snrs in kinds.values() for k, r in snrs.items() if r["n"]}
+    if not keys:
+        return ""
+    key = "10" if "10" in keys else min(keys, key=lambda k: _snr_position("", k))
+    parts = [f"{kind} {'–' if r['exact_match'] is None else format(r['exact_match'], '.3f')}"
+             f" (n {r['n']})" for kind, snrs in kinds.items()
+             if (r := snrs.get(key)) and r["n"]]
+    return f"\n  by kind at {key}{' dB' if key != 'clean' else ''}: " + ", ".join(parts)
+
+
 def summary_table(metrics: dict[str, Any]) -> str:
     """A short text summary of a run (printed by ``rotorfault run``)."""
     labels = metrics["labels"]
@@ -128,14 +144,7 @@ def summary_table(metrics: dict[str, Any]) -> str:
                      f"{'–' if r['exact_match'] is None else format(r['exact_match'], '.3f')}"
                      f" at {k}{' dB' if k != 'clean' else ''} ({vis['share_visible'][k]:.0%} "
                      "of records)" for k, r in vis["exact_match_visible"].items()))
-        kinds = (vis.get("exact_match_visible_by") or {}).get("preset_unbalance") or {}
-        key = "10" if any("10" in snrs for snrs in kinds.values()) else next(
-            (k for snrs in kinds.values() for k in snrs), None)
-        if key is not None:            # where the visible shortfall sits
-            text += (f"\n  by kind at {key}{' dB' if key != 'clean' else ''}: " + ", ".join(
-                f"{kind} {'–' if r['exact_match'] is None else format(r['exact_match'], '.3f')}"
-                f" (n {r['n']})" for kind, snrs in kinds.items()
-                if (r := snrs.get(key)) and r["n"]))
+        text += _kinds_line(vis)
         text += "\na90 (d' at 90 % recall; ideal observer ~2.9): " + ", ".join(
             f"{lab} {'never' if r['a90'] is None else format(r['a90'], '.1f')}"
             f" (false alarms {r['false_alarm_rate']:.3f})" for lab, r in vis["labels"].items())

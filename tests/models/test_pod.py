@@ -19,6 +19,7 @@ from rotorfault.models.visibility import (
     ideal_recall,
     pod_curve,
     pod_table,
+    record_kinds,
     visibility_report,
 )
 
@@ -172,13 +173,14 @@ def test_exact_match_visible_by_group_is_the_same_measure_inside_each_group():
     rub = np.where(Y[:, 2] == 1, rng.uniform(0, 40, n), np.nan)
     snr = rng.choice([0.0, 10.0, np.inf], n)
     preset = rng.choice(["lab", "seed001"], n)
-    unbalance = np.where(Y[:, 0] == 1, "fault grade", "within grade")
-    rep = visibility_report(Y, P, LABELS, {"crack": crack, "rub": rub}, snr,
-                            groups={"preset": preset, "unbalance": unbalance})
+    kinds = record_kinds(preset, Y[:, 0])
+    assert kinds["preset_unbalance"][Y[:, 0] == 1][0].endswith(", fault grade")
+    rep = visibility_report(Y, P, LABELS, {"crack": crack, "rub": rub}, snr, groups=kinds)
     by = rep["exact_match_visible_by"]
-    assert set(by) == {"preset", "unbalance"}
+    assert set(by) == {"preset", "unbalance", "preset_unbalance"}
     assert set(by["unbalance"]) == {"fault grade", "within grade"}
-    for gname, values in (("preset", preset), ("unbalance", unbalance)):
+    assert len(by["preset_unbalance"]) == 4
+    for gname, values in kinds.items():
         for value, snrs in by[gname].items():
             sel = values == value
             assert snrs == exact_match_visible(Y[sel], P[sel], Y[sel][:, 1:3],
@@ -213,6 +215,8 @@ def test_exact_match_visible_by_group_is_the_same_measure_inside_each_group():
     (lambda: visibility_report([[0, 1, 0, 0]], [[0, 1, 0, 0]], LABELS, {"crack": [1.0]},
                                [0.0], groups={"preset": ["lab", "lab"]}),
      r"groups\['preset'\] must have shape \(1,\)"),
+    (lambda: record_kinds(["lab"], [1, 0]), "same length"),
+    (lambda: record_kinds(["lab"], [2]), "0/1"),
     (lambda: blind_bin_check({"blind": {}}, n_sigma=0), "n_sigma"),
 ])
 def test_bad_arguments_are_clear_value_errors(call, message):

@@ -268,6 +268,9 @@ def test_visibility_section_shows_the_visible_records_by_kind(tmp_path):
     vis["exact_match_visible_by"]["preset"]["lab"]["10"] = {"n": 40}
     with pytest.raises(ValueError, match="'exact_match'"):
         render_report(m, _examples(), tmp_path / "r2.html")
+    vis["exact_match_visible_by"] = [1]
+    with pytest.raises(ValueError, match="exact_match_visible_by.*must be a mapping"):
+        render_report(m, _examples(), tmp_path / "r3.html")
 
 
 def test_report_without_visibility_says_why(report):

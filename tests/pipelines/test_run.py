@@ -110,9 +110,14 @@ def test_metrics_json_keeps_the_visibility_contract(tiny_run):
     for values in by.values():
         for key, row in vis["exact_match_visible"].items():
             assert sum(snrs[key]["n"] for snrs in values.values() if key in snrs) == row["n"]
-    # and the run's summary says it at the first test SNR (no 10 dB in this run)
+    # and the run's summary says it at the lowest test SNR (no 10 dB in this run), not at an
+    # SNR where no kind has visible records
     kinds = summary_table(saved).split("by kind at 0 dB: ")[1].split("\n")[0]
     assert any(f"{kind} " in kinds for kind in by["preset_unbalance"])
+    empty = {**saved, "visibility": {**vis, "exact_match_visible_by": {"preset_unbalance": {
+        k: {key: {"exact_match": None, "n": 0} for key in snrs}
+        for k, snrs in by["preset_unbalance"].items()}}}}
+    assert "by kind" not in summary_table(empty)
     # noise-free, every fault with an effect is visible; at 0 dB fewer than at 20 dB
     assert vis["share_visible"]["0"] <= vis["share_visible"]["20"] <= 1.0
     assert vis["channels"] == ["disk_x", "disk_y"]               # what the feature model reads
