@@ -12,7 +12,12 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from rotorfault.features import order_amplitudes
-from rotorfault.simulate.fe_linear import critical_speeds, damped_modes, unbalance_response
+from rotorfault.simulate.fe_linear import (
+    critical_speeds,
+    damped_modes,
+    static_deflection,
+    unbalance_response,
+)
 from rotorfault.simulate.fe_rotor import build_fe_rotor
 from rotorfault.simulate.machine_file import load_machine
 from rotorfault.simulate.machine_integrate import machine_derivatives
@@ -111,6 +116,35 @@ def test_rub_contact_makes_harmonics_and_a_far_stator_changes_nothing():
     assert (a1[:, 1] + a1[:, 2]).max() > 0.01 * a1[:, 0].max()
     assert (a0[:, 1] + a0[:, 2]).max() < 1e-4 * a0[:, 0].max()
     np.testing.assert_array_equal(res.signals[2], res.signals[0])
+
+
+def test_a_light_rub_on_a_millimetre_clearance_keeps_its_harmonics(monkeypatch):
+    """The contact law's ramp (physics.md 4.2) is at most RUB_RAMP_M (2 um), not 1 % of the
+    clearance: on a 1.6 mm clearance, 1 % is 16 um, as deep as this rub goes (21 um), and
+    the softened contact lost a third of the 2X.  Measured, vertical / horizontal 2X over 1X:
+    16 um ramp 0.00113 / 0.00312, 2 um 0.00166 / 0.00462, 0.5 um 0.00173 / 0.00479."""
+    import rotorfault.simulate.machine_reduction as reduction
+
+    rotor = build_fe_rotor(LAB)
+    omega, u = 0.8 * CRITICAL, 1e-3
+    z = unbalance_response(rotor, omega, np.array([u]), np.array([0.3]))
+    node = rotor.disk_nodes[0]
+    turn = np.exp(1j * np.linspace(0.0, 2 * np.pi, 721))
+    sag = static_deflection(rotor, omega)[4 * node + 1]
+    reach = np.hypot((z[4 * node] * turn).real, sag + (z[4 * node + 1] * turn).real).max()
+    assert 1.5e-3 < reach < 1.7e-3                             # a machine's clearance
+    rec = _record(0.8, unbalance=(u,), rub_clearance=reach - 25e-6, rub_stiffness=2e6)
+    ratios = []
+    for ramp in (reduction.RUB_RAMP_M, 0.25 * reduction.RUB_RAMP_M, 1.0):
+        monkeypatch.setattr(reduction, "RUB_RAMP_M", ramp)   # 1.0: 1 % of the clearance
+        res = simulate_machine_records(LAB, [rec], duration_s=0.4, transient_s=0.3,
+                                       settle=False)
+        assert res.facts[0]["status"] == "ok" and res.facts[0]["contact_fraction"] > 0.01
+        a = _orders(res, 0, omega)
+        ratios.append(a[:, 1] / a[:, 0])
+    law, fine, wide = ratios
+    np.testing.assert_allclose(law, fine, rtol=0.08)          # converged in the ramp
+    assert np.all(wide < 0.75 * fine)                         # 1 % softens the contact
 
 
 def test_loose_pedestal_lifts_near_the_critical_with_large_unbalance():
