@@ -158,9 +158,8 @@ def visibility_section(metrics: Mapping) -> str:
             + _locked_section(metrics, labels) + _nuisance_section(metrics))
 
 
-#: Titles of the groupings of ``exact_match_visible_by`` the report knows (others by name).
-_GROUP_TITLES = {"preset": "preset", "unbalance": "unbalance",
-                 "preset_unbalance": "preset, unbalance"}
+#: Titles of the groupings of ``exact_match_visible_by`` not shown by their own name.
+_GROUP_TITLES = {"preset_unbalance": "preset, unbalance"}
 
 
 def _group_section(models: Mapping) -> str:
