@@ -13,6 +13,7 @@ from . import model as m
 from .crack import BREATHING_MODELS, BREATHING_REFERENCES, crack_stiffness_change
 from .fluid import added_mass_damping
 from .oil_film import force_scale, static_position
+from .rub import contact_ramp_width
 
 
 def vertical_bearing_stiffness(record: dict[str, Any]) -> float:
@@ -127,7 +128,7 @@ def parameter_row(record: dict[str, Any]) -> np.ndarray:
     p[m.RUB_KC], p[m.RUB_DELTA], p[m.RUB_FRIC] = (r["rub_stiffness"], r["rub_clearance"],
                                                   r["rub_friction"])
     p[m.RUB_RD], p[m.RUB_XS], p[m.RUB_YS] = r["rub_radius"], r["rub_xs"], r["rub_ys"]
-    p[m.RUB_W] = r["rub_width_ratio"] * r["rub_clearance"]
+    p[m.RUB_W] = contact_ramp_width(r["rub_clearance"], r["rub_width_ratio"])
     p[m.RUB_VS], p[m.RUB_CC] = r["rub_vs"], r["rub_damping"]
     p[m.FL_MA], p[m.FL_CF], p[m.FL_BUOY] = fluid_coefficients(r)
     p[m.FL_SWIRL] = r["fluid_swirl"]

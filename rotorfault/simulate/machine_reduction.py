@@ -32,19 +32,13 @@ from .fe_linear import _film_jacobians, _relative, _scatter, static_deflection
 from .fe_rotor import FERotor, build_fe_rotor
 from .fluid import added_mass_damping, fluid_force, get_fluid
 from .machine_description import MachineDescription
+from .rub import contact_ramp_width
 
 #: Highest order the features analyse; the modal cut-off sits above it at the fastest speed.
 HIGHEST_ORDER = 10.0
 CUTOFF_FACTOR = 2.5
 #: Fewest modes kept whatever the cut-off.
 MIN_MODES = 4
-#: Widest ramp of the rub's contact law (m; physics.md 4.2: w = 1-2 um, about 1 % of the
-#: clearance): the ramp is 1 % of the clearance up to this.  A machine's clearance is of
-#: millimetres, and 1 % of it (16 um on the two-disk rig) is as deep as its light rubs go
-#: (median peak penetration 22 um): the contact force then grows with the square of the
-#: penetration over most of the contact, and the rub's harmonics fall.  Rub-only test
-#: records of the rig, 1 % against 2 um: vertical 2X / 1X median 0.0085 -> 0.019.
-RUB_RAMP_M = 2e-6
 
 
 @dataclass(frozen=True)
@@ -392,7 +386,7 @@ def reduce_record(machine: MachineDescription, rec: MachineRecord, n_modes: int
             radius = 0.5 * mach.shaft_section_at(float(rotor.nodes[node])).outer_diameter
         p.update(rub_on=1.0, rub_kc=rec.rub_stiffness, rub_delta=rec.rub_clearance,
                  rub_fric=rec.rub_friction, rub_rd=radius,
-                 rub_w=min(0.01 * rec.rub_clearance, RUB_RAMP_M),
+                 rub_w=contact_ramp_width(rec.rub_clearance),
                  rub_vs=1e-3, rub_cc=rec.rub_damping)
     if loose_row is not None:
         j = [b.name for b in mach.bearings].index(mach.faults.looseness.bearing)

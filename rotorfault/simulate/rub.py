@@ -19,6 +19,44 @@ import math
 from ._jit import jit
 from ._smooth import smooth_ramp
 
+#: Widest ramp of the contact law (m; physics.md 4.2: ``w = 1-2 um``, about 1 % of the
+#: clearance).  The ramp is ``ratio * clearance`` up to this, for the presets and machines
+#: alike.  Uncapped, a millimetre clearance gave a ramp as deep as a light rub goes (16 um on
+#: the two-disk rig, whose light rubs reach 22 um): the contact force then grows with the
+#: square of the penetration over most of the contact, and the rub's harmonics fall
+#: (rub-only records of the rig, vertical 2X / 1X median 0.0085 at 1 %, 0.019 at 2 um).
+RUB_RAMP_M = 2e-6
+#: Ramp width as a fraction of the clearance below the cap (physics.md 4.2).
+RUB_RAMP_RATIO = 0.01
+
+
+def contact_ramp_width(clearance: float, ratio: float = RUB_RAMP_RATIO) -> float:
+    """Ramp width ``w`` of the contact law for a clearance (m; physics.md 4.2).
+
+    Parameters
+    ----------
+    clearance : float
+        Radial clearance ``delta`` (m), > 0.
+    ratio : float, default 0.01
+        Ramp width as a fraction of the clearance, in (0, 1].
+
+    Returns
+    -------
+    width : float
+        ``min(ratio * clearance, RUB_RAMP_M)`` (m).
+
+    Examples
+    --------
+    >>> round(contact_ramp_width(95e-6) * 1e6, 3), round(contact_ramp_width(1.6e-3) * 1e6, 3)
+    (0.95, 2.0)
+    """
+    clearance, ratio = float(clearance), float(ratio)
+    if not (math.isfinite(clearance) and clearance > 0.0):
+        raise ValueError(f"clearance must be a positive length in m, got {clearance!r}")
+    if not (math.isfinite(ratio) and 0.0 < ratio <= 1.0):
+        raise ValueError(f"ratio must be in (0, 1], got {ratio!r}")
+    return min(ratio * clearance, RUB_RAMP_M)
+
 
 @jit
 def rub_force(x2, y2, vx2, vy2, omega, kc, delta, fric, rd, xs, ys, width, vs_frac, cc):

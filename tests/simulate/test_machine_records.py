@@ -123,7 +123,7 @@ def test_a_light_rub_on_a_millimetre_clearance_keeps_its_harmonics(monkeypatch):
     clearance: on a 1.6 mm clearance, 1 % is 16 um, as deep as this rub goes (21 um), and
     the softened contact lost a third of the 2X.  Measured, vertical / horizontal 2X over 1X:
     16 um ramp 0.00113 / 0.00312, 2 um 0.00166 / 0.00462, 0.5 um 0.00173 / 0.00479."""
-    import rotorfault.simulate.machine_reduction as reduction
+    import rotorfault.simulate.rub as rub_law
 
     rotor = build_fe_rotor(LAB)
     omega, u = 0.8 * CRITICAL, 1e-3
@@ -135,8 +135,8 @@ def test_a_light_rub_on_a_millimetre_clearance_keeps_its_harmonics(monkeypatch):
     assert 1.5e-3 < reach < 1.7e-3                             # a machine's clearance
     rec = _record(0.8, unbalance=(u,), rub_clearance=reach - 25e-6, rub_stiffness=2e6)
     ratios = []
-    for ramp in (reduction.RUB_RAMP_M, 0.25 * reduction.RUB_RAMP_M, 1.0):
-        monkeypatch.setattr(reduction, "RUB_RAMP_M", ramp)   # 1.0: 1 % of the clearance
+    for ramp in (rub_law.RUB_RAMP_M, 0.25 * rub_law.RUB_RAMP_M, 1.0):
+        monkeypatch.setattr(rub_law, "RUB_RAMP_M", ramp)   # 1.0: 1 % of the clearance
         res = simulate_machine_records(LAB, [rec], duration_s=0.4, transient_s=0.3,
                                        settle=False)
         assert res.facts[0]["status"] == "ok" and res.facts[0]["contact_fraction"] > 0.01

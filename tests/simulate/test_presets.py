@@ -117,3 +117,27 @@ class TestValidation:
     def test_unknown_fluid_raises(self):
         with pytest.raises(ValueError, match="unknown fluid"):
             make_record("lab", omega=300.0, fluid="honey")
+
+
+class TestRubContactRamp:
+    """One contact-ramp rule for the presets and machines (physics.md 4.2: w = 1-2 um,
+    about 1 % of the clearance)."""
+
+    def test_a_preset_ramp_is_one_percent_of_a_small_clearance(self):
+        p = parameter_row(make_record("lab", omega=300.0, rub=True, rub_clearance=95e-6))
+        assert p[m.RUB_W] == pytest.approx(0.95e-6, rel=1e-12)
+
+    def test_a_preset_ramp_is_capped_on_a_large_clearance(self):
+        from rotorfault.simulate.rub import RUB_RAMP_M
+
+        p = parameter_row(make_record("lab", omega=300.0, rub=True, rub_clearance=1.2e-3))
+        assert p[m.RUB_W] == RUB_RAMP_M == 2e-6        # 1 % would be 12 um
+
+    @pytest.mark.parametrize("clearance, ratio", [(0.0, 0.01), (-1e-4, 0.01),
+                                                  (float("nan"), 0.01), (1e-4, 0.0),
+                                                  (1e-4, 1.5)])
+    def test_bad_ramp_arguments_are_refused(self, clearance, ratio):
+        from rotorfault.simulate.rub import contact_ramp_width
+
+        with pytest.raises(ValueError, match="clearance|ratio"):
+            contact_ramp_width(clearance, ratio)
