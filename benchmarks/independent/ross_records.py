@@ -135,9 +135,10 @@ def _span(rng, value, log=False):
 
 
 def simulate_record(desc, rotor, disk_nodes, probes, nodes, rid: int, seed: int,
-                    weightless: bool = False) -> tuple:
+                    weightless: bool = False, without: str | None = None) -> tuple:
     """One record: (signals (2 per probe node of ``probes``, n) or None, labels and
-    parameters); ``weightless``: no gravity whatever the description says."""
+    parameters); ``weightless``: no gravity whatever the description says; ``without``
+    ("crack" or "rub"): the record's twin, every draw the same and that fault left out."""
     from ross.faults import Crack, Rubbing
 
     rng = np.random.default_rng([seed, rid])
@@ -173,7 +174,9 @@ def simulate_record(desc, rotor, disk_nodes, probes, nodes, rid: int, seed: int,
         law = ("Mayes", "Gasch")[int(rng.integers(2))]
         c = Crack(rotor, element, depth, law)
         c.forces = np.zeros((ndof, t.size))
-        laws.append(lambda step, **s: c._get_force_in_time(step, s.get("disp_resp"), angle[step]))
+        if without != "crack":
+                laws.append(lambda step, **s: c._get_force_in_time(step, s.get("disp_resp"),
+                                                                angle[step]))
         info.update(crack_position_m=pos, crack_element=element, crack_depth=depth, crack_law=law)
     if rub:
         tab = desc["faults"]["rub"]
@@ -199,10 +202,13 @@ def simulate_record(desc, rotor, disk_nodes, probes, nodes, rid: int, seed: int,
         elem = min(n_rub, len(nodes) - 2)       # ROSS rubs at an element's first node
         rb = Rubbing(rotor, elem, clearance, kc, 0.0, mu)
         rb.forces = np.zeros((ndof, t.size))
-        laws.append(lambda step, **s: rb._get_force_over_time(step, s.get("disp_resp"),
-                                                               s.get("velc_resp"), w))
+        if without != "rub":
+            laws.append(lambda step, **s: rb._get_force_over_time(step, s.get("disp_resp"),
+                                                                   s.get("velc_resp"), w))
         info.update(rub_node=n_rub, rub_clearance_m=clearance, rub_orbit_cut=cut,
                     rub_stiffness=kc, rub_friction=mu)
+    if without is not None:
+        info.update({without: 0, "twin_without": without})
     kw = {"add_to_RHS": (lambda step, **s: sum(f(step, **s) for f in laws))} if laws else {}
     with contextlib.redirect_stdout(io.StringIO()):
         res = rotor.run_time_response(speed=w, F=force.T, t=t, method="newmark",
@@ -211,7 +217,7 @@ def simulate_record(desc, rotor, disk_nodes, probes, nodes, rid: int, seed: int,
     xy = np.stack([res.yout[keep, per * p + d] for p in probes for d in (0, 1)])
     if not np.all(np.isfinite(xy)):
         return None, info
-    if rub:
+    if rub and without != "rub":
         r = np.hypot(res.yout[keep, per * info["rub_node"]],
                      res.yout[keep, per * info["rub_node"] + 1])
         info["contact_fraction"] = float(np.mean(r > info["rub_clearance_m"]))
@@ -231,6 +237,11 @@ def main(argv=None) -> int:
     p.add_argument("--weightless", action="store_true",
                    help="leave the weight out (as ROSS's own run_rubbing does): a stator on the "
                         "bearing centre line then sits around the orbit, not below it")
+    p.add_argument("--without", choices=("crack", "rub"),
+                   help="write each record's twin: the same draws with this fault left out "
+                        "(its label 0, `twin_without` in the JSON), for d' against the record")
+    p.add_argument("--group", choices=GROUPS,
+                   help="write only the records of this group (ids keep their place)")
     args = p.parse_args(argv)
     warnings.filterwarnings("ignore")
     desc = tomllib.loads(Path(args.machine).read_text())
@@ -242,11 +253,13 @@ def main(argv=None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     for rid in range(args.start, args.start + args.n):
         stem = out / f"rec_{rid:04d}"
+        if args.group is not None and GROUPS[rid % len(GROUPS)] != args.group:
+            continue
         if stem.with_suffix(".json").exists():
             continue                                    # resumable
         try:
             xy, info = simulate_record(desc, rotor, disk_nodes, probes, nodes, rid, args.seed,
-                                       args.weightless)
+                                       args.weightless, args.without)
         except Warning as exc:          # ROSS's Newmark iteration did not converge
             xy, info = None, {"record": rid, "group": GROUPS[rid % len(GROUPS)],
                               "error": str(exc)}
