@@ -40,7 +40,10 @@ to the 1X amplitude, so it does not depend on the machine's size, speed or probe
 Ratios are ``log10`` of the amplitude ratios (floored at 1e-6), so a ratio of 0.003 and one
 of 1.45 differ by a fixed amount whatever the unbalance.  Values that a run does not reach
 (no critical in the run: no 1X peak the run passes, :func:`run_critical`; an empty
-bin) are NaN: the tree models route them.
+bin) are NaN: the tree models route them.  A run without a critical still gets the matched
+2X columns, over every block whose doubled speed the run reaches: the template is the run's
+receptance, which a critically damped rotor has too (the oil-film preset seed 001, whose
+1X rises to a plateau through its linear critical in 95 % of its run-ups).
 
 The resonance shift against the healthy linear model's critical (seed 002's migration) is a
 feature only where a scorer knows that critical: :func:`transient_features` adds
@@ -144,7 +147,10 @@ def _matched_phasors(x: np.ndarray, y: np.ndarray, fs: float, speed_hz: np.ndarr
                                revs_per_block=MATCHED_REVS)
 
 
-def _matched_from_phasors(p: OrderPhasors, critical_hz: float) -> tuple[float, float]:
+def _matched_from_phasors(p: OrderPhasors, critical_hz: float | None
+                          ) -> tuple[float, float]:
+    """(statistic, share of 1X explained) of :func:`matched_2x_statistic`; ``critical_hz``
+    None: every block whose doubled speed the run reaches (a run without a critical)."""
     s = p.speed_hz
     if s.size < 3:
         return math.nan, math.nan
@@ -153,10 +159,11 @@ def _matched_from_phasors(p: OrderPhasors, critical_hz: float) -> tuple[float, f
     var = p.noise_var[:, :, p.order(2.0)]
     order = np.argsort(s, kind="stable")
     ss = s[order]
-    lo, hi = MATCHED_RATIO
-    win = ((s >= lo * critical_hz) & (s <= hi * critical_hz) & (2 * s >= ss[0])
-           & (2 * s <= ss[-1]) & np.all(np.isfinite(c2) & np.isfinite(c1), axis=0)
-           & np.all(var > 0, axis=0))
+    win = ((2 * s >= ss[0]) & (2 * s <= ss[-1])
+           & np.all(np.isfinite(c2) & np.isfinite(c1), axis=0) & np.all(var > 0, axis=0))
+    if critical_hz is not None:
+        lo, hi = MATCHED_RATIO
+        win &= (s >= lo * critical_hz) & (s <= hi * critical_hz)
     if np.count_nonzero(win) < 3:
         return math.nan, math.nan
     stat = 0.0
@@ -176,7 +183,7 @@ def _matched_from_phasors(p: OrderPhasors, critical_hz: float) -> tuple[float, f
     return float(stat), explained / one_x if one_x > 0 else math.nan
 
 
-def matched_2x_statistic(x, y, fs: float, speed_hz, critical_hz: float) -> float:
+def matched_2x_statistic(x, y, fs: float, speed_hz, critical_hz: float | None) -> float:
     """Matched-filter statistic of a run's 2X order track for a resonance at half the critical.
 
     A breathing crack's 2X force (physics.md 3: the stiffness modulated at twice the spin
@@ -212,8 +219,10 @@ def matched_2x_statistic(x, y, fs: float, speed_hz, critical_hz: float) -> float
         Sample rate (Hz).
     speed_hz : array_like of shape (n_samples,)
         Rotation frequency at each sample (Hz, > 0).
-    critical_hz : float
-        The run's first critical speed (Hz), e.g. its largest 1X Bode peak.
+    critical_hz : float or None
+        The run's first critical speed (Hz), e.g. its largest 1X Bode peak; None for a run
+        without one (a critically damped rotor): every block whose doubled speed the run
+        reaches.
 
     Returns
     -------
@@ -240,10 +249,13 @@ def matched_2x_statistic(x, y, fs: float, speed_hz, critical_hz: float) -> float
     True
     """
     xa, ya, fs, sp = _check_inputs(x, y, fs, speed_hz)
-    if not (isinstance(critical_hz, int | float) and not isinstance(critical_hz, bool)
+    if critical_hz is not None and not (
+            isinstance(critical_hz, int | float) and not isinstance(critical_hz, bool)
             and math.isfinite(critical_hz) and critical_hz > 0):
-        raise ValueError(f"critical_hz={critical_hz!r} must be a positive number of Hz")
-    return _matched_from_phasors(_matched_phasors(xa, ya, fs, sp), float(critical_hz))[0]
+        raise ValueError(f"critical_hz={critical_hz!r} must be a positive number of Hz or "
+                         "None")
+    return _matched_from_phasors(_matched_phasors(xa, ya, fs, sp),
+                                 None if critical_hz is None else float(critical_hz))[0]
 
 
 def run_critical(speed_hz: np.ndarray, amplitude_1x: np.ndarray) -> CriticalSpeed | None:
@@ -287,6 +299,13 @@ def run_critical(speed_hz: np.ndarray, amplitude_1x: np.ndarray) -> CriticalSpee
         if after.size >= 2 and cs.amplitude >= PEAK_OVER_ENDS * max(start, float(after.min())):
             passed.append(cs)
     return max(passed, key=lambda cs: cs.amplitude) if passed else None
+
+
+def _put_matched(out: dict[str, float], stat: float, rel: float) -> None:
+    """The matched 2X columns from :func:`_matched_from_phasors` (left NaN if undefined)."""
+    if math.isfinite(stat):
+        out["tr_2x_matched"] = math.log10(min(max(stat, RATIO_FLOOR), MATCHED_CAP))
+        out["tr_2x_matched_rel"] = float(_log_ratio(rel, 1.0))
 
 
 def transient_features(x, y, fs: float, speed_hz, *,
@@ -356,8 +375,11 @@ def transient_features(x, y, fs: float, speed_hz, *,
     vel = a1 / math.sqrt(2.0) * 2 * math.pi * speeds * 1e3
     out["tr_1x_velocity_top_mm_s"] = _median(vel, top)
     crit = run_critical(speeds, a1)
-    if crit is None:
-        return out                                   # no resonance inside the run
+    if crit is None:      # no resonance inside the run (e.g. a critically damped oil-film
+        # rotor, whose 1X rises to a plateau): the matched 2X needs only the run's receptance
+        stat, rel = _matched_from_phasors(_matched_phasors(xa, ya, fs, sp), None)
+        _put_matched(out, stat, rel)
+        return out
     nc = crit.speed_hz
     out["tr_critical_hz"] = nc
     out["tr_af_1x"] = crit.amplification_factor
@@ -391,9 +413,7 @@ def transient_features(x, y, fs: float, speed_hz, *,
         out["tr_2x_half_vs_away"] = half - base if math.isfinite(base) else math.nan
         out["tr_2x_peak_rel"] = float(_log_ratio(p2, crit.amplitude))
     stat, rel = _matched_from_phasors(_matched_phasors(xa, ya, fs, sp), nc)
-    if math.isfinite(stat):
-        out["tr_2x_matched"] = math.log10(min(max(stat, RATIO_FLOOR), MATCHED_CAP))
-        out["tr_2x_matched_rel"] = float(_log_ratio(rel, 1.0))
+    _put_matched(out, stat, rel)
     if reference_critical_hz is not None:
         out["tr_resonance_shift"] = float(resonance_shift(nc, float(reference_critical_hz)))
     return out
