@@ -236,7 +236,8 @@ def _training_info(ds: Dataset, meta: pd.DataFrame, snr_range, denoise, n: int) 
 
 def evaluate_model(model: FeatureClassifier | str | Path, data: str | Path | Dataset, *,
                    snrs=(None,), progress: Callable[[int, int], None] | None = None,
-                   denoise: str | None = None, ids=None, probe: str | None = None) -> dict:
+                   denoise: str | None = None, ids=None, probe: str | None = None,
+                   rows: bool = False) -> dict:
     """Scores of a model on a dataset at each SNR, broken down by SNR bin, medium, speed band
     and preset.
 
@@ -245,7 +246,8 @@ def evaluate_model(model: FeatureClassifier | str | Path, data: str | Path | Dat
     the probe plane whose x/y the feature model reads (``disk`` or ``journal``, a machine's
     probe name, or two joined by ``+`` for a two-plane model; default: the one on a saved
     model's card, for a model trained on each plane, ``both`` or ``all``, its default probe,
-    else the dataset's first probe).
+    else the dataset's first probe).  ``rows``: also return each scored row (record and SNR)
+    with its labels and the model's calls, for measures of one's own over the same rows.
 
     Returns
     -------
@@ -263,8 +265,12 @@ def evaluate_model(model: FeatureClassifier | str | Path, data: str | Path | Dat
         orbit's shape (which an unknown unbalance cannot make); where it has the shaft-locked
         effects (:mod:`~rotorfault.simulate.locked_visibility`), ``visibility_locked``: the
         report with the d' of the lines a fault locks to the shaft only (a moved whirl of a
-        quasi-periodic record does not count).
+        quasi-periodic record does not count).  With ``rows``, ``rows``: a DataFrame of
+        ``record_id``, ``snr_db`` (``inf``: clean), ``true_<label>`` and ``call_<label>``
+        per scored row.
     """
+    if not isinstance(rows, bool):
+        raise ValueError(f"rows must be True or False, got {rows!r}")
     if isinstance(model, str | Path):
         clf = load(model)
         trained_on = read_card(model).get("trained_on") or {}
@@ -336,6 +342,13 @@ def evaluate_model(model: FeatureClassifier | str | Path, data: str | Path | Dat
             report[key] = {**visibility_report(Y, pred, names, dprime, snr,
                                                groups=kinds if key == "visibility" else None),
                            "channels": list(channels)}
+    if rows:
+        names = list(clf.label_names_)
+        report["rows"] = pd.DataFrame({
+            "record_id": np.asarray(meta["record_id"] if "record_id" in meta.columns
+                                    else meta.index, dtype=int), "snr_db": snr,
+            **{f"true_{k}": Y[:, i].astype(int) for i, k in enumerate(names)},
+            **{f"call_{k}": np.asarray(pred)[:, i].astype(int) for i, k in enumerate(names)}})
     return report
 
 

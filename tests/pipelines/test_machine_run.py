@@ -289,9 +289,15 @@ def test_a_two_probe_machine_run_scores_each_file_with_the_planes_it_holds(tmp_p
     assert metrics["models"]["feature_one_plane"]["other_probe"]["probe"] == "left"
     from rotorfault.models.training import evaluate_model
 
-    again = evaluate_model(out / "model" / "one_plane", out / "data" / "test", snrs=[20.0])
+    again = evaluate_model(out / "model" / "one_plane", out / "data" / "test", snrs=[20.0],
+                           rows=True)
     assert again["exact_match"] == pytest.approx(   # read on its first probe, as the run did
         metrics["models"]["feature_one_plane"]["by_snr"]["raw"]["20"])
+    rows = again["rows"]                             # the scored rows behind that figure
+    labels = ["unbalance", "crack", "rub", "looseness"]
+    exact = np.all([rows[f"true_{k}"] == rows[f"call_{k}"] for k in labels], axis=0)
+    assert len(rows) == again["n"] and set(rows["snr_db"]) == {20.0}
+    assert exact.mean() == pytest.approx(again["exact_match"])
     test = load_dataset(out / "data" / "test")
     rid = int(test.good[0])
     sig = test.signals(rid, channels=["disk_x", "disk_y", "left_x", "left_y"])[0]
