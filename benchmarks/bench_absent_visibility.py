@@ -14,7 +14,11 @@ line per channel, over the noise sigma of the channels the run's model reads.
 A record is *decidable* at an SNR when its present faults are visible (d' >= 10 against
 their twins, as ``evaluate``) and its absent ones would be (d' >= 10 against the
 counterfactual).  A counterfactual stator that the rotor does not touch would not make a
-rub record; its record is left out of the decidable set (``unknown``).  It prints the run's
+rub record: it is drawn afresh with its clearance ratio shrunk, as the generator retries a
+rub (up to the config's ``max_attempts``; the generator's linear pre-check of each draw is
+not repeated), and a record whose stator is never touched is left out of the decidable set
+(``unknown``).  The draws have a stream of their own (:data:`ABSENT_STREAM`), apart from
+the generator's.  It prints the run's
 model's exact match over the visible and over the decidable records per SNR and per kind
 of record (preset and unbalance grade), and the crack's false alarms on visible rub-only
 records split by whether a crack would show.
@@ -23,7 +27,8 @@ records split by whether a crack would show.
     python benchmarks/bench_absent_visibility.py --run runs/default --n 60 --json
 
 Cost: two simulations per absent fault and record (the record again, and its
-counterfactual), about a minute for the default run's 251 test records on two cores.
+counterfactual), and one more per retried stator: 19 s for the default run's 251 test
+records on two cores, plus the model's evaluation at four SNRs.
 """
 
 from __future__ import annotations
@@ -38,8 +43,6 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from rotorfault.features.dataset import read_channels
-from rotorfault.models.persistence import read_card
 from rotorfault.models.training import evaluate_model
 from rotorfault.models.visibility import VISIBLE_DPRIME, record_kinds
 from rotorfault.simulate.crack import breathing_law
@@ -47,14 +50,20 @@ from rotorfault.simulate.dataset import load_dataset
 from rotorfault.simulate.nuisance_visibility import _preset_record
 from rotorfault.simulate.records import CHANNELS, simulate_records
 from rotorfault.simulate.sampling import RUB_RETRY_SHRINK, _free_orbit
-from rotorfault.simulate.visibility import effect_energy, fault_dprime, noise_sigma, power_column
+from rotorfault.simulate.visibility import (
+    channel_dprime,
+    effect_energy,
+    fault_dprime,
+    power_column,
+    snr_per_row,
+)
 
 LABELS = ("unbalance", "crack", "rub", "looseness")
 #: Faults whose absence is measured (looseness is found where the physics shows it).
 ABSENT_FAULTS = ("crack", "rub")
 DEFAULT_SNRS = (0.0, 10.0, 20.0, None)
-#: Attempts at a counterfactual stator the rotor touches (the generator's retries).
-RUB_ATTEMPTS = 4
+#: Stream of the counterfactual draws (apart from the generator's record and rotor streams).
+ABSENT_STREAM = 7 << 40
 
 
 def counterfactual(record: dict, fault: str, cfg, rng: np.random.Generator,
@@ -62,6 +71,10 @@ def counterfactual(record: dict, fault: str, cfg, rng: np.random.Generator,
     """The record with ``fault`` added, drawn as :mod:`~rotorfault.simulate.sampling`
     draws it for a record that has it (``shrink``: a stator's clearance ratio times
     ``RUB_RETRY_SHRINK ** shrink``, as the generator retries a rub that did not touch)."""
+    if fault not in ABSENT_FAULTS:
+        raise ValueError(f"fault must be one of {', '.join(ABSENT_FAULTS)}, got {fault!r}")
+    if not (isinstance(shrink, int) and shrink >= 0):
+        raise ValueError(f"shrink must be an int >= 0, got {shrink!r}")
     rec = dict(record)
     if fault == "crack":
         rec.update(crack_depth=cfg.crack_depth.draw(rng),
@@ -74,9 +87,14 @@ def counterfactual(record: dict, fault: str, cfg, rng: np.random.Generator,
         ratio = min(cfg.rub_clearance_ratio.draw(rng) * RUB_RETRY_SHRINK**shrink, 1.0)
         r_static, r_free = _free_orbit(rec)
         rec.update(rub=True, rub_clearance=r_static + ratio * (r_free - r_static))
-    else:
-        raise ValueError(f"fault must be one of {', '.join(ABSENT_FAULTS)}, got {fault!r}")
     return rec
+
+
+def draw_rng(seed: int, record_id: int, fault: str, attempt: int) -> np.random.Generator:
+    """The generator of one counterfactual draw: its own stream, per record, fault and
+    attempt (a retried stator is drawn afresh, as the generator redraws a record)."""
+    return np.random.default_rng(np.random.SeedSequence(
+        [seed, ABSENT_STREAM, record_id, ABSENT_FAULTS.index(fault), attempt]))
 
 
 def absent_effects(ds, rows: pd.DataFrame, channels, seed: int) -> pd.DataFrame:
@@ -87,13 +105,12 @@ def absent_effects(ds, rows: pd.DataFrame, channels, seed: int) -> pd.DataFrame:
     for _, row in rows.iterrows():
         rid = int(row["record_id"])
         base = _preset_record(row)
-        for k, fault in enumerate(ABSENT_FAULTS):
+        for fault in ABSENT_FAULTS:
             if int(row[fault]) or (fault == "rub" and bool(row["stator_present"])):
                 continue               # present, or a stator already there (inactive rub)
             if fault == "crack" and float(row["crack_depth"]) > 0:
                 continue
-            items.append((base, (fault, [seed, rid, k]), float(row["dt_s"]),
-                          float(row["omega"])))
+            items.append((base, (fault, rid), float(row["dt_s"]), float(row["omega"])))
             keys.append((rid, fault))
     if not items:
         return pd.DataFrame(columns=["record_id", "fault", "active", *channels])
@@ -109,9 +126,10 @@ def absent_effects(ds, rows: pd.DataFrame, channels, seed: int) -> pd.DataFrame:
     ref_sig, _ = run([b for b, _, _, _ in items], steps)
     cf_sig, cf_facts = None, [None] * len(items)
     todo = list(range(len(items)))
-    for attempt in range(RUB_ATTEMPTS):          # a stator not touched: drawn again, closer
-        recs = [counterfactual(items[j][0], items[j][1][0], cfg,
-                               np.random.default_rng(items[j][1][1]), shrink=attempt)
+    for attempt in range(max(1, int(cfg.max_attempts))):   # a stator not touched: drawn
+        recs = [counterfactual(items[j][0], items[j][1][0], cfg,          # afresh, closer
+                               draw_rng(seed, items[j][1][1], items[j][1][0], attempt),
+                               shrink=attempt)
                 for j in todo]
         sig, facts = run(recs, [steps[j] for j in todo])
         if cf_sig is None:
@@ -140,16 +158,15 @@ def absent_effects(ds, rows: pd.DataFrame, channels, seed: int) -> pd.DataFrame:
 
 def absent_dprime(effects: pd.DataFrame, meta: pd.DataFrame, channels, snr_db) -> pd.Series:
     """d' of each counterfactual at ``snr_db`` (None: clean, ``inf`` where it changes the
-    record at all), NaN where it is no fault (a stator not touched) or was flagged."""
-    power = meta.set_index("record_id").loc[effects["record_id"],
-                                            [power_column(c) for c in channels]].to_numpy()
+    record at all) as the twins' (:func:`~rotorfault.simulate.visibility.channel_dprime`),
+    NaN where it is no fault (a stator not touched) or was flagged."""
+    powers = [power_column(c) for c in channels]
+    table = meta.set_index("record_id").loc[effects["record_id"], powers].reset_index(drop=True)
+    for c in channels:
+        table[f"absent_energy_{c}"] = effects[c].to_numpy(dtype=float)
+    d = channel_dprime(table, [f"absent_energy_{c}" for c in channels], channels,
+                       snr_per_row(snr_db, len(table)), "run absent_effects first")
     energy = effects[list(channels)].to_numpy(dtype=float)
-    if snr_db is None:
-        d = np.where(energy.sum(axis=1) > 0, np.inf, 0.0)
-    else:
-        sigma = noise_sigma(power, float(snr_db))
-        with np.errstate(divide="ignore", invalid="ignore"):
-            d = np.sqrt(np.nansum(np.where(sigma > 0, energy / sigma**2, 0.0), axis=1))
     d = np.where(effects["active"].to_numpy() & np.all(np.isfinite(energy), axis=1), d, np.nan)
     return pd.Series(d, index=effects.index)
 
@@ -200,6 +217,7 @@ def summary(table: pd.DataFrame) -> dict:
         vis, dec = s[s["visible"]], s[s["decidable"]]
         rub_only = vis[(vis["true_rub"] == 1) & (vis["true_crack"] == 0)]
         shows = rub_only["absent_dprime_crack"] >= VISIBLE_DPRIME
+        hides = rub_only["absent_dprime_crack"] < VISIBLE_DPRIME   # NaN (unknown): neither
         by_kind = {}
         for kind, k in s.groupby("kind"):
             kv, kd = k[k["visible"]], k[k["decidable"]]
@@ -209,7 +227,7 @@ def summary(table: pd.DataFrame) -> dict:
                     "unknown": int((s["visible"] & ~s["absent_known"]).sum()),
                     "rub_only_crack_false_alarms": {
                         "crack_would_show": _fa(rub_only[shows]),
-                        "crack_would_hide": _fa(rub_only[~shows])},
+                        "crack_would_hide": _fa(rub_only[hides])},
                     "by_kind": by_kind}
     return out
 
@@ -248,13 +266,15 @@ def main(argv=None) -> int:
     good = meta[meta["good"]].sort_values("record_id")
     if args.n:
         good = good.iloc[:args.n]
-    probe = (read_card(run / "model").get("trained_on") or {}).get("probe") or ds.probes[0]
-    channels = read_channels(ds, probe)
+    report = evaluate_model(run / "model", ds, snrs=DEFAULT_SNRS, ids=good["record_id"],
+                            rows=True)
+    if "visibility" not in report:
+        raise SystemExit(f"{run}: its test set has no fault visibilities (a run of an older "
+                         "rotorfault: run it again)")
+    channels = tuple(report["visibility"]["channels"])      # as the run's d' reads them
     t0 = time.perf_counter()
     effects = absent_effects(ds, good, channels, args.seed)
     t_sim = time.perf_counter() - t0
-    report = evaluate_model(run / "model", ds, snrs=DEFAULT_SNRS, ids=good["record_id"],
-                            rows=True)
     table = decidable_table(report["rows"], meta, effects, channels, DEFAULT_SNRS)
     if args.out:
         table.to_parquet(args.out)

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 import tempfile
 from pathlib import Path
@@ -38,7 +39,13 @@ from rotorfault.models.visibility import DPRIME_EDGES, VISIBLE_DPRIME, visibilit
 from rotorfault.pipelines.csv_io import write_record_csv
 from rotorfault.pipelines.score import load_scoring_model, score_file
 from rotorfault.simulate.noise import add_measurement_noise
-from rotorfault.simulate.visibility import VISIBILITY_FAULTS, effect_energy, noise_sigma
+from rotorfault.simulate.visibility import (
+    VISIBILITY_FAULTS,
+    channel_dprime,
+    effect_energy,
+    power_column,
+    snr_per_row,
+)
 
 LABELS = ("unbalance", "crack", "rub", "looseness")
 
@@ -111,10 +118,26 @@ def _planes(csv: Path, n_channels: int) -> np.ndarray:
     return table[:, 0], table[:, 1:1 + n_channels].T
 
 
+#: The scenario keys a twin must share with its record (ross_records.py writes them).
+TWIN_KEYS = ("rpm", "unbalance_kg_m", "unbalance_phase_rad", "crack_depth",
+             "crack_position_m", "rub_clearance_m", "rub_stiffness")
+
+
+def _same(a, b) -> bool:
+    """One scenario value in two JSONs: equal, numbers to 1e-9 (a twin's clearance comes
+    from the same linear runs, to the last digits)."""
+    if isinstance(a, list | tuple) and isinstance(b, list | tuple):
+        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b))
+    if isinstance(a, int | float) and isinstance(b, int | float):
+        return math.isclose(a, b, rel_tol=1e-9, abs_tol=0.0)
+    return a == b
+
+
 def twin_effects(records, twins: dict[str, Path], n_channels: int) -> dict[str, dict]:
     """Per fault, record stem -> (effect energy, clean power) per channel (m^2), from the
     record and its twin in that fault's directory; records whose fault is absent, or that
-    have no twin, are left out (their d' is unknown)."""
+    have no twin, are left out (their d' is unknown).  A twin must say which fault it lacks
+    (``twin_without``) and share its record's scenario (:data:`TWIN_KEYS`)."""
     out: dict[str, dict] = {}
     for fault, directory in twins.items():
         effects = {}
@@ -123,9 +146,14 @@ def twin_effects(records, twins: dict[str, Path], n_channels: int) -> dict[str, 
             if not int(truth[fault]) or not twin_csv.exists():
                 continue
             meta = json.loads(twin_csv.with_suffix(".json").read_text())
-            if meta.get("twin_without", fault) != fault:
-                raise SystemExit(f"{twin_csv}: a twin without {meta['twin_without']}, "
-                                 f"not without {fault}")
+            if meta.get("twin_without") != fault:
+                raise SystemExit(f"{twin_csv}: not a twin without {fault} (twin_without: "
+                                 f"{meta.get('twin_without')!r}; ross_records.py --without "
+                                 f"{fault} writes them)")
+            differ = [k for k in TWIN_KEYS if not _same(meta.get(k), truth.get(k))]
+            if differ:
+                raise SystemExit(f"{twin_csv}: not the twin of {csv.name}: "
+                                 f"{', '.join(differ)} differ (another --seed?)")
             t, rec = _planes(csv, n_channels)
             _, twin = _planes(twin_csv, n_channels)
             if twin.shape != rec.shape:
@@ -138,23 +166,30 @@ def twin_effects(records, twins: dict[str, Path], n_channels: int) -> dict[str, 
     return out
 
 
+def _row_snr(df: pd.DataFrame) -> np.ndarray:
+    return np.array([np.inf if s == "clean" else float(s.split()[0]) for s in df["snr"]])
+
+
 def twin_dprime(df: pd.DataFrame, effects: dict[str, dict]) -> dict[str, np.ndarray]:
-    """d' of each fault in each scored row: ``sqrt(sum_c E_c / sigma_c^2)`` at a noisy row,
-    ``inf`` at a clean one, NaN where the fault is absent or its twin is missing."""
+    """d' of each fault in each scored row as ``evaluate`` reads it
+    (:func:`~rotorfault.simulate.visibility.channel_dprime`: ``sqrt(sum_c E_c / sigma_c^2)``
+    at a noisy row, ``inf`` at a clean one), NaN where the fault is absent or its twin is
+    missing."""
+    snr = snr_per_row(_row_snr(df), len(df))
     out = {}
     for fault, table in effects.items():
+        have = df["record"].isin(table.keys()).to_numpy()
         d = np.full(len(df), np.nan)
-        for i, (stem, snr) in enumerate(zip(df["record"], df["snr"])):
-            if stem not in table:
-                continue
-            energy, power = table[stem]
-            if snr == "clean":
-                d[i] = np.inf if energy.sum() > 0 else 0.0
-                continue
-            sigma = noise_sigma(power, float(snr.split()[0]))
-            with np.errstate(divide="ignore", invalid="ignore"):
-                ratio = np.where(sigma > 0, energy / sigma**2, 0.0)
-            d[i] = float(np.sqrt(ratio.sum()))
+        if have.any():
+            stems = df["record"][have]
+            energy = np.stack([table[s][0] for s in stems])
+            power = np.stack([table[s][1] for s in stems])
+            channels = [f"ch{c}_{a}" for c in range(energy.shape[1] // 2) for a in "xy"]
+            rows = pd.DataFrame(power, columns=[power_column(c) for c in channels])
+            for k, c in enumerate(channels):
+                rows[f"twin_energy_{c}"] = energy[:, k]
+            d[have] = channel_dprime(rows, [f"twin_energy_{c}" for c in channels], channels,
+                                     snr[have], "run twin_effects first")
         out[fault] = d
     return out
 
@@ -162,7 +197,7 @@ def twin_dprime(df: pd.DataFrame, effects: dict[str, dict]) -> dict[str, np.ndar
 def twin_visibility(df: pd.DataFrame, dprime: dict[str, np.ndarray]) -> dict:
     """:func:`~rotorfault.models.visibility.visibility_report` of the scored rows, grouped by
     the records' group."""
-    snr = np.array([np.inf if s == "clean" else float(s.split()[0]) for s in df["snr"]])
+    snr = _row_snr(df)
     y_true = df[[f"true_{k}" for k in LABELS]].to_numpy()
     y_pred = df[[f"call_{k}" for k in LABELS]].to_numpy()
     dp = {k: dprime.get(k, np.full(len(df), np.nan)) for k in VISIBILITY_FAULTS}

@@ -141,6 +141,8 @@ def simulate_record(desc, rotor, disk_nodes, probes, nodes, rid: int, seed: int,
     ("crack" or "rub"): the record's twin, every draw the same and that fault left out."""
     from ross.faults import Crack, Rubbing
 
+    if without not in (None, "crack", "rub"):
+        raise ValueError(f"without={without!r}: a twin leaves out 'crack' or 'rub' (or None)")
     rng = np.random.default_rng([seed, rid])
     group = GROUPS[rid % len(GROUPS)]
     crack, rub = "crack" in group, "rub" in group
@@ -175,8 +177,8 @@ def simulate_record(desc, rotor, disk_nodes, probes, nodes, rid: int, seed: int,
         c = Crack(rotor, element, depth, law)
         c.forces = np.zeros((ndof, t.size))
         if without != "crack":
-                laws.append(lambda step, **s: c._get_force_in_time(step, s.get("disp_resp"),
-                                                                angle[step]))
+            laws.append(lambda step, **s: c._get_force_in_time(step, s.get("disp_resp"),
+                                                            angle[step]))
         info.update(crack_position_m=pos, crack_element=element, crack_depth=depth, crack_law=law)
     if rub:
         tab = desc["faults"]["rub"]

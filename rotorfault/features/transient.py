@@ -2,10 +2,11 @@
 
 Each record's x/y signals of one probe plane are order tracked
 (:func:`~rotorfault.features.order_tracking.order_spectra`, blocks of 2 revolutions every
-revolution, so 0.5X, 1X, 2X and 3X fall on bins) and every feature is relative to the run's
-own measured first critical speed ``N_c`` (the largest 1X Bode peak,
-:func:`~rotorfault.features.resonance.critical_speeds`) and, but for the two 1X velocities,
-to the 1X amplitude, so it does not depend on the machine's size, speed or probe gain:
+revolution, so 0.5X, 1X, 2X and 3X fall on bins) and every feature but the matched 2X of a
+run without a critical (below) is relative to the run's own measured first critical speed
+``N_c`` (the largest 1X Bode peak, :func:`~rotorfault.features.resonance.critical_speeds`)
+and, but for the two 1X velocities, to the 1X amplitude, so it does not depend on the
+machine's size, speed or probe gain:
 
 - ``tr_af_1x``: API 684 amplification factor of the 1X peak (half-power method);
 - ``tr_2x_half_crit``: 2X/1X at the largest 2X peak near ``N_c / 2``
@@ -184,7 +185,8 @@ def _matched_from_phasors(p: OrderPhasors, critical_hz: float | None
 
 
 def matched_2x_statistic(x, y, fs: float, speed_hz, critical_hz: float | None) -> float:
-    """Matched-filter statistic of a run's 2X order track for a resonance at half the critical.
+    """Matched-filter statistic of a run's 2X order track for a crack's 2X response: the
+    resonance at half the critical, or over the whole run where it has no critical.
 
     A breathing crack's 2X force (physics.md 3: the stiffness modulated at twice the spin
     acting on the static deflection) has a fixed amplitude and a fixed phase to the shaft, so
@@ -228,7 +230,8 @@ def matched_2x_statistic(x, y, fs: float, speed_hz, critical_hz: float | None) -
     -------
     statistic : float
         ``T`` (dimensionless); NaN when fewer than 3 blocks qualify (the run does not pass
-        half the critical with room to double the speed) or the run has no 1X response.
+        half the critical with room to double the speed, or with ``critical_hz`` None does
+        not double its speed) or the run has no 1X response.
 
     Examples
     --------

@@ -61,8 +61,9 @@ from .score import ONE_PLANE_MODEL_DIR
 STEPS_FILE = "steps.json"
 #: Version of what each step writes; bump it when a step's code changes its output, so that
 #: existing run directories redo that step (the package version covers releases).
-#: generate 2: a machine rub's contact ramp is at most 2 um; evaluate 12: visible by kind.
-STEP_SCHEMA = {"generate": 3, "features": 4, "train": 3, "evaluate": 12}
+#: generate 2: a machine rub's contact ramp is at most 2 um; generate 3: the presets' too
+#: (one rule, ``rub.contact_ramp_width``); evaluate 12: visible by kind.
+STEP_SCHEMA = {"generate": 3, "features": 3, "train": 3, "evaluate": 12}
 
 
 def _hash(obj: Any) -> str:

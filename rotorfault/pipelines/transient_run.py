@@ -35,10 +35,11 @@ from .run_config import RunConfig
 TRANSIENT_PROBE = "disk"
 #: Version of the transient features (bump when :mod:`~rotorfault.features.transient`
 #: changes its columns: existing run directories recompute the transient features).
-TRANSIENT_FEATURES_VERSION = 5   # 2: the matched 2X statistic, SNR copies and a clean copy;
+TRANSIENT_FEATURES_VERSION = 6   # 2: the matched 2X statistic, SNR copies and a clean copy;
 #                                  3: its phasors fitted on the raw samples;
 #                                  4: the critical a run passes (run_critical);
-#                                  5: a quadratic drift of 1X and 2X in its blocks
+#                                  5: a quadratic drift of 1X and 2X in its blocks;
+#                                  6: the matched 2X of a run without a critical
 #: SNR (dB) the report compares the transient and steady models at (the issue's 10 dB goal).
 COMPARE_SNR = "10"
 

@@ -11,6 +11,7 @@ import pytest
 from rotorfault.features.transient import (
     MATCHED_CAP,
     MODEL_COLUMNS,
+    RATIO_FLOOR,
     matched_2x_statistic,
     run_critical,
     transient_feature_table,
@@ -97,11 +98,12 @@ def test_cracked_run_up_has_larger_half_critical_2x_than_healthy(run_ups):
 
 
 def test_rub_run_up_shows_subsynchronous_and_higher_harmonics(run_ups):
-    """Every rubbing run-up raises 3X and caps the resonance.  Its sub-synchronous motion
-    through the critical is intermittent: for one stator it swings with the contact law's
-    ramp inside physics.md's 1-2 um (250 um clearance: log10 ratio 0.38 at 1.5 um, 0.12 at
-    2 um, 0.95 at 1 um), so it is asked of one of the three stators and never falls below
-    the healthy run's."""
+    """Every rubbing run-up raises 3X (by 0.12-0.32 in log10 here) and caps the resonance.
+    Its sub-synchronous motion through the critical is intermittent: it swings with small
+    changes of the contact (250 um clearance, the contact law's ramp inside physics.md's
+    1-2 um: log10 ratio 0.95 at 1 um, 0.38 at 1.5 um, 0.12 at 2 um; at 2 um over these three
+    clearances 0.24 / 0.12 / 0.74), so it is asked of one of the three stators and never
+    falls below the healthy run's."""
     feats, facts = run_ups
     h = feats["healthy"]
     assert facts["healthy"]["contact_fraction"] == 0
@@ -110,9 +112,14 @@ def test_rub_run_up_shows_subsynchronous_and_higher_harmonics(run_ups):
         r = feats[name]
         assert facts[name]["contact_fraction"] > 0, name
         assert r["tr_3x_max"] > h["tr_3x_max"] + 0.1, name
-        # the stator limits the resonance (NaN: the 1X does not fall back to its half-power
-        # level after the peak, the stator holds it up)
-        assert not r["tr_af_1x"] >= h["tr_af_1x"], name
+        # the stator limits the resonance: a lower amplification factor, or none because
+        # the 1X does not fall back to its half-power level after the peak (the stator
+        # holds it up: the half-power band does not close)
+        assert math.isfinite(r["tr_critical_hz"]), name
+        if math.isnan(r["tr_af_1x"]):
+            assert math.isnan(r["tr_crit_halfpower_asym"]), name
+        else:
+            assert r["tr_af_1x"] < h["tr_af_1x"], name
         assert r["tr_subsync_max"] >= h["tr_subsync_max"], name
     assert max(feats[n]["tr_subsync_max"] for n in rubs) > h["tr_subsync_max"] + 0.3
 
@@ -187,7 +194,8 @@ def test_a_critically_damped_run_keeps_the_matched_2x():
         f = transient_features(x, y, FS, sp)
         assert math.isnan(f["tr_critical_hz"]) and math.isnan(f["tr_2x_half_crit"])
         stat = matched_2x_statistic(x, y, FS, sp, None)
-        assert f["tr_2x_matched"] == pytest.approx(math.log10(min(max(stat, 1e-6), MATCHED_CAP)))
+        assert f["tr_2x_matched"] == pytest.approx(
+            math.log10(min(max(stat, RATIO_FLOOR), MATCHED_CAP)))
         stats.append(stat)
     assert stats[0] < 12.0 and stats[1] > 100.0
 

@@ -57,9 +57,14 @@ def test_dprime_is_the_2x_difference_over_the_noise(pair):
 def test_a_twin_of_another_fault_and_a_bad_spec_are_refused(pair, tmp_path):
     recs, twins, _ = pair
     meta = json.loads((twins / "rec_0000.json").read_text())
-    (twins / "rec_0000.json").write_text(json.dumps(dict(meta, twin_without="rub")))
-    with pytest.raises(SystemExit, match="twin without rub"):
-        bench.twin_effects(bench.load_records(recs), {"crack": twins}, n_channels=2)
+    records = bench.load_records(recs)
+    for bad, says in ((dict(meta, twin_without="rub"), "not a twin without crack"),
+                      ({k: v for k, v in meta.items() if k != "twin_without"},
+                       "not a twin without crack"),
+                      (dict(meta, rpm=RPM + 60), "not the twin of rec_0000.csv: rpm differ")):
+        (twins / "rec_0000.json").write_text(json.dumps(bad))
+        with pytest.raises(SystemExit, match=says):
+            bench.twin_effects(records, {"crack": twins}, n_channels=2)
     for spec in (["crack"], ["unbalance=" + str(twins)], ["crack=" + str(tmp_path / "no")],
                  ["crack=" + str(twins), "crack=" + str(twins)]):
         with pytest.raises(SystemExit, match="--twins"):
