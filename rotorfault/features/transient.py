@@ -304,13 +304,6 @@ def run_critical(speed_hz: np.ndarray, amplitude_1x: np.ndarray) -> CriticalSpee
     return max(passed, key=lambda cs: cs.amplitude) if passed else None
 
 
-def _put_matched(out: dict[str, float], stat: float, rel: float) -> None:
-    """The matched 2X columns from :func:`_matched_from_phasors` (left NaN if undefined)."""
-    if math.isfinite(stat):
-        out["tr_2x_matched"] = math.log10(min(max(stat, RATIO_FLOOR), MATCHED_CAP))
-        out["tr_2x_matched_rel"] = float(_log_ratio(rel, 1.0))
-
-
 def transient_features(x, y, fs: float, speed_hz, *,
                        reference_critical_hz: float | None = None) -> dict[str, float]:
     """Transient features of one run-up or coast-down (see the module docstring).
@@ -378,10 +371,14 @@ def transient_features(x, y, fs: float, speed_hz, *,
     vel = a1 / math.sqrt(2.0) * 2 * math.pi * speeds * 1e3
     out["tr_1x_velocity_top_mm_s"] = _median(vel, top)
     crit = run_critical(speeds, a1)
-    if crit is None:      # no resonance inside the run (e.g. a critically damped oil-film
-        # rotor, whose 1X rises to a plateau): the matched 2X needs only the run's receptance
-        stat, rel = _matched_from_phasors(_matched_phasors(xa, ya, fs, sp), None)
-        _put_matched(out, stat, rel)
+    # without a resonance in the run (e.g. a critically damped oil-film rotor, whose 1X rises
+    # to a plateau) the matched 2X still reads the run's receptance, over the whole run
+    stat, rel = _matched_from_phasors(_matched_phasors(xa, ya, fs, sp),
+                                      None if crit is None else crit.speed_hz)
+    if math.isfinite(stat):
+        out["tr_2x_matched"] = math.log10(min(max(stat, RATIO_FLOOR), MATCHED_CAP))
+        out["tr_2x_matched_rel"] = float(_log_ratio(rel, 1.0))
+    if crit is None:
         return out
     nc = crit.speed_hz
     out["tr_critical_hz"] = nc
@@ -415,8 +412,6 @@ def transient_features(x, y, fs: float, speed_hz, *,
         base = _median(r2, away)
         out["tr_2x_half_vs_away"] = half - base if math.isfinite(base) else math.nan
         out["tr_2x_peak_rel"] = float(_log_ratio(p2, crit.amplitude))
-    stat, rel = _matched_from_phasors(_matched_phasors(xa, ya, fs, sp), nc)
-    _put_matched(out, stat, rel)
     if reference_critical_hz is not None:
         out["tr_resonance_shift"] = float(resonance_shift(nc, float(reference_critical_hz)))
     return out
