@@ -55,6 +55,7 @@ from rotorfault.simulate.visibility import (
     effect_energy,
     fault_dprime,
     power_column,
+    simulate_twins,
     snr_per_row,
 )
 
@@ -99,57 +100,50 @@ def draw_rng(seed: int, record_id: int, fault: str, attempt: int) -> np.random.G
 
 def absent_effects(ds, rows: pd.DataFrame, channels, seed: int) -> pd.DataFrame:
     """Per record and absent fault: the counterfactual's effect energy on ``channels`` (m^2,
-    one column per channel) and whether it is a fault at all (a stator touched)."""
+    one column per channel) and whether it is a fault at all (a stator touched).  Each
+    counterfactual runs at its record's step, as the twins do
+    (:func:`~rotorfault.simulate.visibility.simulate_twins`)."""
     cfg = ds.config
-    items, keys = [], []
+    items = []                                    # (record, fault, record id, step, omega)
     for _, row in rows.iterrows():
-        rid = int(row["record_id"])
         base = _preset_record(row)
         for fault in ABSENT_FAULTS:
             if int(row[fault]) or (fault == "rub" and bool(row["stator_present"])):
                 continue               # present, or a stator already there (inactive rub)
-            if fault == "crack" and float(row["crack_depth"]) > 0:
-                continue
-            items.append((base, (fault, rid), float(row["dt_s"]), float(row["omega"])))
-            keys.append((rid, fault))
+            items.append((base, fault, int(row["record_id"]), float(row["dt_s"]),
+                          float(row["omega"])))
     if not items:
         return pd.DataFrame(columns=["record_id", "fault", "active", *channels])
     read = [CHANNELS.index(c) for c in channels]
-    duration = float(cfg.duration_s)
 
-    def run(recs, steps):
-        res = simulate_records([{**r, "max_dt": dt} for r, dt in zip(recs, steps)], fs=ds.fs,
-                               duration_s=duration)
+    def simulate(jobs):              # (item, attempt or None for the record itself, step)
+        recs = [{**(items[j][0] if attempt is None else counterfactual(
+                    items[j][0], items[j][1], cfg,
+                    draw_rng(seed, items[j][2], items[j][1], attempt), shrink=attempt)),
+                 "max_dt": dt} for j, attempt, dt in jobs]
+        res = simulate_records(recs, fs=ds.fs, duration_s=float(cfg.duration_s))
         return np.asarray(res.signals, dtype=float), res.facts
 
-    steps = [dt for _, _, dt, _ in items]
-    ref_sig, _ = run([b for b, _, _, _ in items], steps)
-    cf_sig, cf_facts = None, [None] * len(items)
+    steps = [{"dt_s": item[3]} for item in items]
+    sig, _ = simulate([(j, None, item[3]) for j, item in enumerate(items)])
+    reference = dict(enumerate(sig))
+    result: dict[int, tuple] = {}
     todo = list(range(len(items)))
     for attempt in range(max(1, int(cfg.max_attempts))):   # a stator not touched: drawn
-        recs = [counterfactual(items[j][0], items[j][1][0], cfg,          # afresh, closer
-                               draw_rng(seed, items[j][1][1], items[j][1][0], attempt),
-                               shrink=attempt)
-                for j in todo]
-        sig, facts = run(recs, [steps[j] for j in todo])
-        if cf_sig is None:
-            cf_sig = np.empty((len(items), *sig.shape[1:]))
-        for k, j in enumerate(todo):
-            cf_sig[j], cf_facts[j] = sig[k], facts[k]
-        todo = [j for j in todo if items[j][1][0] == "rub" and cf_facts[j]["status"] == "ok"
-                and not cf_facts[j]["contact_fraction"] > 0]
+        reference, twin = simulate_twins([(j, attempt) for j in todo], steps, reference,
+                                         simulate)             # afresh, closer
+        for j in todo:
+            result[j] = twin[(j, attempt)]
+        todo = [j for j in todo if items[j][1] == "rub" and result[j][1]["status"] == "ok"
+                and not result[j][1]["contact_fraction"] > 0]
         if not todo:
             break
-    redo = [j for j, f in enumerate(cf_facts) if f["status"] == "ok" and f["dt_s"] != steps[j]]
-    if redo:                  # the counterfactual needed a smaller step: rerun its record at it
-        again, _ = run([items[j][0] for j in redo], [cf_facts[j]["dt_s"] for j in redo])
-        for k, j in enumerate(redo):
-            ref_sig[j] = again[k]
     out = []
-    for j, ((rid, fault), (_, _, _, omega)) in enumerate(zip(keys, items)):
-        ok = cf_facts[j]["status"] == "ok" and np.all(np.isfinite(ref_sig[j]))
-        active = ok and (fault != "rub" or cf_facts[j]["contact_fraction"] > 0)
-        energy = (effect_energy(cf_sig[j, read] - ref_sig[j, read], ds.fs, omega / (2 * math.pi))
+    for j, (_, fault, rid, _, omega) in enumerate(items):
+        cf_sig, cf_facts = result[j]
+        ok = cf_facts["status"] == "ok" and np.all(np.isfinite(reference[j]))
+        active = ok and (fault != "rub" or cf_facts["contact_fraction"] > 0)
+        energy = (effect_energy(cf_sig[read] - reference[j][read], ds.fs, omega / (2 * math.pi))
                   if ok else np.full(len(read), np.nan))
         out.append({"record_id": rid, "fault": fault, "active": bool(active),
                     **dict(zip(channels, energy))})
