@@ -70,6 +70,7 @@ from models_candidates import (  # noqa: E402
     candidates_section,
     drawn_snrs,
     fit_rows,
+    row_weights,
     variant,
     variant_key,
     variant_model,
@@ -212,10 +213,10 @@ def main(argv=None) -> int:
     def fit_subset(ids, name: str):
         """The main raw model's design fitted on some training records (cached)."""
         def fit():
-            X, Y, g = train_rows("feature")
-            keep = np.isin(g, ids)
+            X, Y, g, _ = train_rows("feature")
+            keep = np.isin(g, ids)          # (the context weights of these records alone)
             return fit_rows(X[keep].reset_index(drop=True), Y[keep], g[keep],
-                            args.train_seed, main["feature"])
+                            row_weights(tr_meta, g[keep]), args.train_seed, main["feature"])
         return cached_model(work, f"main-{main['feature'].key}-{name}-n{args.train_n}",
                             f"{fkey}|{name}", fit)
 

@@ -44,6 +44,7 @@ from rotorfault.features.dataset import PROBE_CHANNELS, probe_pair
 from rotorfault.features.plane_ratios import two_plane_names
 from rotorfault.features.table import relative_feature_names
 from rotorfault.models import FeatureClassifier
+from rotorfault.models.context import record_balance_weights
 from rotorfault.models.visibility import UNBALANCE_KIND_NOTE, VISIBLE_DPRIME, record_kinds
 from rotorfault.simulate.dataset import Dataset
 from rotorfault.simulate.labels import FAULT_LABELS
@@ -217,7 +218,8 @@ def variant(key: str) -> Variant:
 
 #: Training rows of each variant, built once per benchmark run (the main models and the
 #: candidates share them).
-_ROWS: dict[tuple[str, str, int], tuple[pd.DataFrame, np.ndarray, np.ndarray]] = {}
+_ROWS: dict[tuple[str, str, int], tuple[pd.DataFrame, np.ndarray, np.ndarray,
+                                         np.ndarray | None]] = {}
 
 
 def variant_rows(work: Path, args, train: Dataset, tr_meta: pd.DataFrame, v: Variant,
@@ -227,6 +229,7 @@ def variant_rows(work: Path, args, train: Dataset, tr_meta: pd.DataFrame, v: Var
     memo = (train.info["fingerprint"], v.key, args.train_seed)
     if memo in _ROWS:
         return _ROWS[memo]
+    metas = [tr_meta]
     X, Y, g = training_rows(work, train, tr_meta, args.train_seed,
                             draws=NOISE_DRAWS if v.rows == "noise" else 1,
                             denoised=v.denoised,
@@ -238,12 +241,26 @@ def variant_rows(work: Path, args, train: Dataset, tr_meta: pd.DataFrame, v: Var
         X, Y, g = X[m].reset_index(drop=True), Y[m], g[m]
     if v.rows == "more":
         ids_all = tr_meta["record_id"].to_numpy()
-        X2, Y2, g2 = training_rows(work, extra, good_meta(extra), args.extra_train_seed,
+        extra_meta = good_meta(extra)
+        X2, Y2, g2 = training_rows(work, extra, extra_meta, args.extra_train_seed,
                                    id_offset=int(ids_all.max()) + 1, probe=v.probe)
+        metas.append(extra_meta.assign(record_id=extra_meta["record_id"]
+                                       + int(ids_all.max()) + 1))
         X, Y, g = pd.concat([X, X2], ignore_index=True), np.vstack([Y, Y2]), \
             np.concatenate([g, g2])
-    _ROWS[memo] = (candidate_inputs(X, v.columns, pair=bool(v.probe)), Y, g)
+    _ROWS[memo] = (candidate_inputs(X, v.columns, pair=bool(v.probe)), Y, g,
+                   row_weights(pd.concat(metas, ignore_index=True), g))
     return _ROWS[memo]
+
+
+def row_weights(meta: pd.DataFrame, groups: np.ndarray) -> np.ndarray | None:
+    """The run's context-balance weights of training rows (records ``groups``), or None when
+    the run's feature models do not balance the context (``balance_context``)."""
+    if not RUN.balance_context:
+        return None
+    records = meta.set_index("record_id").loc[np.unique(groups)]
+    weights = record_balance_weights(records, records[list(FAULT_LABELS)].astype(int))
+    return weights[np.searchsorted(records.index.to_numpy(), groups)]
 
 
 def variant_key(args, train: Dataset, v: Variant, extra: Dataset | None = None) -> str:
@@ -251,7 +268,8 @@ def variant_key(args, train: Dataset, v: Variant, extra: Dataset | None = None) 
     params = json.dumps(RUN.feature_params, sort_keys=True)
     fparams = json.dumps(FeatureClassifier().get_params(), sort_keys=True, default=str)
     design = (f"{v.key}|{v.columns}|{v.rows}|{v.denoised}|{v.params}|{v.probe}|{DENOISE}|"
-              f"{NOISE_DRAWS}|clean={RUN.train_clean_copy}")     # not the description
+              f"{NOISE_DRAWS}|clean={RUN.train_clean_copy}"      # not the description
+              + ("|balance_context" if RUN.balance_context else ""))
     key = (f"{train.info['fingerprint']}|{args.train_n}|{args.train_seed}|{TRAIN_SNR}|"
            f"{run_planes()}|{params}|{fparams}|{design}")
     if v.rows == "more":
@@ -259,11 +277,13 @@ def variant_key(args, train: Dataset, v: Variant, extra: Dataset | None = None) 
     return key
 
 
-def fit_rows(X: pd.DataFrame, Y: np.ndarray, g: np.ndarray, seed: int, v: Variant):
-    """The run's feature classifier (its parameters, and the variant's) on these rows."""
+def fit_rows(X: pd.DataFrame, Y: np.ndarray, g: np.ndarray, W: np.ndarray | None, seed: int,
+             v: Variant):
+    """The run's feature classifier (its parameters, and the variant's) on these rows
+    (weighted by ``W``: :func:`row_weights`)."""
     model = FeatureClassifier(allow_nan=True, random_state=seed, label_names=list(FAULT_LABELS),
                               **{**RUN.feature_params, **dict(v.params)})
-    model.fit(X, Y, groups=g)
+    model.fit(X, Y, groups=g, sample_weight=W)
     return model, {"n_rows": len(X), "n_records": int(np.unique(g).size)}
 
 

@@ -16,6 +16,7 @@ from sklearn.utils.validation import check_is_fitted, validate_data
 from threadpoolctl import threadpool_limits
 
 from ..simulate.labels import FAULT_LABELS
+from .binned_trees import QuantileBinnedTrees
 
 _CALIBRATIONS = ("isotonic", "sigmoid", None)
 _THRESHOLD_METRICS = ("accuracy", "f1")
@@ -96,6 +97,7 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
     Attributes
     ----------
     estimators_ : list of HistGradientBoostingClassifier (with ``n_folds >= 2``: of lists)
+        Fitted with ``sample_weight``: :class:`~rotorfault.models.binned_trees.QuantileBinnedTrees`.
     calibrators_ : list of (LogisticRegression on the log-odds | IsotonicRegression) or None
     thresholds_ : ndarray of shape (n_labels,)
     label_names_ : list of str
@@ -211,7 +213,7 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
                              f"must hold 0/1 labels (one column per fault); found {bad.tolist()}")
         return yf.astype(int)
 
-    def fit(self, X, y, groups=None) -> FeatureClassifier:
+    def fit(self, X, y, groups=None, sample_weight=None) -> FeatureClassifier:
         """Fit one calibrated ensemble per label.
 
         Parameters
@@ -223,6 +225,15 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
         groups : array_like of shape (n_samples,), optional
             Rows with the same group (e.g. one record seen from two probe planes) stay on
             the same side of the calibration/threshold validation split.
+        sample_weight : array_like of shape (n_samples,) or (n_samples, n_labels), optional
+            Weights of the rows in the tree ensembles' fits: one column for every label, or
+            one column per label (e.g.
+            :func:`~rotorfault.models.context.context_balance_weights`, which make each
+            label independent of the records' context).  The label powerset is fitted with
+            the product of its labels' columns (the weight of the combination when the
+            labels are independent given the context).  The calibration and the tuned
+            threshold (its accuracy or F1, and the false-alarm cap) weigh the held-out rows
+            the same way.
 
         Returns
         -------
@@ -231,13 +242,14 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
         self._check_params()
         X = validate_data(self, X, ensure_all_finite="allow-nan" if self.allow_nan else True,
                           dtype=np.float64)
-        self._single_ = np.ndim(y) == 1
+        self._single_ = np.asarray(y).ndim == 1
         y = self._validate_y(y)
         if y.shape[0] != X.shape[0]:
             raise ValueError(f"X has {X.shape[0]} rows but Y has {y.shape[0]}")
         if X.shape[0] < 10:
             raise ValueError(f"need at least 10 training records, got n_samples = {X.shape[0]}")
         n_labels = y.shape[1]
+        weights = _check_sample_weight(sample_weight, y.shape)
         with np.errstate(all="ignore"):
             finite = np.where(np.isfinite(X), X, np.nan)
             ref = np.array([np.median(c[np.isfinite(c)]) if np.isfinite(c).any() else np.nan
@@ -262,14 +274,23 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
                                  else np.zeros(0, dtype=int))
         self.powerset_estimators_ = []
         if self.n_folds > 1:
-            thresholds = self._fit_folds(X, y, g, split_seed, rng)
+            thresholds = self._fit_folds(X, y, g, split_seed, rng, weights)
         else:
-            thresholds = self._fit_split(X, y, g, split_seed, rng)
+            thresholds = self._fit_split(X, y, g, split_seed, rng, weights)
         self.thresholds_ = thresholds
         self.n_iter_ = np.array([max(getattr(e, "n_iter_", 0) for e in
                                      (est if isinstance(est, list) else [est]))
                                  for est in self.estimators_])
         return self
+
+    def _label_weight(self, w: np.ndarray | None, k: int) -> np.ndarray | None:
+        """Row weights of label ``k``'s ensembles (-1: the powerset's), None if unweighted."""
+        if w is None:
+            return None
+        if k >= 0:
+            return w[:, k]
+        prod = np.prod(w[:, self.powerset_labels_], axis=1)
+        return prod / prod.mean()
 
     def _ensemble(self, seed: int) -> HistGradientBoostingClassifier:
         return HistGradientBoostingClassifier(
@@ -277,7 +298,7 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
             max_leaf_nodes=self.max_leaf_nodes, l2_regularization=self.l2_regularization,
             early_stopping=False, random_state=seed)
 
-    def _fit_split(self, X, y, groups, split_seed, rng) -> np.ndarray:
+    def _fit_split(self, X, y, groups, split_seed, rng, weights=None) -> np.ndarray:
         """One validation split: ensembles on the rest, calibration and threshold on it."""
         if groups is None:
             idx_fit, idx_val = train_test_split(np.arange(X.shape[0]),
@@ -296,11 +317,13 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
             split_ok.append(ok)
             # one class only in a split: fit on everything, no calibration possible
             tasks.append(_Task(seed, yk, idx_fit if ok else everything,
-                               idx_val if ok else idx_val[:0]))
+                               idx_val if ok else idx_val[:0],
+                               weight=self._label_weight(weights, k)))
         if self.powerset_labels_.size:
             tasks.append(_Task(rng.randint(2**31 - 1),
                                _combination_code(y[:, self.powerset_labels_]), idx_fit, idx_val,
-                               n_marginals=self.powerset_labels_.size))
+                               n_marginals=self.powerset_labels_.size,
+                               weight=self._label_weight(weights, -1)))
         fitted = self._fit_tasks(X, tasks)
         self.estimators_ = [member for member, _ in fitted[:y.shape[1]]]
         self.powerset_estimators_ = [member for member, _ in fitted[y.shape[1]:]]
@@ -312,7 +335,9 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
                 self.calibrators_.append(None)
                 continue
             raw = fitted[k][1] if k not in joint else 0.5 * (fitted[k][1] + joint[k])
-            thresholds[k] = self._calibrate(raw, y[idx_val, k])
+            wk = self._label_weight(weights, k)
+            thresholds[k] = self._calibrate(raw, y[idx_val, k],
+                                            None if wk is None else wk[idx_val])
         return thresholds
 
     def _fit_tasks(self, X: np.ndarray, tasks: list[_Task]) -> list[tuple]:
@@ -324,8 +349,12 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
             if np.unique(target).size < 2:          # one class: a constant member
                 member = float(target[0]) if task.n_marginals == 0 else int(target[0])
             else:
+                ensemble = self._ensemble(task.seed)
+                if task.weight is not None:     # bins found unweighted (binned_trees)
+                    ensemble = QuantileBinnedTrees(ensemble)
+                weight = None if task.weight is None else task.weight[task.rows]
                 with threadpool_limits(TREE_THREADS, user_api="openmp"):
-                    member = self._ensemble(task.seed).fit(X[task.rows], target)
+                    member = ensemble.fit(X[task.rows], target, sample_weight=weight)
             with threadpool_limits(TREE_THREADS, user_api="openmp"):
                 return member, _member_scores(member, X[task.held], task.n_marginals)
 
@@ -333,17 +362,20 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
             return [run(t) for t in tasks]
         return Parallel(n_jobs=self.n_jobs, prefer="threads")(delayed(run)(t) for t in tasks)
 
-    def _calibrate(self, raw: np.ndarray, y: np.ndarray) -> float:
-        """Append the calibrator fitted on held-out scores ``raw`` of labels ``y`` and return
-        the label's threshold (0.5 untuned)."""
-        cal = None if self.calibration is None else _fit_calibrator(self.calibration, raw, y)
+    def _calibrate(self, raw: np.ndarray, y: np.ndarray, weight: np.ndarray | None = None
+                   ) -> float:
+        """Append the calibrator fitted on held-out scores ``raw`` of labels ``y`` (rows
+        weighted by ``weight``) and return the label's threshold (0.5 untuned)."""
+        cal = (None if self.calibration is None
+               else _fit_calibrator(self.calibration, raw, y, weight))
         self.calibrators_.append(cal)
         if not self.tune_thresholds:
             return 0.5
         p = raw if cal is None else _apply_calibrator(cal, raw)
-        return _best_threshold(p, y, self.threshold_metric, self.max_false_alarm_rate)
+        return _best_threshold(p, y, self.threshold_metric, self.max_false_alarm_rate,
+                               weight)
 
-    def _fit_folds(self, X, y, groups, split_seed, rng) -> np.ndarray:
+    def _fit_folds(self, X, y, groups, split_seed, rng, weights=None) -> np.ndarray:
         """Cross-fitting over ``n_folds`` folds of whole groups (see ``n_folds``)."""
         keys = np.arange(X.shape[0]) if groups is None else groups
         uniq, inverse = np.unique(keys, return_inverse=True)
@@ -361,20 +393,22 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
             if np.unique(y[:, k]).size < 2:                  # a constant label
                 continue
             for f in range(self.n_folds):
-                tasks.append(_Task(rng.randint(2**31 - 1), y[:, k], rests[f], outs[f]))
+                tasks.append(_Task(rng.randint(2**31 - 1), y[:, k], rests[f], outs[f],
+                                   weight=self._label_weight(weights, k)))
                 owner.append(k)
         if self.powerset_labels_.size:
             code = _combination_code(y[:, self.powerset_labels_])
             for f in range(self.n_folds):
                 tasks.append(_Task(rng.randint(2**31 - 1), code, rests[f], outs[f],
-                                   n_marginals=self.powerset_labels_.size))
+                                   n_marginals=self.powerset_labels_.size,
+                                   weight=self._label_weight(weights, -1)))
                 owner.append(-1)
         n_fold_tasks = len(tasks)
         if not self.fold_ensembles:             # one ensemble per model on every record
             everything, nothing = np.arange(X.shape[0]), np.zeros(0, dtype=int)
             for task, k in list(zip(tasks, owner))[::self.n_folds]:
                 tasks.append(_Task(rng.randint(2**31 - 1), task.target, everything, nothing,
-                                   n_marginals=task.n_marginals))
+                                   n_marginals=task.n_marginals, weight=task.weight))
                 owner.append(k)
         fitted = self._fit_tasks(X, tasks)
         raws = {k: np.empty(X.shape[0]) for k in set(owner) if k >= 0}
@@ -398,7 +432,7 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
                 self.calibrators_.append(None)
                 continue
             raw = raws[k] if k not in joint else 0.5 * (raws[k] + joint[k])
-            thresholds[k] = self._calibrate(raw, y[:, k])
+            thresholds[k] = self._calibrate(raw, y[:, k], self._label_weight(weights, k))
         return thresholds
 
     def _proba_one(self, k: int, X: np.ndarray, joint: dict[int, np.ndarray]) -> np.ndarray:
@@ -485,6 +519,26 @@ class _Task:
     rows: np.ndarray
     held: np.ndarray
     n_marginals: int = 0
+    weight: np.ndarray | None = None        # per-row weights over every row (None: equal)
+
+
+def _check_sample_weight(sample_weight, shape: tuple[int, int]) -> np.ndarray | None:
+    """``(n_samples, n_labels)`` weights from ``sample_weight`` of shape ``(n,)`` or
+    ``(n, n_labels)``: finite, non-negative, each label's column with a positive sum."""
+    if sample_weight is None:
+        return None
+    w = np.asarray(sample_weight, dtype=float)
+    n, n_labels = shape
+    if w.shape == (n,):
+        w = np.repeat(w[:, None], n_labels, axis=1)
+    if w.shape != (n, n_labels):
+        raise ValueError(f"sample_weight must have shape ({n},) or ({n}, {n_labels}), got "
+                         f"{np.shape(sample_weight)}")
+    if not np.all(np.isfinite(w)) or np.any(w < 0):
+        raise ValueError("sample_weight must be finite and non-negative")
+    if np.any(w.sum(axis=0) <= 0):
+        raise ValueError("sample_weight sums to zero for a label: no row would be fitted")
+    return w
 
 
 def _member_scores(member, X: np.ndarray, n_marginals: int) -> np.ndarray:
@@ -514,7 +568,7 @@ def _combination_code(y: np.ndarray) -> np.ndarray:
 def _powerset_marginals(member, X: np.ndarray, n_labels: int) -> np.ndarray:
     """``(n_rows, n_labels)`` probability of each powerset label from one powerset ensemble
     (or the single combination code a fold saw)."""
-    if not isinstance(member, HistGradientBoostingClassifier):
+    if isinstance(member, numbers.Integral):            # the one combination a fold saw
         bits = (int(member) >> np.arange(n_labels)) & 1
         return np.broadcast_to(bits.astype(float), (X.shape[0], n_labels)).copy()
     proba = member.predict_proba(X)
@@ -523,52 +577,71 @@ def _powerset_marginals(member, X: np.ndarray, n_labels: int) -> np.ndarray:
 
 
 def _best_threshold(p: np.ndarray, y: np.ndarray, metric: str = "f1",
-                    max_false_alarm_rate: float | None = None) -> float:
+                    max_false_alarm_rate: float | None = None,
+                    weight: np.ndarray | None = None) -> float:
     """Threshold on ``p`` that maximises ``metric`` (``f1`` or ``accuracy``) on ``(p, y)``;
     ties go to the candidate nearest 0.5 (the calibrated probabilities' natural cut).  With
     ``max_false_alarm_rate`` it is raised, where needed, to the lowest threshold whose
-    false-alarm rate on ``(p, y)`` is within it."""
-    best = _metric_threshold(p, y, metric)
+    false-alarm rate on ``(p, y)`` is within it.  ``weight``: the rows' weights in both
+    (None: equal)."""
+    w = np.ones(p.size) if weight is None else np.asarray(weight, dtype=float)
+    best = _metric_threshold(p, y, metric, w)
     if max_false_alarm_rate is None:
         return best
-    return max(best, _neyman_pearson_threshold(p, y, max_false_alarm_rate))
+    return max(best, _neyman_pearson_threshold(p, y, max_false_alarm_rate, w))
 
 
-def _metric_threshold(p: np.ndarray, y: np.ndarray, metric: str) -> float:
-    """The threshold that maximises ``metric``, ties to the candidate nearest 0.5."""
+def _metric_threshold(p: np.ndarray, y: np.ndarray, metric: str,
+                      weight: np.ndarray | None = None) -> float:
+    """The threshold that maximises ``metric`` (rows weighted by ``weight``), ties to the
+    candidate nearest 0.5."""
+    w = np.ones(p.size) if weight is None else weight
+    pos, neg = w * (y == 1), w * (y == 0)
+    total = max(float(w.sum()), 1e-300)
     candidates = np.unique(np.concatenate([p, [0.5]]))
     best_t, best_score = 0.5, -1.0
     for t in sorted(candidates, key=lambda c: abs(c - 0.5)):
         pred = p >= t
-        tp = np.sum(pred & (y == 1))
-        fp = np.sum(pred & (y == 0))
-        fn = np.sum(~pred & (y == 1))
-        score = (2 * tp / max(2 * tp + fp + fn, 1) if metric == "f1"
-                 else 1.0 - (fp + fn) / max(y.size, 1))
+        tp = np.sum(pos[pred])
+        fp = np.sum(neg[pred])
+        fn = np.sum(pos[~pred])
+        den = 2 * tp + fp + fn
+        score = (2 * tp / (den if den > 0 else 1.0) if metric == "f1"
+                 else 1.0 - (fp + fn) / total)
         if score > best_score + 1e-12:
             best_t, best_score = float(t), score
     return best_t
 
 
-def _neyman_pearson_threshold(p: np.ndarray, y: np.ndarray, alpha: float) -> float:
-    """The lowest threshold (most recall) that calls at most ``alpha`` of the negatives
-    (``p >= t``) positive: just above the negatives' score ranked ``floor(alpha n)`` from the
-    top, so ties there stay negative.  Without negatives 0 (no alarm can be false)."""
-    negatives = np.sort(p[y == 0])[::-1]
-    if negatives.size == 0:
+def _neyman_pearson_threshold(p: np.ndarray, y: np.ndarray, alpha: float,
+                              weight: np.ndarray | None = None) -> float:
+    """The lowest threshold (most recall) that calls at most the share ``alpha`` of the
+    negatives (``p >= t``; by weight with ``weight``) positive: just above the score of the
+    first negative from the top that the rate no longer allows, so ties there stay negative.
+    Without negatives 0 (no alarm can be false)."""
+    w = np.ones(p.size) if weight is None else weight
+    order = np.argsort(-p[y == 0], kind="stable")
+    negatives, w_neg = p[y == 0][order], w[y == 0][order]
+    total = float(w_neg.sum())
+    if negatives.size == 0 or total <= 0:
         return 0.0
-    allowed = int(np.floor(alpha * negatives.size + 1e-9))   # false alarms the rate allows
+    # negatives the rate allows from the top (equal weights: floor(alpha n))
+    allowed = int(np.searchsorted(np.cumsum(w_neg), alpha * total
+                                  + 1e-9 * total / negatives.size, side="right"))
     if allowed >= negatives.size:                # every negative may alarm: no bound
         return 0.0
     return float(np.nextafter(negatives[allowed], np.inf))
 
 
-def _fit_calibrator(method: str, raw: np.ndarray, y: np.ndarray):
-    """Platt scaling on the log-odds, or isotonic regression, of validation scores."""
+def _fit_calibrator(method: str, raw: np.ndarray, y: np.ndarray,
+                    weight: np.ndarray | None = None):
+    """Platt scaling on the log-odds, or isotonic regression, of validation scores (rows
+    weighted by ``weight``)."""
     if method == "sigmoid":
         z = np.log(np.clip(raw, 1e-12, 1 - 1e-12) / np.clip(1 - raw, 1e-12, 1))
-        return LogisticRegression(C=1e6).fit(z[:, None], y)
-    return IsotonicRegression(out_of_bounds="clip", y_min=0.0, y_max=1.0).fit(raw, y)
+        return LogisticRegression(C=1e6).fit(z[:, None], y, sample_weight=weight)
+    return IsotonicRegression(out_of_bounds="clip", y_min=0.0, y_max=1.0).fit(
+        raw, y, sample_weight=weight)
 
 
 def _apply_calibrator(cal, raw: np.ndarray) -> np.ndarray:

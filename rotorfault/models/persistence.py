@@ -39,6 +39,7 @@ CARD_FILE = "card.json"
 #: Types a rotorfault model file may contain beyond skops' own defaults.
 TRUSTED_TYPES = (
     "rotorfault.models.feature_classifier.FeatureClassifier",
+    "rotorfault.models.binned_trees.QuantileBinnedTrees",
     "sklearn.ensemble._hist_gradient_boosting.predictor.TreePredictor",
 )
 

@@ -344,6 +344,15 @@ def cmd_run(args: argparse.Namespace) -> int:
           f"{metrics['first_critical_rpm']['max']:.0f} rpm; "
           f"{'steps run: ' + ', '.join(ran) if ran else 'all steps cached'}"
           f"; {t['total']:.0f} s")
+    context = metrics.get("context_auc")
+    if context:
+        def worst(aucs: dict) -> str:
+            label = max(aucs, key=lambda k: -1.0 if aucs[k] != aucs[k] else aucs[k])
+            return f"{aucs[label]:.2f} ({label})"
+        print(f"context-only AUC of the training labels (goal <= {context['goal']}): "
+              f"worst {worst(context['unweighted'])}"
+              + (f"; {worst(context['weighted'])} as the feature models weighted them"
+                 if context.get("weighted") else ""))
     print(f"model (for rotorfault score): {Path(metrics['run_dir']) / 'model'}")
     if metrics.get("transient"):
         print(f"transient model (run-ups, for rotorfault score): "

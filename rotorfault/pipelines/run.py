@@ -40,6 +40,7 @@ from .._files import atomic_write
 from ..features.dataset import PROBE_CHANNELS, dataset_features, one_plane_rows, probe_pair
 from ..features.plane_ratios import two_plane_names
 from ..features.table import relative_feature_names
+from ..models.context import context_summary
 from ..models.importance import feature_ranking
 from ..models.persistence import load, save
 from ..models.training import (
@@ -356,7 +357,9 @@ def run_pipeline(config: str | Path | RunConfig | None = None, out: str | Path |
             def fit(mdir=mdir, variant=variant) -> None:
                 table = pd.read_parquet(feature_paths[variant])
                 model, info = train_feature_model(train, features=table, seed=cfg.seed,
-                                                  columns=columns, **cfg.feature_params)
+                                                  columns=columns,
+                                                  balance_context=cfg.balance_context,
+                                                  **cfg.feature_params)
                 info.update(_feature_card(cfg, denoise=variants[variant], probe=cfg.probe))
                 save(model, mdir, data_fingerprint=info["data_fingerprint"],
                      extra={"trained_on": info})
@@ -441,6 +444,7 @@ def run_pipeline(config: str | Path | RunConfig | None = None, out: str | Path |
         "first_critical_rpm": {"min": float(crit.min()), "max": float(crit.max())},
         "speed_ratio": {"min": float(speed.min()), "max": float(speed.max())},
         "feature_columns": cfg.columns, "probe": cfg.probe, "denoise": cfg.denoise,
+        "context_auc": _context_auc(cfg, train),
         "models": models,
         "visibility": ({"model": "feature", **evals["feature"]["visibility"]}
                        if "visibility" in evals["feature"] else None),
@@ -499,12 +503,21 @@ def _machine_card(cfg: RunConfig, *, planes_read: bool = False) -> dict[str, Any
             "default_probe": _single_plane(_eval_probe(cfg))}   # a file holds one probe
 
 
+def _context_auc(cfg: RunConfig, train: Dataset) -> dict:
+    """What the training records' context alone says about their labels (issue 11, part 3),
+    and under the weights the feature models trained with (``balance_context``)."""
+    meta = train.metadata[train.metadata["good"]].reset_index(drop=True)
+    return context_summary(meta, meta[list(train.fault_labels)].astype(int),
+                           balanced=cfg.balance_context, seed=cfg.seed)
+
+
 def _fit_one_plane(cfg: RunConfig, train: Dataset, table: pd.DataFrame, mdir: Path) -> None:
     """Train and save the one-plane model of a two-plane run: the two-plane table's planes as
     rows (:func:`~rotorfault.features.dataset.one_plane_rows`, no feature computed again),
     the feature model's parameters, a card that reads one plane of either probe."""
     model, info = train_feature_model(train, features=one_plane_rows(table, cfg.probe),
                                       seed=cfg.seed, columns=_model_columns(cfg, one_plane=True),
+                                      balance_context=cfg.balance_context,
                                       **cfg.feature_params)
     info.update(_feature_card(cfg, denoise=None, probe="all" if _is_machine(cfg) else "both"),
                 planes_of=cfg.probe)                  # it knows the two planes it read

@@ -65,6 +65,9 @@ class RunConfig:
     train_snr_draws: int = 1   #: SNR draws of every training record (the feature models)
     models: tuple[str, ...] = MODELS
     feature_params: dict[str, Any] = field(default_factory=dict)
+    #: The feature models weight their rows so that no label depends on the records' context
+    #: (``[train.feature] balance_context``; :mod:`rotorfault.models.context`).
+    balance_context: bool = False
     cnn_params: dict[str, Any] = field(default_factory=dict)
     eval_snr_db: tuple[float | None, ...] = (0.0, 10.0, 20.0, 30.0, 40.0, None)
     top_features: int = 8
@@ -86,7 +89,8 @@ class RunConfig:
                     **({"train_snr_draws": self.train_snr_draws}
                        if self.train_snr_draws != 1 else {})}
         if name == "feature":
-            return {"params": self.feature_params, "seed": self.seed}
+            return {"params": self.feature_params, "seed": self.seed,
+                    **({"balance_context": True} if self.balance_context else {})}
         if name == "cnn":
             return {"params": self.cnn_params, "seed": self.seed,
                     "train_snr_db": self.train_snr_db}
@@ -247,7 +251,16 @@ def parse_run_config(raw: dict[str, Any], *, source: str = "<table>",
                           f"{', '.join(MODELS)}")
     if "feature" not in models:
         raise ConfigError("train.models must include \"feature\": score uses the feature model")
-    feature_params = _params("train.feature", train.get("feature", {}), _FEATURE_PARAMS)
+    feature_table = train.get("feature", {})
+    balance_context = (feature_table.get("balance_context", False)
+                       if isinstance(feature_table, dict) else False)
+    if not isinstance(balance_context, bool):
+        raise ConfigError(f"train.feature.balance_context={balance_context!r} must be true or "
+                          "false")
+    feature_params = _params("train.feature", {k: v for k, v in feature_table.items()
+                                               if k != "balance_context"}
+                             if isinstance(feature_table, dict) else feature_table,
+                             _FEATURE_PARAMS | {"balance_context"})
     from ..models.feature_classifier import FeatureClassifier  # (scikit-learn: on demand)
 
     try:                                    # the estimator's own checks, before any work
@@ -293,7 +306,7 @@ def parse_run_config(raw: dict[str, Any], *, source: str = "<table>",
                      train_clean_copy=clean_copy, train_snr_draws=draws,
                      one_plane_model=one_plane,
                      models=tuple(models),
-                     feature_params=feature_params,
+                     feature_params=feature_params, balance_context=balance_context,
                      cnn_params=cnn_params, eval_snr_db=tuple(eval_snrs),
                      top_features=_int("evaluate.top_features", ev.get("top_features", 8), 1),
                      importance_repeats=_int("evaluate.importance_repeats",

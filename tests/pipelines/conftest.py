@@ -22,7 +22,7 @@ TINY_RUN = {
         "overrides": {"transient_s": 0.4},
     },
     "test": {"seed": 1, "n_records": 32},
-    "train": {"feature": {"max_iter": 40},
+    "train": {"feature": {"max_iter": 40, "balance_context": True},
               "cnn": {"epochs": 2, "width": 8, "denoise": "universal"}},
     "evaluate": {"snr_db": [0, 20, "clean"], "top_features": 3},
 }

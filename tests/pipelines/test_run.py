@@ -364,6 +364,7 @@ def test_builtin_configs_are_valid_and_vary_the_rotor_widely():
     ({"train": {"feature": {"n_folds": 0}}}, "train.feature: n_folds=0"),
     ({"train": {"feature": {"max_iter": 2.5}}}, "train.feature: max_iter=2.5"),
     ({"train": {"feature": {"label_powerset": 1}}}, "train.feature: label_powerset must be"),
+    ({"train": {"feature": {"balance_context": "yes"}}}, "train.feature.balance_context"),
     ({"train": {"feature": {"max_false_alarm_rate": 0}}},
      "train.feature: max_false_alarm_rate=0"),
     ({"train": {"cnn": {"denoise": "median"}}}, "train.cnn.denoise"),
@@ -397,6 +398,22 @@ def test_run_cli_refuses_a_foreign_directory_and_a_bad_config(tmp_path, capsys):
     assert main(["run", "--config", str(good), "--out", str(tmp_path / "busy")]) == 2
     assert "not a rotorfault run directory" in capsys.readouterr().err
     assert (tmp_path / "busy" / "precious.txt").read_text() == "keep me"
+
+
+def test_metrics_report_the_context_auc_the_feature_models_trained_under(tiny_run):
+    from rotorfault.models.context import context_summary
+
+    root, metrics, _ = tiny_run
+    assert read_card(root / "model")["trained_on"]["balance_context"] is True
+    meta = load_dataset(root / "data" / "train").metadata
+    good = meta[meta["good"]].reset_index(drop=True)
+    expected = context_summary(good, good[list(metrics["labels"])].astype(int),
+                               balanced=True, seed=0)
+    saved = json.loads((root / "metrics.json").read_text())["context_auc"]
+    assert saved["goal"] == 0.6 and set(saved["weighted"]) == set(metrics["labels"])
+    for kind in ("unweighted", "weighted"):
+        for label, auc in expected[kind].items():
+            assert saved[kind][label] == (pytest.approx(auc) if auc == auc else None)
 
 
 def test_metrics_count_the_training_records_each_fault_is_active_in(tiny_run):
