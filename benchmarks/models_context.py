@@ -17,7 +17,7 @@ CONTEXT_INPUTS = {"speed ratio, preset, medium": ("speed_ratio",),
                   "speed (rpm), preset, medium": ("speed_rpm",),
                   "speed ratio + rpm, preset, medium": ("speed_ratio", "speed_rpm")}
 #: The row of the weighted training set (its inputs: every context column).
-WEIGHTED = "train, weighted as the feature models"
+WEIGHTED = "weighted train"
 
 
 def context_table(rep: Report, tr_meta: pd.DataFrame, te_meta: pd.DataFrame, seed: int
@@ -48,9 +48,9 @@ def context_table(rep: Report, tr_meta: pd.DataFrame, te_meta: pd.DataFrame, see
                    "learn the fault from where the record was drawn instead of from its "
                    "vibration. The weighted row: fitted and scored under the weights the "
                    "run's feature models train with (balance_context), which give every "
-                   "label the same prevalence in every cell of preset, medium and speed-"
-                   "ratio bin; the test set keeps its physics (a housing lifts only near "
-                   "the critical).")
+                   "label the same prevalence in every cell of preset, medium, speed-ratio "
+                   "bin and speed bin; the test set keeps its physics (a housing lifts "
+                   "only near the critical or at speed).")
     return context
 
 

@@ -14,6 +14,7 @@ weights act where they matter: in the gradients and the leaf values.
 from __future__ import annotations
 
 import numpy as np
+from sklearn.base import clone
 from sklearn.ensemble import HistGradientBoostingClassifier
 
 #: Bins per feature (not counting the missing-value bin), as HistGradientBoosting's default.
@@ -47,7 +48,7 @@ class QuantileBinnedTrees:
     Parameters
     ----------
     estimator : HistGradientBoostingClassifier
-        The (unfitted) ensemble; fitted on the codes.
+        The ensemble's parameters; a clone of it is fitted on the codes (``estimator_``).
 
     Attributes
     ----------
@@ -71,7 +72,8 @@ class QuantileBinnedTrees:
     def fit(self, X: np.ndarray, y: np.ndarray, sample_weight=None) -> QuantileBinnedTrees:
         X = np.asarray(X, dtype=np.float64)
         self.thresholds_ = [quantile_thresholds(X[:, j]) for j in range(X.shape[1])]
-        self.estimator_ = self.estimator.fit(self._codes(X), y, sample_weight=sample_weight)
+        self.estimator_ = clone(self.estimator).fit(self._codes(X), y,
+                                                    sample_weight=sample_weight)
         self.classes_ = self.estimator_.classes_
         self.n_iter_ = self.estimator_.n_iter_
         return self

@@ -33,6 +33,10 @@ def add_model_parsers(sub) -> None:
     t.add_argument("--no-clean-copy", action="store_true",
                    help="feature model: train on each record at its drawn SNR only (default: "
                    "also once noise-free)")
+    t.add_argument("--balance-context", action="store_true",
+                   help="feature model: weight each label so that preset, medium and speed "
+                   "say nothing about it (as `run` does with [train.feature] "
+                   "balance_context = true)")
     t.add_argument("--holdout", choices=("record", "speed", "rotor"),
                    help="hold out part of the dataset for evaluate: random records, the "
                    "fastest speed ratios, or the top of a rotor parameter's range")
@@ -66,6 +70,8 @@ def cmd_train(args: argparse.Namespace) -> int:
         raise UsageError(f"--out {out} exists and is not a rotorfault model")
     if args.features and args.model != "feature":
         raise UsageError("--features needs --model feature")
+    if args.balance_context and args.model != "feature":
+        raise UsageError("--balance-context applies to the feature model")
     if args.no_clean_copy and (args.model != "feature" or args.features):
         raise UsageError("--no-clean-copy applies when the feature model computes its features")
     if args.features and args.denoise:
@@ -99,6 +105,7 @@ def cmd_train(args: argparse.Namespace) -> int:
         model, info = train_feature_model(ds, snr_range=snr_range, seed=args.seed,
                                           features=table, denoise=args.denoise,
                                           clean_copy=not args.no_clean_copy,
+                                          balance_context=args.balance_context,
                                           progress=lambda d, n: bar.update(d))
         if table is not None:     # evaluate and score featurise as the table was made
             info.update(denoise=made.get("denoise"), probe=made.get("probe", "disk"))
@@ -106,6 +113,7 @@ def cmd_train(args: argparse.Namespace) -> int:
          extra={"trained_on": info, "holdout": holdout})
     print(f"trained the {args.model} model on {info['n_records']} records "
           f"(SNR {args.snr_range} dB" + (f", denoised ({args.denoise})" if args.denoise else "")
+          + (", context-balanced" if info.get("balance_context") else "")
           + f"); saved to {out}"
           + (f"; {len(holdout['test_ids'])} held-out records for evaluate" if holdout else ""))
     return 0

@@ -335,13 +335,18 @@ def test_train_adds_a_noise_free_copy_unless_told_not_to(tmp_path, capsys, tiny_
     assert main(["generate", "--out", str(data), "--config",
                  str(write_toml(tmp_path / "tiny.toml", tiny_table))]) == 0
     n_good = len(load_dataset(data).good)
-    for flags, rows in (([], 2 * n_good), (["--no-clean-copy"], n_good)):
-        out = tmp_path / f"model{len(flags)}"
+    for k, (flags, rows) in enumerate((([], 2 * n_good), (["--no-clean-copy"], n_good),
+                                       (["--balance-context"], 2 * n_good))):
+        out = tmp_path / f"model{k}"
         assert main(["train", "--data", str(data), "--out", str(out), *flags]) == 0
         trained = json.loads((out / "card.json").read_text())["trained_on"]
         assert trained["n_records"] == n_good and trained["n_rows"] == rows
-        assert trained["clean_copy"] is (not flags)
+        assert trained["clean_copy"] is ("--no-clean-copy" not in flags)
+        assert trained["balance_context"] is ("--balance-context" in flags)
     capsys.readouterr()
+    assert main(["train", "--data", str(data), "--model", "cnn", "--balance-context",
+                 "--out", str(tmp_path / "x")]) == 2
+    assert "--balance-context applies to the feature model" in capsys.readouterr().err
     assert main(["train", "--data", str(data), "--model", "cnn", "--no-clean-copy",
                  "--out", str(tmp_path / "x")]) == 2
     assert "--no-clean-copy applies when the feature model" in capsys.readouterr().err
