@@ -346,9 +346,12 @@ def cmd_run(args: argparse.Namespace) -> int:
           f"; {t['total']:.0f} s")
     context = metrics.get("context_auc")
     if context:
-        def worst(aucs: dict) -> str:
-            label = max(aucs, key=lambda k: -1.0 if aucs[k] != aucs[k] else aucs[k])
-            return f"{aucs[label]:.2f} ({label})"
+        def worst(aucs: dict) -> str:     # (a label of one class has none: None)
+            known = {k: v for k, v in aucs.items() if v is not None and v == v}
+            if not known:
+                return "none (every label of one class)"
+            label = max(known, key=known.get)
+            return f"{known[label]:.2f} ({label})"
         print(f"context-only AUC of the training labels (goal <= {context['goal']}): "
               f"worst {worst(context['unweighted'])}"
               + (f"; {worst(context['weighted'])} as the feature models weighted them"
