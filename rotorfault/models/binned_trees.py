@@ -31,6 +31,11 @@ def quantile_thresholds(column: np.ndarray, max_bins: int = MAX_BINS) -> np.ndar
     >>> quantile_thresholds(np.array([1.0, 1.0, 2.0, 4.0, np.nan])).tolist()
     [1.5, 3.0]
     """
+    column = np.asarray(column, dtype=np.float64)
+    if column.ndim != 1:
+        raise ValueError(f"column must be 1-D, got shape {column.shape}")
+    if isinstance(max_bins, bool) or not isinstance(max_bins, int) or not 2 <= max_bins <= 255:
+        raise ValueError(f"max_bins={max_bins!r} must be an integer in [2, 255]")
     values = np.sort(column[np.isfinite(column)])
     distinct = np.unique(values)
     if distinct.size <= 1:
@@ -71,6 +76,8 @@ class QuantileBinnedTrees:
 
     def fit(self, X: np.ndarray, y: np.ndarray, sample_weight=None) -> QuantileBinnedTrees:
         X = np.asarray(X, dtype=np.float64)
+        if X.ndim != 2:
+            raise ValueError(f"X must be 2-D (n_samples, n_features), got shape {X.shape}")
         self.thresholds_ = [quantile_thresholds(X[:, j]) for j in range(X.shape[1])]
         self.estimator_ = clone(self.estimator).fit(self._codes(X), y,
                                                     sample_weight=sample_weight)
@@ -79,4 +86,7 @@ class QuantileBinnedTrees:
         return self
 
     def predict_proba(self, X: np.ndarray) -> np.ndarray:
-        return self.estimator_.predict_proba(self._codes(np.asarray(X, dtype=np.float64)))
+        X = np.asarray(X, dtype=np.float64)
+        if X.ndim != 2 or X.shape[1] != len(self.thresholds_):
+            raise ValueError(f"X must have shape (n, {len(self.thresholds_)}), got {X.shape}")
+        return self.estimator_.predict_proba(self._codes(X))

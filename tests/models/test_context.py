@@ -130,6 +130,12 @@ def test_binned_trees_split_as_an_unweighted_ensemble_does():
     assert quantile_thresholds(X[:, 5]).tolist() == [0.5, 1.5, 2.5]
     assert quantile_thresholds(np.full(5, 3.0)).size == 0
     assert quantile_thresholds(rng.standard_normal(2000)).size == 254
+    with pytest.raises(ValueError, match="1-D"):
+        quantile_thresholds(X)
+    with pytest.raises(ValueError, match="max_bins"):
+        quantile_thresholds(X[:, 0], max_bins=1)
+    with pytest.raises(ValueError, match="shape"):
+        binned.predict_proba(Xt[:, :3])
 
 
 def test_weighted_thresholds_equal_repeated_rows():
