@@ -44,7 +44,7 @@ from rotorfault.features.dataset import PROBE_CHANNELS, probe_pair
 from rotorfault.features.plane_ratios import two_plane_names
 from rotorfault.features.table import relative_feature_names
 from rotorfault.models import FeatureClassifier
-from rotorfault.models.context import record_balance_weights
+from rotorfault.models.context import row_balance_weights
 from rotorfault.models.visibility import UNBALANCE_KIND_NOTE, VISIBLE_DPRIME, record_kinds
 from rotorfault.simulate.dataset import Dataset
 from rotorfault.simulate.labels import FAULT_LABELS
@@ -256,11 +256,7 @@ def variant_rows(work: Path, args, train: Dataset, tr_meta: pd.DataFrame, v: Var
 def row_weights(meta: pd.DataFrame, groups: np.ndarray) -> np.ndarray | None:
     """The run's context-balance weights of training rows (records ``groups``), or None when
     the run's feature models do not balance the context (``balance_context``)."""
-    if not RUN.balance_context:
-        return None
-    records = meta.set_index("record_id").loc[np.unique(groups)]
-    weights = record_balance_weights(records, records[list(FAULT_LABELS)].astype(int))
-    return weights[np.searchsorted(records.index.to_numpy(), groups)]
+    return row_balance_weights(meta, groups, FAULT_LABELS) if RUN.balance_context else None
 
 
 def variant_key(args, train: Dataset, v: Variant, extra: Dataset | None = None) -> str:

@@ -6,16 +6,21 @@ percentiles, one sort per percentile and feature: about 10 s for 2,000 rows of 1
 on this machine, against 0.1 s unweighted, whatever the number of iterations.  This wrapper
 finds the bins unweighted (the quantiles of the rows it is fitted on, as scikit-learn does
 without weights), hands the ensemble each value's bin code, and codes new rows the same way
-at prediction.  With at most 255 distinct codes per column the ensemble's own binning keeps
-them as they are, so the trees split on the same bins as an unweighted fit would, and the
-weights act where they matter: in the gradients and the leaf values.
+at prediction.  With at most ``max_bins`` distinct codes per column the ensemble's own
+binning keeps them as they are, so the trees split on the same bins as an unweighted fit
+would (below scikit-learn's 200,000-row subsample, which it does not copy), and the weights
+act where they matter: in the gradients and the leaf values.  Inputs must be finite or NaN,
+as :class:`~rotorfault.models.FeatureClassifier` asks anyway.
 """
 
 from __future__ import annotations
 
+import numbers
+
 import numpy as np
 from sklearn.base import clone
 from sklearn.ensemble import HistGradientBoostingClassifier
+from sklearn.exceptions import NotFittedError
 
 #: Bins per feature (not counting the missing-value bin), as HistGradientBoosting's default.
 MAX_BINS = 255
@@ -34,7 +39,8 @@ def quantile_thresholds(column: np.ndarray, max_bins: int = MAX_BINS) -> np.ndar
     column = np.asarray(column, dtype=np.float64)
     if column.ndim != 1:
         raise ValueError(f"column must be 1-D, got shape {column.shape}")
-    if isinstance(max_bins, bool) or not isinstance(max_bins, int) or not 2 <= max_bins <= 255:
+    if isinstance(max_bins, bool) or not isinstance(max_bins, numbers.Integral) or not (
+            2 <= max_bins <= 255):
         raise ValueError(f"max_bins={max_bins!r} must be an integer in [2, 255]")
     values = np.sort(column[np.isfinite(column)])
     distinct = np.unique(values)
@@ -65,6 +71,9 @@ class QuantileBinnedTrees:
     """
 
     def __init__(self, estimator: HistGradientBoostingClassifier) -> None:
+        if not isinstance(estimator, HistGradientBoostingClassifier):
+            raise ValueError(f"estimator must be a HistGradientBoostingClassifier, got "
+                             f"{type(estimator).__name__}")
         self.estimator = estimator
 
     def _codes(self, X: np.ndarray) -> np.ndarray:
@@ -78,7 +87,10 @@ class QuantileBinnedTrees:
         X = np.asarray(X, dtype=np.float64)
         if X.ndim != 2:
             raise ValueError(f"X must be 2-D (n_samples, n_features), got shape {X.shape}")
-        self.thresholds_ = [quantile_thresholds(X[:, j]) for j in range(X.shape[1])]
+        if np.isinf(X).any():
+            raise ValueError("X must be finite or NaN (an infinite value has no bin here)")
+        max_bins = self.estimator.max_bins
+        self.thresholds_ = [quantile_thresholds(X[:, j], max_bins) for j in range(X.shape[1])]
         self.estimator_ = clone(self.estimator).fit(self._codes(X), y,
                                                     sample_weight=sample_weight)
         self.classes_ = self.estimator_.classes_
@@ -86,6 +98,8 @@ class QuantileBinnedTrees:
         return self
 
     def predict_proba(self, X: np.ndarray) -> np.ndarray:
+        if not hasattr(self, "estimator_"):
+            raise NotFittedError("this QuantileBinnedTrees is not fitted yet: call fit first")
         X = np.asarray(X, dtype=np.float64)
         if X.ndim != 2 or X.shape[1] != len(self.thresholds_):
             raise ValueError(f"X must have shape (n, {len(self.thresholds_)}), got {X.shape}")

@@ -46,6 +46,13 @@ def _check_meta(meta: pd.DataFrame, columns) -> None:
         raise ValueError(f"metadata lacks the context column(s) {', '.join(missing)}")
 
 
+def _check_labels(labels, n: int) -> None:
+    if not isinstance(labels, pd.DataFrame) or len(labels) != n:
+        raise ValueError(f"labels must be a DataFrame with one row per record ({n})")
+    if not np.all(np.isin(labels.to_numpy(), (0, 1))):
+        raise ValueError("labels must hold 0/1 only")
+
+
 def context_frame(meta: pd.DataFrame, speed_columns=("speed_ratio", "speed_rpm")
                   ) -> pd.DataFrame:
     """The context columns of records: ``speed_columns`` as they are, ``fluid`` (0/1) and
@@ -107,12 +114,17 @@ def context_auc(meta: pd.DataFrame, labels, *, speed_columns=("speed_ratio", "sp
 
     if isinstance(folds, bool) or not isinstance(folds, numbers.Integral) or folds < 2:
         raise ValueError(f"folds={folds!r} must be an integer >= 2")
+    if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0:
+        raise ValueError(f"seed={seed!r} must be a non-negative integer")
+    if isinstance(speed_columns, str):
+        raise ValueError("speed_columns must be a sequence of column names, not one string")
     X = context_frame(meta, speed_columns).to_numpy()
-    if not isinstance(labels, pd.DataFrame) or len(labels) != len(meta):
-        raise ValueError("labels must be a DataFrame with one row per row of meta")
+    _check_labels(labels, len(meta))
     W = None if sample_weight is None else np.asarray(sample_weight, dtype=float)
     if W is not None and W.shape != labels.shape:
         raise ValueError(f"sample_weight must have shape {labels.shape}, got {W.shape}")
+    if W is not None and (not np.all(np.isfinite(W)) or np.any(W < 0)):
+        raise ValueError("sample_weight must be finite and non-negative")
     out = {}
     for k, label in enumerate(labels.columns):
         y = labels[label].to_numpy().astype(int)
@@ -136,8 +148,9 @@ def context_auc(meta: pd.DataFrame, labels, *, speed_columns=("speed_ratio", "sp
 
 
 def _quantile_bins(values: np.ndarray, bins: int) -> np.ndarray:
-    """Bin of each value among ``bins`` bins of equal counts (ties in input order)."""
-    rank = np.argsort(np.argsort(values, kind="stable"), kind="stable")
+    """Bin of each value among ``bins`` bins of about equal counts; equal values share a bin
+    (the rank of the first of them), so the bins do not depend on the records' order."""
+    rank = np.searchsorted(np.sort(values), values, side="left")
     return np.minimum(rank * bins // max(values.size, 1), bins - 1)
 
 
@@ -163,7 +176,9 @@ def context_cells(meta: pd.DataFrame, n_bins: int | None = None) -> np.ndarray:
     Returns
     -------
     ndarray of int, shape (n_records,)
-        Cell codes 0 .. n_cells - 1.
+        Cell codes (non-negative; records with equal speeds share a bin, so a code may
+        stay unused).  Without a critical (``speed_ratio`` NaN for every record) the
+        speed alone is binned.
 
     Examples
     --------
@@ -179,8 +194,13 @@ def context_cells(meta: pd.DataFrame, n_bins: int | None = None) -> np.ndarray:
         raise ValueError(f"n_bins={n_bins!r} must be None or an integer >= 1")
     ratio = meta["speed_ratio"].to_numpy(dtype=float)
     rpm = meta["speed_rpm"].to_numpy(dtype=float)
+    if np.all(np.isnan(ratio)):        # a machine without a critical: the speed alone
+        ratio = np.zeros_like(ratio)
     if not (np.all(np.isfinite(ratio)) and np.all(np.isfinite(rpm))):
-        raise ValueError("speed_ratio and speed_rpm must be finite for every record")
+        raise ValueError("speed_ratio and speed_rpm must be finite for every record "
+                         "(speed_ratio may be missing for every record: no critical)")
+    if not np.all(np.isin(meta["fluid"].to_numpy(dtype=float), (0.0, 1.0))):
+        raise ValueError("fluid must be 0 or 1 for every record")
     group = pd.factorize(pd.MultiIndex.from_arrays(
         [meta["preset"].astype(str).to_numpy(), meta["fluid"].to_numpy(dtype=int)]),
         sort=True)[0]
@@ -204,8 +224,10 @@ def context_balance_weights(labels, cells, *, smoothing: float = 1.0) -> np.ndar
     For label ``k`` and a row of cell ``c`` with label value ``y``, the weight is
     ``P(y_k = y) / P(y_k = y | c)``, the cell's share smoothed by ``smoothing`` pseudo-rows
     at the overall share, then scaled so each label's weights average 1.  The weighted
-    label has the same prevalence in every cell (exactly, without smoothing) and its overall
-    prevalence stays what it was.
+    label has the same prevalence in every cell that holds both of its classes (exactly,
+    without smoothing), and then its overall prevalence stays what it was.  No weight can
+    add a class a cell lacks (a cell where no housing lifts): smoothed, its rows keep
+    weights near ``P(y)``, and such cells are what is left of the context's say.
 
     Parameters
     ----------
@@ -263,7 +285,8 @@ def record_balance_weights(meta: pd.DataFrame, labels: pd.DataFrame) -> np.ndarr
     Parameters
     ----------
     meta : DataFrame
-        Record metadata, one row per record (``preset``, ``fluid``, ``speed_ratio``).
+        Record metadata, one row per record (``preset``, ``fluid``, ``speed_ratio``,
+        ``speed_rpm``).
     labels : DataFrame
         Their 0/1 labels, one column per label.
 
@@ -271,7 +294,39 @@ def record_balance_weights(meta: pd.DataFrame, labels: pd.DataFrame) -> np.ndarr
     -------
     ndarray of shape (n_records, n_labels)
     """
+    _check_labels(labels, len(meta))
     return context_balance_weights(labels.to_numpy().astype(int), context_cells(meta))
+
+
+def row_balance_weights(meta: pd.DataFrame, row_records, label_names) -> np.ndarray:
+    """:func:`record_balance_weights` of the records behind training rows, one row per
+    entry of ``row_records`` (a record may back several rows: its SNR copies, its probe
+    planes; each gets the record's weights).  The cells are those of the records the rows
+    name, whatever their order.
+
+    Parameters
+    ----------
+    meta : DataFrame
+        Metadata with a ``record_id`` column (or index) covering every id in
+        ``row_records``.
+    row_records : array_like of int
+        The record of each training row.
+    label_names : sequence of str
+        The label columns of ``meta``.
+
+    Returns
+    -------
+    ndarray of shape (len(row_records), len(label_names))
+    """
+    rows = np.asarray(row_records)
+    table = meta if meta.index.name == "record_id" else meta.set_index("record_id")
+    ids = np.unique(rows)
+    missing = np.setdiff1d(ids, table.index.to_numpy())
+    if missing.size:
+        raise ValueError(f"no metadata for record(s) {missing[:5].tolist()}")
+    records = table.loc[ids]
+    weights = record_balance_weights(records, records[list(label_names)].astype(int))
+    return weights[np.searchsorted(ids, rows)]
 
 
 def context_summary(meta: pd.DataFrame, labels: pd.DataFrame, *, balanced: bool,
@@ -279,9 +334,10 @@ def context_summary(meta: pd.DataFrame, labels: pd.DataFrame, *, balanced: bool,
     """The context-only AUC of a training set: ``goal`` (:data:`GOAL_CONTEXT_AUC`),
     ``unweighted`` (label -> AUC) and, with ``balanced``, ``weighted`` (under
     :func:`record_balance_weights`, what the feature models trained on; else None)."""
+    if not isinstance(balanced, bool):
+        raise ValueError(f"balanced must be True or False, got {balanced!r}")
     return {"goal": GOAL_CONTEXT_AUC,
             "unweighted": context_auc(meta, labels, seed=seed),
             "weighted": (context_auc(meta, labels, seed=seed,
                                      sample_weight=record_balance_weights(meta, labels))
                          if balanced else None)}
-

@@ -106,7 +106,8 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
         Present when ``X`` was a DataFrame.
     powerset_labels_ : ndarray of int
         Indices of the labels in the powerset (empty without ``label_powerset``).
-    powerset_estimators_ : list of HistGradientBoostingClassifier
+    powerset_estimators_ : list of HistGradientBoostingClassifier (QuantileBinnedTrees when
+        weighted; an int where a fold saw one combination)
         The powerset's ensembles (one per fold; one without cross-fitting or with
         ``fold_ensembles=False``); their classes
         are combinations coded as ``sum(2**j * label_j)`` over ``powerset_labels_``.
@@ -233,7 +234,8 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
             the product of its labels' columns (the weight of the combination when the
             labels are independent given the context).  The calibration and the tuned
             threshold (its accuracy or F1, and the false-alarm cap) weigh the held-out rows
-            the same way.
+            the same way: ``max_false_alarm_rate`` then bounds the weighted share of
+            negatives that alarm.
 
         Returns
         -------
@@ -250,6 +252,8 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
             raise ValueError(f"need at least 10 training records, got n_samples = {X.shape[0]}")
         n_labels = y.shape[1]
         weights = _check_sample_weight(sample_weight, y.shape)
+        if weights is not None:
+            _check_class_weights(weights, y)
         with np.errstate(all="ignore"):
             finite = np.where(np.isfinite(X), X, np.nan)
             ref = np.array([np.median(c[np.isfinite(c)]) if np.isfinite(c).any() else np.nan
@@ -290,6 +294,9 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
         if k >= 0:
             return w[:, k]
         prod = np.prod(w[:, self.powerset_labels_], axis=1)
+        if not prod.mean() > 0:
+            raise ValueError("sample_weight: no row has a positive weight for every label of "
+                             "the label powerset")
         return prod / prod.mean()
 
     def _ensemble(self, seed: int) -> HistGradientBoostingClassifier:
@@ -539,6 +546,15 @@ def _check_sample_weight(sample_weight, shape: tuple[int, int]) -> np.ndarray | 
     if np.any(w.sum(axis=0) <= 0):
         raise ValueError("sample_weight sums to zero for a label: no row would be fitted")
     return w
+
+
+def _check_class_weights(w: np.ndarray, y: np.ndarray) -> None:
+    """Each class a label has must keep a positive weight (else its ensemble would fit a
+    constant without saying so)."""
+    for k in range(y.shape[1]):
+        for c in np.unique(y[:, k]):
+            if not w[y[:, k] == c, k].sum() > 0:
+                raise ValueError(f"sample_weight gives label {k}'s class {int(c)} no weight")
 
 
 def _member_scores(member, X: np.ndarray, n_marginals: int) -> np.ndarray:

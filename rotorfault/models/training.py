@@ -23,7 +23,7 @@ from ..simulate.visibility import (
     has_orbit_visibility,
     has_visibility,
 )
-from .context import record_balance_weights
+from .context import row_balance_weights
 from .feature_classifier import FeatureClassifier
 from .metrics import multilabel_report
 from .persistence import load, read_card, save
@@ -177,9 +177,9 @@ def train_feature_model(data: str | Path | Dataset, *, snr_range=(0.0, 40.0),
     :func:`~rotorfault.features.extract_features`); a scorer applies the same.
     ``columns``: the feature columns the model sees (default: all, plus ``fluid``).
     ``balance_context``: weight the rows per label so that no label depends on the records'
-    context cell (preset, medium, speed-ratio bin:
-    :func:`~rotorfault.models.context.context_balance_weights`); every copy of a record
-    gets the record's weights.
+    context cell (preset, medium, speed-ratio bin, speed bin:
+    :func:`~rotorfault.models.context.row_balance_weights`); every copy of a record gets the
+    record's weights.
     ``params`` go to the classifier; its ensembles are fitted on every core (``n_jobs=-1``)
     unless they say otherwise (the model is the same either way).
 
@@ -223,21 +223,14 @@ def train_feature_model(data: str | Path | Dataset, *, snr_range=(0.0, 40.0),
     groups = feats["record_id"].to_numpy()
     params.setdefault("label_names", list(ds.fault_labels))
     params.setdefault("n_jobs", -1)
-    weights = _context_weights(ds, groups) if balance_context else None
+    weights = (row_balance_weights(ds.metadata, groups, ds.fault_labels) if balance_context
+               else None)
     model = FeatureClassifier(allow_nan=True, random_state=seed, **params).fit(
         X, Y, groups=groups if groups.size != np.unique(groups).size else None,
         sample_weight=weights)
     info = _training_info(ds, meta, snr_range, denoise, int(np.unique(groups).size))
     info.update(n_rows=int(len(X)), clean_copy=clean_copy, balance_context=balance_context)
     return model, info
-
-
-def _context_weights(ds: Dataset, row_records: np.ndarray) -> np.ndarray:
-    """Per-label weights of the training rows (records ``row_records``) that balance every
-    label inside the context cells of the records."""
-    meta = ds.metadata.set_index("record_id").loc[np.unique(row_records)]
-    record_w = record_balance_weights(meta, meta[list(ds.fault_labels)])
-    return record_w[np.searchsorted(meta.index.to_numpy(), row_records)]
 
 
 def _training_info(ds: Dataset, meta: pd.DataFrame, snr_range, denoise, n: int) -> dict:

@@ -347,7 +347,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     context = metrics.get("context_auc")
     if context:
         def worst(aucs: dict) -> str:     # (a label of one class has none: None)
-            known = {k: v for k, v in aucs.items() if v is not None and v == v}
+            known = {k: v for k, v in aucs.items() if v is not None}
             if not known:
                 return "none (every label of one class)"
             label = max(known, key=known.get)

@@ -260,7 +260,7 @@ def parse_run_config(raw: dict[str, Any], *, source: str = "<table>",
     feature_params = _params("train.feature", {k: v for k, v in feature_table.items()
                                                if k != "balance_context"}
                              if isinstance(feature_table, dict) else feature_table,
-                             _FEATURE_PARAMS | {"balance_context"})
+                             _FEATURE_PARAMS)
     from ..models.feature_classifier import FeatureClassifier  # (scikit-learn: on demand)
 
     try:                                    # the estimator's own checks, before any work

@@ -7,6 +7,7 @@ import numpy as np
 import pandas as pd
 import pytest
 from sklearn.ensemble import HistGradientBoostingClassifier
+from sklearn.exceptions import NotFittedError
 
 from rotorfault.models import FeatureClassifier
 from rotorfault.models.binned_trees import QuantileBinnedTrees, quantile_thresholds
@@ -15,6 +16,8 @@ from rotorfault.models.context import (
     context_balance_weights,
     context_cells,
     context_frame,
+    context_summary,
+    row_balance_weights,
 )
 from rotorfault.models.feature_classifier import _metric_threshold, _neyman_pearson_threshold
 
@@ -202,3 +205,90 @@ def test_unit_weights_give_the_unweighted_model_and_bad_weights_are_refused():
         clf.fit(X, Y, sample_weight=-np.ones(400))
     with pytest.raises(ValueError, match="zero"):
         clf.fit(X, Y, sample_weight=np.column_stack([np.ones(400), np.zeros(400)]))
+
+
+def test_cells_do_not_depend_on_the_records_order_and_keep_equal_speeds_together():
+    base = pd.DataFrame({"preset": ["lab"] * 400, "fluid": [0] * 400,
+                         "speed_ratio": np.repeat([0.5, 0.9, 1.3, 1.8], 100),
+                         "speed_rpm": np.tile([1000.0, 2000.0], 200)})
+    cells = context_cells(base, n_bins=3)
+    order = np.random.default_rng(8).permutation(400)
+    shuffled = context_cells(base.iloc[order].reset_index(drop=True), n_bins=3)
+    np.testing.assert_array_equal(shuffled, cells[order])
+    same = base.groupby(["speed_ratio", "speed_rpm"]).indices
+    assert all(np.unique(cells[rows]).size == 1 for rows in same.values())
+    # no critical: the speed alone
+    nocrit = base.assign(speed_ratio=np.nan)
+    assert np.unique(context_cells(nocrit, n_bins=2)).size == 2
+    with pytest.raises(ValueError, match="finite"):
+        context_cells(base.assign(speed_ratio=[np.nan] + [1.0] * 399))
+    with pytest.raises(ValueError, match="fluid"):
+        context_cells(base.assign(fluid=0.5))
+
+
+def test_row_weights_follow_their_records_whatever_the_rows():
+    meta = _meta(300, seed=9).assign(record_id=np.arange(100, 400))
+    rng = np.random.default_rng(10)
+    meta["looseness"] = (rng.uniform(size=300) < np.where(meta["speed_ratio"] > 1, 0.7, 0.2)
+                         ).astype(int)
+    rows = np.concatenate([meta["record_id"].to_numpy()] * 2)     # two SNR copies
+    rows = rows[rng.permutation(rows.size)]
+    w = row_balance_weights(meta, rows, ["looseness"])
+    per_record = row_balance_weights(meta, meta["record_id"].to_numpy(), ["looseness"])
+    lookup = dict(zip(meta["record_id"], per_record[:, 0], strict=True))
+    np.testing.assert_array_equal(w[:, 0], [lookup[r] for r in rows])
+    with pytest.raises(ValueError, match="no metadata"):
+        row_balance_weights(meta, [1, 2], ["looseness"])
+
+
+def test_bad_context_auc_and_summary_input_is_refused():
+    meta = _meta(50)
+    labels = pd.DataFrame({"a": np.arange(50) % 2})
+    with pytest.raises(ValueError, match="0/1"):
+        context_auc(meta, labels.assign(a=2))
+    with pytest.raises(ValueError, match="non-negative"):
+        context_auc(meta, labels, sample_weight=-np.ones((50, 1)))
+    with pytest.raises(ValueError, match="sequence"):
+        context_auc(meta, labels, speed_columns="speed_rpm")
+    with pytest.raises(ValueError, match="seed"):
+        context_auc(meta, labels, seed=-1)
+    with pytest.raises(ValueError, match="balanced"):
+        context_summary(meta, labels, balanced="no")
+
+
+def test_binned_trees_refuse_what_they_cannot_bin():
+    X = np.random.default_rng(11).standard_normal((50, 2))
+    y = (X[:, 0] > 0).astype(int)
+    trees = QuantileBinnedTrees(HistGradientBoostingClassifier(max_iter=5))
+    with pytest.raises(NotFittedError):
+        trees.predict_proba(X)
+    with pytest.raises(ValueError, match="finite"):
+        trees.fit(np.where(X > 2, np.inf, X), y)
+    with pytest.raises(ValueError, match="HistGradientBoostingClassifier"):
+        QuantileBinnedTrees("trees")
+    # the ensemble's own number of bins
+    few = QuantileBinnedTrees(HistGradientBoostingClassifier(max_iter=5, max_bins=8)).fit(X, y)
+    assert all(t.size <= 7 for t in few.thresholds_)
+
+
+def test_weighted_fits_are_deterministic_and_every_class_keeps_weight():
+    rng = np.random.default_rng(12)
+    X, y, context = _confounded(600, rng)
+    Y = np.column_stack([y, rng.integers(0, 2, 600)])
+    w = context_balance_weights(Y, context)
+    for folds in (1, 3):
+        kw = dict(max_iter=15, n_folds=folds, label_powerset=True, random_state=3)
+        a = FeatureClassifier(**kw).fit(X, Y, sample_weight=w)
+        b = FeatureClassifier(**kw).fit(X, Y, sample_weight=w)
+        np.testing.assert_array_equal(a.predict_proba(X), b.predict_proba(X))
+        plain = FeatureClassifier(**kw).fit(X, Y)
+        assert not np.array_equal(a.predict_proba(X), plain.predict_proba(X))
+    starved = np.ones((600, 2))
+    starved[Y[:, 0] == 1, 0] = 0.0
+    with pytest.raises(ValueError, match="class 1 no weight"):
+        FeatureClassifier(max_iter=5).fit(X, Y, sample_weight=starved)
+    apart = np.ones((600, 2))
+    apart[: 300, 0] = apart[300:, 1] = 0.0             # no row weighs for both labels
+    Y2 = np.column_stack([np.arange(600) % 2, (np.arange(600) // 2) % 2])
+    with pytest.raises(ValueError, match="powerset"):
+        FeatureClassifier(max_iter=5, label_powerset=True).fit(X, Y2, sample_weight=apart)

@@ -21,10 +21,10 @@ _NOT_APPLICABLE = {
     "check_classifier_data_not_an_array": "uses a 3-class target; labels are 0/1 per fault",
     "check_classifiers_classes": "uses string class names; labels are 0/1 per fault",
     "check_fit2d_1feature": "uses a 3-class target; labels are 0/1 per fault",
-    "check_sample_weights_pandas_series": "uses a 3-class target; labels are 0/1 per fault",
-    "check_sample_weights_shape": "uses a 3-class target; labels are 0/1 per fault",
-    "check_sample_weights_not_overwritten": "uses a 3-class target; labels are 0/1 per fault",
-    "check_sample_weights_not_an_array": "uses a 3-class target; labels are 0/1 per fault",
+    "check_sample_weights_pandas_series": "uses 1/2 targets; labels are 0/1 per fault",
+    "check_sample_weights_shape": "uses 1/2 targets; labels are 0/1 per fault",
+    "check_sample_weights_not_overwritten": "uses 1/2 targets; labels are 0/1 per fault",
+    "check_sample_weights_not_an_array": "uses 1/2 targets; labels are 0/1 per fault",
     # a repeated row is a row of its own in the validation split or the folds, so a weight
     # of 2 and a duplicate differ there (our own weight tests check what weights do)
     "check_sample_weight_equivalence_on_dense_data": "repeated rows fall into other splits",
