@@ -251,16 +251,12 @@ def parse_run_config(raw: dict[str, Any], *, source: str = "<table>",
                           f"{', '.join(MODELS)}")
     if "feature" not in models:
         raise ConfigError("train.models must include \"feature\": score uses the feature model")
-    feature_table = train.get("feature", {})
-    balance_context = (feature_table.get("balance_context", False)
-                       if isinstance(feature_table, dict) else False)
-    if not isinstance(balance_context, bool):
+    feature_params = _params("train.feature", train.get("feature", {}),
+                             _FEATURE_PARAMS | {"balance_context"})
+    balance_context = feature_params.pop("balance_context", False)   # the training's, not
+    if not isinstance(balance_context, bool):                         # the classifier's
         raise ConfigError(f"train.feature.balance_context={balance_context!r} must be true or "
                           "false")
-    feature_params = _params("train.feature", {k: v for k, v in feature_table.items()
-                                               if k != "balance_context"}
-                             if isinstance(feature_table, dict) else feature_table,
-                             _FEATURE_PARAMS)
     from ..models.feature_classifier import FeatureClassifier  # (scikit-learn: on demand)
 
     try:                                    # the estimator's own checks, before any work
