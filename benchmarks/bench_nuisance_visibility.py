@@ -17,10 +17,14 @@ A model near the nuisance-searched ideal is at the limit of what a steady record
     python benchmarks/bench_nuisance_visibility.py --run runs/default --fault rub
     python benchmarks/bench_nuisance_visibility.py --run runs/default --n 8 --starts 4
     python benchmarks/bench_nuisance_visibility.py --run runs/default --other-faults searched
+    python benchmarks/bench_nuisance_visibility.py --run runs/default --preset seed001 \
+        --unbalance fault --min-dprime 10 --other-faults searched
 
 The run is a ``rotorfault run`` directory, of the presets or of a machine (its ``data/test``
-and ``model``; the feature model reads the first probe, as d' does: for a run whose model
-reads two planes at once, its one-plane model ``model/one_plane`` on the pair's first). Cost:
+and ``model``; d' reads the channels the model reads: both planes for a model of two planes
+at once, or with ``--one-plane`` its one-plane model ``model/one_plane`` on the pair's first,
+as the benchmark read until stop 35). ``--preset`` and ``--min-dprime 10`` narrow the search
+to one preset's visible records. Cost:
 ``generations * population`` simulations per record (480 by default: for a 1 s
 lab-rig record on two cores, 23-29 s), times ``--starts``, plus the screen's
 ``population * (starts - 1)``.
@@ -37,7 +41,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from rotorfault.features.dataset import dataset_features, probe_pair
+from rotorfault.features.dataset import dataset_features, probe_pair, read_channels
 from rotorfault.models.nuisance_summary import ideal_accuracy, ideal_recall
 from rotorfault.models.persistence import load, read_card
 from rotorfault.models.training import feature_design
@@ -50,20 +54,28 @@ from rotorfault.simulate.nuisance_visibility import (
     POPULATION,
     nuisance_dprime,
 )
+from rotorfault.simulate.visibility import fault_dprime
 
 #: Unbalance labels a run of the benchmark can be restricted to (``--unbalance``).
 UNBALANCE = ("any", "healthy", "fault")
 
 
-def groups(meta: pd.DataFrame, fault: str,
-           unbalance: str = "any") -> dict[str, tuple[pd.Index, pd.Index]]:
+def groups(meta: pd.DataFrame, fault: str, unbalance: str = "any",
+           preset: str | None = None) -> dict[str, tuple[pd.Index, pd.Index]]:
     """The good test records with ``fault`` measured and those without it, by what else they
     hold (the model's false-alarm rate of a group is read on its records without the
     fault); ``unbalance`` keeps only the records with that unbalance label ("healthy": 0,
-    "fault": 1) or all of them ("any")."""
+    "fault": 1) or all of them ("any"); ``preset`` only the records of that preset."""
     if unbalance not in UNBALANCE:
         raise ValueError(f"unbalance={unbalance!r} must be one of {UNBALANCE}")
     good = meta[meta["good"].astype(bool)]
+    if preset is not None:
+        if "preset" not in good or preset not in set(good["preset"].astype(str)):
+            known = sorted(set(good["preset"].astype(str))) if "preset" in good else []
+            raise ValueError(f"no test records of preset {preset!r}"
+                             + (f"; the run has {', '.join(known)}" if known else
+                                " (a machine run has no presets)"))
+        good = good[good["preset"].astype(str) == preset]
     if unbalance != "any":
         good = good[good["unbalance"] == (1 if unbalance == "fault" else 0)]
     periodic = good["motion"].astype(str).str.fullmatch(r"P\d+")
@@ -76,6 +88,16 @@ def groups(meta: pd.DataFrame, fault: str,
     has = (good[fault] == 1) & good[f"effect_energy_{fault}"].notna()
     return {name: (good.index[m & has], good.index[m & (good[fault] == 0)])
             for name, m in masks.items()}
+
+
+def run_model(run: Path, one_plane: bool = False) -> tuple[Path, str | None]:
+    """The feature model the search is read against, and the probe it reads (d' reads the
+    same channels): the run's model on its own probe, two planes at once where it reads
+    two; with ``one_plane``, :func:`one_plane_model`."""
+    if one_plane:
+        return one_plane_model(run)
+    probe = (read_card(run / "model").get("trained_on") or {}).get("probe")
+    return run / "model", probe if probe not in (None, "both", "all") else None
 
 
 def one_plane_model(run: Path) -> tuple[Path, str]:
@@ -125,6 +147,13 @@ def main(argv: list[str] | None = None) -> int:
                     help="d' of the contract, or of the shaft-locked lines alone")
     ap.add_argument("--unbalance", default="any", choices=UNBALANCE,
                     help="only the records whose unbalance label is healthy (0) or fault (1)")
+    ap.add_argument("--preset", help="only the records of this preset (presets runs)")
+    ap.add_argument("--min-dprime", type=float, default=0.0,
+                    help="only the records whose twin d' at --snr is at least this (10: the "
+                         "visible ones)")
+    ap.add_argument("--one-plane", action="store_true",
+                    help="a two-plane run: read its one-plane model and d' on the first "
+                         "plane (the benchmark's reading until stop 35)")
     ap.add_argument("--out", type=Path, help="write the per-record table (parquet) here")
     ap.add_argument("--json", action="store_true", help="print the summary as JSON")
     args = ap.parse_args(argv)
@@ -135,17 +164,27 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     ds = load_dataset(test)
     meta = ds.metadata.set_index("record_id", drop=False)
-    model_path, probe = one_plane_model(args.run)
+    model_path, probe = run_model(args.run, args.one_plane)
     probe = probe or ds.probes[0]
+    channels = read_channels(ds, probe)
     decisions = model_outputs(model_path, probe, ds, args.fault, args.snr).set_index(
         "record_id")
     summary, tables = {"run": str(args.run), "model": str(model_path), "probe": probe,
                        "fault": args.fault, "snr_db": args.snr,
                        "measure": args.measure, "starts": args.starts,
                        "other_faults": args.other_faults, "unbalance": args.unbalance,
+                       "preset": args.preset, "min_dprime": args.min_dprime,
                        "groups": {}}, []
     t0 = time.perf_counter()
-    for name, (ids, negatives) in groups(meta, args.fault, args.unbalance).items():
+    try:
+        chosen = groups(meta, args.fault, args.unbalance, args.preset)
+    except ValueError as err:
+        print(err, file=sys.stderr)
+        return 2
+    for name, (ids, negatives) in chosen.items():
+        if args.min_dprime > 0:
+            twin = fault_dprime(meta.loc[ids], args.fault, args.snr, channels=channels)
+            ids = ids[np.nan_to_num(twin, nan=0.0) >= args.min_dprime]
         ids = ids[: args.n] if args.n else ids
         if len(ids) == 0 or len(negatives) == 0:
             continue
@@ -190,7 +229,8 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps(summary, indent=2))
         return 0
     print(f"{args.fault} at {args.snr:g} dB, {args.measure} d', {args.starts} start(s), "
-          f"unbalance {args.unbalance}, "
+          f"unbalance {args.unbalance}, preset {args.preset or 'any'}, "
+          f"twin d' >= {args.min_dprime:g}, {probe}, "
           f"{args.run} ({summary['seconds']:.0f} s); recall "
           "of the model and of the ideal observer at the model's false alarms in the group")
     head = (f"{'group':30s} {'n':>4s} {'med d_twin':>10s} {'med d_nuis':>10s} "

@@ -406,11 +406,10 @@ def run_pipeline(config: str | Path | RunConfig | None = None, out: str | Path |
     # 4a. the nuisance-searched d' of a few test records ([evaluate.nuisance]) ---------------
     from .nuisance_step import run_nuisance
 
-    one_plane = cfg.one_plane_model          # a two-plane model's d' search: its one-plane model
-    nuisance = run_nuisance(cfg.nuisance, root, cache, test,
-                            eval_dirs["feature_one_plane" if one_plane else "feature"],
-                            [keys["train_feature_one_plane" if one_plane else "train_feature"],
-                             keys["generate_test"]], _single_plane(_eval_probe(cfg)), bar)
+    # the headline model, on the channels it reads (both planes of a two-plane model)
+    nuisance = run_nuisance(cfg.nuisance, root, cache, test, eval_dirs["feature"],
+                            [keys["train_feature"], keys["generate_test"]], _eval_probe(cfg),
+                            bar)
 
     # 4b. the transient model, when the config has a [transient] section ---------------------
     transient = None

@@ -290,11 +290,6 @@ def parse_run_config(raw: dict[str, Any], *, source: str = "<table>",
         raise ConfigError("evaluate.snr_db has repeated values")
     transient, transient_test = _transient_sets(raw, gen_table, name, seed, machine)
     nuisance = _nuisance(ev.get("nuisance", {}), machine is not None)
-    if nuisance is not None and pair and not one_plane:
-        raise ConfigError(f"evaluate.nuisance searches one probe plane's d' (of the one-plane "
-                          f"model); features.probe={probe!r} reads two and "
-                          "features.one_plane_model = false: set evaluate.nuisance.records = 0,"
-                          " one probe, or one_plane_model = true")
     return RunConfig(transient=transient, transient_test=transient_test, name=name, seed=seed,
                      nuisance=nuisance,
                      generation=generation, test=test, probe=probe,

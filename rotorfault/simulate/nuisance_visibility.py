@@ -355,7 +355,7 @@ class _Job:
 
 
 def _machine_job(ds, cfg: MachineGenerationConfig, row: pd.Series, fault: str,
-                 probe: str) -> _Job:
+                 planes: tuple[str, ...]) -> _Job:
     record = _machine_record(cfg, row)
     labels = {n: int(row[n]) for n in cfg.labels if n in row}
     nuis = machine_nuisances(cfg, record, labels, fault)
@@ -366,7 +366,7 @@ def _machine_job(ds, cfg: MachineGenerationConfig, row: pd.Series, fault: str,
 
     def simulate(records: list, max_dt: float) -> tuple[np.ndarray, np.ndarray]:
         res = simulate_machine_records(cfg.machine, records, max_dt=max_dt, **kw)
-        sig = np.asarray(res.probe(probe), dtype=float)
+        sig = np.concatenate([np.asarray(res.probe(p), dtype=float) for p in planes], axis=1)
         sig[[f["status"] != "ok" for f in res.facts]] = np.nan
         return sig, np.array([f["dt_s"] for f in res.facts], dtype=float)
 
@@ -374,9 +374,10 @@ def _machine_job(ds, cfg: MachineGenerationConfig, row: pd.Series, fault: str,
                 record.omega / (2 * math.pi))
 
 
-def _preset_job(ds, cfg: GenerationConfig, row: pd.Series, fault: str, probe: str,
-                switches: dict[str, int] | None = None) -> _Job:
-    """``switches``: a structure of :mod:`.nuisance_structures` (None: the record's own)."""
+def _preset_job(ds, cfg: GenerationConfig, row: pd.Series, fault: str,
+                planes: tuple[str, ...], switches: dict[str, int] | None = None) -> _Job:
+    """``planes``: the probe planes whose x, y are read; ``switches``: a structure of
+    :mod:`.nuisance_structures` (None: the record's own)."""
     record = _preset_record(row)
     labels = {n: int(row[n]) for n in ("unbalance", "crack", "rub", "looseness")}
     nuis = preset_nuisances(cfg, record, labels, fault)
@@ -384,7 +385,7 @@ def _preset_job(ds, cfg: GenerationConfig, row: pd.Series, fault: str, probe: st
         from .nuisance_structures import preset_structure
 
         nuis, candidate, added = preset_structure(cfg, record, nuis, fault, switches)
-    read = [CHANNELS.index(c) for c in (f"{probe}_x", f"{probe}_y")]
+    read = [CHANNELS.index(f"{p}_{axis}") for p in planes for axis in ("x", "y")]
 
     def simulate(records: list, max_dt: float) -> tuple[np.ndarray, np.ndarray]:
         res = simulate_records([{**r, "max_dt": max_dt} for r in records], fs=ds.fs,
@@ -411,6 +412,29 @@ def _target(ds, job: _Job, row: pd.Series, channels) -> tuple[np.ndarray, float]
         sig, _ = job.simulate([job.record], float(dt[0]))
         return sig[0], float(dt[0])
     return ds.signals(np.array([int(row["record_id"])]), channels=channels)[0].astype(float), step
+
+
+def probe_planes(probes: Sequence[str], probe: str | None) -> tuple[str, ...]:
+    """The probe planes a search reads: ``probe`` (default the first of ``probes``), or both
+    planes of two probes joined by ``+``; an unknown or repeated probe is refused.
+
+    Examples
+    --------
+    >>> probe_planes(("disk", "journal"), "disk+journal"), probe_planes(("disk",), None)
+    (('disk', 'journal'), ('disk',))
+    """
+    if probe is None:
+        return (probes[0],)
+    if not isinstance(probe, str) or not probe:
+        raise ValueError(f"probe={probe!r} must be a probe name or two joined by '+'")
+    planes = tuple(probe.split("+"))
+    if len(planes) > 2 or len(set(planes)) != len(planes):
+        raise ValueError(f"probe {probe!r}: one probe name, or two different ones joined by "
+                         f"'+' (e.g. 'disk+journal')")
+    unknown = [p for p in planes if p not in probes]
+    if unknown:
+        raise ValueError(f"unknown probe {unknown[0]!r}; valid: {', '.join(probes)}")
+    return planes
 
 
 def nuisance_dprime(dataset, fault: str, record_ids: Sequence[int] | None = None, *,
@@ -442,7 +466,9 @@ def nuisance_dprime(dataset, fault: str, record_ids: Sequence[int] | None = None
         screen over the whole box of ranges (:func:`search_nuisance`; each costs as much as
         the twin's, the screen ``population * (starts - 1)`` simulations more).
     probe : str, optional
-        The probe whose x and y d' reads (default: the dataset's first).
+        The probe whose x and y d' reads (default: the dataset's first), or two probes joined
+        by ``+`` (``"disk+journal"``): d' then reads both planes' x and y, as a model of two
+        planes at once does.
     other_faults : {"kept", "searched"}
         ``"kept"``: the candidates hold the record's other faults (their parameters
         searched, their presence known).  ``"searched"`` (presets): every combination of
@@ -489,10 +515,8 @@ def nuisance_dprime(dataset, fault: str, record_ids: Sequence[int] | None = None
     missing = [int(r) for r in ids if r not in present.index]
     if missing:
         raise ValueError(f"records {missing[:5]} are not good records with a measured {fault}")
-    probe = ds.probes[0] if probe is None else probe
-    if probe not in ds.probes:
-        raise ValueError(f"unknown probe {probe!r}; valid: {', '.join(ds.probes)}")
-    channels = (f"{probe}_x", f"{probe}_y")
+    planes = probe_planes(ds.probes, probe)
+    channels = tuple(f"{p}_{axis}" for p in planes for axis in ("x", "y"))
     machine = isinstance(cfg, MachineGenerationConfig)
     if other_faults not in OTHER_FAULTS:
         raise ValueError(f"other_faults={other_faults!r}; valid: {', '.join(OTHER_FAULTS)}")
@@ -503,7 +527,7 @@ def nuisance_dprime(dataset, fault: str, record_ids: Sequence[int] | None = None
     rows = []
     for done, rid in enumerate(ids, 1):
         row = meta.loc[int(rid)]
-        job = make_job(ds, cfg, row, fault, probe)
+        job = make_job(ds, cfg, row, fault, planes)
         target, step = _target(ds, job, row, channels)
         power = np.array([float(row[f"signal_power_{c}"]) for c in channels])
         own, *others = preset_structures(job.record, fault) if not machine else [{}]
@@ -513,7 +537,8 @@ def nuisance_dprime(dataset, fault: str, record_ids: Sequence[int] | None = None
         out: dict[str, Any] = {"record_id": int(rid)}
         best, n_total = None, 0
         for k, switches in enumerate(structures):
-            jb = job if switches is None else _preset_job(ds, cfg, row, fault, probe, switches)
+            jb = job if switches is None else _preset_job(ds, cfg, row, fault, planes,
+                                                          switches)
 
             def simulate(X, jb=jb, step=step):
                 return jb.simulate([jb.candidate(x) for x in X], step)[0]

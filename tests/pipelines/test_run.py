@@ -318,6 +318,20 @@ def test_a_two_plane_run_reads_both_probes_of_each_record_at_once(run_table, tmp
     frame[["t", "x", "y"]].to_csv(path, index=False)
     mapped = score_file(sm, path, rpm=speed * 60, columns={"x2": "jx", "y2": "jy"})
     assert not mapped.ok and "'jx' (as x2)" in mapped.error
+    # the nuisance step searches on the channels the two-plane model reads (both planes)
+    table["evaluate"]["nuisance"] = {"records": 1, "generations": 1, "population": 2}
+    res = run_pipeline(parse_run_config(table), tmp_path / "pair", log=lambda _: None,
+                       progress=False)
+    assert res["steps_run"] == ["nuisance"]
+    assert res["visibility_nuisance"]["probe"] == "disk+journal"
+    rows = pd.read_parquet(tmp_path / "pair" / "eval" / "nuisance.parquet")
+    meta = test.metadata.set_index("record_id")
+    from rotorfault.simulate.visibility import fault_dprime
+
+    for fault, g in rows.groupby("fault"):
+        np.testing.assert_allclose(g["dprime_twin"], fault_dprime(
+            meta.loc[g["record_id"]], fault, 10.0, channels=res["visibility"]["channels"]),
+            rtol=1e-3)
     # the command line says which files its one-plane model read (not when given it alone)
     capsys.readouterr()
     assert main(["score", str(tmp_path / "pair"), str(path), "--rpm", str(speed * 60)]) == 0
@@ -332,9 +346,8 @@ def test_a_two_plane_run_reads_both_probes_of_each_record_at_once(run_table, tmp
         with pytest.raises(ConfigError, match="features.probe"):
             parse_run_config(table)
     table["features"]["probe"] = "disk+journal"
-    table["evaluate"]["nuisance"] = {"records": 2}
-    with pytest.raises(ConfigError, match="evaluate.nuisance searches one probe plane"):
-        parse_run_config(table)                     # no one-plane model to search with
+    table["evaluate"]["nuisance"] = {"records": 2}  # searched on both planes: no one-plane
+    assert parse_run_config(table).nuisance["records"] == 2     # model needed
     table["features"]["one_plane_model"] = True
     assert parse_run_config(table).nuisance["records"] == 2
     table["features"]["probe"] = "disk"

@@ -217,8 +217,18 @@ def test_presets_records_are_searched_from_their_metadata(tmp_path, tiny_table):
                               probe="journal")
     np.testing.assert_allclose(journal["dprime_twin"], fault_dprime(
         meta.loc[ids[:1]], "crack", 10.0, channels=("journal_x", "journal_y")), rtol=1e-4)
+    both = nuisance_dprime(ds, "crack", ids[:1], generations=2, population=3,
+                           probe="disk+journal")        # a model of two planes at once
+    np.testing.assert_allclose(both["dprime_twin"], fault_dprime(
+        meta.loc[ids[:1]], "crack", 10.0, channels=("disk_x", "disk_y", "journal_x",
+                                                    "journal_y")), rtol=1e-4)
+    assert both["dprime_twin"].iloc[0] > journal["dprime_twin"].iloc[0]
+    assert both["dprime_nuisance"].iloc[0] <= both["dprime_twin"].iloc[0]
     with pytest.raises(ValueError, match="unknown probe 'shaft'"):
         nuisance_dprime(ds, "crack", ids[:1], generations=1, population=2, probe="shaft")
+    for bad in ("disk+disk", "disk+journal+disk", "disk+shaft", ""):
+        with pytest.raises(ValueError, match="probe"):
+            nuisance_dprime(ds, "crack", ids[:1], generations=1, population=2, probe=bad)
 
 
 def test_other_faults_searched_adds_structures_and_keeps_the_records_own(tmp_path, tiny_table):
