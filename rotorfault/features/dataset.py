@@ -8,6 +8,7 @@ import numpy as np
 import pandas as pd
 
 from ..simulate.dataset import Dataset, load_dataset
+from ..simulate.probe_names import PAIR_SEPARATOR, probe_pair
 from .plane_ratios import SECOND_PLANE_PREFIX, two_plane_features
 from .speed import estimate_speeds, speed_from_keyphasor
 from .table import extract_features
@@ -18,27 +19,8 @@ PROBE_CHANNELS = {"disk": ("disk_x", "disk_y"), "journal": ("journal_x", "journa
 SPEED_SOURCES = ("keyphasor", "estimate")
 
 
-#: Joins two probe names into a two-plane probe (``"disk+journal"``: both planes read at once).
-PAIR_SEPARATOR = "+"
 #: The presets' two planes read at once.
 PRESET_PLANE_PAIR = PAIR_SEPARATOR.join(PROBE_CHANNELS)
-
-
-def probe_pair(probe: str) -> tuple[str, str] | None:
-    """The two probe planes of a two-plane probe name (``"disk+journal"``), else None.
-
-    Examples
-    --------
-    >>> probe_pair("disk+journal"), probe_pair("disk")
-    (('disk', 'journal'), None)
-    """
-    if not isinstance(probe, str) or PAIR_SEPARATOR not in probe:
-        return None
-    parts = probe.split(PAIR_SEPARATOR)
-    if len(parts) != 2 or not all(parts) or parts[0] == parts[1]:
-        raise ValueError(f"probe {probe!r}: a two-plane probe is two different probe names "
-                         f"joined by {PAIR_SEPARATOR!r}, e.g. 'disk+journal'")
-    return parts[0], parts[1]
 
 
 def read_channels(dataset: Dataset, probe: str) -> tuple[str, ...]:

@@ -44,6 +44,7 @@ from .machine_records import simulate_machine_records
 from .machine_reduction import MachineRecord
 from .machine_sampling import MachineGenerationConfig, sample_machine_scenario
 from .machine_visibility import machine_twin
+from .probe_names import probe_planes
 from .records import CHANNELS, make_record, simulate_records
 from .visibility import _check_fault, effect_energy, noise_sigma, twin_record
 
@@ -412,29 +413,6 @@ def _target(ds, job: _Job, row: pd.Series, channels) -> tuple[np.ndarray, float]
         sig, _ = job.simulate([job.record], float(dt[0]))
         return sig[0], float(dt[0])
     return ds.signals(np.array([int(row["record_id"])]), channels=channels)[0].astype(float), step
-
-
-def probe_planes(probes: Sequence[str], probe: str | None) -> tuple[str, ...]:
-    """The probe planes a search reads: ``probe`` (default the first of ``probes``), or both
-    planes of two probes joined by ``+``; an unknown or repeated probe is refused.
-
-    Examples
-    --------
-    >>> probe_planes(("disk", "journal"), "disk+journal"), probe_planes(("disk",), None)
-    (('disk', 'journal'), ('disk',))
-    """
-    if probe is None:
-        return (probes[0],)
-    if not isinstance(probe, str) or not probe:
-        raise ValueError(f"probe={probe!r} must be a probe name or two joined by '+'")
-    planes = tuple(probe.split("+"))
-    if len(planes) > 2 or len(set(planes)) != len(planes):
-        raise ValueError(f"probe {probe!r}: one probe name, or two different ones joined by "
-                         f"'+' (e.g. 'disk+journal')")
-    unknown = [p for p in planes if p not in probes]
-    if unknown:
-        raise ValueError(f"unknown probe {unknown[0]!r}; valid: {', '.join(probes)}")
-    return planes
 
 
 def nuisance_dprime(dataset, fault: str, record_ids: Sequence[int] | None = None, *,
