@@ -92,33 +92,23 @@ def groups(meta: pd.DataFrame, fault: str, unbalance: str = "any",
 
 def run_model(run: Path, one_plane: bool = False) -> tuple[Path, str | None]:
     """The feature model the search is read against, and the probe it reads (d' reads the
-    same channels): the run's model on its own probe, two planes at once where it reads
-    two; with ``one_plane``, :func:`one_plane_model`."""
-    if one_plane:
-        return one_plane_model(run)
+    same channels): the run's model on its own probe, two planes at once where it reads two;
+    with ``one_plane``, for a model of two planes at once, its one-plane model
+    (``model/one_plane``) on the pair's first plane (the benchmark's reading until stop 35)."""
     probe = (read_card(run / "model").get("trained_on") or {}).get("probe")
-    return run / "model", probe if probe not in (None, "both", "all") else None
-
-
-def one_plane_model(run: Path) -> tuple[Path, str]:
-    """The feature model that reads one probe plane, and that probe, as d' reads it: the run's
-    model, or for a model of two planes at once (``disk+journal``) its one-plane model
-    (``model/one_plane``) on the pair's first plane, as the run's nuisance step does."""
-    trained_on = read_card(run / "model").get("trained_on") or {}
-    probe = trained_on.get("probe")
     pair = probe_pair(probe) if isinstance(probe, str) else None
-    if pair is None:
+    if pair is None or not one_plane:
         return run / "model", probe if probe not in (None, "both", "all") else None
     one = run / "model" / ONE_PLANE_MODEL_DIR
     if not one.exists():
         raise SystemExit(f"{run}/model reads two planes ({probe}) and has no one-plane model "
-                         f"({ONE_PLANE_MODEL_DIR}/): d' here reads one plane")
+                         f"({ONE_PLANE_MODEL_DIR}/) for --one-plane")
     return one, pair[0]
 
 
 def model_outputs(path: Path, probe: str, ds, fault: str, snr_db: float) -> pd.DataFrame:
-    """A one-plane feature model (``path``, :func:`one_plane_model`) on the test set's
-    ``probe`` at ``snr_db``: each record's decision for ``fault`` (``pred``) and its label
+    """A feature model (``path``, :func:`run_model`) on the test set's ``probe`` (one plane
+    or two at once) at ``snr_db``: each record's decision for ``fault`` (``pred``) and its label
     (``truth``)."""
     model = load(path)
     feats = dataset_features(ds, snr_db=snr_db, probe=probe)
@@ -157,6 +147,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", type=Path, help="write the per-record table (parquet) here")
     ap.add_argument("--json", action="store_true", help="print the summary as JSON")
     args = ap.parse_args(argv)
+    if not args.min_dprime >= 0:
+        print(f"--min-dprime {args.min_dprime:g} must be a d' >= 0", file=sys.stderr)
+        return 2
     test = args.run / "data" / "test"
     if not (test / "dataset.json").exists() or not (args.run / "model").exists():
         print(f"{args.run} is not a finished `rotorfault run` directory",
