@@ -15,6 +15,7 @@ from ..features.dataset import dataset_features, read_channels
 from ..features.wavelet import RULES, denoise_records
 from ..simulate.config import SPEED_BANDS  # speed bands of the design and the breakdown
 from ..simulate.dataset import Dataset, load_dataset
+from ..simulate.harmonic_share import dataset_residual_energy, fault_share
 from ..simulate.locked_visibility import fault_dprime_locked, has_locked_visibility
 from ..simulate.visibility import (
     VISIBILITY_FAULTS,
@@ -27,6 +28,7 @@ from .context import row_balance_weights
 from .feature_classifier import FeatureClassifier
 from .metrics import multilabel_report
 from .persistence import load, read_card, save
+from .share_report import share_report
 from .visibility import pod_table, record_kinds, visibility_report
 from .waveform_cnn import WaveformCNN, cnn_inputs
 
@@ -276,7 +278,11 @@ def evaluate_model(model: FeatureClassifier | str | Path, data: str | Path | Dat
         orbit's shape (which an unknown unbalance cannot make); where it has the shaft-locked
         effects (:mod:`~rotorfault.simulate.locked_visibility`), ``visibility_locked``: the
         report with the d' of the lines a fault locks to the shaft only (a moved whirl of a
-        quasi-periodic record does not count).  With ``rows``, ``rows``: a DataFrame of
+        quasi-periodic record does not count).  On a steady test set ``visibility`` also
+        holds ``harmonic_share``
+        (:func:`~rotorfault.models.share_report.share_report`): the recall of the visible
+        faults by their share of the record's own harmonics, and the exact match over the
+        records whose faults are all visible and distinct.  With ``rows``, ``rows``: a DataFrame of
         ``record_id``, ``snr_db`` (``inf``: clean), ``true_<label>`` and ``call_<label>``
         per scored row.
     """
@@ -353,6 +359,9 @@ def evaluate_model(model: FeatureClassifier | str | Path, data: str | Path | Dat
             report[key] = {**visibility_report(Y, pred, names, dprime, snr,
                                                groups=kinds if key == "visibility" else None),
                            "channels": list(channels)}
+            if key == "visibility" and not ds.transient:   # masked by the rotor's own lines?
+                report[key]["harmonic_share"] = _share_section(ds, meta, channels, Y, pred,
+                                                               names, dprime, snr, kinds)
     if rows:
         names = list(clf.label_names_)
         report["rows"] = pd.DataFrame({
@@ -361,6 +370,18 @@ def evaluate_model(model: FeatureClassifier | str | Path, data: str | Path | Dat
             **{f"true_{k}": Y[:, i].astype(int) for i, k in enumerate(names)},
             **{f"call_{k}": np.asarray(pred)[:, i].astype(int) for i, k in enumerate(names)}})
     return report
+
+
+def _share_section(ds: Dataset, meta: pd.DataFrame, channels, Y, pred, names, dprime, snr,
+                   kinds) -> dict:
+    """:func:`~rotorfault.models.share_report.share_report` of the scored rows: each record's
+    own harmonic energy from its clean signals, each fault's share of it."""
+    rid = np.asarray(meta["record_id"] if "record_id" in meta.columns else meta.index,
+                     dtype=int)
+    uniq, inverse = np.unique(rid, return_inverse=True)
+    energy = dataset_residual_energy(ds, uniq, channels)[inverse]
+    share = {f: fault_share(meta, f, energy, channels=channels) for f in dprime}
+    return share_report(Y, pred, names, dprime, share, snr, groups=kinds)
 
 
 def _json_safe(obj):

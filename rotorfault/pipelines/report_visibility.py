@@ -45,6 +45,8 @@ def validate_visibility(where: str, vis) -> None:
     for key, row in vis["exact_match_visible"].items():
         _snr_position(f"{where}['exact_match_visible']", key)
         _require(f"{where}['exact_match_visible'][{key!r}]", row, ("exact_match", "n"))
+    if vis.get("harmonic_share") is not None:
+        _validate_share(f"{where}['harmonic_share']", vis["harmonic_share"])
     by = vis.get("exact_match_visible_by")
     if by is None:
         return
@@ -57,6 +59,22 @@ def validate_visibility(where: str, vis) -> None:
             for key, row in snrs.items():
                 _snr_position(at, key)
                 _require(f"{at}[{key!r}]", row, ("exact_match", "n"))
+
+
+def _validate_share(where: str, rep) -> None:
+    """Check a ``harmonic_share`` mapping (:func:`~rotorfault.models.share_report.
+    share_report`)."""
+    _require(where, rep, {"labels": dict, "exact_match_distinct": dict})
+    for lab, res in rep["labels"].items():
+        at = f"{where}['labels'][{lab!r}]"
+        _require(at, res, {"recall_by_share": list})
+        for i, row in enumerate(res["recall_by_share"]):
+            for key in ("share_lo", "share_hi", "n", "recall"):
+                if not isinstance(row, Mapping) or key not in row:
+                    _fail_missing(f"{at}['recall_by_share'][{i}]", key)
+    for key, row in rep["exact_match_distinct"].items():
+        _snr_position(f"{where}['exact_match_distinct']", key)
+        _require(f"{where}['exact_match_distinct'][{key!r}]", row, ("exact_match", "n"))
 
 
 #: Keys of each fault's row of ``visibility_nuisance`` (:func:`~rotorfault.models.
@@ -154,7 +172,8 @@ def visibility_section(metrics: Mapping) -> str:
         f"&ge; {threshold:g} (records with none of them included), against over all records.")
     return (note + _pod_figure(models, labels) + _label_table(models, labels)
             + "<h3>Exact match over visible records</h3>" + em_note + _snr_table(models)
-            + _group_section(models) + _orbit_section(metrics, labels)
+            + _group_section(models) + _share_section(models, labels)
+            + _orbit_section(metrics, labels)
             + _locked_section(metrics, labels) + _nuisance_section(metrics))
 
 
@@ -187,6 +206,47 @@ def _group_section(models: Mapping) -> str:
         "(or machine), by whether the record's unbalance is fault grade, and by both. "
         + _esc(UNBALANCE_KIND_NOTE))
     return "<h3>Visible records by kind</h3>" + note + _table(head, rows)
+
+
+def _share_section(models: Mapping, labels: list[str]) -> str:
+    """Recall of the visible faults by their share of the record's own harmonic content, and
+    the exact match over the records whose faults are all visible and distinct (each model's
+    ``visibility.harmonic_share``); empty where no model has one."""
+    shared = {m: model["visibility"]["harmonic_share"] for m, model in models.items()
+              if isinstance(model["visibility"].get("harmonic_share"), Mapping)}
+    if not shared:
+        return ""
+    rows = []
+    bins: list[tuple[float, float]] = []
+    for mname, rep in shared.items():
+        for lab in labels:
+            curve = (rep.get("labels", {}).get(lab) or {}).get("recall_by_share") or []
+            bins = bins or [(b["share_lo"], b["share_hi"]) for b in curve]
+            if curve:
+                rows.append([_esc(mname), f"<b>{_esc(lab)}</b>"]
+                            + [f"{_num(b['recall'])} <small>(n {_int(b['n'])})</small>"
+                               for b in curve])
+    head = ["model", "fault"] + [f"&ge; {lo:g}" if hi is None or hi == float("inf")
+                                 else f"{lo:g}-{hi:g}" for lo, hi in bins]   # JSON: inf null
+    first = next(iter(shared.values()))
+    keys = sorted({k for rep in shared.values() for k in rep.get("exact_match_distinct", {})},
+                  key=lambda k: _snr_position("", k))
+    em_rows = [[_esc(mname)] + [f"{_num(rep['exact_match_distinct'][k]['exact_match'])} "
+                                f"<small>(n {_int(rep['exact_match_distinct'][k]['n'])})"
+                                f"</small>" if k in rep.get("exact_match_distinct", {})
+                                else "&ndash;" for k in keys]
+               for mname, rep in shared.items()]
+    note = _note(
+        "Recall of the visible faults (d' &ge; "
+        f"{float(first.get('visible_dprime', 10.0)):g}, every SNR together) by the share of "
+        "the record's own content outside its mean and 1X that the fault makes: 1 where it "
+        "makes all of it, 0.05 where it changes by 5 % lines the healthy rotor makes anyway "
+        "(an oil film's 2X, a rub's harmonics), which a rotor a few per cent stiffer makes as "
+        "well. Then the exact match over the records whose present faults are all visible "
+        f"and make at least {float(first.get('distinct_share', 0.3)):g} of it.")
+    return ("<h3>Visible faults masked by the rotor's own lines</h3>" + note
+            + _table(head, rows)
+            + _table(["model"] + [k if k == "clean" else f"{k} dB" for k in keys], em_rows))
 
 
 def _nuisance_section(metrics: Mapping) -> str:

@@ -145,6 +145,13 @@ def summary_table(metrics: dict[str, Any]) -> str:
                      f" at {k}{' dB' if k != 'clean' else ''} ({vis['share_visible'][k]:.0%} "
                      "of records)" for k, r in vis["exact_match_visible"].items()))
         text += _kinds_line(vis)
+        share = vis.get("harmonic_share") or {}
+        if share.get("exact_match_distinct"):
+            text += (f"\n  ... and each making >= {share['distinct_share']:g} of its record's "
+                     "harmonics (not masked by the rotor's own lines): " + ", ".join(
+                         f"{'–' if r['exact_match'] is None else format(r['exact_match'], '.3f')}"
+                         f" at {k}{' dB' if k != 'clean' else ''} (n {r['n']})"
+                         for k, r in share["exact_match_distinct"].items()))
         text += "\na90 (d' at 90 % recall; ideal observer ~2.9): " + ", ".join(
             f"{lab} {'never' if r['a90'] is None else format(r['a90'], '.1f')}"
             f" (false alarms {r['false_alarm_rate']:.3f})" for lab, r in vis["labels"].items())

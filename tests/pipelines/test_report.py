@@ -273,6 +273,25 @@ def test_visibility_section_shows_the_visible_records_by_kind(tmp_path):
         render_report(m, _examples(), tmp_path / "r3.html")
 
 
+def test_visibility_section_shows_the_faults_masked_by_the_rotors_own_lines(tmp_path):
+    m = _metrics()
+    vis = _visibility()
+    vis["harmonic_share"] = {
+        "labels": {"crack": {"n_visible": 30, "recall_by_share": [
+            {"share_lo": 0.0, "share_hi": 0.3, "n": 10, "recall": 0.217},
+            {"share_lo": 0.3, "share_hi": None, "n": 20, "recall": 0.934}]}},
+        "exact_match_distinct": {"10": {"exact_match": 0.712, "n": 50}},
+        "distinct_share": 0.3, "visible_dprime": 10.0}
+    m["models"]["feature"]["visibility"] = vis
+    text = render_report(m, _examples(), tmp_path / "r.html").read_text(encoding="utf-8")
+    part = text.split("masked by the rotor's own lines")[1].split("<h3")[0]
+    for cell in ("0-0.3", "&ge; 0.3", "0.217", "0.934", "0.712", "(n 50)"):
+        assert cell in part
+    del vis["harmonic_share"]["exact_match_distinct"]["10"]["n"]
+    with pytest.raises(ValueError, match="exact_match_distinct.*'n'"):
+        render_report(m, _examples(), tmp_path / "r2.html")
+
+
 def test_report_without_visibility_says_why(report):
     _, text = report
     section = text.split('<h2 id="visibility">')[1].split("<h2 ")[0]

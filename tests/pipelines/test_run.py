@@ -118,6 +118,16 @@ def test_metrics_json_keeps_the_visibility_contract(tiny_run):
         k: {key: {"exact_match": None, "n": 0} for key in snrs}
         for k, snrs in by["preset_unbalance"].items()}}}}
     assert "by kind" not in summary_table(empty)
+    # beside d', the share of each record's own harmonics the visible faults make: every
+    # visible fault in one share bin, the distinct records a subset of the visible ones
+    share = vis["harmonic_share"]
+    assert set(share["labels"]) == set(vis["labels"])
+    for res in share["labels"].values():
+        assert sum(b["n"] for b in res["recall_by_share"]) == res["n_visible"] > 0
+    for key, row in share["exact_match_distinct"].items():
+        assert row["n"] <= vis["exact_match_visible"][key]["n"]
+    assert "not masked by the rotor's own lines" in summary_table(saved)
+    assert "masked by the rotor's own lines" in (root / "report.html").read_text()
     # noise-free, every fault with an effect is visible; at 0 dB fewer than at 20 dB
     assert vis["share_visible"]["0"] <= vis["share_visible"]["20"] <= 1.0
     assert vis["channels"] == ["disk_x", "disk_y"]               # what the feature model reads
