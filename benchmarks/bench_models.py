@@ -92,7 +92,7 @@ from models_data import (  # noqa: E402
 from models_report import Report, Stages  # noqa: E402
 from models_scores import goals_table, snr_tables  # noqa: E402
 from models_subsets import learning_curve_table, rotor_range_table  # noqa: E402
-from models_visibility import visibility_tables  # noqa: E402
+from models_visibility import residual_energy_columns, visibility_tables  # noqa: E402
 
 from rotorfault.simulate.breathing import crack_breathing_statistics  # noqa: E402
 from rotorfault.simulate.labels import FAULT_LABELS  # noqa: E402
@@ -175,6 +175,8 @@ def main(argv=None) -> int:
     # how much each test crack actually opened and breathed (severity table), rebuilt from the
     # stored positions
     te_meta = te_meta.join(crack_breathing_statistics(test, test.good))
+    # each test record's own content outside its mean and 1X: the harmonic share's base
+    te_meta = te_meta.join(residual_energy_columns(test, te_meta["record_id"].to_numpy()))
     data_tables(rep, train, test, tr_meta)
     context = context_table(rep, tr_meta, te_meta, args.train_seed)
     flagged_table(rep, train, test)

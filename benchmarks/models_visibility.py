@@ -11,6 +11,7 @@ from models_data import PAIR
 from models_report import Report, snr_name
 
 from rotorfault.features.dataset import PROBE_CHANNELS, probe_pair
+from rotorfault.models.share_report import share_report
 from rotorfault.models.training import CNN_CHANNELS
 from rotorfault.models.visibility import (
     UNBALANCE_KIND_NOTE,
@@ -21,6 +22,7 @@ from rotorfault.models.visibility import (
     record_kinds,
     visibility_report,
 )
+from rotorfault.simulate.harmonic_share import dataset_residual_energy, fault_share
 from rotorfault.simulate.labels import FAULT_LABELS
 from rotorfault.simulate.locked_visibility import fault_dprime_locked, has_locked_visibility
 from rotorfault.simulate.visibility import (
@@ -67,6 +69,25 @@ def visible(meta: pd.DataFrame, snr, channels=DEFAULT_READ_CHANNELS) -> np.ndarr
     return ok
 
 
+def residual_energy_column(channel: str) -> str:
+    """Column of a record's own energy outside its mean and 1X on ``channel``."""
+    return f"residual_energy_{channel}"
+
+
+def residual_energy_columns(ds, ids: np.ndarray) -> pd.DataFrame:
+    """:func:`~rotorfault.simulate.harmonic_share.dataset_residual_energy` of the records
+    ``ids`` on every channel a model of the benchmark reads, indexed by record id."""
+    energy = dataset_residual_energy(ds, ids, CNN_CHANNELS)
+    return pd.DataFrame(energy, index=pd.Index(ids, name="record_id"),
+                        columns=[residual_energy_column(c) for c in CNN_CHANNELS])
+
+
+def shares(meta: pd.DataFrame, channels) -> dict[str, np.ndarray]:
+    """label -> harmonic share of each record over ``channels`` (NaN where absent)."""
+    energy = meta[[residual_energy_column(c) for c in channels]].to_numpy(dtype=float)
+    return {f: fault_share(meta, f, energy, channels=channels) for f in VISIBILITY_FAULTS}
+
+
 def a90_at(Y: np.ndarray, P: np.ndarray, meta: pd.DataFrame, snr, label: str,
            channels=DEFAULT_READ_CHANNELS) -> float:
     """a90 of one label at one SNR (NaN: the recall never reaches 0.9)."""
@@ -97,7 +118,7 @@ def visibility_tables(rep: Report, results: dict, names: list[str], te_meta: pd.
 
 def _visibility_pass(rep: Report, results: dict, names: list[str], te_meta: pd.DataFrame,
                      snrs, *, kind: str) -> None:
-    det_rows, em_rows, kind_rows = [], [], []
+    det_rows, em_rows, kind_rows, share_rows, distinct_rows = [], [], [], [], []
     for name in names:
         channels = read_channels(name)
         Ys, Ps, ds, ss = [], [], {f: [] for f in VISIBILITY_FAULTS}, []
@@ -116,6 +137,25 @@ def _visibility_pass(rep: Report, results: dict, names: list[str], te_meta: pd.D
                                 np.concatenate(ss),
                                 groups={"kind": kinds["preset_unbalance"]}
                                 if kind == "contract" else None)
+        if kind == "contract" and residual_energy_column(channels[0]) in te_meta:
+            own = shares(te_meta, channels)
+            masked = share_report(np.concatenate(Ys), np.concatenate(Ps), FAULT_LABELS,
+                                  {f: np.concatenate(v) for f, v in ds.items()},
+                                  {f: np.tile(own[f], len(snrs)) for f in VISIBILITY_FAULTS},
+                                  np.concatenate(ss))
+            for lab, r in masked["labels"].items():
+                share_rows.append({"model": name, "label": lab, **{
+                    (f">= {b['share_lo']:g}" if b["share_hi"] == np.inf
+                     else f"{b['share_lo']:g}-{b['share_hi']:g}"):
+                    np.nan if b["recall"] is None else b["recall"]
+                    for b in r["recall_by_share"]}, "visible": r["n_visible"]})
+            row = {"model": name}
+            for snr in snrs:
+                key = "clean" if snr is None else f"{snr:g}"
+                em = masked["exact_match_distinct"].get(key, {"exact_match": np.nan, "n": 0})
+                row[snr_name(snr)] = em["exact_match"]
+                row[f"{snr_name(snr)} share"] = masked["share_distinct"].get(key, np.nan)
+            distinct_rows.append(row)
         for kind_name, by_snr in (vis.get("exact_match_visible_by") or {}).get(
                 "kind", {}).items():
             row = {"model": name, "kind": kind_name}
@@ -157,6 +197,14 @@ def _visibility_pass(rep: Report, results: dict, names: list[str], te_meta: pd.D
                   "side."))
     if kind != "contract":                 # by kind: once, against the contract's d'
         return
+    if share_rows:
+        rep.table(pd.DataFrame(share_rows), "recall of the visible faults by harmonic share",
+                  note="share: the fault's effect over its record's own content outside the "
+                       "mean and 1X (rotorfault.simulate.harmonic_share; 0.05: it changes by "
+                       "5 % lines the healthy rotor makes anyway); visible faults (d' >= "
+                       f"{VISIBLE_DPRIME:g}) at every test SNR together, clean included.")
+        rep.table(pd.DataFrame(distinct_rows), "exact match on visible, distinct records "
+                  "(each present fault >= 0.3 of its record's harmonics) and their share")
     rep.table(pd.DataFrame(kind_rows), "exact match on visible records, by kind of record",
               note=("kind: the record's preset and whether its unbalance is fault grade (as "
                     "the run's visibility.exact_match_visible_by.preset_unbalance); n: visible "
