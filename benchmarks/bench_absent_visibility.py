@@ -47,9 +47,9 @@ from rotorfault.models.training import evaluate_model
 from rotorfault.models.visibility import VISIBLE_DPRIME, record_kinds
 from rotorfault.simulate.crack import breathing_law
 from rotorfault.simulate.dataset import load_dataset
-from rotorfault.simulate.nuisance_visibility import _preset_record
 from rotorfault.simulate.records import CHANNELS, simulate_records
 from rotorfault.simulate.sampling import RUB_RETRY_SHRINK, _free_orbit
+from rotorfault.simulate.training_twins import preset_record_from_row
 from rotorfault.simulate.visibility import (
     channel_dprime,
     effect_energy,
@@ -106,7 +106,7 @@ def absent_effects(ds, rows: pd.DataFrame, channels, seed: int) -> pd.DataFrame:
     cfg = ds.config
     items = []                                    # (record, fault, record id, step, omega)
     for _, row in rows.iterrows():
-        base = _preset_record(row)
+        base = preset_record_from_row(row)
         for fault in ABSENT_FAULTS:
             if int(row[fault]) or (fault == "rub" and bool(row["stator_present"])):
                 continue               # present, or a stator already there (inactive rub)

@@ -17,6 +17,7 @@ from ..simulate.config import SPEED_BANDS  # speed bands of the design and the b
 from ..simulate.dataset import Dataset, load_dataset
 from ..simulate.harmonic_share import dataset_residual_energy, fault_share
 from ..simulate.locked_visibility import fault_dprime_locked, has_locked_visibility
+from ..simulate.training_twins import twin_groups
 from ..simulate.visibility import (
     VISIBILITY_FAULTS,
     fault_dprime,
@@ -154,10 +155,15 @@ def train_cnn_model(data: str | Path | Dataset, *, snr_range=(0.0, 40.0), seed: 
     """
     _check_denoise(denoise)
     ds = data if isinstance(data, Dataset) else load_dataset(data)
-    X, Y, _ = _cnn_design(ds, ds.good, draw_snrs(ds, snr_range, seed), n_revs, denoise)
+    # the drawn records only: its validation split does not keep a record with its twins
+    drawn = twin_groups(ds.metadata, ds.good) == ds.good
+    snrs = draw_snrs(ds, snr_range, seed)
+    X, Y, _ = _cnn_design(ds, ds.good[drawn], None if snrs is None else snrs[drawn], n_revs,
+                          denoise)
     params.setdefault("label_names", list(ds.fault_labels))
     model = WaveformCNN(random_state=seed, **params).fit(X, Y)
-    return model, _training_info(ds, ds.metadata.iloc[ds.good], snr_range, denoise, len(X))
+    return model, _training_info(ds, ds.metadata.iloc[ds.good[drawn]], snr_range, denoise,
+                                 len(X))
 
 
 def train_feature_model(data: str | Path | Dataset, *, snr_range=(0.0, 40.0),
@@ -222,16 +228,21 @@ def train_feature_model(data: str | Path | Dataset, *, snr_range=(0.0, 40.0),
         if unknown:
             raise ValueError(f"unknown feature column(s): {', '.join(map(str, unknown[:5]))}")
         X = X[list(columns)]
-    groups = feats["record_id"].to_numpy()
+    ids = feats["record_id"].to_numpy()
+    groups = twin_groups(ds.metadata, ids)      # a record's copies and twins stay together
     params.setdefault("label_names", list(ds.fault_labels))
     params.setdefault("n_jobs", -1)
-    weights = (row_balance_weights(ds.metadata, groups, ds.fault_labels) if balance_context
+    weights = (row_balance_weights(ds.metadata, ids, ds.fault_labels) if balance_context
                else None)
     model = FeatureClassifier(allow_nan=True, random_state=seed, **params).fit(
         X, Y, groups=groups if groups.size != np.unique(groups).size else None,
         sample_weight=weights)
-    info = _training_info(ds, meta, snr_range, denoise, int(np.unique(groups).size))
+    unique = np.unique(ids)
+    info = _training_info(ds, meta, snr_range, denoise, int(unique.size))
     info.update(n_rows=int(len(X)), clean_copy=clean_copy, balance_context=balance_context)
+    n_twins = int((twin_groups(ds.metadata, unique) != unique).sum())
+    if n_twins:
+        info["n_twins"] = n_twins
     return model, info
 
 

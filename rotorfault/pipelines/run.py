@@ -53,6 +53,7 @@ from ..models.training import (
 from ..simulate.dataset import Dataset, fault_activity, generate_dataset, load_dataset
 from ..simulate.machine_description import MachineDescription
 from ..simulate.machine_sampling import MachineGenerationConfig
+from ..simulate.training_twins import twin_groups
 from ..simulate.visibility import VISIBILITY_VERSION  # the test set's key: not the train set's
 from .progress import ProgressBar
 from .run_config import RunConfig, load_run_config
@@ -280,18 +281,36 @@ def run_pipeline(config: str | Path | RunConfig | None = None, out: str | Path |
         b = ProgressBar(total, label=label)
         return lambda d, n, *rest: b.update(d)
 
+    def phase_bar(label: str):
+        """A bar per phase of a generation whose total changes (the drawn records, then
+        their training twins)."""
+        if not progress:
+            return None
+        state: dict[str, Any] = {}
+
+        def update(done: int, total: int, *rest) -> None:
+            if state.get("total") != total:
+                state.update(total=total, bar=ProgressBar(
+                    total, label=label if "bar" not in state else f"{label} + twins"))
+            state["bar"].update(done)
+        return update
+
     # 1. generate -----------------------------------------------------------------------------
     datasets: dict[str, Dataset] = {}
     keys: dict[str, str] = {}
     for split, gcfg in (("train", cfg.generation), ("test", cfg.test)):
         path = root / "data" / split
 
-        def gen(gcfg=gcfg, path=path, split=split) -> None:
-            generate_dataset(path, gcfg, overwrite=True, executor=executor,
-                             progress=bar(gcfg.n_records, f"generate {split}"),
-                             visibility=split == "test")   # twins for the test set only
+        twins = split == "train" and cfg.train_twins
 
-        inputs = (gcfg.fingerprint() if split == "train"
+        def gen(gcfg=gcfg, path=path, split=split, twins=twins) -> None:
+            generate_dataset(path, gcfg, overwrite=True, executor=executor,
+                             progress=phase_bar(f"generate {split}"),
+                             visibility=split == "test",   # measured twins: the test set's
+                             twins=twins)                  # training twins: [train] twins
+
+        inputs = ((gcfg.fingerprint() if not twins else [gcfg.fingerprint(), {"twins": True}])
+                  if split == "train"
                   else [gcfg.fingerprint(), {"visibility": VISIBILITY_VERSION}])
         keys[f"generate_{split}"] = cache.run(f"generate_{split}", inputs,
                                               [path / "metadata.parquet"], gen)
@@ -431,7 +450,9 @@ def run_pipeline(config: str | Path | RunConfig | None = None, out: str | Path |
     speed = train.metadata.loc[train.metadata["good"], "speed_ratio"]
     metrics = json_clean({
         "name": cfg.name, "config": cfg.source, "rotorfault_version": __version__,
-        "labels": list(train.fault_labels), "n_train": int(len(train.good)),
+        "labels": list(train.fault_labels),
+        "n_train": int((twin_groups(train.metadata, train.good) == train.good).sum()),
+        "n_train_twins": int((twin_groups(train.metadata, train.good) != train.good).sum()),
         "train_fault_activity": {r.fault: {"targets": r.targets, "active": r.active}
                                  for r in activity.itertuples()},
         "machine": (None if not _is_machine(cfg) else

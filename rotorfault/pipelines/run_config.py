@@ -31,7 +31,7 @@ _SECTIONS = {
     "test": {"seed", "n_records"},
     "features": {"probe", "columns", "train_snr_db", "denoise", "train_clean_copy",
                  "train_snr_draws", "one_plane_model"},
-    "train": {"models", "feature", "cnn"},
+    "train": {"models", "feature", "cnn", "twins"},
     "evaluate": {"snr_db", "top_features", "importance_repeats", "nuisance"},
     "transient": {"n_records", "seed", "test_seed", "test_n_records", "shard_size", "presets",
                   "profile", "speed_ratio", "ramp_s", "fs_hz"},
@@ -64,6 +64,10 @@ class RunConfig:
     train_clean_copy: bool = True   #: the feature models also train on every record noise-free
     train_snr_draws: int = 1   #: SNR draws of every training record (the feature models)
     models: tuple[str, ...] = MODELS
+    #: The training set also holds each record's one-fault-removed twins as records
+    #: (``[train] twins``; :mod:`rotorfault.simulate.training_twins`): the feature models
+    #: train on them, the CNN on the drawn records.
+    train_twins: bool = False
     feature_params: dict[str, Any] = field(default_factory=dict)
     #: The feature models weight their rows so that no label depends on the records' context
     #: (``[train.feature] balance_context``; :mod:`rotorfault.models.context`).
@@ -251,6 +255,12 @@ def parse_run_config(raw: dict[str, Any], *, source: str = "<table>",
                           f"{', '.join(MODELS)}")
     if "feature" not in models:
         raise ConfigError("train.models must include \"feature\": score uses the feature model")
+    twins = train.get("twins", False)
+    if not isinstance(twins, bool):
+        raise ConfigError(f"train.twins={twins!r} must be true or false")
+    if twins and machine is not None:
+        raise ConfigError("train.twins = true is implemented for the presets' runs; a machine "
+                          "run trains on its drawn records (leave it out)")
     feature_params = _params("train.feature", train.get("feature", {}),
                              _FEATURE_PARAMS | {"balance_context"})
     balance_context = feature_params.pop("balance_context", False)   # the training's, not
@@ -296,7 +306,7 @@ def parse_run_config(raw: dict[str, Any], *, source: str = "<table>",
                      columns=columns, train_snr_db=train_snr, denoise=denoise,
                      train_clean_copy=clean_copy, train_snr_draws=draws,
                      one_plane_model=one_plane,
-                     models=tuple(models),
+                     models=tuple(models), train_twins=twins,
                      feature_params=feature_params, balance_context=balance_context,
                      cnn_params=cnn_params, eval_snr_db=tuple(eval_snrs),
                      top_features=_int("evaluate.top_features", ev.get("top_features", 8), 1),

@@ -28,8 +28,6 @@ import pandas as pd
 
 from .. import __version__
 from .._files import atomic_write
-from . import model as m
-from .build import parameter_row
 from .config import GenerationConfig
 from .dataset_store import (
     FORMAT_VERSION,
@@ -44,6 +42,14 @@ from .labels import FAULT_LABELS, LABELS, PRESET_PROBES, class_id, class_name
 from .machine_sampling import MachineGenerationConfig, generate_machine_shard
 from .records import CHANNELS, simulate_records
 from .sampling import inactive_faults, sample_scenario
+from .training_twins import (
+    TWIN_OF,
+    TWIN_REMOVED,
+    n_twin_shards,
+    record_columns,
+    simulate_twin_shard,
+    twin_jobs,
+)
 from .visibility import VISIBILITY_VERSION, fault_effects
 
 
@@ -62,7 +68,6 @@ def _metadata_row(cfg: GenerationConfig, scen, facts, inactive, shard, row) -> d
     for name in inactive:
         labels[name] = 0
     cid = class_id(labels)
-    p = parameter_row(rec)
     row_out: dict[str, Any] = {
         "record_id": scen.record_id, "shard": shard, "row": row,
         **labels, "class_id": cid, "class_name": class_name(cid),
@@ -71,14 +76,13 @@ def _metadata_row(cfg: GenerationConfig, scen, facts, inactive, shard, row) -> d
         "relabelled": ",".join(inactive), "attempts": scen.attempt + 1,
         "dataset_seed": cfg.seed, "record_seed": scen.record_seed,
         "speed_rpm": rec["omega"] * 60 / (2 * math.pi), "speed_hz": rec["omega"] / (2 * math.pi),
-        "stator_present": bool(rec["rub"]), "housing_free": bool(rec["looseness"]),
-        "fluid_added_mass_kg": p[m.FL_MA], "fluid_damping_ns_m": p[m.FL_CF],
-        "fluid_buoyancy_n": p[m.FL_BUOY], "crack_dk_xi_rel": p[m.CK_XI] / p[m.K0],
-        "crack_dk_eta_rel": p[m.CK_ETA] / p[m.K0],
     }
-    for key, value in rec.items():
-        if key not in ("rub", "looseness", "fluid"):
-            row_out[key] = value
+    columns = record_columns(rec)
+    row_out.update({k: columns.pop(k) for k in ("stator_present", "housing_free",
+                                                "fluid_added_mass_kg", "fluid_damping_ns_m",
+                                                "fluid_buoyancy_n", "crack_dk_xi_rel",
+                                                "crack_dk_eta_rel")})
+    row_out.update(columns)
     row_out.update(facts)
     row_out.update({k: v for k, v in scen.info.items()})
     row_out["first_critical_rpm"] = scen.info["first_critical_rad_s"] * 60 / (2 * math.pi)
@@ -218,8 +222,8 @@ def generate_shard(cfg: GenerationConfig, shard: int, visibility: bool = False,
     return signals, frame
 
 
-def _info(cfg: GenerationConfig | MachineGenerationConfig, visibility: bool = False
-          ) -> dict[str, Any]:
+def _info(cfg: GenerationConfig | MachineGenerationConfig, visibility: bool = False,
+          twins: bool = False) -> dict[str, Any]:
     machine = isinstance(cfg, MachineGenerationConfig)
     if machine:
         probes = [p.name for p in cfg.machine.probes]
@@ -240,6 +244,7 @@ def _info(cfg: GenerationConfig | MachineGenerationConfig, visibility: bool = Fa
         "frame": "bearing centre line, X horizontal, Y up; static sag included",
         "visibility": bool(visibility),
         "visibility_version": VISIBILITY_VERSION if visibility else None,
+        **({"twins": True} if twins else {}),
         **({"transient": cfg.to_dict()["transient"]} if cfg.transient is not None else {}),
     }
 
@@ -247,7 +252,7 @@ def _info(cfg: GenerationConfig | MachineGenerationConfig, visibility: bool = Fa
 def generate_dataset(out: str | Path, config: GenerationConfig, *,
                      progress: Callable[[int, int, int], None] | None = None,
                      overwrite: bool = False, executor: Any = None,
-                     visibility: bool = False) -> Dataset:
+                     visibility: bool = False, twins: bool = False) -> Dataset:
     """Generate (or complete) a labelled dataset directory.
 
     Parameters
@@ -272,6 +277,12 @@ def generate_dataset(out: str | Path, config: GenerationConfig, *,
         :func:`~rotorfault.simulate.visibility.fault_dprime` gives d' at any SNR).  For
         test sets: it adds a simulation per present crack, rub or looseness.  A dataset
         made without it counts as another dataset (``overwrite`` to remake it).
+    twins : bool
+        Also add each good record's one-fault-removed twins as records of their own
+        (:mod:`~rotorfault.simulate.training_twins`: record ids from ``n_records``, shards
+        after the drawn ones, ``twin_of`` and ``twin_removed`` in the metadata): training
+        sets of the presets.  A simulation more per present crack, rub or looseness; a
+        dataset made without them counts as another dataset.
 
     Returns
     -------
@@ -279,7 +290,13 @@ def generate_dataset(out: str | Path, config: GenerationConfig, *,
     """
     root = Path(out)
     cfg = config
-    info = _info(cfg, visibility)
+    if not isinstance(twins, bool):
+        raise ValueError(f"twins must be True or False, got {twins!r}")
+    if twins and (isinstance(cfg, MachineGenerationConfig) or cfg.transient is not None):
+        raise ValueError("training twins are made for steady records of the presets; this "
+                         "config describes " + ("a machine" if isinstance(
+                             cfg, MachineGenerationConfig) else "run-ups"))
+    info = _info(cfg, visibility, twins)
     info_path = root / INFO_FILE
     if info_path.exists():
         try:
@@ -289,12 +306,15 @@ def generate_dataset(out: str | Path, config: GenerationConfig, *,
         same = (old.get("fingerprint") == info["fingerprint"]
                 and old.get("rotorfault_version") == info["rotorfault_version"]
                 and bool(old.get("visibility", False)) == info["visibility"]
-                and old.get("visibility_version") == info["visibility_version"])
+                and old.get("visibility_version") == info["visibility_version"]
+                and bool(old.get("twins", False)) == twins)
         if not same:
             if not overwrite:
                 what = ("a different config" if old.get("fingerprint") != info["fingerprint"]
                         else f"rotorfault {old.get('rotorfault_version')}"
                         if old.get("rotorfault_version") != info["rotorfault_version"]
+                        else "training twins " + ("on" if old.get("twins") else "off")
+                        if bool(old.get("twins", False)) != twins
                         else "fault visibility " + ("off" if not old.get("visibility") else
                                                     f"version {old.get('visibility_version')}"
                                                     if info["visibility"] else "on"))
@@ -337,9 +357,41 @@ def generate_dataset(out: str | Path, config: GenerationConfig, *,
     finally:
         ahead.close()
     metadata = pd.concat(frames, ignore_index=True)
+    if twins:
+        metadata = _add_twins(root, cfg, info, metadata, progress)
     atomic_write(root / METADATA_FILE, lambda p: metadata.to_parquet(p, index=False),
                  fsync=True)
     return load_dataset(root)
+
+
+def _add_twins(root: Path, cfg: GenerationConfig, info: dict[str, Any],
+               metadata: pd.DataFrame, progress) -> pd.DataFrame:
+    """Simulate (or read back) the twin shards after the drawn ones, record the count in the
+    info file, and return the metadata of drawn records and twins together."""
+    jobs = twin_jobs(metadata)
+    n = n_twin_shards(len(jobs), cfg.shard_size)
+    first_shard = int(info["n_shards"])
+    frames = [metadata.assign(**{TWIN_OF: -1, TWIN_REMOVED: ""})]
+    flagged = int((~metadata["good"]).sum())
+    for k in range(n):
+        shard = first_shard + k
+        npy, meta = _shard_paths(root, shard)
+        chunk = jobs[k * cfg.shard_size:(k + 1) * cfg.shard_size]
+        if npy.exists() and meta.exists():
+            frame = pd.read_parquet(meta)
+        else:
+            signals, frame = simulate_twin_shard(
+                metadata, chunk, first_id=cfg.n_records + k * cfg.shard_size, shard=shard,
+                fs=cfg.fs_hz, duration_s=cfg.duration_s)
+            atomic_write(npy, lambda p, s=signals: _save_npy(p, s), fsync=True)
+            atomic_write(meta, lambda p, f=frame: f.to_parquet(p, index=False), fsync=True)
+        frames.append(frame)
+        flagged += int((~frame["good"]).sum())
+        if progress is not None:
+            progress(len(metadata) + k * cfg.shard_size + len(chunk),
+                     len(metadata) + len(jobs), flagged)
+    _write_json(root / INFO_FILE, {**info, "n_twins": len(jobs), "n_twin_shards": n})
+    return pd.concat(frames, ignore_index=True)
 
 
 class _DrawAhead:

@@ -316,7 +316,7 @@ def load_dataset(path: str | Path) -> Dataset:
     if not meta_path.exists():
         raise DatasetError(f"{root} is incomplete; run `rotorfault generate --out {root}` "
                            "again with the same --config, --n and --seed to finish it")
-    for shard in range(int(info["n_shards"])):
+    for shard in range(int(info["n_shards"]) + int(info.get("n_twin_shards", 0))):
         for part in _shard_paths(root, shard):
             if not part.exists():
                 raise DatasetError(f"{root} is damaged: {part.name} is missing; re-run "

@@ -45,7 +45,8 @@ from .machine_reduction import MachineRecord
 from .machine_sampling import MachineGenerationConfig, sample_machine_scenario
 from .machine_visibility import machine_twin
 from .probe_names import probe_planes
-from .records import CHANNELS, make_record, simulate_records
+from .records import CHANNELS, simulate_records
+from .training_twins import preset_record_from_row
 from .visibility import _check_fault, effect_energy, noise_sigma, twin_record
 
 #: Generations and records per generation of the default search (480 simulations per
@@ -329,19 +330,6 @@ def _machine_record(cfg: MachineGenerationConfig, row: pd.Series) -> MachineReco
                      "its metadata (was the dataset made with another version?)")
 
 
-def _preset_record(row: pd.Series) -> dict[str, Any]:
-    """The record of a presets metadata row: every record key is stored there (the fault
-    switches as ``stator_present``, ``housing_free`` and ``fluid``)."""
-    rec = make_record(str(row["preset"]), omega=float(row["omega"]))
-    for key in rec:
-        if key in row.index and key not in ("rub", "looseness", "fluid"):
-            value = row[key]
-            rec[key] = value.item() if isinstance(value, np.generic) else value
-    rec.update(rub=bool(row["stator_present"]), looseness=bool(row["housing_free"]),
-               fluid=bool(row["fluid"]))
-    return rec
-
-
 @dataclass(frozen=True)
 class _Job:
     """One record's search: its nuisances, and ``simulate(records, max_dt)`` returning the
@@ -379,7 +367,7 @@ def _preset_job(ds, cfg: GenerationConfig, row: pd.Series, fault: str,
                 planes: tuple[str, ...], switches: dict[str, int] | None = None) -> _Job:
     """``planes``: the probe planes whose x, y are read; ``switches``: a structure of
     :mod:`.nuisance_structures` (None: the record's own)."""
-    record = _preset_record(row)
+    record = preset_record_from_row(row)
     labels = {n: int(row[n]) for n in ("unbalance", "crack", "rub", "looseness")}
     nuis = preset_nuisances(cfg, record, labels, fault)
     if switches is not None:

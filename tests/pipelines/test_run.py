@@ -400,6 +400,7 @@ def test_builtin_configs_are_valid_and_vary_the_rotor_widely():
     ({"evaluate": {"nuisance": {"record": 4}}}, "unknown parameter"),
     ({"evaluate": {"nuisance": {"other_faults": "all"}}}, "evaluate.nuisance.other_faults"),
     ({"generate": {"n_records": -1}}, "n_records"),
+    ({"train": {"twins": "yes"}}, "train.twins"),
     ({"name": "../x"}, "plain"),
 ])
 def test_bad_run_config_is_one_clear_error(change, message, run_table):
@@ -464,3 +465,31 @@ def test_a_fault_seldom_active_in_training_gets_a_note():
     assert len(notes) == 1                    # rub: 20 of 22; looseness: 2 of 20
     assert notes[0].startswith("note: looseness is physically active in only 2 of the 20 ")
     assert "the loose housing never lifted" in notes[0]
+
+
+def test_a_run_with_training_twins_trains_on_them_and_keeps_them_with_their_records(
+        tmp_path, run_table):
+    """``[train] twins = true``: the training set holds each record's one-fault-removed twins;
+    the feature model trains on them (its card and the metrics count them), the CNN on the
+    drawn records; a config without them reuses nothing of the set."""
+    from rotorfault.simulate.training_twins import TWIN_OF
+
+    table = run_table()
+    table["generate"]["n_records"] = 32
+    table["test"]["n_records"] = 16
+    table["features"] = {"denoise": "none"}
+    table["train"].update(models=["feature"], twins=True)
+    table["evaluate"] = {"snr_db": [20], "top_features": 2}
+    root = tmp_path / "run"
+    metrics = run_pipeline(parse_run_config(table), root, log=lambda s: None, progress=False)
+    train = load_dataset(root / "data" / "train")
+    n_twins = int((train.metadata[TWIN_OF] >= 0).sum())
+    assert n_twins > 0 and metrics["n_train_twins"] == n_twins
+    assert metrics["n_train"] == int((train.metadata.loc[train.metadata["good"], TWIN_OF]
+                                      < 0).sum())
+    card = read_card(root / "model")["trained_on"]
+    assert card["n_twins"] == n_twins and card["n_records"] == metrics["n_train"] + n_twins
+    table["train"]["twins"] = False
+    again = run_pipeline(parse_run_config(table), root, log=lambda s: None, progress=False)
+    assert "generate_train" in again["steps_run"] and "n_twins" not in read_card(
+        root / "model")["trained_on"]

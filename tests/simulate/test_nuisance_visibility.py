@@ -237,8 +237,9 @@ def test_other_faults_searched_adds_structures_and_keeps_the_records_own(tmp_pat
     smallest of them; a structure that adds a stator places it as the sampler does."""
     from rotorfault.simulate.config import parse_config
     from rotorfault.simulate.nuisance_structures import preset_structure, preset_structures
-    from rotorfault.simulate.nuisance_visibility import _preset_record, preset_nuisances
+    from rotorfault.simulate.nuisance_visibility import preset_nuisances
     from rotorfault.simulate.sampling import _free_orbit
+    from rotorfault.simulate.training_twins import preset_record_from_row
 
     cfg = parse_config({**tiny_table, "n_records": 16})
     ds = generate_dataset(tmp_path / "p", cfg, visibility=True)
@@ -256,7 +257,7 @@ def test_other_faults_searched_adds_structures_and_keeps_the_records_own(tmp_pat
     assert both["dprime_twin"].iloc[0] == kept["dprime_twin"].iloc[0]
     assert both["dprime_nuisance"].iloc[0] == min(both[t].iloc[0] for t in tags)
     assert both["n_evaluations"].iloc[0] == 4 * kept["n_evaluations"].iloc[0]
-    record = _preset_record(meta.loc[rid])
+    record = preset_record_from_row(meta.loc[rid])
     labels = {n: int(meta.loc[rid, n]) for n in ("unbalance", "crack", "rub", "looseness")}
     own = preset_nuisances(cfg, record, labels, "crack")
     switches = {"rub": 1, "looseness": loose}

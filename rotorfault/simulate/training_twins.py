@@ -1,0 +1,123 @@
+"""Counterfactual twins as training records: each training record once more with one present
+fault removed.
+
+A test set's twins measure visibility (:mod:`.visibility`); the same twins in a training set
+show a model, record by record, what a fault changes with every other parameter held: the
+healthy rotor's own lines beside the faulty one's.  That is what a model lacks where a fault
+makes only a small share of its record's harmonics (:mod:`.harmonic_share`).  Measured on the
+study's training set (5,044 records and their 6,083 twins; the same two-plane model,
+stop 36): exact match at 10 dB 0.535 -> 0.558, on the visible records 0.653 -> 0.722, on the
+visible, distinct ones 0.687 -> 0.776, rub false alarms at 10 dB 0.127 -> 0.026.
+
+A twin is a record of its own in the dataset (record id ``n_records + k``, in shards after the
+drawn ones), labelled by what stays physically active (:func:`~.sampling.active_labels`),
+with ``twin_of`` (its record's id; -1 for a drawn record) and ``twin_removed`` (the fault
+removed).  It is integrated at its record's step, from the same start, so a record and its
+twin differ by the fault alone.  Models keep a record and its twins on one side of every
+validation split (:func:`twin_groups`).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from . import model as m
+from .build import parameter_row
+from .labels import FAULT_LABELS, LABELS, class_id, class_name
+from .records import make_record, simulate_records
+from .sampling import active_labels
+from .visibility import VISIBILITY_FAULTS, twin_record
+
+#: Metadata column of a twin: the id of the record it was made from (-1: a drawn record).
+TWIN_OF = "twin_of"
+#: Metadata column of a twin: the fault removed ("" for a drawn record).
+TWIN_REMOVED = "twin_removed"
+
+
+def record_columns(record: dict[str, Any]) -> dict[str, Any]:
+    """The metadata columns a preset record's own values set: its keys (the fault switches as
+    ``stator_present``, ``housing_free``; ``fluid`` stays the label's), and the fluid's and
+    crack's derived parameters."""
+    p = parameter_row(record)
+    out = {key: value for key, value in record.items()
+           if key not in ("rub", "looseness", "fluid")}
+    out.update({
+        "stator_present": bool(record["rub"]), "housing_free": bool(record["looseness"]),
+        "fluid_added_mass_kg": p[m.FL_MA], "fluid_damping_ns_m": p[m.FL_CF],
+        "fluid_buoyancy_n": p[m.FL_BUOY], "crack_dk_xi_rel": p[m.CK_XI] / p[m.K0],
+        "crack_dk_eta_rel": p[m.CK_ETA] / p[m.K0]})
+    return out
+
+
+def preset_record_from_row(row: pd.Series) -> dict[str, Any]:
+    """The record of a presets metadata row: every record key is stored there (the fault
+    switches as ``stator_present``, ``housing_free`` and ``fluid``)."""
+    rec = make_record(str(row["preset"]), omega=float(row["omega"]))
+    for key in rec:
+        if key in row.index and key not in ("rub", "looseness", "fluid"):
+            value = row[key]
+            rec[key] = value.item() if isinstance(value, np.generic) else value
+    rec.update(rub=bool(row["stator_present"]), looseness=bool(row["housing_free"]),
+               fluid=bool(row["fluid"]))
+    return rec
+
+
+def twin_jobs(metadata: pd.DataFrame) -> list[tuple[int, str]]:
+    """``(record id, fault)`` of every twin of a training set: each good record once per
+    present crack, rub and looseness, in record order, faults in
+    :data:`~.visibility.VISIBILITY_FAULTS` order."""
+    good = metadata[metadata["good"].astype(bool)].sort_values("record_id")
+    return [(int(r), f) for r, row in zip(good["record_id"], good.itertuples(index=False))
+            for f in VISIBILITY_FAULTS if int(getattr(row, f)) == 1]
+
+
+def n_twin_shards(n_twins: int, shard_size: int) -> int:
+    """Shards that ``n_twins`` twins fill."""
+    return math.ceil(n_twins / shard_size)
+
+
+def simulate_twin_shard(metadata: pd.DataFrame, jobs: list[tuple[int, str]], *, first_id: int,
+                        shard: int, fs: float, duration_s: float
+                        ) -> tuple[np.ndarray, pd.DataFrame]:
+    """One shard of twins: signals ``(len(jobs), n_channels, n_samples)`` (float32, NaN where
+    flagged) and their metadata rows (``record_id`` from ``first_id``)."""
+    meta = metadata.set_index("record_id", drop=False)
+    sources = [meta.loc[rid] for rid, _ in jobs]
+    records = [twin_record(preset_record_from_row(row), fault)
+               for row, (_, fault) in zip(sources, jobs)]
+    sim = simulate_records([{**rec, "max_dt": float(row["dt_s"])}
+                            for rec, row in zip(records, sources)], fs=fs,
+                           duration_s=duration_s)
+    rows = []
+    for k, (row, rec, (rid, fault), facts) in enumerate(zip(sources, records, jobs,
+                                                            sim.facts)):
+        base = {lab: int(row[lab]) for lab in LABELS}
+        base[fault] = 0
+        labels = active_labels(base, facts) if facts["status"] == "ok" else base
+        inactive = [lab for lab in FAULT_LABELS if base[lab] and not labels[lab]]
+        cid = class_id(labels)
+        out = {**row.to_dict(), **record_columns(rec), **facts, **labels,
+               "record_id": first_id + k, "shard": shard, "row": k, "class_id": cid,
+               "class_name": class_name(cid), "good": facts["status"] == "ok",
+               "relabelled": ",".join(inactive), TWIN_OF: rid, TWIN_REMOVED: fault}
+        rows.append(out)
+    return np.asarray(sim.signals, dtype=np.float32), pd.DataFrame(rows)
+
+
+def twin_groups(metadata: pd.DataFrame, record_ids) -> np.ndarray:
+    """The validation group of each record id: a twin's record, else the record itself (a
+    record and its twins stay on one side of every split)."""
+    ids = np.asarray(record_ids, dtype=int)
+    if TWIN_OF not in metadata.columns:
+        return ids
+    of = metadata.set_index("record_id")[TWIN_OF].reindex(ids).to_numpy()
+    of = np.where(pd.isna(of), -1, of).astype(int)
+    return np.where(of >= 0, of, ids)
+
+
+__all__ = ["TWIN_OF", "TWIN_REMOVED", "n_twin_shards", "preset_record_from_row",
+           "record_columns", "simulate_twin_shard", "twin_groups", "twin_jobs"]

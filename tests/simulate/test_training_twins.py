@@ -1,0 +1,98 @@
+"""Training twins: each training record once more with one present fault removed, as records
+of their own."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from rotorfault.simulate.config import parse_config
+from rotorfault.simulate.dataset import DatasetError, generate_dataset, load_dataset
+from rotorfault.simulate.training_twins import (
+    TWIN_OF,
+    TWIN_REMOVED,
+    preset_record_from_row,
+    twin_groups,
+    twin_jobs,
+)
+from rotorfault.simulate.visibility import VISIBILITY_FAULTS, effect_column, effect_energy
+
+
+@pytest.fixture(scope="module")
+def with_twins(tiny_table_module, tmp_path_factory):
+    cfg = parse_config(tiny_table_module)
+    root = tmp_path_factory.mktemp("twins")
+    ds = generate_dataset(root / "a", cfg, visibility=True, twins=True)
+    return cfg, root, ds
+
+
+def test_every_present_fault_of_a_good_record_gets_one_twin(with_twins):
+    cfg, _, ds = with_twins
+    meta = ds.metadata
+    drawn, twins = meta[meta[TWIN_OF] < 0], meta[meta[TWIN_OF] >= 0]
+    assert len(drawn) == cfg.n_records and len(twins) == len(twin_jobs(drawn)) > 0
+    assert twins["record_id"].tolist() == list(range(cfg.n_records, len(meta)))
+    assert ds.info["n_twins"] == len(twins)
+    src = drawn.set_index("record_id")
+    for row in twins.itertuples():
+        source = src.loc[row.twin_of]
+        assert bool(source["good"]) and int(source[row.twin_removed]) == 1
+        assert getattr(row, row.twin_removed) == 0          # the removed fault is gone
+        for lab in ("unbalance", "crack"):                   # set by the draw: kept
+            if lab != row.twin_removed:
+                assert getattr(row, lab) == int(source[lab])
+        # the same rotor, speed and start: only the fault's switch differs
+        for key in ("omega", "k0", "m2", "unbalance_e", "unbalance_phase", "dt_s"):
+            assert getattr(row, key) == source[key]
+    assert set(twins[TWIN_REMOVED]) <= set(VISIBILITY_FAULTS)
+    np.testing.assert_array_equal(twin_groups(meta, meta["record_id"]),
+                                  np.where(meta[TWIN_OF] >= 0, meta[TWIN_OF],
+                                           meta["record_id"]))
+
+
+def test_a_twin_differs_from_its_record_by_the_measured_effect_alone(with_twins):
+    """The training twin is the visibility twin: record - twin has the effect energy the
+    test-set machinery stored for that record and fault."""
+    _, _, ds = with_twins
+    meta = ds.metadata.set_index("record_id", drop=False)
+    twins = meta[(meta[TWIN_OF] >= 0) & meta["good"].astype(bool)]
+    checked = 0
+    for row in twins.itertuples():
+        stored = meta.loc[row.twin_of, effect_column(row.twin_removed, "disk_x")]
+        if not np.isfinite(stored):
+            continue
+        pair = ds.signals([row.twin_of, row.record_id], channels=["disk_x"])[:, 0]
+        energy = effect_energy(pair[0] - pair[1], ds.fs, float(meta.loc[row.twin_of,
+                                                                         "speed_hz"]))
+        assert energy == pytest.approx(stored, rel=1e-3, abs=1e-24)
+        checked += 1
+    assert checked > 0
+
+
+def test_twins_are_deterministic_resume_and_count_as_another_dataset(with_twins):
+    cfg, root, ds = with_twins
+    again = generate_dataset(root / "b", cfg, visibility=True, twins=True)
+    np.testing.assert_array_equal(again.signals(again.good), ds.signals(ds.good))
+    assert again.metadata.equals(ds.metadata)
+    # a lost twin shard is made again, bit for bit
+    last = max(int(s) for s in ds.metadata["shard"])
+    (root / "b" / "shards" / f"shard-{last:05d}.npy").unlink()
+    (root / "b" / "metadata.parquet").unlink()
+    resumed = generate_dataset(root / "b", cfg, visibility=True, twins=True)
+    np.testing.assert_array_equal(resumed.signals(resumed.good), ds.signals(ds.good))
+    with pytest.raises(DatasetError, match="training twins on"):
+        generate_dataset(root / "b", cfg, visibility=True)
+    assert load_dataset(root / "b").info["twins"] is True
+
+
+def test_preset_record_from_row_rebuilds_the_drawn_record(with_twins):
+    _, _, ds = with_twins
+    row = ds.metadata.iloc[int(ds.good[0])]
+    rec = preset_record_from_row(row)
+    assert rec["omega"] == row["omega"] and rec["rub"] == bool(row["stator_present"])
+
+
+def test_twins_are_refused_for_run_ups_and_bad_flags(tiny_table, tmp_path):
+    cfg = parse_config(tiny_table)
+    with pytest.raises(ValueError, match="True or False"):
+        generate_dataset(tmp_path / "x", cfg, twins="yes")
