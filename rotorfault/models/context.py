@@ -80,7 +80,8 @@ def context_frame(meta: pd.DataFrame, speed_columns=("speed_ratio", "speed_rpm")
 
 
 def context_auc(meta: pd.DataFrame, labels, *, speed_columns=("speed_ratio", "speed_rpm"),
-                sample_weight=None, folds: int = 5, seed: int = 0) -> dict[str, float]:
+                sample_weight=None, folds: int = 5, seed: int = 0,
+                groups=None) -> dict[str, float]:
     """Cross-validated ROC-AUC, per label, of a classifier that sees only the records'
     context (:func:`context_frame`).
 
@@ -101,6 +102,10 @@ def context_auc(meta: pd.DataFrame, labels, *, speed_columns=("speed_ratio", "sp
     folds : int
         Cross-validation folds (>= 2).
     seed : int
+    groups : array_like of shape (n,), optional
+        Records of one group share a fold (a record and its training twins, which share its
+        context exactly: apart, the held-out twin's context would be known by its record's
+        label).  Groups of one record each give the folds of no groups.
 
     Returns
     -------
@@ -110,7 +115,7 @@ def context_auc(meta: pd.DataFrame, labels, *, speed_columns=("speed_ratio", "sp
     """
     from sklearn.ensemble import HistGradientBoostingClassifier
     from sklearn.metrics import roc_auc_score
-    from sklearn.model_selection import StratifiedKFold
+    from sklearn.model_selection import StratifiedGroupKFold, StratifiedKFold
 
     if isinstance(folds, bool) or not isinstance(folds, numbers.Integral) or folds < 2:
         raise ValueError(f"folds={folds!r} must be an integer >= 2")
@@ -125,6 +130,11 @@ def context_auc(meta: pd.DataFrame, labels, *, speed_columns=("speed_ratio", "sp
         raise ValueError(f"sample_weight must have shape {labels.shape}, got {W.shape}")
     if W is not None and (not np.all(np.isfinite(W)) or np.any(W < 0)):
         raise ValueError("sample_weight must be finite and non-negative")
+    g = None if groups is None else np.asarray(groups)
+    if g is not None and g.shape != (len(meta),):
+        raise ValueError(f"groups must have shape ({len(meta)},), got {g.shape}")
+    if g is not None and np.unique(g).size == g.size:     # one record each: no groups
+        g = None
     out = {}
     for k, label in enumerate(labels.columns):
         y = labels[label].to_numpy().astype(int)
@@ -133,8 +143,9 @@ def context_auc(meta: pd.DataFrame, labels, *, speed_columns=("speed_ratio", "sp
             continue
         w = None if W is None else W[:, k]
         p = np.empty(y.size)
-        cv = StratifiedKFold(folds, shuffle=True, random_state=seed)
-        for fit_rows, held in cv.split(X, y):
+        cv = (StratifiedKFold(folds, shuffle=True, random_state=seed) if g is None
+              else StratifiedGroupKFold(folds, shuffle=True, random_state=seed))
+        for fit_rows, held in cv.split(X, y, g):
             model = HistGradientBoostingClassifier(max_iter=100, learning_rate=0.1,
                                                    max_leaf_nodes=15, random_state=seed)
             if w is not None:                   # bins found unweighted (binned_trees)
@@ -330,14 +341,15 @@ def row_balance_weights(meta: pd.DataFrame, row_records, label_names) -> np.ndar
 
 
 def context_summary(meta: pd.DataFrame, labels: pd.DataFrame, *, balanced: bool,
-                    seed: int = 0) -> dict:
+                    seed: int = 0, groups=None) -> dict:
     """The context-only AUC of a training set: ``goal`` (:data:`GOAL_CONTEXT_AUC`),
     ``unweighted`` (label -> AUC) and, with ``balanced``, ``weighted`` (under
-    :func:`record_balance_weights`, what the feature models trained on; else None)."""
+    :func:`record_balance_weights`, what the feature models trained on; else None);
+    ``groups`` as :func:`context_auc`'s."""
     if not isinstance(balanced, bool):
         raise ValueError(f"balanced must be True or False, got {balanced!r}")
     return {"goal": GOAL_CONTEXT_AUC,
-            "unweighted": context_auc(meta, labels, seed=seed),
-            "weighted": (context_auc(meta, labels, seed=seed,
+            "unweighted": context_auc(meta, labels, seed=seed, groups=groups),
+            "weighted": (context_auc(meta, labels, seed=seed, groups=groups,
                                      sample_weight=record_balance_weights(meta, labels))
                          if balanced else None)}

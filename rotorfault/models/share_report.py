@@ -68,10 +68,9 @@ def share_report(Y_true: ArrayLike, Y_pred: ArrayLike, label_names: Sequence[str
 
     Parameters
     ----------
-    Y_true, Y_pred : array_like of shape (n, k)
-        0/1 labels and predictions, columns in ``label_names`` order; one row per record and
-        SNR.
-    label_names : sequence of str, length k
+    Y_true, Y_pred, label_names
+        As :func:`~.visibility.visibility_report`'s: 0/1 matrices of shape (n, k), one row
+        per record and SNR, columns in ``label_names`` order.
     dprime, share : mapping label -> array_like of shape (n,)
         d' and harmonic share of each visibility-measured label in each row (NaN where the
         fault is absent or unknown; d' ``inf`` at a clean row).  The same labels in both.

@@ -16,6 +16,7 @@ import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 from .. import __version__
 from .._files import atomic_write, replacing_directory
@@ -45,6 +46,9 @@ def cmd_generate(args: argparse.Namespace) -> int:
     set_workers(args.workers)
     if Path(args.out).exists() and not Path(args.out).is_dir():
         raise UsageError(f"--out {args.out} exists and is not a directory")
+    if args.twins and (args.machine is not None or args.run_ups):
+        raise UsageError("--twins makes training twins of the presets' steady records; "
+                         "leave it out with --machine")
     if args.machine is not None:
         from ..simulate.machine_sampling import run_damping_note
 
@@ -57,10 +61,21 @@ def cmd_generate(args: argparse.Namespace) -> int:
             raise UsageError("--run-ups needs --machine (preset run-ups: a [transient] "
                              "section in the generate config)")
         cfg = load_config(args.config, n_records=args.n, seed=args.seed)
-    bar = ProgressBar(cfg.n_records, label=f"generate {cfg.name}")
+    state: dict[str, Any] = {}
+
+    def progress(done: int, total: int, flagged: int) -> None:   # a bar per phase
+        if state.get("total") != total or done < state.get("done", 0):
+            state.update(total=total, bar=ProgressBar(
+                total, label=f"generate {cfg.name}" + (": twins" if "bar" in state else "")))
+        state["done"] = done
+        state["bar"].update(done, f"{flagged} flagged")
+
+    if args.twins and getattr(cfg, "transient", None) is not None:
+        raise UsageError("--twins makes training twins of steady records; this config "
+                         "generates run-ups")
     with executor(args.scheduler) as client:
         ds = generate_dataset(args.out, cfg, overwrite=args.overwrite, executor=client,
-                              progress=lambda d, n, f: bar.update(d, f"{f} flagged"))
+                              progress=progress, twins=args.twins)
     table = summarize(ds.metadata)
     print(table.to_string(index=False))
     meta = ds.metadata
@@ -68,7 +83,9 @@ def cmd_generate(args: argparse.Namespace) -> int:
     reason_txt = ", ".join(f"{k}: {v}" for k, v in reasons.items()) or "none"
     print(f"\n{len(meta)} records, {int(meta['good'].sum())} good, "
           f"{int((~meta['good']).sum())} flagged ({reason_txt}), "
-          f"{int((meta['relabelled'] != '').sum())} relabelled (fault not physically active)")
+          f"{int((meta['relabelled'] != '').sum())} relabelled (fault not physically active)"
+          + (f", {int(ds.info['n_twins'])} of them twins (a good record with one present "
+             "fault removed)" if ds.info.get("twins") else ""))
     activity = fault_activity(meta)
     print("physically active / drawn with the fault (good records): " + ", ".join(
         f"{r.fault} {r.active}/{r.targets}" for r in activity.itertuples()))
@@ -403,6 +420,9 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--workers", type=int, help="integration threads (default: all cores)")
     g.add_argument("--overwrite", action="store_true",
                    help="replace a dataset made with a different config")
+    g.add_argument("--twins", action="store_true",
+                   help="also add each good record's one-fault-removed twins as records "
+                   "(a training set of the presets; README, \"Training twins\")")
     g.add_argument("--scheduler", help="simulate the shards on this Dask scheduler "
                    "(tcp://host:port); the dataset is written here, identical to a local run")
     g.set_defaults(func=cmd_generate)

@@ -289,9 +289,10 @@ def run_pipeline(config: str | Path | RunConfig | None = None, out: str | Path |
         state: dict[str, Any] = {}
 
         def update(done: int, total: int, *rest) -> None:
-            if state.get("total") != total:
+            if state.get("total") != total or done < state.get("done", 0):   # a new phase
                 state.update(total=total, bar=ProgressBar(
-                    total, label=label if "bar" not in state else f"{label} + twins"))
+                    total, label=label if "bar" not in state else f"{label}: twins"))
+            state["done"] = done
             state["bar"].update(done)
         return update
 
@@ -528,7 +529,8 @@ def _context_auc(cfg: RunConfig, train: Dataset) -> dict:
     and under the weights the feature models trained with (``balance_context``)."""
     meta = train.metadata[train.metadata["good"]].reset_index(drop=True)
     return context_summary(meta, meta[list(train.fault_labels)].astype(int),
-                           balanced=cfg.balance_context, seed=cfg.seed)
+                           balanced=cfg.balance_context, seed=cfg.seed,
+                           groups=twin_groups(meta, meta["record_id"]))   # twins with theirs
 
 
 def _fit_one_plane(cfg: RunConfig, train: Dataset, table: pd.DataFrame, mdir: Path) -> None:

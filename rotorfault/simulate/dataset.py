@@ -279,7 +279,8 @@ def generate_dataset(out: str | Path, config: GenerationConfig, *,
         made without it counts as another dataset (``overwrite`` to remake it).
     twins : bool
         Also add each good record's one-fault-removed twins as records of their own
-        (:mod:`~rotorfault.simulate.training_twins`: record ids from ``n_records``, shards
+        (``progress`` then counts the twins from 0 after the drawn records;
+        :mod:`~rotorfault.simulate.training_twins`: record ids from ``n_records``, shards
         after the drawn ones, ``twin_of`` and ``twin_removed`` in the metadata): training
         sets of the presets.  A simulation more per present crack, rub or looseness; a
         dataset made without them counts as another dataset.
@@ -387,9 +388,8 @@ def _add_twins(root: Path, cfg: GenerationConfig, info: dict[str, Any],
             atomic_write(meta, lambda p, f=frame: f.to_parquet(p, index=False), fsync=True)
         frames.append(frame)
         flagged += int((~frame["good"]).sum())
-        if progress is not None:
-            progress(len(metadata) + k * cfg.shard_size + len(chunk),
-                     len(metadata) + len(jobs), flagged)
+        if progress is not None:                     # the twins' own count: a new phase
+            progress(k * cfg.shard_size + len(chunk), len(jobs), flagged)
     _write_json(root / INFO_FILE, {**info, "n_twins": len(jobs), "n_twin_shards": n})
     return pd.concat(frames, ignore_index=True)
 

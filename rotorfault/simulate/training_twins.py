@@ -102,6 +102,7 @@ def simulate_twin_shard(metadata: pd.DataFrame, jobs: list[tuple[int, str]], *, 
         cid = class_id(labels)
         out = {**row.to_dict(), **record_columns(rec), **facts, **labels,
                "record_id": first_id + k, "shard": shard, "row": k, "class_id": cid,
+               "target_class_id": class_id(base),            # drawn with what it keeps
                "class_name": class_name(cid), "good": facts["status"] == "ok",
                "relabelled": ",".join(inactive), TWIN_OF: rid, TWIN_REMOVED: fault}
         rows.append(out)

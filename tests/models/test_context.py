@@ -118,6 +118,23 @@ def test_context_auc_sees_a_confounded_label_and_the_weights_remove_it():
         context_auc(meta, labels, folds=1)
 
 
+def test_copies_of_a_record_share_a_fold_or_their_context_gives_their_label_away():
+    """Training twins share their record's context exactly: split apart by the folds, the
+    held-out copy's label is known from its record's, and a label the context does not
+    decide reads as decided.  Grouped, it does not."""
+    meta = _meta(300, seed=4)
+    labels = pd.DataFrame({"independent": np.random.default_rng(5).integers(0, 2, 300)})
+    copies = meta.loc[meta.index.repeat(3)].reset_index(drop=True)
+    copied = labels.loc[labels.index.repeat(3)].reset_index(drop=True)
+    groups = np.repeat(np.arange(300), 3)
+    assert context_auc(copies, copied)["independent"] > 0.7
+    assert abs(context_auc(copies, copied, groups=groups)["independent"] - 0.5) < 0.08
+    summary = context_summary(copies, copied, balanced=True, groups=groups)
+    assert abs(summary["weighted"]["independent"] - 0.5) < 0.08
+    with pytest.raises(ValueError, match="groups"):
+        context_auc(copies, copied, groups=groups[:10])
+
+
 def test_binned_trees_split_as_an_unweighted_ensemble_does():
     rng = np.random.default_rng(4)
     X = rng.standard_normal((600, 6))

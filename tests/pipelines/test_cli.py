@@ -100,6 +100,22 @@ def test_generate_then_export_csv_round_trip(tmp_path, capsys, tiny_table, write
     assert pd.read_csv(tmp_path / "two" / "labels.csv")["probe"].iloc[0] == "disk+journal"
 
 
+def test_generate_twins_adds_the_records_twins_and_refuses_a_machine(tmp_path, capsys,
+                                                                      tiny_table, write_toml):
+    cfg = write_toml(tmp_path / "tiny.toml", tiny_table)
+    data = tmp_path / "data"
+    assert main(["generate", "--out", str(data), "--config", str(cfg), "--n", "6",
+                 "--twins"]) == 0
+    out = capsys.readouterr().out
+    ds = load_dataset(data)
+    n_twins = int((ds.metadata["twin_of"] >= 0).sum())
+    assert n_twins == ds.info["n_twins"] > 0 and len(ds) == 6 + n_twins
+    assert f"{len(ds)} records" in out and f"{n_twins} of them twins" in out
+    assert main(["generate", "--out", str(tmp_path / "m"), "--machine", "two_disk_rig",
+                 "--twins"]) == 2
+    assert "--twins" in capsys.readouterr().err
+
+
 def test_generate_bad_config_fails_before_work(tmp_path, capsys, tiny_table, write_toml):
     tiny_table["overrides"]["m1"] = -4.0
     cfg = write_toml(tmp_path / "bad.toml", tiny_table)

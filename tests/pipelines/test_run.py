@@ -368,6 +368,7 @@ def test_a_two_plane_run_reads_both_probes_of_each_record_at_once(run_table, tmp
 def test_builtin_configs_are_valid_and_vary_the_rotor_widely():
     cfg = load_run_config(None)
     assert cfg.name == "default" and cfg.test.seed != cfg.generation.seed
+    assert cfg.train_twins                  # README, "Training twins"
     assert set(cfg.generation.presets) == {"lab", "seed001"}
     k0 = cfg.generation.randomise["k0"]
     assert k0.high / k0.low >= 50                  # first criticals over about a decade
