@@ -77,12 +77,7 @@ def _metadata_row(cfg: GenerationConfig, scen, facts, inactive, shard, row) -> d
         "dataset_seed": cfg.seed, "record_seed": scen.record_seed,
         "speed_rpm": rec["omega"] * 60 / (2 * math.pi), "speed_hz": rec["omega"] / (2 * math.pi),
     }
-    columns = record_columns(rec)
-    row_out.update({k: columns.pop(k) for k in ("stator_present", "housing_free",
-                                                "fluid_added_mass_kg", "fluid_damping_ns_m",
-                                                "fluid_buoyancy_n", "crack_dk_xi_rel",
-                                                "crack_dk_eta_rel")})
-    row_out.update(columns)
+    row_out.update(record_columns(rec))
     row_out.update(facts)
     row_out.update({k: v for k, v in scen.info.items()})
     row_out["first_critical_rpm"] = scen.info["first_critical_rad_s"] * 60 / (2 * math.pi)
@@ -282,8 +277,9 @@ def generate_dataset(out: str | Path, config: GenerationConfig, *,
         (``progress`` then counts the twins from 0 after the drawn records;
         :mod:`~rotorfault.simulate.training_twins`: record ids from ``n_records``, shards
         after the drawn ones, ``twin_of`` and ``twin_removed`` in the metadata): training
-        sets of the presets.  A simulation more per present crack, rub or looseness; a
-        dataset made without them counts as another dataset.
+        sets of the presets.  A simulation more per present crack, rub or looseness (in
+        this process, after the drawn shards, also with an ``executor``); a dataset made
+        without them counts as another dataset.
 
     Returns
     -------

@@ -43,13 +43,12 @@ def record_columns(record: dict[str, Any]) -> dict[str, Any]:
     ``stator_present``, ``housing_free``; ``fluid`` stays the label's), and the fluid's and
     crack's derived parameters."""
     p = parameter_row(record)
-    out = {key: value for key, value in record.items()
-           if key not in ("rub", "looseness", "fluid")}
-    out.update({
-        "stator_present": bool(record["rub"]), "housing_free": bool(record["looseness"]),
-        "fluid_added_mass_kg": p[m.FL_MA], "fluid_damping_ns_m": p[m.FL_CF],
-        "fluid_buoyancy_n": p[m.FL_BUOY], "crack_dk_xi_rel": p[m.CK_XI] / p[m.K0],
-        "crack_dk_eta_rel": p[m.CK_ETA] / p[m.K0]})
+    out = {"stator_present": bool(record["rub"]), "housing_free": bool(record["looseness"]),
+           "fluid_added_mass_kg": p[m.FL_MA], "fluid_damping_ns_m": p[m.FL_CF],
+           "fluid_buoyancy_n": p[m.FL_BUOY], "crack_dk_xi_rel": p[m.CK_XI] / p[m.K0],
+           "crack_dk_eta_rel": p[m.CK_ETA] / p[m.K0]}
+    out.update({key: value for key, value in record.items()
+                if key not in ("rub", "looseness", "fluid")})
     return out
 
 
