@@ -6,12 +6,13 @@ the visible ones (d' >= :data:`~.visibility.VISIBLE_DPRIME`), the share of the r
 harmonic content that the fault makes
 (:func:`~rotorfault.simulate.harmonic_share.fault_share`) separates the faults that stand out
 from the rotor's own lines from those that change them by a few per cent, which a model that
-learnt the healthy rotor from examples cannot tell from a rotor a few per cent stiffer.
+learnt the healthy rotor from examples cannot tell from a rotor a few per cent softer or stiffer.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from numbers import Real
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -100,8 +101,9 @@ def share_report(Y_true: ArrayLike, Y_pred: ArrayLike, label_names: Sequence[str
     if set(dprime) != set(share) or not share or any(lab not in names for lab in share):
         raise ValueError(f"dprime and share must map the same labels among "
                          f"{', '.join(names)}")
-    if not 0.0 <= float(distinct) < np.inf:
-        raise ValueError(f"distinct={distinct!r} must be a share >= 0")
+    if (isinstance(distinct, bool) or not isinstance(distinct, Real)
+            or not 0.0 <= float(distinct) < np.inf):
+        raise ValueError(f"distinct={distinct!r} must be a finite share >= 0")
     n = yt.shape[0]
     snr = np.asarray(snr_db, dtype=float)
     if snr.shape != (n,) or np.any(np.isnan(snr)):

@@ -17,7 +17,7 @@ from ..simulate.config import SPEED_BANDS  # speed bands of the design and the b
 from ..simulate.dataset import Dataset, load_dataset
 from ..simulate.harmonic_share import dataset_residual_energy, fault_share
 from ..simulate.locked_visibility import fault_dprime_locked, has_locked_visibility
-from ..simulate.training_twins import twin_groups
+from ..simulate.training_twins import is_twin, twin_groups
 from ..simulate.visibility import (
     VISIBILITY_FAULTS,
     fault_dprime,
@@ -156,7 +156,7 @@ def train_cnn_model(data: str | Path | Dataset, *, snr_range=(0.0, 40.0), seed: 
     _check_denoise(denoise)
     ds = data if isinstance(data, Dataset) else load_dataset(data)
     # the drawn records only: its validation split does not keep a record with its twins
-    drawn = twin_groups(ds.metadata, ds.good) == ds.good
+    drawn = ~is_twin(ds.metadata, ds.good)
     snrs = draw_snrs(ds, snr_range, seed)
     X, Y, _ = _cnn_design(ds, ds.good[drawn], None if snrs is None else snrs[drawn], n_revs,
                           denoise)
@@ -240,7 +240,7 @@ def train_feature_model(data: str | Path | Dataset, *, snr_range=(0.0, 40.0),
     unique = np.unique(ids)
     info = _training_info(ds, meta, snr_range, denoise, int(unique.size))
     info.update(n_rows=int(len(X)), clean_copy=clean_copy, balance_context=balance_context)
-    n_twins = int((twin_groups(ds.metadata, unique) != unique).sum())
+    n_twins = int(is_twin(ds.metadata, unique).sum())
     if n_twins:
         info["n_twins"] = n_twins
     return model, info

@@ -241,7 +241,7 @@ def _share_section(models: Mapping, labels: list[str]) -> str:
         f"{float(first.get('visible_dprime', 10.0)):g}, every SNR together) by the share of "
         "the record's own content outside its mean and 1X that the fault makes: 1 where it "
         "makes all of it, 0.05 where it changes by 5 % lines the healthy rotor makes anyway "
-        "(an oil film's 2X, a rub's harmonics), which a rotor a few per cent stiffer makes as "
+        "(an oil film's 2X, a rub's harmonics), which a rotor a few per cent softer makes as "
         "well. Then the exact match over the records whose present faults are all visible "
         f"and make at least {float(first.get('distinct_share', 0.3)):g} of it.")
     return ("<h3>Visible faults masked by the rotor's own lines</h3>" + note

@@ -53,7 +53,7 @@ from ..models.training import (
 from ..simulate.dataset import Dataset, fault_activity, generate_dataset, load_dataset
 from ..simulate.machine_description import MachineDescription
 from ..simulate.machine_sampling import MachineGenerationConfig
-from ..simulate.training_twins import twin_groups
+from ..simulate.training_twins import is_twin, twin_groups
 from ..simulate.visibility import VISIBILITY_VERSION  # the test set's key: not the train set's
 from .progress import ProgressBar
 from .run_config import RunConfig, load_run_config
@@ -449,11 +449,11 @@ def run_pipeline(config: str | Path | RunConfig | None = None, out: str | Path |
         models["cnn"] = evals["cnn"]
     crit = train.metadata.loc[train.metadata["good"], "first_critical_rpm"]
     speed = train.metadata.loc[train.metadata["good"], "speed_ratio"]
+    twin = is_twin(train.metadata, train.good)
     metrics = json_clean({
         "name": cfg.name, "config": cfg.source, "rotorfault_version": __version__,
         "labels": list(train.fault_labels),
-        "n_train": int((twin_groups(train.metadata, train.good) == train.good).sum()),
-        "n_train_twins": int((twin_groups(train.metadata, train.good) != train.good).sum()),
+        "n_train": int((~twin).sum()), "n_train_twins": int(twin.sum()),
         "train_fault_activity": {r.fault: {"targets": r.targets, "active": r.active}
                                  for r in activity.itertuples()},
         "machine": (None if not _is_machine(cfg) else

@@ -119,5 +119,12 @@ def twin_groups(metadata: pd.DataFrame, record_ids) -> np.ndarray:
     return np.where(of >= 0, of, ids)
 
 
-__all__ = ["TWIN_OF", "TWIN_REMOVED", "n_twin_shards", "preset_record_from_row",
+def is_twin(metadata: pd.DataFrame, record_ids) -> np.ndarray:
+    """Whether each record id is a training twin (False for every record of a dataset
+    without twins)."""
+    ids = np.asarray(record_ids, dtype=int)
+    return twin_groups(metadata, ids) != ids
+
+
+__all__ = ["TWIN_OF", "TWIN_REMOVED", "is_twin", "n_twin_shards", "preset_record_from_row",
            "record_columns", "simulate_twin_shard", "twin_groups", "twin_jobs"]

@@ -50,6 +50,7 @@ def test_share_report_splits_the_visible_faults_and_keeps_the_distinct_records()
 @pytest.mark.parametrize("kw, message", [
     ({"share": {"crack": np.zeros(6)}}, "same labels"),
     ({"distinct": -0.1}, "distinct"),
+    ({"distinct": "0.3"}, "distinct"),
     ({"snr_db": np.full(5, 10.0)}, "snr_db"),
     ({"Y_pred": np.zeros((6, 2))}, "shape"),
 ])
