@@ -46,9 +46,9 @@ def cmd_generate(args: argparse.Namespace) -> int:
     set_workers(args.workers)
     if Path(args.out).exists() and not Path(args.out).is_dir():
         raise UsageError(f"--out {args.out} exists and is not a directory")
-    if args.twins and (args.machine is not None or args.run_ups):
-        raise UsageError("--twins makes training twins of the presets' steady records; "
-                         "leave it out with --machine")
+    if args.twins and args.run_ups:
+        raise UsageError("--twins makes training twins of steady records; leave it out with "
+                         "--run-ups")
     if args.machine is not None:
         from ..simulate.machine_sampling import run_damping_note
 
@@ -422,7 +422,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="replace a dataset made with a different config")
     g.add_argument("--twins", action="store_true",
                    help="also add each good record's one-fault-removed twins as records "
-                   "(a training set of the presets; README, \"Training twins\")")
+                   "(a training set; README, \"Training twins\")")
     g.add_argument("--scheduler", help="simulate the shards on this Dask scheduler "
                    "(tcp://host:port); the dataset is written here, identical to a local run")
     g.set_defaults(func=cmd_generate)

@@ -258,9 +258,6 @@ def parse_run_config(raw: dict[str, Any], *, source: str = "<table>",
     twins = train.get("twins", False)
     if not isinstance(twins, bool):
         raise ConfigError(f"train.twins={twins!r} must be true or false")
-    if twins and machine is not None:
-        raise ConfigError("train.twins = true is implemented for the presets' runs; a machine "
-                          "run trains on its drawn records (leave it out)")
     feature_params = _params("train.feature", train.get("feature", {}),
                              _FEATURE_PARAMS | {"balance_context"})
     balance_context = feature_params.pop("balance_context", False)   # the training's, not

@@ -47,6 +47,7 @@ from .training_twins import (
     TWIN_REMOVED,
     n_twin_shards,
     record_columns,
+    simulate_machine_twin_shard,
     simulate_twin_shard,
     twin_jobs,
 )
@@ -277,7 +278,8 @@ def generate_dataset(out: str | Path, config: GenerationConfig, *,
         (``progress`` then counts the twins from 0 after the drawn records;
         :mod:`~rotorfault.simulate.training_twins`: record ids from ``n_records``, shards
         after the drawn ones, ``twin_of`` and ``twin_removed`` in the metadata): training
-        sets of the presets.  A simulation more per present crack, rub or looseness (in
+        sets of the presets and of machines.  A simulation more per present crack, rub or
+        looseness (in
         this process, after the drawn shards, also with an ``executor``); a dataset made
         without them counts as another dataset.
 
@@ -289,10 +291,9 @@ def generate_dataset(out: str | Path, config: GenerationConfig, *,
     cfg = config
     if not isinstance(twins, bool):
         raise ValueError(f"twins must be True or False, got {twins!r}")
-    if twins and (isinstance(cfg, MachineGenerationConfig) or cfg.transient is not None):
-        raise ValueError("training twins are made for steady records of the presets; this "
-                         "config describes " + ("a machine" if isinstance(
-                             cfg, MachineGenerationConfig) else "run-ups"))
+    if twins and cfg.transient is not None:
+        raise ValueError("training twins are made for steady records; this config describes "
+                         "run-ups")
     info = _info(cfg, visibility, twins)
     info_path = root / INFO_FILE
     if info_path.exists():
@@ -377,9 +378,12 @@ def _add_twins(root: Path, cfg: GenerationConfig, info: dict[str, Any],
         if npy.exists() and meta.exists():
             frame = pd.read_parquet(meta)
         else:
-            signals, frame = simulate_twin_shard(
-                metadata, chunk, first_id=cfg.n_records + k * cfg.shard_size, shard=shard,
-                fs=cfg.fs_hz, duration_s=cfg.duration_s)
+            first = cfg.n_records + k * cfg.shard_size
+            signals, frame = (
+                simulate_machine_twin_shard(cfg, metadata, chunk, first_id=first, shard=shard)
+                if isinstance(cfg, MachineGenerationConfig) else
+                simulate_twin_shard(metadata, chunk, first_id=first, shard=shard,
+                                    fs=cfg.fs_hz, duration_s=cfg.duration_s))
             atomic_write(npy, lambda p, s=signals: _save_npy(p, s), fsync=True)
             atomic_write(meta, lambda p, f=frame: f.to_parquet(p, index=False), fsync=True)
         frames.append(frame)

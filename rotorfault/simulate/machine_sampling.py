@@ -384,31 +384,62 @@ def generate_machine_shard(cfg: MachineGenerationConfig, shard: int,
     return out, frame
 
 
+def machine_class(cfg: MachineGenerationConfig, labels: dict[str, int]) -> dict[str, Any]:
+    """``class_id`` (a bit per label of ``cfg.labels``) and ``class_name`` of labels."""
+    cid = sum(int(labels[n]) << k for k, n in enumerate(cfg.labels))
+    faults = [n for n in cfg.labels if n != "fluid" and labels[n]]
+    name = ("+".join(faults) or "healthy") + ("/fluid" if labels.get("fluid") else "/dry")
+    return {"class_id": cid, "class_name": name}
+
+
+def machine_fault_columns(rec: MachineRecord) -> dict[str, Any]:
+    """The metadata columns a machine record's faults set (NaN or "" where a fault is
+    absent)."""
+    cracked = rec.crack_depth > 0
+    return {
+        "crack_depth": rec.crack_depth,
+        "crack_position_m": rec.crack_position if cracked else float("nan"),
+        "crack_model": rec.crack_model if cracked else "",
+        "crack_loss_scale": rec.crack_loss_scale if cracked else float("nan"),
+        "crack_coupling": rec.crack_coupling if cracked else "",
+        "rub_clearance_m": rec.rub_clearance if rec.rub_clearance is not None else float("nan"),
+        "rub_stiffness": rec.rub_stiffness if rec.rub_clearance is not None else float("nan"),
+        "loose_gap_m": rec.loose_gap if rec.loose_gap is not None else float("nan")}
+
+
+def machine_record_from_row(cfg: MachineGenerationConfig, row: pd.Series) -> MachineRecord:
+    """The record of a metadata row, drawn again from its stream (the attempt kept is the
+    one whose speed the row holds) with the stator where the generator placed it."""
+    for attempt in range(cfg.max_attempts):
+        scen = sample_machine_scenario(cfg, int(row["record_id"]), attempt)
+        if math.isclose(scen.info["speed_rpm"], float(row["speed_rpm"]), rel_tol=1e-12):
+            rec = scen.record
+            if rec.rub_clearance is not None:
+                rec = replace(rec, rub_clearance=float(row["rub_clearance_m"]))
+            return rec
+    raise ValueError(f"record {int(row['record_id'])}: no attempt of its stream matches "
+                     "its metadata (was the dataset made with another version?)")
+
+
 def _metadata_row(cfg: MachineGenerationConfig, scen: MachineScenario, facts: dict[str, Any],
                   inactive: list[str], shard: int, row: int) -> dict[str, Any]:
     labels = {k: 0 if k in inactive else int(v) for k, v in scen.labels.items()}
     rec = scen.record
-    cid = sum(v << k for k, v in enumerate(labels.values()))
-    faults = [n for n in cfg.labels if n != "fluid" and labels[n]]
-    name = ("+".join(faults) or "healthy") + ("/fluid" if labels.get("fluid") else "/dry")
+    faults = machine_fault_columns(rec)
     out: dict[str, Any] = {
         "record_id": scen.record_id, "shard": shard, "row": row, **labels,
-        "class_id": cid, "class_name": name, "status": facts["status"],
+        **machine_class(cfg, labels), "status": facts["status"],
         "good": facts["status"] == "ok", "relabelled": ",".join(inactive),
         "fluid": labels.get("fluid", 0),          # the medium is context even without a label
         "attempts": scen.attempt + 1, "dataset_seed": cfg.seed, "machine": cfg.machine.name,
         "speed_rpm": rec.omega * 60 / (2 * math.pi), "speed_hz": rec.omega / (2 * math.pi),
         "unbalance_total_kg_m": float(sum(rec.unbalance)),
         "unbalance_ratio": scen.info["unbalance_ratio"],
-        "medium": rec.medium, "crack_depth": rec.crack_depth,
-        "crack_position_m": rec.crack_position if rec.crack_depth > 0 else float("nan"),
-        "crack_model": rec.crack_model if rec.crack_depth > 0 else "",
-        "crack_loss_scale": rec.crack_loss_scale if rec.crack_depth > 0 else float("nan"),
-        "crack_coupling": rec.crack_coupling if rec.crack_depth > 0 else "",
-        "rub_clearance_m": rec.rub_clearance if rec.rub_clearance is not None else float("nan"),
+        "medium": rec.medium,
+        **{k: faults[k] for k in ("crack_depth", "crack_position_m", "crack_model",
+                                  "crack_loss_scale", "crack_coupling", "rub_clearance_m")},
         "rub_orbit_cut": scen.info["rub_orbit_cut"],
-        "rub_stiffness": rec.rub_stiffness if rec.rub_clearance is not None else float("nan"),
-        "loose_gap_m": rec.loose_gap if rec.loose_gap is not None else float("nan"),
+        "rub_stiffness": faults["rub_stiffness"], "loose_gap_m": faults["loose_gap_m"],
         "bearing_stiffness_scale": rec.bearing_stiffness_scale,
         "bearing_damping_scale": rec.bearing_damping_scale,
         "shaft_damping_scale": rec.shaft_damping_scale,

@@ -42,7 +42,7 @@ from .config import GenerationConfig
 from .config_values import Interval
 from .machine_records import simulate_machine_records
 from .machine_reduction import MachineRecord
-from .machine_sampling import MachineGenerationConfig, sample_machine_scenario
+from .machine_sampling import MachineGenerationConfig, machine_record_from_row
 from .machine_visibility import machine_twin
 from .probe_names import probe_planes
 from .records import CHANNELS, simulate_records
@@ -316,20 +316,6 @@ def search_nuisance(target: np.ndarray, simulate: Callable[[np.ndarray], np.ndar
     return math.sqrt(float(twin[0])), math.sqrt(best_d2), best_x, n_eval
 
 
-def _machine_record(cfg: MachineGenerationConfig, row: pd.Series) -> MachineRecord:
-    """The record of a metadata row, drawn again from its stream (the attempt kept is the
-    one whose speed the row holds) with the stator where the generator placed it."""
-    for attempt in range(cfg.max_attempts):
-        scen = sample_machine_scenario(cfg, int(row["record_id"]), attempt)
-        if math.isclose(scen.info["speed_rpm"], float(row["speed_rpm"]), rel_tol=1e-12):
-            rec = scen.record
-            if rec.rub_clearance is not None:
-                rec = replace(rec, rub_clearance=float(row["rub_clearance_m"]))
-            return rec
-    raise ValueError(f"record {int(row['record_id'])}: no attempt of its stream matches "
-                     "its metadata (was the dataset made with another version?)")
-
-
 @dataclass(frozen=True)
 class _Job:
     """One record's search: its nuisances, and ``simulate(records, max_dt)`` returning the
@@ -345,7 +331,7 @@ class _Job:
 
 def _machine_job(ds, cfg: MachineGenerationConfig, row: pd.Series, fault: str,
                  planes: tuple[str, ...]) -> _Job:
-    record = _machine_record(cfg, row)
+    record = machine_record_from_row(cfg, row)
     labels = {n: int(row[n]) for n in cfg.labels if n in row}
     nuis = machine_nuisances(cfg, record, labels, fault)
     kw = dict(fs=ds.fs, duration_s=cfg.duration_s, transient_s=float(row["transient_s"]),

@@ -14,7 +14,9 @@ drawn ones), labelled by what stays physically active (:func:`~.sampling.active_
 with ``twin_of`` (its record's id; -1 for a drawn record) and ``twin_removed`` (the fault
 removed).  It is integrated at its record's step, from the same start, so a record and its
 twin differ by the fault alone.  Models keep a record and its twins on one side of every
-validation split (:func:`twin_groups`).
+validation split (:func:`twin_groups`).  The presets' records (:func:`simulate_twin_shard`)
+and a described machine's (:func:`simulate_machine_twin_shard`, rebuilt from their draw
+streams) make them alike.
 """
 
 from __future__ import annotations
@@ -108,6 +110,49 @@ def simulate_twin_shard(metadata: pd.DataFrame, jobs: list[tuple[int, str]], *, 
     return np.asarray(sim.signals, dtype=np.float32), pd.DataFrame(rows)
 
 
+def simulate_machine_twin_shard(cfg, metadata: pd.DataFrame, jobs: list[tuple[int, str]], *,
+                                first_id: int, shard: int) -> tuple[np.ndarray, pd.DataFrame]:
+    """:func:`simulate_twin_shard` of a described machine's records (``cfg``: its
+    :class:`~.machine_sampling.MachineGenerationConfig`): each record rebuilt from its
+    stream, its fault removed (:func:`~.machine_visibility.machine_twin`), integrated with
+    the record's own modes, step, transient and settling, as the test set's twins are."""
+    from .machine_records import simulate_machine_records
+    from .machine_sampling import (
+        active_machine_labels,
+        machine_class,
+        machine_fault_columns,
+        machine_record_from_row,
+    )
+    from .machine_visibility import machine_twin
+
+    meta = metadata.set_index("record_id", drop=False)
+    sources = [meta.loc[rid] for rid, _ in jobs]
+    records = [machine_twin(machine_record_from_row(cfg, row), fault)
+               for row, (_, fault) in zip(sources, jobs)]
+    n_modes = {int(row["n_modes"]) for row in sources}
+    if len(n_modes) != 1:
+        raise ValueError(f"records of one dataset were reduced to {sorted(n_modes)} modes")
+    step = np.array([float(row["dt_s"]) for row in sources])
+    settle = np.array([float(row["settle_dt_s"]) if np.isfinite(float(row.get(
+        "settle_dt_s", np.nan))) else dt for row, dt in zip(sources, step)])
+    sim = simulate_machine_records(
+        cfg.machine, records, fs=cfg.fs_hz, duration_s=cfg.duration_s,
+        transient_s=np.array([float(row["transient_s"]) for row in sources]), max_dt=step,
+        n_modes=n_modes.pop(), settle=False, settle_dt=settle)
+    rows = []
+    for k, (row, rec, (rid, fault), facts) in enumerate(zip(sources, records, jobs,
+                                                            sim.facts)):
+        base = {lab: int(row[lab]) for lab in cfg.labels}
+        base[fault] = 0
+        labels = active_machine_labels(base, facts) if facts["status"] == "ok" else base
+        inactive = [lab for lab in cfg.labels if base[lab] and not labels[lab]]
+        rows.append({**row.to_dict(), **machine_fault_columns(rec), **facts, **labels,
+                     **machine_class(cfg, labels), "record_id": first_id + k, "shard": shard,
+                     "row": k, "good": facts["status"] == "ok",
+                     "relabelled": ",".join(inactive), TWIN_OF: rid, TWIN_REMOVED: fault})
+    return np.asarray(sim.signals, dtype=np.float32), pd.DataFrame(rows)
+
+
 def twin_groups(metadata: pd.DataFrame, record_ids) -> np.ndarray:
     """The validation group of each record id: a twin's record, else the record itself (a
     record and its twins stay on one side of every split)."""
@@ -127,4 +172,5 @@ def is_twin(metadata: pd.DataFrame, record_ids) -> np.ndarray:
 
 
 __all__ = ["TWIN_OF", "TWIN_REMOVED", "is_twin", "n_twin_shards", "preset_record_from_row",
-           "record_columns", "simulate_twin_shard", "twin_groups", "twin_jobs"]
+           "record_columns", "simulate_machine_twin_shard", "simulate_twin_shard",
+           "twin_groups", "twin_jobs"]

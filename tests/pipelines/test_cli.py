@@ -100,7 +100,7 @@ def test_generate_then_export_csv_round_trip(tmp_path, capsys, tiny_table, write
     assert pd.read_csv(tmp_path / "two" / "labels.csv")["probe"].iloc[0] == "disk+journal"
 
 
-def test_generate_twins_adds_the_records_twins_and_refuses_a_machine(tmp_path, capsys,
+def test_generate_twins_adds_the_records_twins_and_refuses_run_ups(tmp_path, capsys,
                                                                       tiny_table, write_toml):
     cfg = write_toml(tmp_path / "tiny.toml", tiny_table)
     data = tmp_path / "data"
@@ -112,7 +112,7 @@ def test_generate_twins_adds_the_records_twins_and_refuses_a_machine(tmp_path, c
     assert n_twins == ds.info["n_twins"] > 0 and len(ds) == 6 + n_twins
     assert f"{len(ds)} records" in out and f"{n_twins} of them twins" in out
     assert main(["generate", "--out", str(tmp_path / "m"), "--machine", "two_disk_rig",
-                 "--twins"]) == 2
+                 "--run-ups", "--twins"]) == 2
     assert "--twins" in capsys.readouterr().err
 
 

@@ -325,12 +325,13 @@ def test_a_two_probe_machine_run_scores_each_file_with_the_planes_it_holds(tmp_p
         score_files(out, [left], rpm=speed, probe="right")   # the pair's model does not know it
 
 
-def test_training_twins_are_refused_for_a_machine_run(tmp_path):
+def test_a_machine_run_config_takes_training_twins(tmp_path):
     from rotorfault.pipelines.run import resolve_run_config
-    from rotorfault.simulate.config import ConfigError
 
-    cfg_file = tmp_path / "twins.toml"
-    cfg_file.write_text(TINY.split("[transient]")[0].replace(
+    plain = tmp_path / "plain.toml"
+    plain.write_text(TINY.split("[transient]")[0])
+    twins = tmp_path / "twins.toml"
+    twins.write_text(plain.read_text().replace(
         "[train.feature]", "[train]\ntwins = true\n\n[train.feature]"))
-    with pytest.raises(ConfigError, match="train.twins = true is implemented for the presets"):
-        resolve_run_config(cfg_file, machine=LAB)
+    assert resolve_run_config(twins, machine=LAB).train_twins
+    assert not resolve_run_config(plain, machine=LAB).train_twins

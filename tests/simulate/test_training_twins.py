@@ -96,3 +96,36 @@ def test_twins_are_refused_for_run_ups_and_bad_flags(tiny_table, tmp_path):
     cfg = parse_config(tiny_table)
     with pytest.raises(ValueError, match="True or False"):
         generate_dataset(tmp_path / "x", cfg, twins="yes")
+
+
+def test_a_machines_twins_are_its_test_twins(tmp_path):
+    """A described machine's training twins: the record rebuilt from its stream, the fault
+    removed, integrated as the test set's twins are (record - twin = the stored effect)."""
+    from pathlib import Path
+
+    from rotorfault.simulate.machine_file import load_machine
+    from rotorfault.simulate.machine_sampling import MachineGenerationConfig
+
+    lab = load_machine(Path(__file__).resolve().parents[2] / "examples" / "lab_rig.toml")
+    cfg = MachineGenerationConfig(machine=lab, n_records=8, shard_size=8, duration_s=0.2,
+                                  transient_s=0.2, max_attempts=2)
+    ds = generate_dataset(tmp_path / "m", cfg, visibility=True, twins=True)
+    meta = ds.metadata.set_index("record_id", drop=False)
+    twins = meta[meta[TWIN_OF] >= 0]
+    drawn = ds.metadata[ds.metadata[TWIN_OF] < 0]
+    assert len(twins) == ds.info["n_twins"] == len(twin_jobs(drawn)) > 0
+    checked = 0
+    for row in twins[twins["good"].astype(bool)].itertuples():
+        assert getattr(row, row.twin_removed) == 0
+        stored = meta.loc[row.twin_of, effect_column(row.twin_removed, "disk_x")]
+        if not np.isfinite(stored):
+            continue
+        pair = ds.signals([row.twin_of, row.record_id], channels=["disk_x"])[:, 0]
+        energy = effect_energy(pair[0] - pair[1], ds.fs,
+                               float(meta.loc[row.twin_of, "speed_hz"]))
+        assert energy == pytest.approx(stored, rel=1e-3, abs=1e-24)
+        checked += 1
+    assert checked > 0
+    if "crack" in set(twins[TWIN_REMOVED]):
+        cracked = twins[twins[TWIN_REMOVED] == "crack"]
+        assert (cracked["crack_depth"] == 0).all() and cracked["crack_model"].eq("").all()
