@@ -16,7 +16,6 @@ import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
 
 from .. import __version__
 from .._files import atomic_write, replacing_directory
@@ -35,7 +34,7 @@ from .dask_cluster import executor
 from .machine_command import add_machine_parser
 from .model_commands import add_model_parsers
 from .plot_command import add_plot_parser
-from .progress import ProgressBar
+from .progress import ProgressBar, phase_bars
 from .simulate_command import add_simulate_parser
 
 
@@ -61,21 +60,12 @@ def cmd_generate(args: argparse.Namespace) -> int:
             raise UsageError("--run-ups needs --machine (preset run-ups: a [transient] "
                              "section in the generate config)")
         cfg = load_config(args.config, n_records=args.n, seed=args.seed)
-    state: dict[str, Any] = {}
-
-    def progress(done: int, total: int, flagged: int) -> None:   # a bar per phase
-        if state.get("total") != total or done < state.get("done", 0):
-            state.update(total=total, bar=ProgressBar(
-                total, label=f"generate {cfg.name}" + (": twins" if "bar" in state else "")))
-        state["done"] = done
-        state["bar"].update(done, f"{flagged} flagged")
-
     if args.twins and getattr(cfg, "transient", None) is not None:
         raise UsageError("--twins makes training twins of steady records; this config "
                          "generates run-ups")
     with executor(args.scheduler) as client:
         ds = generate_dataset(args.out, cfg, overwrite=args.overwrite, executor=client,
-                              progress=progress, twins=args.twins)
+                              progress=phase_bars(f"generate {cfg.name}"), twins=args.twins)
     table = summarize(ds.metadata)
     print(table.to_string(index=False))
     meta = ds.metadata

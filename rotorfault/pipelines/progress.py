@@ -88,3 +88,20 @@ class ProgressBar:
         self.stream.write(("\r" if self.tty else "") + line + end)
         self.stream.flush()
         self._last_line, self._last_done, self._finished = now, done, final
+
+
+def phase_bars(label: str, phase: str = "twins") -> Callable[..., None]:
+    """A ``progress(done, total, *rest)`` callback that draws one :class:`ProgressBar` per
+    phase of a job whose count starts again (a dataset's drawn records, then their training
+    twins): a new bar, labelled ``"<label>: <phase>"``, whenever the total changes or the
+    count goes back.  A third argument is shown as the number flagged."""
+    state: dict = {}
+
+    def update(done: int, total: int, *rest) -> None:
+        if state.get("total") != total or done < state.get("done", 0):
+            state.update(total=total, bar=ProgressBar(
+                total, label=label if "bar" not in state else f"{label}: {phase}"))
+        state["done"] = done
+        state["bar"].update(done, f"{rest[0]} flagged" if rest else "")
+    return update
+

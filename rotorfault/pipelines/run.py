@@ -55,7 +55,7 @@ from ..simulate.machine_description import MachineDescription
 from ..simulate.machine_sampling import MachineGenerationConfig
 from ..simulate.training_twins import is_twin, twin_groups
 from ..simulate.visibility import VISIBILITY_VERSION  # the test set's key: not the train set's
-from .progress import ProgressBar
+from .progress import ProgressBar, phase_bars
 from .run_config import RunConfig, load_run_config
 from .run_tables import json_clean, record_examples, report_tables, summary_table
 from .score import ONE_PLANE_MODEL_DIR
@@ -281,21 +281,6 @@ def run_pipeline(config: str | Path | RunConfig | None = None, out: str | Path |
         b = ProgressBar(total, label=label)
         return lambda d, n, *rest: b.update(d)
 
-    def phase_bar(label: str):
-        """A bar per phase of a generation whose total changes (the drawn records, then
-        their training twins)."""
-        if not progress:
-            return None
-        state: dict[str, Any] = {}
-
-        def update(done: int, total: int, *rest) -> None:
-            if state.get("total") != total or done < state.get("done", 0):   # a new phase
-                state.update(total=total, bar=ProgressBar(
-                    total, label=label if "bar" not in state else f"{label}: twins"))
-            state["done"] = done
-            state["bar"].update(done)
-        return update
-
     # 1. generate -----------------------------------------------------------------------------
     datasets: dict[str, Dataset] = {}
     keys: dict[str, str] = {}
@@ -306,7 +291,7 @@ def run_pipeline(config: str | Path | RunConfig | None = None, out: str | Path |
 
         def gen(gcfg=gcfg, path=path, split=split, twins=twins) -> None:
             generate_dataset(path, gcfg, overwrite=True, executor=executor,
-                             progress=phase_bar(f"generate {split}"),
+                             progress=phase_bars(f"generate {split}") if progress else None,
                              visibility=split == "test",   # measured twins: the test set's
                              twins=twins)                  # training twins: [train] twins
 

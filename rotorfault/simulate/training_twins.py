@@ -29,7 +29,7 @@ import pandas as pd
 
 from . import model as m
 from .build import parameter_row
-from .labels import FAULT_LABELS, LABELS, class_id, class_name
+from .labels import LABELS, class_id, class_name
 from .records import make_record, simulate_records
 from .sampling import active_labels
 from .visibility import VISIBILITY_FAULTS, twin_record
@@ -93,21 +93,35 @@ def simulate_twin_shard(metadata: pd.DataFrame, jobs: list[tuple[int, str]], *, 
     sim = simulate_records([{**rec, "max_dt": float(row["dt_s"])}
                             for rec, row in zip(records, sources)], fs=fs,
                            duration_s=duration_s)
+    def classes(labels: dict[str, int], base: dict[str, int]) -> dict[str, Any]:
+        cid = class_id(labels)
+        return {"class_id": cid, "class_name": class_name(cid),
+                "target_class_id": class_id(base)}            # drawn with what it keeps
+
+    return np.asarray(sim.signals, dtype=np.float32), _twin_rows(
+        sources, records, jobs, sim.facts, label_names=LABELS, active=active_labels,
+        columns=record_columns, classes=classes, first_id=first_id, shard=shard)
+
+
+def _twin_rows(sources, records, jobs, facts_list, *, label_names, active, columns, classes,
+               first_id: int, shard: int) -> pd.DataFrame:
+    """The metadata rows of a shard of twins, presets' or a machine's alike: each its
+    record's row with the twin's record columns (``columns(record)``), facts and labels
+    (``active(labels, facts)`` of the record's less the removed fault), classes
+    (``classes(labels, base labels)``), place and origin."""
     rows = []
     for k, (row, rec, (rid, fault), facts) in enumerate(zip(sources, records, jobs,
-                                                            sim.facts)):
-        base = {lab: int(row[lab]) for lab in LABELS}
+                                                            facts_list)):
+        base = {lab: int(row[lab]) for lab in label_names}
         base[fault] = 0
-        labels = active_labels(base, facts) if facts["status"] == "ok" else base
-        inactive = [lab for lab in FAULT_LABELS if base[lab] and not labels[lab]]
-        cid = class_id(labels)
-        out = {**row.to_dict(), **record_columns(rec), **facts, **labels,
-               "record_id": first_id + k, "shard": shard, "row": k, "class_id": cid,
-               "target_class_id": class_id(base),            # drawn with what it keeps
-               "class_name": class_name(cid), "good": facts["status"] == "ok",
-               "relabelled": ",".join(inactive), TWIN_OF: rid, TWIN_REMOVED: fault}
-        rows.append(out)
-    return np.asarray(sim.signals, dtype=np.float32), pd.DataFrame(rows)
+        labels = active(base, facts) if facts["status"] == "ok" else base
+        inactive = [lab for lab in label_names
+                    if lab != "fluid" and base[lab] and not labels[lab]]
+        rows.append({**row.to_dict(), **columns(rec), **facts, **labels,
+                     **classes(labels, base), "record_id": first_id + k, "shard": shard,
+                     "row": k, "good": facts["status"] == "ok",
+                     "relabelled": ",".join(inactive), TWIN_OF: rid, TWIN_REMOVED: fault})
+    return pd.DataFrame(rows)
 
 
 def simulate_machine_twin_shard(cfg, metadata: pd.DataFrame, jobs: list[tuple[int, str]], *,
@@ -139,18 +153,11 @@ def simulate_machine_twin_shard(cfg, metadata: pd.DataFrame, jobs: list[tuple[in
         cfg.machine, records, fs=cfg.fs_hz, duration_s=cfg.duration_s,
         transient_s=np.array([float(row["transient_s"]) for row in sources]), max_dt=step,
         n_modes=n_modes.pop(), settle=False, settle_dt=settle)
-    rows = []
-    for k, (row, rec, (rid, fault), facts) in enumerate(zip(sources, records, jobs,
-                                                            sim.facts)):
-        base = {lab: int(row[lab]) for lab in cfg.labels}
-        base[fault] = 0
-        labels = active_machine_labels(base, facts) if facts["status"] == "ok" else base
-        inactive = [lab for lab in cfg.labels if base[lab] and not labels[lab]]
-        rows.append({**row.to_dict(), **machine_fault_columns(rec), **facts, **labels,
-                     **machine_class(cfg, labels), "record_id": first_id + k, "shard": shard,
-                     "row": k, "good": facts["status"] == "ok",
-                     "relabelled": ",".join(inactive), TWIN_OF: rid, TWIN_REMOVED: fault})
-    return np.asarray(sim.signals, dtype=np.float32), pd.DataFrame(rows)
+    return np.asarray(sim.signals, dtype=np.float32), _twin_rows(
+        sources, records, jobs, sim.facts, label_names=list(cfg.labels),
+        active=active_machine_labels, columns=machine_fault_columns,
+        classes=lambda labels, base: machine_class(cfg, labels), first_id=first_id,
+        shard=shard)
 
 
 def twin_groups(metadata: pd.DataFrame, record_ids) -> np.ndarray:
