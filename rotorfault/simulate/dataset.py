@@ -280,8 +280,9 @@ def generate_dataset(out: str | Path, config: GenerationConfig, *,
         after the drawn ones, ``twin_of`` and ``twin_removed`` in the metadata): training
         sets of the presets and of machines.  A simulation more per present crack, rub or
         looseness (in
-        this process, after the drawn shards, also with an ``executor``); a dataset made
-        without them counts as another dataset.
+        this process, after the drawn shards, also with an ``executor``).  Over a dataset
+        made without them, the drawn shards are kept and the twins added; over one made with
+        them, ``twins=False`` needs ``overwrite`` and deletes only the twin shards.
 
     Returns
     -------
@@ -301,18 +302,25 @@ def generate_dataset(out: str | Path, config: GenerationConfig, *,
             old = json.loads(info_path.read_text())
         except json.JSONDecodeError:
             raise DatasetError(f"{info_path} is corrupt; pass --overwrite to start again") from None
-        same = (old.get("fingerprint") == info["fingerprint"]
-                and old.get("rotorfault_version") == info["rotorfault_version"]
-                and bool(old.get("visibility", False)) == info["visibility"]
-                and old.get("visibility_version") == info["visibility_version"]
-                and bool(old.get("twins", False)) == twins)
-        if not same:
+        same_drawn = (old.get("fingerprint") == info["fingerprint"]
+                      and old.get("rotorfault_version") == info["rotorfault_version"]
+                      and bool(old.get("visibility", False)) == info["visibility"]
+                      and old.get("visibility_version") == info["visibility_version"])
+        had_twins = bool(old.get("twins", False))
+        if same_drawn and had_twins != twins:
+            # The drawn records do not depend on the twins: keep their shards.  Adding twins
+            # loses nothing; dropping them deletes the twin shards, so it needs ``overwrite``.
+            if had_twins and not overwrite:
+                raise DatasetError(f"{root} holds a dataset made with training twins on; "
+                                   "choose another --out or pass --overwrite (the drawn "
+                                   "records are kept, the twins deleted)")
+            _remove_twin_shards(root, int(info["n_shards"]))
+            (root / METADATA_FILE).unlink(missing_ok=True)
+        elif not same_drawn:
             if not overwrite:
                 what = ("a different config" if old.get("fingerprint") != info["fingerprint"]
                         else f"rotorfault {old.get('rotorfault_version')}"
                         if old.get("rotorfault_version") != info["rotorfault_version"]
-                        else "training twins " + ("on" if old.get("twins") else "off")
-                        if bool(old.get("twins", False)) != twins
                         else "fault visibility " + ("off" if not old.get("visibility") else
                                                     f"version {old.get('visibility_version')}"
                                                     if info["visibility"] else "on"))
@@ -360,6 +368,14 @@ def generate_dataset(out: str | Path, config: GenerationConfig, *,
     atomic_write(root / METADATA_FILE, lambda p: metadata.to_parquet(p, index=False),
                  fsync=True)
     return load_dataset(root)
+
+
+def _remove_twin_shards(root: Path, n_drawn_shards: int) -> None:
+    """Delete the shards after the drawn ones (the training twins'), keeping the drawn."""
+    for path in sorted((root / "shards").glob("shard-*")):
+        stem = path.name.split(".")[0]
+        if stem[len("shard-"):].isdigit() and int(stem[len("shard-"):]) >= n_drawn_shards:
+            path.unlink()
 
 
 def _add_twins(root: Path, cfg: GenerationConfig, info: dict[str, Any],

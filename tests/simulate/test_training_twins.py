@@ -69,7 +69,7 @@ def test_a_twin_differs_from_its_record_by_the_measured_effect_alone(with_twins)
     assert checked > 0
 
 
-def test_twins_are_deterministic_resume_and_count_as_another_dataset(with_twins):
+def test_twins_are_deterministic_resume_and_are_not_dropped_silently(with_twins):
     cfg, root, ds = with_twins
     again = generate_dataset(root / "b", cfg, visibility=True, twins=True)
     np.testing.assert_array_equal(again.signals(again.good), ds.signals(ds.good))
@@ -83,6 +83,32 @@ def test_twins_are_deterministic_resume_and_count_as_another_dataset(with_twins)
     with pytest.raises(DatasetError, match="training twins on"):
         generate_dataset(root / "b", cfg, visibility=True)
     assert load_dataset(root / "b").info["twins"] is True
+
+
+def test_toggling_twins_keeps_the_drawn_shards(with_twins, monkeypatch):
+    """Twins added to a dataset made without them are the same bits as a fresh twinned
+    dataset, and no drawn record is simulated again; dropping them (with ``overwrite``)
+    deletes only the twin shards."""
+    cfg, root, ds = with_twins
+    plain = generate_dataset(root / "c", cfg, visibility=True)
+    n_drawn = int(plain.info["n_shards"])
+    drawn_files = sorted((root / "c" / "shards").glob("shard-*"))
+    stamps = [f.stat().st_mtime_ns for f in drawn_files]
+
+    def no_drawn_simulation(*args, **kwargs):
+        raise AssertionError("a drawn shard was simulated again")
+
+    monkeypatch.setattr("rotorfault.simulate.dataset.generate_shard", no_drawn_simulation)
+    added = generate_dataset(root / "c", cfg, visibility=True, twins=True)
+    assert [f.stat().st_mtime_ns for f in drawn_files] == stamps
+    assert added.metadata.equals(ds.metadata) and added.info["n_twins"] == ds.info["n_twins"]
+    np.testing.assert_array_equal(added.signals(added.good), ds.signals(ds.good))
+
+    dropped = generate_dataset(root / "c", cfg, visibility=True, overwrite=True)
+    assert "twins" not in dropped.info and TWIN_OF not in dropped.metadata
+    assert len(list((root / "c" / "shards").glob("shard-*"))) == 2 * n_drawn
+    assert [f.stat().st_mtime_ns for f in drawn_files] == stamps
+    np.testing.assert_array_equal(dropped.signals(dropped.good), plain.signals(plain.good))
 
 
 def test_preset_record_from_row_rebuilds_the_drawn_record(with_twins):
