@@ -120,8 +120,8 @@ def _cnn_design(ds: Dataset, ids: np.ndarray, snrs, n_revs: int = 16,
 
 
 def train_cnn_model(data: str | Path | Dataset, *, snr_range=(0.0, 40.0), seed: int = 0,
-                    n_revs: int = 16, denoise: str | None = None, **params
-                    ) -> tuple[WaveformCNN, dict]:
+                    n_revs: int = 16, denoise: str | None = None, twins: bool = False,
+                    **params) -> tuple[WaveformCNN, dict]:
     """Fit a :class:`WaveformCNN` on every good record (inputs from
     :func:`~rotorfault.models.waveform_cnn.cnn_inputs` over the disk and journal probes),
     each at an SNR drawn from ``snr_range``.
@@ -140,6 +140,12 @@ def train_cnn_model(data: str | Path | Dataset, *, snr_range=(0.0, 40.0), seed: 
         Wavelet threshold rule applied to the noisy waveforms first
         (:func:`~rotorfault.features.wavelet.denoise_records`); it is stored with the
         training information and :func:`evaluate_model` applies it again.
+    twins : bool, default False
+        Train on the dataset's training twins too (if it has any), each with its record on
+        one side of the validation split; default: the drawn records only.  Measured on the
+        default run (stop 37, seed 0, 1,012 records + 1,217 twins, the fixed 0.5 threshold):
+        exact match at 10 dB 0.259 -> 0.271, but only because the network stops calling the
+        crack (recall 0.68 -> 0.00) and calls fewer rubs (0.62 -> 0.39).
     **params
         :class:`WaveformCNN` parameters (``width``, ``epochs``, ``patience``, ...).
 
@@ -154,16 +160,18 @@ def train_cnn_model(data: str | Path | Dataset, *, snr_range=(0.0, 40.0), seed: 
     >>> model, info = train_cnn_model("data/train", epochs=40)      # doctest: +SKIP
     """
     _check_denoise(denoise)
+    if not isinstance(twins, bool):
+        raise ValueError(f"twins must be True or False, got {twins!r}")
     ds = data if isinstance(data, Dataset) else load_dataset(data)
-    # the drawn records only: its validation split does not keep a record with its twins
-    drawn = ~is_twin(ds.metadata, ds.good)
+    used = np.ones(ds.good.size, dtype=bool) if twins else ~is_twin(ds.metadata, ds.good)
+    ids = ds.good[used]
     snrs = draw_snrs(ds, snr_range, seed)
-    X, Y, _ = _cnn_design(ds, ds.good[drawn], None if snrs is None else snrs[drawn], n_revs,
-                          denoise)
+    X, Y, _ = _cnn_design(ds, ids, None if snrs is None else snrs[used], n_revs, denoise)
     params.setdefault("label_names", list(ds.fault_labels))
-    model = WaveformCNN(random_state=seed, **params).fit(X, Y)
-    return model, _training_info(ds, ds.metadata.iloc[ds.good[drawn]], snr_range, denoise,
-                                 len(X))
+    groups = twin_groups(ds.metadata, ds.metadata["record_id"].to_numpy()[ids])
+    model = WaveformCNN(random_state=seed, **params).fit(
+        X, Y, groups=groups if groups.size != np.unique(groups).size else None)
+    return model, _training_info(ds, ds.metadata.iloc[ids], snr_range, denoise, len(X))
 
 
 def train_feature_model(data: str | Path | Dataset, *, snr_range=(0.0, 40.0),

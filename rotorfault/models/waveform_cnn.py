@@ -215,7 +215,7 @@ class WaveformCNN(MultiOutputMixin, ClassifierMixin, BaseEstimator):
                              f"({n_channels}, {n_points})")
         return arr
 
-    def fit(self, X, y) -> WaveformCNN:
+    def fit(self, X, y, *, groups=None) -> WaveformCNN:
         """Train the network.
 
         Parameters
@@ -225,6 +225,11 @@ class WaveformCNN(MultiOutputMixin, ClassifierMixin, BaseEstimator):
             medium, are fine).
         y : array_like of shape (n_records, n_labels)
             0/1 labels.
+        groups : array_like of shape (n_records,), optional
+            Records of one group stay on one side of the validation split (a record and its
+            training twins: :func:`~rotorfault.simulate.training_twins.twin_groups`), so that
+            early stopping is not judged on near-copies of training records.  Default: every
+            record its own group.
 
         Returns
         -------
@@ -257,9 +262,7 @@ class WaveformCNN(MultiOutputMixin, ClassifierMixin, BaseEstimator):
         self.n_features_in_ = X.shape[1] * X.shape[2]
         torch.manual_seed(self.random_state)
         rng = np.random.default_rng(self.random_state)
-        order = rng.permutation(X.shape[0])
-        n_val = max(1, int(round(self.validation_fraction * X.shape[0])))
-        val, tr = order[:n_val], order[n_val:]
+        val, tr = self._validation_split(X.shape[0], groups, rng)
         dev = self._device()
         net = _network(X.shape[1], n_labels, self.width).to(dev)
         opt = torch.optim.Adam(net.parameters(), lr=self.learning_rate)
@@ -302,6 +305,27 @@ class WaveformCNN(MultiOutputMixin, ClassifierMixin, BaseEstimator):
         self.network_ = net.cpu()
         self.thresholds_ = np.full(n_labels, 0.5)
         return self
+
+    def _validation_split(self, n: int, groups, rng: np.random.Generator
+                          ) -> tuple[np.ndarray, np.ndarray]:
+        """Indices of the validation and training records: about ``validation_fraction`` of
+        the records, whole groups at a time, drawn at random."""
+        n_val = max(1, int(round(self.validation_fraction * n)))
+        if groups is None:
+            order = rng.permutation(n)
+            return order[:n_val], order[n_val:]
+        g = np.asarray(groups)
+        if g.shape != (n,):
+            raise ValueError(f"groups must have shape ({n},), got {g.shape}")
+        names, inverse, counts = np.unique(g, return_inverse=True, return_counts=True)
+        if names.size < 2:
+            raise ValueError("groups must hold at least two groups to split off a "
+                             "validation set")
+        drawn = rng.permutation(names.size)
+        n_groups = int(np.searchsorted(np.cumsum(counts[drawn]), n_val)) + 1
+        n_groups = min(n_groups, names.size - 1)        # leave at least one group to train
+        in_val = np.isin(inverse, drawn[:n_groups])
+        return rng.permutation(np.flatnonzero(in_val)), rng.permutation(np.flatnonzero(~in_val))
 
     def predict_proba(self, X) -> np.ndarray:
         """Probability of each label, shape ``(n_records, n_labels)``."""

@@ -117,3 +117,25 @@ def test_train_cnn_model_on_denoised_waveforms(tmp_path, tiny_table):
     pd.testing.assert_frame_equal(report["per_label"], expected["per_label"])
     with pytest.raises(ValueError, match="denoise='median' is not one of"):
         train_cnn_model(ds, denoise="median")
+
+
+def test_cnn_validation_split_keeps_each_group_on_one_side():
+    """A record and its training twins (one group) are validated together or trained on
+    together, about ``validation_fraction`` of the records validated; bad groups are refused."""
+    groups = np.repeat(np.arange(40), [1, 2, 3, 4] * 10)         # 100 records in 40 groups
+    model = WaveformCNN(validation_fraction=0.2)
+    val, tr = model._validation_split(groups.size, groups, np.random.default_rng(3))
+    assert np.intersect1d(groups[val], groups[tr]).size == 0
+    assert np.union1d(val, tr).size == groups.size and 18 <= val.size <= 24
+    plain_val, _ = model._validation_split(groups.size, None, np.random.default_rng(3))
+    assert plain_val.size == 20
+    rng = np.random.default_rng(0)
+    X = rng.standard_normal((20, 2, 64)).astype(np.float32)
+    y = rng.integers(0, 2, (20, 4))
+    with pytest.raises(ValueError, match="groups must have shape \\(20,\\)"):
+        WaveformCNN(epochs=1).fit(X, y, groups=np.zeros(19))
+    with pytest.raises(ValueError, match="at least two groups"):
+        WaveformCNN(epochs=1).fit(X, y, groups=np.zeros(20))
+    a = WaveformCNN(epochs=2).fit(X, y, groups=np.arange(20) // 2)
+    b = WaveformCNN(epochs=2).fit(X, y, groups=np.arange(20) // 2)
+    np.testing.assert_array_equal(a.predict_proba(X), b.predict_proba(X))
