@@ -335,3 +335,4 @@ def test_a_machine_run_config_takes_training_twins(tmp_path):
         "[train.feature]", "[train]\ntwins = true\n\n[train.feature]"))
     assert resolve_run_config(twins, machine=LAB).train_twins
     assert not resolve_run_config(plain, machine=LAB).train_twins
+    assert resolve_run_config(None, machine=LAB).train_twins    # the built-in machine config
