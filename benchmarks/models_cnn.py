@@ -14,7 +14,11 @@ from models_report import Report, Stages
 from rotorfault.features.wavelet import denoise_records
 from rotorfault.models import WaveformCNN, training
 from rotorfault.models.training import CNN_CHANNELS, train_cnn_model
-from rotorfault.models.waveform_cnn import cnn_inputs, resample_to_revolutions
+from rotorfault.models.waveform_cnn import (
+    CNN_INPUTS_VERSION,
+    cnn_inputs,
+    resample_to_revolutions,
+)
 from rotorfault.simulate.dataset import Dataset
 from rotorfault.simulate.labels import FAULT_LABELS
 
@@ -110,7 +114,7 @@ def train_cnns(rep: Report, st: Stages, work: Path, args, train: Dataset, test: 
 
     models, cnn_denoise, train_times = {}, {}, []
     for name, denoise in (("cnn", None), ("cnn+denoise", DENOISE)):
-        ckey = fkey + f"|cnn|{sorted(cparams.items())}|{layout}"
+        ckey = fkey + f"|cnn|{sorted(cparams.items())}|{layout}|inputs{CNN_INPUTS_VERSION}"
         tag = "cnn"
         if denoise is not None:
             ckey, tag = ckey + f"|{denoise}", f"cnn-{denoise}"

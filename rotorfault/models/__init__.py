@@ -11,7 +11,12 @@ if TYPE_CHECKING:  # the lazily imported names, for type checkers and IDEs
     from .metrics import expected_calibration_error, multilabel_report, reliability_curve
     from .persistence import ModelFileError, load, read_card, save
     from .splits import holdout_split
-    from .waveform_cnn import WaveformCNN, resample_to_revolutions
+    from .waveform_cnn import (
+        WaveformCNN,
+        cnn_inputs,
+        resample_to_revolutions,
+        synchronous_residuals,
+    )
 
 #: Public name -> submodule that defines it. Imported on first access, so that importing
 #: one submodule (the command line does) does not import the whole stage.
@@ -28,11 +33,14 @@ _EXPORTS: dict[str, str] = {
     "holdout_split": "splits",
     "WaveformCNN": "waveform_cnn",
     "resample_to_revolutions": "waveform_cnn",
+    "cnn_inputs": "waveform_cnn",
+    "synchronous_residuals": "waveform_cnn",
 }
 
-__all__ = ["FeatureClassifier", "ModelFileError", "WaveformCNN", "expected_calibration_error",
-           "feature_ranking", "load", "multilabel_report", "reliability_curve",
-           "holdout_split", "read_card", "resample_to_revolutions", "save"]
+__all__ = ["FeatureClassifier", "ModelFileError", "WaveformCNN", "cnn_inputs",
+           "expected_calibration_error", "feature_ranking", "load", "multilabel_report",
+           "reliability_curve", "holdout_split", "read_card", "resample_to_revolutions", "save",
+           "synchronous_residuals"]
 
 
 def __getattr__(name: str) -> Any:

@@ -31,7 +31,7 @@ from .metrics import multilabel_report
 from .persistence import load, read_card, save
 from .share_report import share_report
 from .visibility import pod_table, record_kinds, visibility_report
-from .waveform_cnn import WaveformCNN, cnn_inputs
+from .waveform_cnn import WaveformCNN, cnn_input_version, cnn_inputs
 
 #: Probe channels the CNN reads.
 CNN_CHANNELS = ("disk_x", "disk_y", "journal_x", "journal_y")
@@ -332,6 +332,9 @@ def evaluate_model(model: FeatureClassifier | str | Path, data: str | Path | Dat
         if cnn:
             X, Y, meta = _cnn_design(ds, ds.good, snr, clf.n_points_ // CNN_SAMPLES_PER_REV,
                                      denoise)
+            # a network of the first layout reads its prefix: the shapes and two channels
+            cnn_input_version(clf.n_channels_, len(cnn_channels(ds)))
+            X = X[:, :clf.n_channels_]
             if progress is not None:
                 progress(len(X), len(X))
         else:

@@ -73,12 +73,106 @@ def resample_to_revolutions(signals, fs: float, speed_hz, *, samples_per_rev: in
     return out
 
 
+#: Layout version of :func:`cnn_inputs` (1: the shapes and two context channels; 2, since
+#: stop 37: also each channel's residual after its mean and 1X, that residual synchronously
+#: averaged over the whole record, and two more context channels).  A trained network's
+#: channel count tells which it reads (:func:`cnn_input_version`).
+CNN_INPUTS_VERSION = 2
+#: Most blocks of ``n_revs`` revolutions the synchronous average of :func:`cnn_inputs` takes.
+MAX_SYNC_BLOCKS = 64
+
+
+def synchronous_residuals(signals, fs: float, speed_hz, *, samples_per_rev: int = 64,
+                          n_revs: int = 16, max_blocks: int = MAX_SYNC_BLOCKS
+                          ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """What is left of each channel after its mean and 1X line, on a shaft-angle grid.
+
+    Each record is resampled to ``samples_per_rev`` points per revolution over as many whole
+    blocks of ``n_revs`` revolutions as it holds (at most ``max_blocks``).  The mean and the
+    1X line of each channel are fitted over all of them by least squares (on whole
+    revolutions the constant, cosine and sine are orthogonal) and removed, as d' measures a
+    fault (an unknown unbalance or sag can make any DC and 1X).  The residual is then read
+    twice, both scaled by the record's residual RMS: its first block, and its average over
+    the blocks (the time-synchronous average), in which every line that repeats each
+    ``n_revs`` revolutions (orders ``k / n_revs``) stays and the noise falls by the square
+    root of the number of blocks.
+
+    Parameters
+    ----------
+    signals : array_like, shape (n_records, n_channels, n_samples)
+    fs : float
+        Sample rate (Hz).
+    speed_hz : float or array_like of shape (n_records,)
+    samples_per_rev, n_revs, max_blocks : int
+
+    Returns
+    -------
+    first, average : ndarray of shape (n_records, n_channels, samples_per_rev * n_revs)
+        The residual's first block and its synchronous average (float32).
+    residual_share : ndarray of shape (n_records,)
+        The residual's RMS over the record's RMS about its mean.
+    n_blocks : ndarray of shape (n_records,)
+        Blocks averaged.
+
+    Examples
+    --------
+    >>> fs, f = 5000.0, 25.0
+    >>> t = np.arange(5000) / fs
+    >>> x = np.cos(2 * np.pi * f * t) + 0.1 * np.cos(4 * np.pi * f * t + 0.3)
+    >>> first, avg, share, blocks = synchronous_residuals(x[None, None], fs, f, n_revs=4)
+    >>> blocks.tolist(), round(float(share[0]), 2)       # 25 revolutions: 6 blocks of 4
+    ([6], 0.1)
+    """
+    fs = check_fs(fs)
+    sig = as_signal(signals, "signals")
+    if sig.ndim != 3:
+        raise ValueError(f"signals must have shape (n_records, n_channels, n_samples), got "
+                         f"{sig.shape}")
+    if not isinstance(max_blocks, numbers.Integral) or max_blocks < 1:
+        raise ValueError(f"max_blocks={max_blocks!r} must be a positive integer")
+    resample_to_revolutions(sig[:, :1, :], fs, speed_hz, samples_per_rev=samples_per_rev,
+                            n_revs=n_revs)                  # the same checks of the layout
+    speed = np.broadcast_to(np.asarray(speed_hz, dtype=float), sig.shape[:1])
+    n = sig.shape[-1]
+    t = np.arange(n) / fs
+    width = samples_per_rev * n_revs
+    first = np.empty((sig.shape[0], sig.shape[1], width), dtype=np.float32)
+    average = np.empty_like(first)
+    share = np.empty(sig.shape[0])
+    blocks = np.empty(sig.shape[0], dtype=int)
+    for i in range(sig.shape[0]):
+        nb = int(max(1, min(max_blocks, np.floor(speed[i] * n / fs * (1 + 1e-12)) // n_revs)))
+        grid = np.arange(nb * width) / samples_per_rev             # revolutions
+        w = np.stack([np.interp(grid / speed[i], t, ch) for ch in sig[i]])
+        angle = 2 * np.pi * grid
+        mean = w.mean(axis=1, keepdims=True)
+        a = 2 * np.mean(w * np.cos(angle), axis=1, keepdims=True)
+        b = 2 * np.mean(w * np.sin(angle), axis=1, keepdims=True)
+        r = w - mean - a * np.cos(angle) - b * np.sin(angle)
+        total = float(np.sqrt(np.mean((w - mean) ** 2)))
+        rms = float(np.sqrt(np.mean(r**2)))
+        scale = max(rms, 1e-12 * total, 1e-300)
+        first[i] = r[:, :width] / scale
+        average[i] = r.reshape(sig.shape[1], nb, width).mean(axis=1) / scale
+        share[i] = rms / total if total > 0 else 0.0
+        blocks[i] = nb
+    return first, average, share, blocks
+
+
 def cnn_inputs(signals, fs: float, speed_hz, fluid, *, samples_per_rev: int = 64,
                n_revs: int = 16) -> np.ndarray:
-    """Network input of records: the revolution-resampled shapes of every probe channel
-    (:func:`resample_to_revolutions`) plus two constant context channels, the medium (0 dry,
-    1 immersed: known context) and ``log10`` of the record's RMS in micrometres (its size,
-    which the shape normalisation removes).
+    """Network input of records (layout :data:`CNN_INPUTS_VERSION`): the revolution-resampled
+    shapes of every probe channel (:func:`resample_to_revolutions`), two constant context
+    channels, the medium (0 dry, 1 immersed: known context) and ``log10`` of the record's RMS
+    in micrometres (its size, which the shape normalisation removes), then each channel's
+    residual after its mean and 1X and that residual's synchronous average
+    (:func:`synchronous_residuals`), and two more constant channels: ``log10`` of the
+    residual's share of the record's RMS and of the blocks averaged.
+
+    The residual is where a crack's 2X or a rub's harmonics sit beside the 1X that an
+    unknown unbalance makes any size; the average keeps them at a lower noise (measured on
+    the default run, stop 37, two seeds: crack ROC-AUC at 10 dB 0.57-0.64 against 0.47-0.49
+    on the shapes alone, exact match 0.287-0.323 against 0.259).
 
     Parameters
     ----------
@@ -91,7 +185,7 @@ def cnn_inputs(signals, fs: float, speed_hz, fluid, *, samples_per_rev: int = 64
 
     Returns
     -------
-    X : ndarray of shape (n_records, n_channels + 2, samples_per_rev * n_revs), float32
+    X : ndarray of shape (n_records, 3 * n_channels + 4, samples_per_rev * n_revs), float32
     """
     sig = as_signal(signals, "signals")
     shapes = resample_to_revolutions(sig, fs, speed_hz, samples_per_rev=samples_per_rev,
@@ -101,9 +195,35 @@ def cnn_inputs(signals, fs: float, speed_hz, fluid, *, samples_per_rev: int = 64
         raise ValueError(f"fluid must be 0/1, one value per record ({sig.shape[0]})")
     rms = np.sqrt(np.mean((sig - sig.mean(axis=-1, keepdims=True)) ** 2, axis=(1, 2)))
     size = np.log10(np.maximum(rms * 1e6, 1e-6))
-    ctx = np.stack([medium, size], axis=1).astype(np.float32)[:, :, None]
-    return np.concatenate([shapes, np.broadcast_to(ctx, ctx.shape[:2] + shapes.shape[-1:])],
+    first, average, share, blocks = synchronous_residuals(
+        sig, fs, speed_hz, samples_per_rev=samples_per_rev, n_revs=n_revs)
+    width = shapes.shape[-1]
+
+    def constant(*columns):
+        ctx = np.stack(columns, axis=1).astype(np.float32)[:, :, None]
+        return np.broadcast_to(ctx, ctx.shape[:2] + (width,))
+
+    return np.concatenate([shapes, constant(medium, size), first, average,
+                           constant(np.log10(np.maximum(share, 1e-6)), np.log10(blocks))],
                           axis=1)
+
+
+def cnn_input_version(n_network_channels: int, n_probe_channels: int) -> int:
+    """Which layout of :func:`cnn_inputs` a network with ``n_network_channels`` input
+    channels reads records of ``n_probe_channels`` probe channels in (1 or 2); a clear error
+    for neither.
+
+    Examples
+    --------
+    >>> cnn_input_version(6, 4), cnn_input_version(16, 4)
+    (1, 2)
+    """
+    layouts = {n_probe_channels + 2: 1, 3 * n_probe_channels + 4: 2}
+    if n_network_channels not in layouts:
+        raise ValueError(f"the network reads {n_network_channels} input channels, which is "
+                         f"no CNN input layout of {n_probe_channels} probe channels "
+                         f"({' or '.join(str(k) for k in layouts)})")
+    return layouts[n_network_channels]
 
 
 def _network(n_in: int, n_out: int, width: int):

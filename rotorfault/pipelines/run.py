@@ -50,6 +50,7 @@ from ..models.training import (
     train_feature_model,
     training_snrs,
 )
+from ..models.waveform_cnn import CNN_INPUTS_VERSION
 from ..simulate.dataset import Dataset, fault_activity, generate_dataset, load_dataset
 from ..simulate.machine_description import MachineDescription
 from ..simulate.machine_sampling import MachineGenerationConfig
@@ -355,7 +356,8 @@ def run_pipeline(config: str | Path | RunConfig | None = None, out: str | Path |
                 info.update(_machine_card(cfg))
                 save(model, mdir, data_fingerprint=info["data_fingerprint"],
                      extra={"trained_on": info})
-            inputs = [keys["generate_train"], keys["generate_test"], cfg.section("cnn")]
+            inputs = [keys["generate_train"], keys["generate_test"], cfg.section("cnn"),
+                      {"cnn_inputs": CNN_INPUTS_VERSION}]
         else:
             variant = "denoised" if name == "feature_denoised" else "raw"
 

@@ -139,3 +139,57 @@ def test_cnn_validation_split_keeps_each_group_on_one_side():
     a = WaveformCNN(epochs=2).fit(X, y, groups=np.arange(20) // 2)
     b = WaveformCNN(epochs=2).fit(X, y, groups=np.arange(20) // 2)
     np.testing.assert_array_equal(a.predict_proba(X), b.predict_proba(X))
+
+
+def test_synchronous_residuals_keep_the_harmonics_and_average_the_noise_away():
+    """Mean and 1X removed exactly; a 2X line stays in the first block and in the average;
+    the average's noise falls by about the square root of the blocks, and a line that does
+    not repeat every block (0.37X) is averaged away."""
+    from rotorfault.models.waveform_cnn import synchronous_residuals
+
+    fs, f, n = 8192.0, 40.0, 8192                    # 40 revolutions: 10 blocks of 4
+    t = np.arange(n) / fs
+    rng = np.random.default_rng(4)
+    ones = 3.0 + 2.0 * np.cos(2 * np.pi * f * t + 0.4)             # DC and 1X only
+    two = 0.2 * np.cos(4 * np.pi * f * t + 1.1)
+    slow = 0.2 * np.cos(2 * np.pi * 0.37 * f * t)
+    noise = 0.2 * rng.standard_normal(n)
+    sig = np.stack([ones, ones + two, ones + two + noise, ones + slow])[:, None, :]
+    first, avg, share, blocks = synchronous_residuals(sig, fs, f, n_revs=4)
+    assert blocks.tolist() == [10] * 4
+    assert share[0] < 1e-3 and abs(share[1] - 0.2 / 2.0) < 2e-3
+    # the 2X shape, unit RMS: the same in the first block and in the average
+    np.testing.assert_allclose(first[1], avg[1], atol=5e-3)    # linear interpolation
+    ref = avg[1] * np.sqrt(np.mean(two**2))              # back to signal units
+    scale = share[2] * np.sqrt(np.mean((sig[2, 0] - sig[2, 0].mean()) ** 2))
+    err_first = np.std(first[2] * scale - ref)
+    err_avg = np.std(avg[2] * scale - ref)
+    assert 2.0 < err_first / err_avg < 5.0                 # sqrt(10) = 3.2
+    assert np.std(avg[3]) < 0.2 * np.std(first[3])         # 0.37X: not synchronous
+    with pytest.raises(ValueError, match="max_blocks=0"):
+        synchronous_residuals(sig, fs, f, n_revs=4, max_blocks=0)
+    with pytest.raises(ValueError, match="revolutions"):
+        synchronous_residuals(sig, fs, f, n_revs=64)
+
+
+def test_a_network_of_the_first_input_layout_is_evaluated_on_its_prefix(tmp_path, tiny_table):
+    """A CNN saved before the residual channels (layout 1: the shapes and two context
+    channels) reads the first channels of today's inputs; a channel count of neither layout
+    is refused in one line."""
+    from rotorfault.models.training import _cnn_design, evaluate_model
+    from rotorfault.models.waveform_cnn import cnn_input_version
+
+    tiny_table.update(n_records=24, shard_size=24)
+    tiny_table["record"]["duration_s"] = 0.5
+    tiny_table["speed"] = {"ratio": [0.9, 1.2]}
+    ds = generate_dataset(tmp_path / "d", parse_config(tiny_table))
+    X, Y, _ = _cnn_design(ds, ds.good, None, 4)
+    assert X.shape[1] == 16 and cnn_input_version(16, 4) == 2
+    old = WaveformCNN(epochs=1).fit(X[:, :6], Y)
+    report = evaluate_model(old, ds)
+    expected = multilabel_report(Y, old.predict(X[:, :6]), old.predict_proba(X[:, :6]),
+                                 label_names=old.label_names_)
+    assert report["exact_match"] == expected["exact_match"]
+    odd = WaveformCNN(epochs=1).fit(X[:, :9], Y)
+    with pytest.raises(ValueError, match="9 input channels, which is no CNN input layout"):
+        evaluate_model(odd, ds)
