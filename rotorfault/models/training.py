@@ -120,7 +120,7 @@ def _cnn_design(ds: Dataset, ids: np.ndarray, snrs, n_revs: int = 16,
 
 
 def train_cnn_model(data: str | Path | Dataset, *, snr_range=(0.0, 40.0), seed: int = 0,
-                    n_revs: int = 16, denoise: str | None = None, twins: bool = False,
+                    n_revs: int = 16, denoise: str | None = None, twins: bool = True,
                     **params) -> tuple[WaveformCNN, dict]:
     """Fit a :class:`WaveformCNN` on every good record (inputs from
     :func:`~rotorfault.models.waveform_cnn.cnn_inputs` over the disk and journal probes),
@@ -140,12 +140,13 @@ def train_cnn_model(data: str | Path | Dataset, *, snr_range=(0.0, 40.0), seed: 
         Wavelet threshold rule applied to the noisy waveforms first
         (:func:`~rotorfault.features.wavelet.denoise_records`); it is stored with the
         training information and :func:`evaluate_model` applies it again.
-    twins : bool, default False
+    twins : bool, default True
         Train on the dataset's training twins too (if it has any), each with its record on
-        one side of the validation split; default: the drawn records only.  Measured on the
-        default run (stop 37, seed 0, 1,012 records + 1,217 twins, the fixed 0.5 threshold):
-        exact match at 10 dB 0.259 -> 0.271, but only because the network stops calling the
-        crack (recall 0.68 -> 0.00) and calls fewer rubs (0.62 -> 0.39).
+        one side of the validation split; False: the drawn records only.  Measured on the
+        default run (stop 37, 1,012 records + 1,217 twins, seeds 0 / 1), exact match at
+        10 dB 0.287 / 0.323 -> 0.315 / 0.315, clean 0.371 / 0.355 -> 0.398 / 0.386, on the
+        visible records at 10 dB 0.29 / 0.34 -> 0.42 / 0.39.  (On the inputs of layout 1 the
+        twins only silenced its crack calls.)
     **params
         :class:`WaveformCNN` parameters (``width``, ``epochs``, ``patience``, ...).
 

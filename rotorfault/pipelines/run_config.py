@@ -66,8 +66,7 @@ class RunConfig:
     models: tuple[str, ...] = MODELS
     #: The training set also holds each record's one-fault-removed twins as records
     #: (``[train] twins``; :mod:`rotorfault.simulate.training_twins`): the feature models
-    #: train on them, the CNN on the drawn records (with the twins it stops calling the
-    #: crack at its fixed threshold: ``train_cnn_model(twins=...)``).
+    #: and the CNN train on them.
     train_twins: bool = False
     feature_params: dict[str, Any] = field(default_factory=dict)
     #: The feature models weight their rows so that no label depends on the records' context

@@ -157,15 +157,15 @@ def test_a_machines_twins_are_its_test_twins(tmp_path):
         assert (cracked["crack_depth"] == 0).all() and cracked["crack_model"].eq("").all()
 
 
-def test_the_cnn_trains_on_the_drawn_records_or_on_the_twins_too(with_twins):
+def test_the_cnn_trains_on_the_twins_too_or_on_the_drawn_records(with_twins):
     from rotorfault.models.training import train_cnn_model
     from rotorfault.simulate.training_twins import is_twin
 
     _, _, ds = with_twins
     twin = is_twin(ds.metadata, ds.metadata["record_id"].to_numpy()[ds.good])
     assert twin.any()
-    _, with_info = train_cnn_model(ds, epochs=1, n_revs=2, snr_range=None, twins=True)
-    _, drawn_info = train_cnn_model(ds, epochs=1, n_revs=2, snr_range=None)
+    _, with_info = train_cnn_model(ds, epochs=1, n_revs=2, snr_range=None)
+    _, drawn_info = train_cnn_model(ds, epochs=1, n_revs=2, snr_range=None, twins=False)
     assert with_info["n_records"] == ds.good.size
     assert drawn_info["n_records"] == int((~twin).sum())
     with pytest.raises(ValueError, match="twins must be True or False"):
