@@ -13,6 +13,33 @@ from ..features._checks import as_signal, check_fs
 from ..simulate.labels import FAULT_LABELS
 
 
+def _angle_grid_inputs(signals, fs: float, speed_hz, samples_per_rev: int, n_revs: int
+                       ) -> tuple[float, np.ndarray, np.ndarray]:
+    """Validated (fs, signals of shape (n_records, n_channels, n_samples), speed per record)
+    for a grid of ``samples_per_rev`` points per revolution over ``n_revs`` revolutions."""
+    fs = check_fs(fs)
+    sig = as_signal(signals, "signals")
+    if sig.ndim != 3:
+        raise ValueError(f"signals must have shape (n_records, n_channels, n_samples), got "
+                         f"{sig.shape}")
+    speed = np.broadcast_to(np.asarray(speed_hz, dtype=float), sig.shape[:1])
+    if np.any(~np.isfinite(speed)) or np.any(speed <= 0):
+        raise ValueError("speed_hz must be positive")
+    for name, v in (("samples_per_rev", samples_per_rev), ("n_revs", n_revs)):
+        if not isinstance(v, numbers.Integral) or v < 1:
+            raise ValueError(f"{name}={v!r} must be a positive integer")
+    revs_available = speed * sig.shape[-1] / fs
+    if np.any(revs_available < n_revs):
+        raise ValueError(f"records hold {revs_available.min():.1f} revolutions; the network "
+                         f"needs {n_revs}")
+    # the grid may be up to twice as fine as the samples (linear interpolation between them);
+    # finer would invent waveform detail
+    if np.any(speed * samples_per_rev > 2.0 * fs):
+        raise ValueError(f"fs={fs:g} Hz is too low for {samples_per_rev} samples per "
+                         "revolution at this speed")
+    return fs, sig, speed
+
+
 def resample_to_revolutions(signals, fs: float, speed_hz, *, samples_per_rev: int = 64,
                             n_revs: int = 16) -> np.ndarray:
     """Waveforms on a shaft-angle grid: ``samples_per_rev`` points per revolution over the
@@ -39,27 +66,8 @@ def resample_to_revolutions(signals, fs: float, speed_hz, *, samples_per_rev: in
     >>> w.shape, [round(float(v), 2) for v in w[0, 0, :3]]
     ((1, 1, 16), [1.41, 1.0, 0.0])
     """
-    fs = check_fs(fs)
-    sig = as_signal(signals, "signals")
-    if sig.ndim != 3:
-        raise ValueError(f"signals must have shape (n_records, n_channels, n_samples), got "
-                         f"{sig.shape}")
-    speed = np.broadcast_to(np.asarray(speed_hz, dtype=float), sig.shape[:1])
-    if np.any(~np.isfinite(speed)) or np.any(speed <= 0):
-        raise ValueError("speed_hz must be positive")
-    for name, v in (("samples_per_rev", samples_per_rev), ("n_revs", n_revs)):
-        if not isinstance(v, numbers.Integral) or v < 1:
-            raise ValueError(f"{name}={v!r} must be a positive integer")
+    fs, sig, speed = _angle_grid_inputs(signals, fs, speed_hz, samples_per_rev, n_revs)
     n = sig.shape[-1]
-    revs_available = speed * n / fs
-    if np.any(revs_available < n_revs):
-        raise ValueError(f"records hold {revs_available.min():.1f} revolutions; the network "
-                         f"needs {n_revs}")
-    # the grid may be up to twice as fine as the samples (linear interpolation between them);
-    # finer would invent waveform detail
-    if np.any(speed * samples_per_rev > 2.0 * fs):
-        raise ValueError(f"fs={fs:g} Hz is too low for {samples_per_rev} samples per "
-                         "revolution at this speed")
     t = np.arange(n) / fs
     out = np.empty((sig.shape[0], sig.shape[1], samples_per_rev * n_revs), dtype=np.float32)
     grid = np.arange(samples_per_rev * n_revs) / samples_per_rev      # revolutions
@@ -123,16 +131,10 @@ def synchronous_residuals(signals, fs: float, speed_hz, *, samples_per_rev: int 
     >>> blocks.tolist(), round(float(share[0]), 2)       # 25 revolutions: 6 blocks of 4
     ([6], 0.1)
     """
-    fs = check_fs(fs)
-    sig = as_signal(signals, "signals")
-    if sig.ndim != 3:
-        raise ValueError(f"signals must have shape (n_records, n_channels, n_samples), got "
-                         f"{sig.shape}")
-    if not isinstance(max_blocks, numbers.Integral) or max_blocks < 1:
+    fs, sig, speed = _angle_grid_inputs(signals, fs, speed_hz, samples_per_rev, n_revs)
+    if (isinstance(max_blocks, bool) or not isinstance(max_blocks, numbers.Integral)
+            or max_blocks < 1):
         raise ValueError(f"max_blocks={max_blocks!r} must be a positive integer")
-    resample_to_revolutions(sig[:, :1, :], fs, speed_hz, samples_per_rev=samples_per_rev,
-                            n_revs=n_revs)                  # the same checks of the layout
-    speed = np.broadcast_to(np.asarray(speed_hz, dtype=float), sig.shape[:1])
     n = sig.shape[-1]
     t = np.arange(n) / fs
     width = samples_per_rev * n_revs
