@@ -31,6 +31,14 @@ TREE_THREADS = 1
 #: empty combinations diverges: on the two-disk rig's table (a loose housing lifted in 46 of
 #: 6,140 rows) it reached 0.30 accuracy on its own training rows, 1.00 without that label.
 POWERSET_MIN_SHARE = 0.05
+#: The least L2 regularisation of the label powerset's multiclass trees (its leaf values are
+#: Newton steps -G / (H + l2)).  Weighted (``sample_weight``), on the study's training table
+#: with its twins (22,254 rows), the unregularised fit's weighted log-loss fell to 0.53 by
+#: iteration 20 and then diverged to 12.4 by iteration 100 (its accuracy on its own training
+#: rows 0.57), where a leaf of near-copies with opposing combinations has a Hessian sum near
+#: zero; with 1.0 it falls steadily to 0.11 (0.994).  The binary per-label fits on the same
+#: rows did not diverge and keep ``l2_regularization`` as given.
+POWERSET_MIN_L2 = 1.0
 
 
 class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
@@ -87,7 +95,7 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
         before calibration and threshold.  The powerset sees which faults occur together
         (two faults that never coexist in training are then seldom called together); a
         label whose rarer class holds under :data:`POWERSET_MIN_SHARE` of the rows stays out
-        of it.
+        of it.  Its trees are regularised at least :data:`POWERSET_MIN_L2`.
     n_jobs : int or None, default None
         Threads that fit the tree ensembles side by side (``None``: 1; -1: every core), each
         ensemble on :data:`TREE_THREADS` OpenMP threads.  The model does not depend on it.
@@ -299,10 +307,13 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
                              "the label powerset")
         return prod / prod.mean()
 
-    def _ensemble(self, seed: int) -> HistGradientBoostingClassifier:
+    def _ensemble(self, seed: int, powerset: bool = False) -> HistGradientBoostingClassifier:
+        """A label's tree ensemble, or the powerset's (regularised at least
+        :data:`POWERSET_MIN_L2`)."""
+        l2 = max(self.l2_regularization, POWERSET_MIN_L2) if powerset else self.l2_regularization
         return HistGradientBoostingClassifier(
             max_iter=self.max_iter, learning_rate=self.learning_rate,
-            max_leaf_nodes=self.max_leaf_nodes, l2_regularization=self.l2_regularization,
+            max_leaf_nodes=self.max_leaf_nodes, l2_regularization=l2,
             early_stopping=False, random_state=seed)
 
     def _fit_split(self, X, y, groups, split_seed, rng, weights=None) -> np.ndarray:
@@ -356,7 +367,7 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
             if np.unique(target).size < 2:          # one class: a constant member
                 member = float(target[0]) if task.n_marginals == 0 else int(target[0])
             else:
-                ensemble = self._ensemble(task.seed)
+                ensemble = self._ensemble(task.seed, powerset=task.n_marginals > 0)
                 if task.weight is not None:     # bins found unweighted (binned_trees)
                     ensemble = QuantileBinnedTrees(ensemble)
                 weight = None if task.weight is None else task.weight[task.rows]

@@ -328,7 +328,8 @@ def _exclusive_faults(n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.
 def test_label_powerset_learns_which_combinations_never_occur():
     """Per-label ensembles call both of two never-coexisting faults on up to 9 % of the records
     (measured: 0.5 %, 3.1 %, 9.2 % over these three seeds); the powerset's marginals know the
-    combination is absent from training and call it on at most 0.1 %."""
+    combination is absent from training and call it on at most 0.3 % (measured 0.3 %, 0.1 %,
+    0.0 % with its trees regularised at POWERSET_MIN_L2; 0.1 % at most unregularised)."""
     both = {False: [], True: []}
     for seed in range(3):
         rng = np.random.default_rng(seed)
@@ -338,7 +339,7 @@ def test_label_powerset_learns_which_combinations_never_occur():
             pred = clf.fit(Xtr, Ytr).predict(Xte)
             both[joint].append(np.mean(pred.sum(axis=1) == 2))
             assert np.mean(pred == Yte) > 0.75
-    assert max(both[True]) <= 0.002
+    assert max(both[True]) <= 0.004
     assert sum(both[False]) > 10 * sum(both[True]) + 0.01
 
 
@@ -370,6 +371,29 @@ def test_label_powerset_leaves_out_a_rare_label_and_cross_fits_with_the_folds():
     assert one.powerset_estimators_ == []
     with pytest.raises(ValueError, match="label_powerset must be True or False"):
         FeatureClassifier(label_powerset="yes").fit(X, Y)
+
+
+def test_label_powerset_trees_are_regularised_and_the_labels_keep_theirs():
+    """The powerset's multiclass trees use at least POWERSET_MIN_L2 (weighted, on the study's
+    table with its twins, the unregularised fit diverged: weighted log-loss 0.53 at
+    iteration 20, 12.4 at 100); the per-label trees keep ``l2_regularization`` as given,
+    weighted (binned) or not."""
+    from rotorfault.models.feature_classifier import POWERSET_MIN_L2
+
+    rng = np.random.default_rng(8)
+    X, Y = _exclusive_faults(400, rng)
+    weights = np.exp(rng.normal(0.0, 0.5, (400, 2)))
+
+    def l2_of(member):
+        return (member.estimator_ if hasattr(member, "estimator_") else member).l2_regularization
+
+    for l2, sample_weight in ((0.0, None), (0.0, weights), (3.0, weights)):
+        clf = FeatureClassifier(max_iter=10, random_state=0, label_powerset=True,
+                                l2_regularization=l2).fit(X, Y, sample_weight=sample_weight)
+        assert clf.powerset_estimators_
+        assert all(l2_of(m) == max(l2, POWERSET_MIN_L2) for m in clf.powerset_estimators_)
+        members = [m for est in clf.estimators_ for m in (est if isinstance(est, list) else [est])]
+        assert members and all(l2_of(m) == l2 for m in members)
 
 
 def test_label_powerset_is_deterministic_and_off_by_default():
