@@ -247,7 +247,8 @@ def test_train_cnn_and_from_a_feature_table(tmp_path, capsys, tiny_table, write_
     assert main(["train", "--data", str(data), "--model", "cnn", "--out",
                  str(tmp_path / "cnn"), "--denoise", "universal"]) == 0
     card = json.loads((tmp_path / "cnn" / "card.json").read_text())
-    assert card["model_file"] == "weights.pt" and card["input_layout"] == [6, 1024]
+    # layout 2: 4 probe shapes, 2 context, 4 residuals, 4 averages, 2 context; 64 x 16 points
+    assert card["model_file"] == "weights.pt" and card["input_layout"] == [16, 1024]
     assert card["trained_on"]["denoise"] == "universal"
     assert main(["evaluate", "--model", str(tmp_path / "cnn"), "--data", str(data),
                  "--out", str(tmp_path / "rep")]) == 0
