@@ -107,6 +107,12 @@ def _check_denoise(denoise: str | None) -> None:
         raise ValueError(f"denoise={denoise!r} is not one of {', '.join(RULES)} (or None)")
 
 
+def _shared_groups(groups: np.ndarray) -> np.ndarray | None:
+    """``groups`` where some rows share one (a record's copies or twins), else None (every
+    row its own group: the estimators' plain splits)."""
+    return groups if groups.size != np.unique(groups).size else None
+
+
 def _cnn_design(ds: Dataset, ids: np.ndarray, snrs, n_revs: int = 16,
                 denoise: str | None = None) -> tuple[np.ndarray, np.ndarray, pd.DataFrame]:
     meta = ds.metadata.iloc[ids]
@@ -164,14 +170,14 @@ def train_cnn_model(data: str | Path | Dataset, *, snr_range=(0.0, 40.0), seed: 
     if not isinstance(twins, bool):
         raise ValueError(f"twins must be True or False, got {twins!r}")
     ds = data if isinstance(data, Dataset) else load_dataset(data)
-    used = np.ones(ds.good.size, dtype=bool) if twins else ~is_twin(ds.metadata, ds.good)
+    records = ds.metadata["record_id"].to_numpy()[ds.good]
+    used = np.ones(ds.good.size, dtype=bool) if twins else ~is_twin(ds.metadata, records)
     ids = ds.good[used]
     snrs = draw_snrs(ds, snr_range, seed)
     X, Y, _ = _cnn_design(ds, ids, None if snrs is None else snrs[used], n_revs, denoise)
     params.setdefault("label_names", list(ds.fault_labels))
-    groups = twin_groups(ds.metadata, ds.metadata["record_id"].to_numpy()[ids])
     model = WaveformCNN(random_state=seed, **params).fit(
-        X, Y, groups=groups if groups.size != np.unique(groups).size else None)
+        X, Y, groups=_shared_groups(twin_groups(ds.metadata, records[used])))
     return model, _training_info(ds, ds.metadata.iloc[ids], snr_range, denoise, len(X))
 
 
@@ -244,7 +250,7 @@ def train_feature_model(data: str | Path | Dataset, *, snr_range=(0.0, 40.0),
     weights = (row_balance_weights(ds.metadata, ids, ds.fault_labels) if balance_context
                else None)
     model = FeatureClassifier(allow_nan=True, random_state=seed, **params).fit(
-        X, Y, groups=groups if groups.size != np.unique(groups).size else None,
+        X, Y, groups=_shared_groups(groups),
         sample_weight=weights)
     unique = np.unique(ids)
     info = _training_info(ds, meta, snr_range, denoise, int(unique.size))

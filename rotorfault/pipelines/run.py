@@ -357,7 +357,7 @@ def run_pipeline(config: str | Path | RunConfig | None = None, out: str | Path |
                 save(model, mdir, data_fingerprint=info["data_fingerprint"],
                      extra={"trained_on": info})
             inputs = [keys["generate_train"], keys["generate_test"], cfg.section("cnn"),
-                      {"cnn_inputs": CNN_INPUTS_VERSION, "twins": "with the records"}]
+                      {"cnn_inputs": CNN_INPUTS_VERSION}]
         else:
             variant = "denoised" if name == "feature_denoised" else "raw"
 

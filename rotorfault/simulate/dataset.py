@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import shutil
 from collections.abc import Callable
 from pathlib import Path
@@ -373,8 +374,8 @@ def generate_dataset(out: str | Path, config: GenerationConfig, *,
 def _remove_twin_shards(root: Path, n_drawn_shards: int) -> None:
     """Delete the shards after the drawn ones (the training twins'), keeping the drawn."""
     for path in sorted((root / "shards").glob("shard-*")):
-        stem = path.name.split(".")[0]
-        if stem[len("shard-"):].isdigit() and int(stem[len("shard-"):]) >= n_drawn_shards:
+        name = re.fullmatch(r"shard-(\d+)\.(npy|parquet)", path.name)
+        if name is not None and int(name.group(1)) >= n_drawn_shards:
             path.unlink()
 
 
