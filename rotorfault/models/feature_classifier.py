@@ -37,7 +37,7 @@ POWERSET_MIN_SHARE = 0.05
 #: iteration 20 and then diverged to 12.4 by iteration 100 (its accuracy on its own training
 #: rows 0.57), where a leaf of near-copies with opposing combinations has a Hessian sum near
 #: zero; with 1.0 it falls steadily to 0.11 (0.994).  The binary per-label fits on the same
-#: rows did not diverge and keep ``l2_regularization`` as given.
+#: rows did not diverge (unbalance and crack checked) and keep ``l2_regularization`` as given.
 POWERSET_MIN_L2 = 1.0
 
 
