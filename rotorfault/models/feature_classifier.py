@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import numbers
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
 from joblib import Parallel, delayed
 from sklearn.base import BaseEstimator, ClassifierMixin, MultiOutputMixin
 from sklearn.ensemble import HistGradientBoostingClassifier
+from sklearn.exceptions import ConvergenceWarning
 from sklearn.isotonic import IsotonicRegression
 from sklearn.linear_model import LogisticRegression
 from sklearn.model_selection import GroupShuffleSplit, train_test_split
@@ -119,6 +121,9 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
         The powerset's ensembles (one per fold; one without cross-fitting or with
         ``fold_ensembles=False``); their classes
         are combinations coded as ``sum(2**j * label_j)`` over ``powerset_labels_``.
+    powerset_diverged_ : bool
+        Whether a powerset ensemble fitted its own rows worse than the combinations'
+        frequencies and the powerset was therefore left out (``ConvergenceWarning``).
     feature_reference_ : ndarray of shape (n_features,)
         Median of each feature over the training records (NaN-aware): the "typical record"
         that :func:`~rotorfault.models.explain.feature_evidence` compares against.
@@ -167,6 +172,7 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
         state.setdefault("max_false_alarm_rate", None)
         state.setdefault("powerset_labels_", np.zeros(0, dtype=int))
         state.setdefault("powerset_estimators_", [])
+        state.setdefault("powerset_diverged_", False)
         super().__setstate__(state)
 
     # -- parameter checks (declarative, one place) -------------------------------------------
@@ -285,6 +291,7 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
         self.powerset_labels_ = (_powerset_labels(y) if self.label_powerset
                                  else np.zeros(0, dtype=int))
         self.powerset_estimators_ = []
+        self.powerset_diverged_ = False
         if self.n_folds > 1:
             thresholds = self._fit_folds(X, y, g, split_seed, rng, weights)
         else:
@@ -344,7 +351,7 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
                                weight=self._label_weight(weights, -1)))
         fitted = self._fit_tasks(X, tasks)
         self.estimators_ = [member for member, _ in fitted[:y.shape[1]]]
-        self.powerset_estimators_ = [member for member, _ in fitted[y.shape[1]:]]
+        self._keep_converged_powerset(X, tasks[y.shape[1]:], fitted[y.shape[1]:])
         joint = {int(k): fitted[-1][1][:, j] for j, k in enumerate(self.powerset_labels_)}
         self.calibrators_ = []
         thresholds = np.full(y.shape[1], 0.5)
@@ -357,6 +364,35 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
             thresholds[k] = self._calibrate(raw, y[idx_val, k],
                                             None if wk is None else wk[idx_val])
         return thresholds
+
+    def _keep_converged_powerset(self, X: np.ndarray, tasks: list[_Task],
+                                 fitted: list[tuple]) -> None:
+        """Keep the powerset's fitted ensembles, unless one of them fits its own rows worse
+        than the combinations' frequencies do (weighted log-loss, by more than 0.1 %; a
+        fit that learned nothing, on a handful of rows, equals them): a diverged boosting
+        (see :data:`POWERSET_MIN_L2`), whose marginals would only add noise to each
+        label's score.  Then the powerset is left out with a ``ConvergenceWarning`` and
+        ``powerset_diverged_`` says so; each label's own ensemble decides, as without
+        ``label_powerset``."""
+        self.powerset_diverged_ = False
+        self.powerset_estimators_ = [member for member, _ in fitted]
+        for task, (member, _) in zip(tasks, fitted):
+            if isinstance(member, numbers.Integral) or task.rows.size == 0:
+                continue                                # one combination: nothing fitted
+            fit_loss, prior_loss = _own_row_losses(member, X[task.rows],
+                                                   task.target[task.rows],
+                                                   None if task.weight is None
+                                                   else task.weight[task.rows])
+            if not fit_loss <= (1.0 + 1e-3) * prior_loss:   # worse than learning nothing
+                warnings.warn(
+                    f"the label powerset's trees fit their own training rows worse than the "
+                    f"combinations' frequencies (log-loss {fit_loss:.3g} against "
+                    f"{prior_loss:.3g}): left out, each label's own ensemble decides",
+                    ConvergenceWarning, stacklevel=4)
+                self.powerset_diverged_ = True
+                self.powerset_labels_ = np.zeros(0, dtype=int)
+                self.powerset_estimators_ = []
+                return
 
     def _fit_tasks(self, X: np.ndarray, tasks: list[_Task]) -> list[tuple]:
         """Fit every task's ensemble (``n_jobs`` threads, each tree ensemble on
@@ -429,6 +465,10 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
                                    n_marginals=task.n_marginals, weight=task.weight))
                 owner.append(k)
         fitted = self._fit_tasks(X, tasks)
+        powerset = [i for i, k in enumerate(owner) if k < 0]
+        self._keep_converged_powerset(X, [tasks[i] for i in powerset],
+                                      [fitted[i] for i in powerset])
+        self.powerset_estimators_ = []          # in fold order, below
         raws = {k: np.empty(X.shape[0]) for k in set(owner) if k >= 0}
         members: dict[int, list] = {k: [] for k in raws}
         joint = {int(k): np.empty(X.shape[0]) for k in self.powerset_labels_}
@@ -437,7 +477,7 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
             if k >= 0:
                 members[k] += [member] if keep else []
                 raws[k][task.held] = scores
-            else:
+            elif self.powerset_labels_.size:
                 self.powerset_estimators_ += [member] if keep else []
                 for j, label in enumerate(self.powerset_labels_):
                     joint[int(label)][task.held] = scores[:, j]
@@ -577,6 +617,21 @@ def _member_scores(member, X: np.ndarray, n_marginals: int) -> np.ndarray:
     if isinstance(member, float):
         return np.full(X.shape[0], member)
     return member.predict_proba(X)[:, 1]
+
+
+def _own_row_losses(member, X: np.ndarray, codes: np.ndarray, weight: np.ndarray | None
+                    ) -> tuple[float, float]:
+    """Weighted log-loss of a powerset ensemble on the rows it was fitted on, and that of
+    predicting every row the combinations' weighted frequencies."""
+    w = np.ones(codes.size) if weight is None else weight
+    classes = np.asarray(member.classes_).astype(int)
+    column = np.searchsorted(classes, codes.astype(int))
+    proba = member.predict_proba(X)[np.arange(codes.size), column]
+    prior = np.bincount(column, weights=w, minlength=classes.size) / w.sum()
+    eps = 1e-15
+    fit_loss = -np.average(np.log(np.clip(proba, eps, 1.0)), weights=w)
+    prior_loss = -np.average(np.log(np.clip(prior[column], eps, 1.0)), weights=w)
+    return float(fit_loss), float(prior_loss)
 
 
 def _powerset_labels(y: np.ndarray) -> np.ndarray:

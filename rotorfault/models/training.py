@@ -213,7 +213,9 @@ def train_feature_model(data: str | Path | Dataset, *, snr_range=(0.0, 40.0),
         ``n_records`` (distinct records), ``n_rows`` (rows of the training table),
         ``snr_range``, ``clean_copy``, ``data_fingerprint``, ``record_duration_s``,
         ``fs_hz``, ``min_revolutions`` (the fewest revolutions in a training record),
-        ``denoise``, ``balance_context``.
+        ``denoise``, ``balance_context``; ``n_twins`` where the dataset has training twins,
+        ``powerset_diverged`` where the label powerset was left out
+        (:meth:`FeatureClassifier.fit`).
     """
     if not isinstance(balance_context, bool):
         raise ValueError(f"balance_context must be True or False, got {balance_context!r}")
@@ -250,14 +252,15 @@ def train_feature_model(data: str | Path | Dataset, *, snr_range=(0.0, 40.0),
     weights = (row_balance_weights(ds.metadata, ids, ds.fault_labels) if balance_context
                else None)
     model = FeatureClassifier(allow_nan=True, random_state=seed, **params).fit(
-        X, Y, groups=_shared_groups(groups),
-        sample_weight=weights)
+        X, Y, groups=_shared_groups(groups), sample_weight=weights)
     unique = np.unique(ids)
     info = _training_info(ds, meta, snr_range, denoise, int(unique.size))
     info.update(n_rows=int(len(X)), clean_copy=clean_copy, balance_context=balance_context)
     n_twins = int(is_twin(ds.metadata, unique).sum())
     if n_twins:
         info["n_twins"] = n_twins
+    if model.powerset_diverged_:           # left out: said on the card as by the warning
+        info["powerset_diverged"] = True
     return model, info
 
 

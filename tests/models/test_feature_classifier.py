@@ -445,3 +445,37 @@ def test_refit_after_cross_fitting_keeps_the_out_of_fold_calibration():
     assert acc["refit"] > acc["kept"] - 0.03 and acc["refit"] > 0.75
     with pytest.raises(ValueError, match="fold_ensembles must be True or False"):
         FeatureClassifier(fold_ensembles=None).fit(X, Y)
+
+
+@pytest.mark.parametrize("n_folds", [1, 3])
+def test_a_diverged_label_powerset_is_left_out_with_a_warning(monkeypatch, n_folds):
+    """A powerset whose trees fit their own rows worse than the combinations' frequencies
+    (boosting that diverged: here a learning rate of 30 on its multiclass trees) is left out
+    with a ConvergenceWarning: the model is then the one fitted without ``label_powerset``,
+    prediction for prediction.  One that converged is kept and not flagged."""
+    from sklearn.exceptions import ConvergenceWarning
+
+    from rotorfault.models.feature_classifier import _own_row_losses
+
+    rng = np.random.default_rng(9)
+    X, Y = _exclusive_faults(600, rng)
+    kw = dict(max_iter=20, n_folds=n_folds, random_state=0)
+    plain = FeatureClassifier(**kw).fit(X, Y)
+    kept = FeatureClassifier(label_powerset=True, **kw).fit(X, Y)
+    assert not kept.powerset_diverged_ and kept.powerset_labels_.tolist() == [0, 1]
+    for member in kept.powerset_estimators_:
+        fit_loss, prior_loss = _own_row_losses(member, X, Y[:, 0] + 2 * Y[:, 1], None)
+        assert fit_loss < 0.7 * prior_loss
+    real = FeatureClassifier._ensemble
+
+    def diverging(self, seed, powerset=False):
+        ensemble = real(self, seed, powerset)
+        return ensemble.set_params(learning_rate=30.0) if powerset else ensemble
+
+    monkeypatch.setattr(FeatureClassifier, "_ensemble", diverging)
+    with pytest.warns(ConvergenceWarning, match="label powerset's trees fit their own"):
+        dropped = FeatureClassifier(label_powerset=True, **kw).fit(X, Y)
+    assert dropped.powerset_diverged_ and dropped.powerset_labels_.size == 0
+    assert dropped.powerset_estimators_ == []
+    np.testing.assert_array_equal(dropped.predict_proba(X), plain.predict_proba(X))
+    np.testing.assert_array_equal(dropped.thresholds_, plain.thresholds_)
