@@ -11,14 +11,20 @@ from joblib import Parallel, delayed
 from sklearn.base import BaseEstimator, ClassifierMixin, MultiOutputMixin
 from sklearn.ensemble import HistGradientBoostingClassifier
 from sklearn.exceptions import ConvergenceWarning
-from sklearn.isotonic import IsotonicRegression
-from sklearn.linear_model import LogisticRegression
 from sklearn.model_selection import GroupShuffleSplit, train_test_split
 from sklearn.utils.validation import check_is_fitted, validate_data
 from threadpoolctl import threadpool_limits
 
 from ..simulate.labels import FAULT_LABELS
 from .binned_trees import QuantileBinnedTrees
+from .label_powerset import (
+    POWERSET_MIN_L2,
+    _combination_code,
+    _own_row_losses,
+    _powerset_labels,
+    _powerset_marginals,
+)
+from .thresholds import _apply_calibrator, _best_threshold, _fit_calibrator
 
 _CALIBRATIONS = ("isotonic", "sigmoid", None)
 _THRESHOLD_METRICS = ("accuracy", "f1")
@@ -28,19 +34,6 @@ _THRESHOLD_METRICS = ("accuracy", "f1")
 #: against 1.2 s with one, while on an idle machine two threads save under 10 % (1.12 s
 #: against 1.23 s).  The fitted model is the same.
 TREE_THREADS = 1
-#: A label joins the label powerset (``label_powerset=True``) only if each of its two
-#: classes holds at least this share of the training rows.  A multiclass fit over nearly
-#: empty combinations diverges: on the two-disk rig's table (a loose housing lifted in 46 of
-#: 6,140 rows) it reached 0.30 accuracy on its own training rows, 1.00 without that label.
-POWERSET_MIN_SHARE = 0.05
-#: The least L2 regularisation of the label powerset's multiclass trees (its leaf values are
-#: Newton steps -G / (H + l2)).  Weighted (``sample_weight``), on the study's training table
-#: with its twins (22,254 rows), the unregularised fit's weighted log-loss fell to 0.53 by
-#: iteration 20 and then diverged to 12.4 by iteration 100 (its accuracy on its own training
-#: rows 0.57), where a leaf of near-copies with opposing combinations has a Hessian sum near
-#: zero; with 1.0 it falls steadily to 0.11 (0.994).  The binary per-label fits on the same
-#: rows did not diverge (unbalance and crack checked) and keep ``l2_regularization`` as given.
-POWERSET_MIN_L2 = 1.0
 
 
 class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
@@ -96,8 +89,10 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
         powerset's marginal (the summed probability of the combinations that hold it),
         before calibration and threshold.  The powerset sees which faults occur together
         (two faults that never coexist in training are then seldom called together); a
-        label whose rarer class holds under :data:`POWERSET_MIN_SHARE` of the rows stays out
-        of it.  Its trees are regularised at least :data:`POWERSET_MIN_L2`.
+        label whose rarer class holds under
+        :data:`~.label_powerset.POWERSET_MIN_SHARE` of the rows stays out of it.  Its trees
+        are regularised at least :data:`~.label_powerset.POWERSET_MIN_L2`, and a fit that
+        diverged anyway is left out (``powerset_diverged_``).
     n_jobs : int or None, default None
         Threads that fit the tree ensembles side by side (``None``: 1; -1: every core), each
         ensemble on :data:`TREE_THREADS` OpenMP threads.  The model does not depend on it.
@@ -316,7 +311,7 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
 
     def _ensemble(self, seed: int, powerset: bool = False) -> HistGradientBoostingClassifier:
         """A label's tree ensemble, or the powerset's (regularised at least
-        :data:`POWERSET_MIN_L2`)."""
+        :data:`~.label_powerset.POWERSET_MIN_L2`)."""
         l2 = max(self.l2_regularization, POWERSET_MIN_L2) if powerset else self.l2_regularization
         return HistGradientBoostingClassifier(
             max_iter=self.max_iter, learning_rate=self.learning_rate,
@@ -370,10 +365,10 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
         """Keep the powerset's fitted ensembles, unless one of them fits its own rows worse
         than the combinations' frequencies do (weighted log-loss, by more than 0.1 %; a
         fit that learned nothing, on a handful of rows, equals them): a diverged boosting
-        (see :data:`POWERSET_MIN_L2`), whose marginals would only add noise to each
-        label's score.  Then the powerset is left out with a ``ConvergenceWarning`` and
-        ``powerset_diverged_`` says so; each label's own ensemble decides, as without
-        ``label_powerset``."""
+        (see :data:`~.label_powerset.POWERSET_MIN_L2`), whose marginals would only add
+        noise to each label's score.  Then the powerset is left out with a
+        ``ConvergenceWarning`` and ``powerset_diverged_`` says so; each label's own
+        ensemble decides, as without ``label_powerset``."""
         self.powerset_diverged_ = False
         self.powerset_estimators_ = [member for member, _ in fitted]
         for task, (member, _) in zip(tasks, fitted):
@@ -617,117 +612,3 @@ def _member_scores(member, X: np.ndarray, n_marginals: int) -> np.ndarray:
     if isinstance(member, float):
         return np.full(X.shape[0], member)
     return member.predict_proba(X)[:, 1]
-
-
-def _own_row_losses(member, X: np.ndarray, codes: np.ndarray, weight: np.ndarray | None
-                    ) -> tuple[float, float]:
-    """Weighted log-loss of a powerset ensemble on the rows it was fitted on, and that of
-    predicting every row the combinations' weighted frequencies."""
-    w = np.ones(codes.size) if weight is None else weight
-    classes = np.asarray(member.classes_).astype(int)
-    column = np.searchsorted(classes, codes.astype(int))
-    proba = member.predict_proba(X)[np.arange(codes.size), column]
-    prior = np.bincount(column, weights=w, minlength=classes.size) / w.sum()
-    eps = 1e-15
-    fit_loss = -np.average(np.log(np.clip(proba, eps, 1.0)), weights=w)
-    prior_loss = -np.average(np.log(np.clip(prior[column], eps, 1.0)), weights=w)
-    return float(fit_loss), float(prior_loss)
-
-
-def _powerset_labels(y: np.ndarray) -> np.ndarray:
-    """Indices of the labels whose rarer class holds at least :data:`POWERSET_MIN_SHARE` of
-    the rows; none unless at least two qualify (one label's powerset is the label itself)."""
-    share = y.mean(axis=0)
-    keep = np.flatnonzero(np.minimum(share, 1.0 - share) >= POWERSET_MIN_SHARE)
-    return keep if keep.size >= 2 else np.zeros(0, dtype=int)
-
-
-def _combination_code(y: np.ndarray) -> np.ndarray:
-    """Code of each row's label combination: ``sum(2**j * y[:, j])``."""
-    return (y.astype(int) << np.arange(y.shape[1])).sum(axis=1)
-
-
-def _powerset_marginals(member, X: np.ndarray, n_labels: int) -> np.ndarray:
-    """``(n_rows, n_labels)`` probability of each powerset label from one powerset ensemble
-    (or the single combination code a fold saw)."""
-    if isinstance(member, numbers.Integral):            # the one combination a fold saw
-        bits = (int(member) >> np.arange(n_labels)) & 1
-        return np.broadcast_to(bits.astype(float), (X.shape[0], n_labels)).copy()
-    proba = member.predict_proba(X)
-    bits = (member.classes_.astype(int)[:, None] >> np.arange(n_labels)) & 1
-    return proba @ bits.astype(float)
-
-
-def _best_threshold(p: np.ndarray, y: np.ndarray, metric: str = "f1",
-                    max_false_alarm_rate: float | None = None,
-                    weight: np.ndarray | None = None) -> float:
-    """Threshold on ``p`` that maximises ``metric`` (``f1`` or ``accuracy``) on ``(p, y)``;
-    ties go to the candidate nearest 0.5 (the calibrated probabilities' natural cut).  With
-    ``max_false_alarm_rate`` it is raised, where needed, to the lowest threshold whose
-    false-alarm rate on ``(p, y)`` is within it.  ``weight``: the rows' weights in both
-    (None: equal)."""
-    w = np.ones(p.size) if weight is None else np.asarray(weight, dtype=float)
-    best = _metric_threshold(p, y, metric, w)
-    if max_false_alarm_rate is None:
-        return best
-    return max(best, _neyman_pearson_threshold(p, y, max_false_alarm_rate, w))
-
-
-def _metric_threshold(p: np.ndarray, y: np.ndarray, metric: str,
-                      weight: np.ndarray | None = None) -> float:
-    """The threshold that maximises ``metric`` (rows weighted by ``weight``), ties to the
-    candidate nearest 0.5."""
-    w = np.ones(p.size) if weight is None else weight
-    pos, neg = w * (y == 1), w * (y == 0)
-    total = max(float(w.sum()), 1e-300)
-    candidates = np.unique(np.concatenate([p, [0.5]]))
-    best_t, best_score = 0.5, -1.0
-    for t in sorted(candidates, key=lambda c: abs(c - 0.5)):
-        pred = p >= t
-        tp = np.sum(pos[pred])
-        fp = np.sum(neg[pred])
-        fn = np.sum(pos[~pred])
-        den = 2 * tp + fp + fn
-        score = (2 * tp / (den if den > 0 else 1.0) if metric == "f1"
-                 else 1.0 - (fp + fn) / total)
-        if score > best_score + 1e-12:
-            best_t, best_score = float(t), score
-    return best_t
-
-
-def _neyman_pearson_threshold(p: np.ndarray, y: np.ndarray, alpha: float,
-                              weight: np.ndarray | None = None) -> float:
-    """The lowest threshold (most recall) that calls at most the share ``alpha`` of the
-    negatives (``p >= t``; by weight with ``weight``) positive: just above the score of the
-    first negative from the top that the rate no longer allows, so ties there stay negative.
-    Without negatives 0 (no alarm can be false)."""
-    w = np.ones(p.size) if weight is None else weight
-    order = np.argsort(-p[y == 0], kind="stable")
-    negatives, w_neg = p[y == 0][order], w[y == 0][order]
-    total = float(w_neg.sum())
-    if negatives.size == 0 or total <= 0:
-        return 0.0
-    # negatives the rate allows from the top (equal weights: floor(alpha n))
-    allowed = int(np.searchsorted(np.cumsum(w_neg), alpha * total
-                                  + 1e-9 * total / negatives.size, side="right"))
-    if allowed >= negatives.size:                # every negative may alarm: no bound
-        return 0.0
-    return float(np.nextafter(negatives[allowed], np.inf))
-
-
-def _fit_calibrator(method: str, raw: np.ndarray, y: np.ndarray,
-                    weight: np.ndarray | None = None):
-    """Platt scaling on the log-odds, or isotonic regression, of validation scores (rows
-    weighted by ``weight``)."""
-    if method == "sigmoid":
-        z = np.log(np.clip(raw, 1e-12, 1 - 1e-12) / np.clip(1 - raw, 1e-12, 1))
-        return LogisticRegression(C=1e6).fit(z[:, None], y, sample_weight=weight)
-    return IsotonicRegression(out_of_bounds="clip", y_min=0.0, y_max=1.0).fit(
-        raw, y, sample_weight=weight)
-
-
-def _apply_calibrator(cal, raw: np.ndarray) -> np.ndarray:
-    if isinstance(cal, LogisticRegression):
-        z = np.log(np.clip(raw, 1e-12, 1 - 1e-12) / np.clip(1 - raw, 1e-12, 1))
-        return cal.predict_proba(z[:, None])[:, 1]
-    return cal.predict(raw)

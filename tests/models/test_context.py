@@ -19,7 +19,7 @@ from rotorfault.models.context import (
     context_summary,
     row_balance_weights,
 )
-from rotorfault.models.feature_classifier import _metric_threshold, _neyman_pearson_threshold
+from rotorfault.models.thresholds import _metric_threshold, _neyman_pearson_threshold
 
 
 def _meta(n: int, seed: int = 0) -> pd.DataFrame:

@@ -10,7 +10,7 @@ from sklearn.utils.estimator_checks import parametrize_with_checks
 
 from rotorfault.features.dataset import dataset_features
 from rotorfault.models import FeatureClassifier, multilabel_report
-from rotorfault.models.feature_classifier import _neyman_pearson_threshold
+from rotorfault.models.thresholds import _neyman_pearson_threshold
 from rotorfault.simulate.config import parse_config
 from rotorfault.simulate.dataset import generate_dataset
 from rotorfault.simulate.labels import FAULT_LABELS
@@ -347,7 +347,7 @@ def test_label_powerset_leaves_out_a_rare_label_and_cross_fits_with_the_folds():
     """A label whose rarer class is under POWERSET_MIN_SHARE stays out of the powerset (a
     multiclass fit over nearly empty combinations diverges); with n_folds = k the powerset
     has k ensembles, and its marginal is the summed probability of the combinations."""
-    from rotorfault.models.feature_classifier import POWERSET_MIN_SHARE, _powerset_marginals
+    from rotorfault.models.label_powerset import POWERSET_MIN_SHARE, _powerset_marginals
 
     rng = np.random.default_rng(4)
     X, Y2 = _exclusive_faults(600, rng)
@@ -378,7 +378,7 @@ def test_label_powerset_trees_are_regularised_and_the_labels_keep_theirs():
     table with its twins, the unregularised fit diverged: weighted log-loss 0.53 at
     iteration 20, 12.4 at 100); the per-label trees keep ``l2_regularization`` as given,
     weighted (binned) or not."""
-    from rotorfault.models.feature_classifier import POWERSET_MIN_L2
+    from rotorfault.models.label_powerset import POWERSET_MIN_L2
 
     rng = np.random.default_rng(8)
     X, Y = _exclusive_faults(400, rng)
@@ -455,7 +455,7 @@ def test_a_diverged_label_powerset_is_left_out_with_a_warning(monkeypatch, n_fol
     prediction for prediction.  One that converged is kept and not flagged."""
     from sklearn.exceptions import ConvergenceWarning
 
-    from rotorfault.models.feature_classifier import _own_row_losses
+    from rotorfault.models.label_powerset import _own_row_losses
 
     rng = np.random.default_rng(9)
     X, Y = _exclusive_faults(600, rng)
