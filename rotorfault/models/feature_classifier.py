@@ -27,7 +27,7 @@ from .label_powerset import (
 from .thresholds import _apply_calibrator, _best_threshold, _fit_calibrator
 
 _CALIBRATIONS = ("isotonic", "sigmoid", None)
-_THRESHOLD_METRICS = ("accuracy", "f1")
+_THRESHOLD_METRICS = ("accuracy", "f1", "recall")
 #: OpenMP threads of the tree ensembles, in fit and predict.  Their per-node barriers stall
 #: whenever another process holds a core: one label of the default run's table (2,024 rows,
 #: 83 columns, 200 iterations) took 104.6 s with two threads on a loaded 2-core machine
@@ -51,10 +51,13 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
         Per-label probability calibration fitted on the validation split.
     tune_thresholds : bool, default True
         Choose each label's decision threshold on the validation split (else 0.5).
-    threshold_metric : {"accuracy", "f1"}, default "accuracy"
+    threshold_metric : {"accuracy", "f1", "recall"}, default "accuracy"
         What the tuned threshold maximises per label: its accuracy (the per-label share of
-        the exact-match score) or its F1 (which, for a weakly separable label, calls most
-        records positive: measured on the default data, crack false positives 0.64).
+        the exact-match score), its F1 (which, for a weakly separable label, calls most
+        records positive: measured on the default data, crack false positives 0.64), or its
+        recall within ``max_false_alarm_rate`` (the Neyman-Pearson detector, as a probability
+        of detection is read: each label spends its alarm budget, a well separated one too;
+        needs ``max_false_alarm_rate``).
     max_false_alarm_rate : float or None, default None
         A cap on each label's false-alarm rate: the tuned threshold is raised, where needed,
         until at most this share of the label's negative validation (out-of-fold) rows
@@ -197,6 +200,9 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
         if self.threshold_metric not in _THRESHOLD_METRICS:
             raise ValueError(f"threshold_metric={self.threshold_metric!r}; valid: "
                              f"{', '.join(_THRESHOLD_METRICS)}")
+        if self.threshold_metric == "recall" and self.max_false_alarm_rate is None:
+            raise ValueError("threshold_metric='recall' maximises recall within the alarm "
+                             "budget: it needs max_false_alarm_rate")
         for name in ("tune_thresholds", "allow_nan", "label_powerset", "fold_ensembles"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"{name} must be True or False")

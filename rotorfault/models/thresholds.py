@@ -17,9 +17,12 @@ def _best_threshold(p: np.ndarray, y: np.ndarray, metric: str = "f1",
     """Threshold on ``p`` that maximises ``metric`` (``f1`` or ``accuracy``) on ``(p, y)``;
     ties go to the candidate nearest 0.5 (the calibrated probabilities' natural cut).  With
     ``max_false_alarm_rate`` it is raised, where needed, to the lowest threshold whose
-    false-alarm rate on ``(p, y)`` is within it.  ``weight``: the rows' weights in both
-    (None: equal)."""
+    false-alarm rate on ``(p, y)`` is within it.  ``recall``: that lowest threshold itself
+    (the Neyman-Pearson detector: the most recall the false-alarm rate allows; needs
+    ``max_false_alarm_rate``).  ``weight``: the rows' weights in both (None: equal)."""
     w = np.ones(p.size) if weight is None else np.asarray(weight, dtype=float)
+    if metric == "recall":
+        return _neyman_pearson_threshold(p, y, max_false_alarm_rate, w)
     best = _metric_threshold(p, y, metric, w)
     if max_false_alarm_rate is None:
         return best

@@ -479,3 +479,29 @@ def test_a_diverged_label_powerset_is_left_out_with_a_warning(monkeypatch, n_fol
     assert dropped.powerset_estimators_ == []
     np.testing.assert_array_equal(dropped.predict_proba(X), plain.predict_proba(X))
     np.testing.assert_array_equal(dropped.thresholds_, plain.thresholds_)
+
+
+def test_recall_thresholds_spend_the_alarm_budget_on_every_label():
+    """``threshold_metric='recall'`` is the Neyman-Pearson detector: each label's threshold is
+    the lowest within ``max_false_alarm_rate``.  A weakly separable label, whose accuracy
+    optimum alarms more than the budget, gets the capped threshold it had; a separable one
+    whose accuracy optimum alarms less gets a lower threshold, more recall and false alarms
+    near the budget on held-out records."""
+    rng = np.random.default_rng(12)
+    n = 5000
+    y = np.column_stack([rng.integers(0, 2, n), rng.random(n) < 0.15]).astype(int)
+    X = np.column_stack([0.6 * y[:, 0] + rng.normal(size=n),          # weak
+                         2.0 * y[:, 1] + rng.normal(size=n)])         # rarer, separable
+    Xtr, Xte, Ytr, Yte = X[:3000], X[3000:], y[:3000], y[3000:]
+    kw = dict(max_iter=30, n_folds=3, random_state=0, max_false_alarm_rate=0.1)
+    acc = FeatureClassifier(**kw).fit(Xtr, Ytr)
+    rec = FeatureClassifier(threshold_metric="recall", **kw).fit(Xtr, Ytr)
+    assert rec.thresholds_[0] == acc.thresholds_[0]
+    assert rec.thresholds_[1] < acc.thresholds_[1]
+    pa, pr = acc.predict(Xte), rec.predict(Xte)
+    recall = [np.mean(p[Yte[:, 1] == 1, 1]) for p in (pa, pr)]
+    false_alarms = [np.mean(p[Yte[:, 1] == 0, 1]) for p in (pa, pr)]
+    assert recall[1] > recall[0] + 0.15              # measured 0.48 -> 0.75
+    assert false_alarms[0] < 0.05 < false_alarms[1] < 0.13     # 0.016 -> 0.101
+    with pytest.raises(ValueError, match="needs max_false_alarm_rate"):
+        FeatureClassifier(threshold_metric="recall").fit(Xtr, Ytr)
