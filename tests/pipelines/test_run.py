@@ -369,6 +369,8 @@ def test_builtin_configs_are_valid_and_vary_the_rotor_widely():
     cfg = load_run_config(None)
     assert cfg.name == "default" and cfg.test.seed != cfg.generation.seed
     assert cfg.train_twins                  # README, "Training twins"
+    assert cfg.feature_params["threshold_metric"] == "recall"     # "Spending the budget"
+    assert cfg.feature_params["max_false_alarm_rate"] == 0.05
     assert set(cfg.generation.presets) == {"lab", "seed001"}
     k0 = cfg.generation.randomise["k0"]
     assert k0.high / k0.low >= 50                  # first criticals over about a decade
@@ -391,6 +393,8 @@ def test_builtin_configs_are_valid_and_vary_the_rotor_widely():
     ({"train": {"feature": {"balance_context": "yes"}}}, "train.feature.balance_context"),
     ({"train": {"feature": {"max_false_alarm_rate": 0}}},
      "train.feature: max_false_alarm_rate=0"),
+    ({"train": {"feature": {"threshold_metric": "recall"}}},
+     "train.feature: threshold_metric='recall' .* needs max_false_alarm_rate"),
     ({"train": {"cnn": {"denoise": "median"}}}, "train.cnn.denoise"),
     ({"train": {"cnn": {"denoise": ["universal"]}}}, "train.cnn.denoise"),
     ({"features": {"denoise": {"rule": "sure"}}}, "features.denoise"),
