@@ -352,7 +352,9 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
                                weight=self._label_weight(weights, -1)))
         fitted = self._fit_tasks(X, tasks)
         self.estimators_ = [member for member, _ in fitted[:y.shape[1]]]
-        self._keep_converged_powerset(X, tasks[y.shape[1]:], fitted[y.shape[1]:])
+        self._drop_diverged_powerset(X, tasks[y.shape[1]:], fitted[y.shape[1]:])
+        self.powerset_estimators_ = ([member for member, _ in fitted[y.shape[1]:]]
+                                     if self.powerset_labels_.size else [])
         joint = {int(k): fitted[-1][1][:, j] for j, k in enumerate(self.powerset_labels_)}
         self.calibrators_ = []
         thresholds = np.full(y.shape[1], 0.5)
@@ -366,17 +368,15 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
                                             None if wk is None else wk[idx_val])
         return thresholds
 
-    def _keep_converged_powerset(self, X: np.ndarray, tasks: list[_Task],
-                                 fitted: list[tuple]) -> None:
-        """Keep the powerset's fitted ensembles, unless one of them fits its own rows worse
-        than the combinations' frequencies do (weighted log-loss, by more than 0.1 %; a
-        fit that learned nothing, on a handful of rows, equals them): a diverged boosting
-        (see :data:`~.label_powerset.POWERSET_MIN_L2`), whose marginals would only add
-        noise to each label's score.  Then the powerset is left out with a
-        ``ConvergenceWarning`` and ``powerset_diverged_`` says so; each label's own
-        ensemble decides, as without ``label_powerset``."""
-        self.powerset_diverged_ = False
-        self.powerset_estimators_ = [member for member, _ in fitted]
+    def _drop_diverged_powerset(self, X: np.ndarray, tasks: list[_Task],
+                                fitted: list[tuple]) -> None:
+        """Leave the powerset out (no powerset labels) where one of its fitted ensembles
+        fits its own rows worse than the combinations' frequencies do (weighted log-loss, by
+        more than 0.1 %; a fit that learned nothing, on a handful of rows, equals them): a
+        diverged boosting (see :data:`~.label_powerset.POWERSET_MIN_L2`), whose marginals
+        would only add noise to each label's score.  A ``ConvergenceWarning`` and
+        ``powerset_diverged_`` say so; each label's own ensemble then decides, as without
+        ``label_powerset``."""
         for task, (member, _) in zip(tasks, fitted):
             if isinstance(member, numbers.Integral) or task.rows.size == 0:
                 continue                                # one combination: nothing fitted
@@ -392,7 +392,6 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
                     ConvergenceWarning, stacklevel=4)
                 self.powerset_diverged_ = True
                 self.powerset_labels_ = np.zeros(0, dtype=int)
-                self.powerset_estimators_ = []
                 return
 
     def _fit_tasks(self, X: np.ndarray, tasks: list[_Task]) -> list[tuple]:
@@ -467,9 +466,8 @@ class FeatureClassifier(MultiOutputMixin, ClassifierMixin, BaseEstimator):
                 owner.append(k)
         fitted = self._fit_tasks(X, tasks)
         powerset = [i for i, k in enumerate(owner) if k < 0]
-        self._keep_converged_powerset(X, [tasks[i] for i in powerset],
-                                      [fitted[i] for i in powerset])
-        self.powerset_estimators_ = []          # in fold order, below
+        self._drop_diverged_powerset(X, [tasks[i] for i in powerset],
+                                     [fitted[i] for i in powerset])
         raws = {k: np.empty(X.shape[0]) for k in set(owner) if k >= 0}
         members: dict[int, list] = {k: [] for k in raws}
         joint = {int(k): np.empty(X.shape[0]) for k in self.powerset_labels_}

@@ -62,5 +62,4 @@ def _own_row_losses(member, X: np.ndarray, codes: np.ndarray, weight: np.ndarray
     return float(fit_loss), float(prior_loss)
 
 
-
 __all__ = ["POWERSET_MIN_L2", "POWERSET_MIN_SHARE"]
