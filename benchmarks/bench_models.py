@@ -80,10 +80,12 @@ from models_cnn import cnn_design, train_cnns  # noqa: E402
 from models_context import context_table  # noqa: E402
 from models_data import (  # noqa: E402
     DENOISE,
+    RUN,
     SNRS,
     cached_model,
     data_tables,
     design,
+    drawn_meta,
     features,
     flagged_table,
     good_meta,
@@ -167,18 +169,23 @@ def main(argv=None) -> int:
              f" test {args.test_n} records (seed {args.test_seed}), work dir {work}")
 
     # -- data --
-    train = st.run("generate train set", lambda: make_dataset(work, "train", args.train_n,
-                                                              args.train_seed))
+    twins = RUN.train_twins                       # the run's training set: its twins too
+    train = st.run("generate train set" + (" (with training twins)" if twins else ""),
+                   lambda: make_dataset(work, "train", args.train_n, args.train_seed,
+                                        twins=twins))
     test = st.run("generate test set (with fault twins)", lambda: make_dataset(
         work, "test", args.test_n, args.test_seed, visibility=True))
-    tr_meta, te_meta = good_meta(train), good_meta(test)
+    # tr_all: every good training record, twins included (the models' rows); tr_meta: the
+    # drawn ones (the tables, the context, the subsets: a subset takes its records' twins)
+    tr_all, te_meta = good_meta(train), good_meta(test)
+    tr_meta = drawn_meta(tr_all)
     # how much each test crack actually opened and breathed (severity table), rebuilt from the
     # stored positions
     te_meta = te_meta.join(crack_breathing_statistics(test, test.good))
     # each test record's own content outside its mean and 1X: the harmonic share's base
     te_meta = te_meta.join(residual_energy_columns(test, te_meta["record_id"].to_numpy()))
     data_tables(rep, train, test, tr_meta)
-    context = context_table(rep, tr_meta, te_meta, args.train_seed)
+    context = context_table(rep, tr_all, te_meta, args.train_seed)
     flagged_table(rep, train, test)
 
     # -- features and the feature models: the run's model (both planes at once and their
@@ -188,7 +195,7 @@ def main(argv=None) -> int:
     main = {name: variant(key) for name, key in MAIN_VARIANTS.items()}
 
     def train_rows(name: str):
-        return variant_rows(work, args, train, tr_meta, main[name])   # built once
+        return variant_rows(work, args, train, tr_all, main[name])   # built once
 
     st.run("features: train, raw, SNR drawn 0-40 dB, and clean", lambda: train_rows("feature"))
     st.run(f"features: train, denoised ({DENOISE}), SNR drawn 0-40 dB, and clean",
@@ -207,29 +214,33 @@ def main(argv=None) -> int:
     fkey = variant_key(args, train, main["feature"])
     fm_raw, t_raw, c_raw, _ = st.run(
         "train feature model (raw)", lambda: variant_model(
-            work, args, train, tr_meta, main["feature"], args.train_seed))
+            work, args, train, tr_all, main["feature"], args.train_seed))
     fm_den, t_den, c_den, _ = st.run(
         "train feature model (denoised)", lambda: variant_model(
-            work, args, train, tr_meta, main["feature+denoise"], args.train_seed))
+            work, args, train, tr_all, main["feature+denoise"], args.train_seed))
 
     def fit_subset(ids, name: str):
-        """The main raw model's design fitted on some training records (cached)."""
+        """The main raw model's design fitted on some drawn training records and their twins
+        (cached)."""
         def fit():
-            X, Y, g, _ = train_rows("feature")
-            keep = np.isin(g, ids)          # (the context weights of these records alone)
-            return fit_rows(X[keep].reset_index(drop=True), Y[keep], g[keep],
-                            row_weights(tr_meta, g[keep]), args.train_seed, main["feature"])
+            rows = train_rows("feature")
+            keep = np.isin(rows.groups, ids)    # (the context weights of these rows alone)
+            return fit_rows(rows.X[keep].reset_index(drop=True), rows.Y[keep],
+                            rows.groups[keep], row_weights(tr_all, rows.records[keep]),
+                            args.train_seed, main["feature"], rows.records[keep])
         return cached_model(work, f"main-{main['feature'].key}-{name}-n{args.train_n}",
                             f"{fkey}|{name}", fit)
 
     models = {"feature": fm_raw, "feature+denoise": fm_den}
     cnn_denoise: dict[str, str | None] = {}       # CNN models and the denoising of their inputs
-    train_times = [("feature model (raw)", t_raw, c_raw, int(train.good.size), ""),
-                   ("feature model (denoised)", t_den, c_den, int(train.good.size), "")]
+    n_rec = len(tr_meta)
+    note = (f"and {len(tr_all) - n_rec} training twins" if len(tr_all) > n_rec else "")
+    train_times = [("feature model (raw)", t_raw, c_raw, n_rec, note),
+                   ("feature model (denoised)", t_den, c_den, n_rec, note)]
     layout = None
     if not args.skip_cnn:
         cnns, cnn_denoise, cnn_times, layout = train_cnns(
-            rep, st, work, args, train, test, tr_meta, te_meta, train_snr, fkey, epochs)
+            rep, st, work, args, train, test, tr_all, te_meta, train_snr, fkey, epochs)
         models.update(cnns)
         train_times += cnn_times
 
@@ -263,8 +274,8 @@ def main(argv=None) -> int:
         if args.extra_train_n > 0:
             extra = st.run("generate second train set ('2x records' candidate)",
                            lambda: make_dataset(work, "train", args.extra_train_n,
-                                                args.extra_train_seed))
-        candidates_section(rep, st, work, args, train, tr_meta, te_meta, test_raw, test_den,
+                                                args.extra_train_seed, twins=twins))
+        candidates_section(rep, st, work, args, train, tr_all, te_meta, test_raw, test_den,
                            extra, test)
     goals_table(rep, results, names, rotor_table, context)
     conds = conditions(models)

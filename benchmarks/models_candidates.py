@@ -24,6 +24,7 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import pandas as pd
@@ -34,6 +35,7 @@ from models_data import (
     TRAIN_SNR,
     cached_model,
     design,
+    drawn_meta,
     features,
     good_meta,
 )
@@ -48,6 +50,7 @@ from rotorfault.models.context import row_balance_weights
 from rotorfault.models.visibility import UNBALANCE_KIND_NOTE, VISIBLE_DPRIME, record_kinds
 from rotorfault.simulate.dataset import Dataset
 from rotorfault.simulate.labels import FAULT_LABELS
+from rotorfault.simulate.training_twins import twin_groups
 from rotorfault.simulate.visibility import VISIBILITY_FAULTS, has_visibility
 
 #: Test SNR (dB) of the comparison; a90 of the denoising comparison also at 0 dB.
@@ -160,14 +163,27 @@ def drawn_snrs(ds: Dataset, seed: int, draw: int) -> np.ndarray:
     return rng.uniform(*TRAIN_SNR, ds.good.size)
 
 
+class TrainingRows(NamedTuple):
+    """A variant's training rows: model inputs, labels, validation groups (a record's copies
+    and training twins share its group), context weights (None without ``balance_context``)
+    and the record of each row."""
+
+    X: pd.DataFrame
+    Y: np.ndarray
+    groups: np.ndarray
+    weights: np.ndarray | None
+    records: np.ndarray
+
+
 def training_rows(work: Path, ds: Dataset, meta: pd.DataFrame, seed: int, *, draws: int = 1,
                   denoised: bool = False, id_offset: int = 0,
                   clean: bool = RUN.train_clean_copy, probe: str = ""):
-    """Full design, labels and groups (record ids + ``id_offset``) of a training set: one row
-    per good record, plane and noise draw, and with ``clean`` (the run's default) one more
-    noise-free row per record and plane; ``probe``: two planes at once, one row per record
-    (and draw) instead of one per plane."""
-    Xs, Ys, groups = [], [], []
+    """Full design, labels, validation groups and records (record ids + ``id_offset``) of a
+    training set: one row per good record (its training twins included), plane and noise
+    draw, and with ``clean`` (the run's default) one more noise-free row per record and
+    plane; ``probe``: two planes at once, one row per record (and draw) instead of one per
+    plane.  A twin's group is its record's (:func:`twin_groups`), as in the run."""
+    Xs, Ys, records = [], [], []
     for draw in range(draws + int(clean)):
         snrs = drawn_snrs(ds, seed, draw) if draw < draws else None
         tag = ("clean" if snrs is None else "drawn0-40" + (f"-draw{draw}" if draw else "")) + (
@@ -177,8 +193,10 @@ def training_rows(work: Path, ds: Dataset, meta: pd.DataFrame, seed: int, *, dra
             X, Y = design(meta, feats)
             Xs.append(X)
             Ys.append(Y)
-            groups.append(feats["record_id"].to_numpy() + id_offset)
-    return pd.concat(Xs, ignore_index=True), np.concatenate(Ys), np.concatenate(groups)
+            records.append(feats["record_id"].to_numpy())
+    ids = np.concatenate(records)
+    return (pd.concat(Xs, ignore_index=True), np.concatenate(Ys),
+            twin_groups(ds.metadata, ids) + id_offset, ids + id_offset)
 
 
 def _mean_sd(values) -> str:
@@ -218,38 +236,36 @@ def variant(key: str) -> Variant:
 
 #: Training rows of each variant, built once per benchmark run (the main models and the
 #: candidates share them).
-_ROWS: dict[tuple[str, str, int], tuple[pd.DataFrame, np.ndarray, np.ndarray,
-                                         np.ndarray | None]] = {}
+_ROWS: dict[tuple[str, str, int], TrainingRows] = {}
 
 
 def variant_rows(work: Path, args, train: Dataset, tr_meta: pd.DataFrame, v: Variant,
-                 extra: Dataset | None = None):
-    """Model inputs, labels and groups (record ids) of a variant's training rows (built once
-    per training set and variant)."""
+                 extra: Dataset | None = None) -> TrainingRows:
+    """A variant's training rows (built once per training set and variant; ``tr_meta``: the
+    good records, training twins included)."""
     memo = (train.info["fingerprint"], v.key, args.train_seed)
     if memo in _ROWS:
         return _ROWS[memo]
     metas = [tr_meta]
-    X, Y, g = training_rows(work, train, tr_meta, args.train_seed,
-                            draws=NOISE_DRAWS if v.rows == "noise" else 1,
-                            denoised=v.denoised,
-                            clean=RUN.train_clean_copy and v.rows != "noclean",
-                            probe=v.probe)
+    X, Y, g, r = training_rows(work, train, tr_meta, args.train_seed,
+                               draws=NOISE_DRAWS if v.rows == "noise" else 1,
+                               denoised=v.denoised,
+                               clean=RUN.train_clean_copy and v.rows != "noclean",
+                               probe=v.probe)
+    drawn = drawn_meta(tr_meta)["record_id"].to_numpy()
     if v.rows == "half":
-        ids_all = tr_meta["record_id"].to_numpy()
-        m = np.isin(g, ids_all[: len(ids_all) // 2])   # whole balanced blocks of the generator
-        X, Y, g = X[m].reset_index(drop=True), Y[m], g[m]
+        m = np.isin(g, drawn[: len(drawn) // 2])   # whole balanced blocks, and their twins
+        X, Y, g, r = X[m].reset_index(drop=True), Y[m], g[m], r[m]
     if v.rows == "more":
-        ids_all = tr_meta["record_id"].to_numpy()
+        offset = int(tr_meta["record_id"].max()) + 1
         extra_meta = good_meta(extra)
-        X2, Y2, g2 = training_rows(work, extra, extra_meta, args.extra_train_seed,
-                                   id_offset=int(ids_all.max()) + 1, probe=v.probe)
-        metas.append(extra_meta.assign(record_id=extra_meta["record_id"]
-                                       + int(ids_all.max()) + 1))
-        X, Y, g = pd.concat([X, X2], ignore_index=True), np.vstack([Y, Y2]), \
-            np.concatenate([g, g2])
-    _ROWS[memo] = (candidate_inputs(X, v.columns, pair=bool(v.probe)), Y, g,
-                   row_weights(pd.concat(metas, ignore_index=True), g))
+        X2, Y2, g2, r2 = training_rows(work, extra, extra_meta, args.extra_train_seed,
+                                       id_offset=offset, probe=v.probe)
+        metas.append(extra_meta.assign(record_id=extra_meta["record_id"] + offset))
+        X, Y = pd.concat([X, X2], ignore_index=True), np.vstack([Y, Y2])
+        g, r = np.concatenate([g, g2]), np.concatenate([r, r2])
+    _ROWS[memo] = TrainingRows(candidate_inputs(X, v.columns, pair=bool(v.probe)), Y, g,
+                               row_weights(pd.concat(metas, ignore_index=True), r), r)
     return _ROWS[memo]
 
 
@@ -274,13 +290,16 @@ def variant_key(args, train: Dataset, v: Variant, extra: Dataset | None = None) 
 
 
 def fit_rows(X: pd.DataFrame, Y: np.ndarray, g: np.ndarray, W: np.ndarray | None, seed: int,
-             v: Variant):
+             v: Variant, records: np.ndarray):
     """The run's feature classifier (its parameters, and the variant's) on these rows
-    (weighted by ``W``: :func:`row_weights`)."""
+    (validation groups ``g``, weighted by ``W``: :func:`row_weights`; ``records``: the
+    record of each row, for the card's counts)."""
     model = FeatureClassifier(allow_nan=True, random_state=seed, label_names=list(FAULT_LABELS),
                               **{**RUN.feature_params, **dict(v.params)})
     model.fit(X, Y, groups=g, sample_weight=W)
-    return model, {"n_rows": len(X), "n_records": int(np.unique(g).size)}
+    ids = np.unique(records)
+    return model, {"n_rows": len(X), "n_records": int(np.unique(g).size),
+                   "n_twins": int(ids.size - np.unique(g).size)}
 
 
 def variant_model(work: Path, args, train: Dataset, tr_meta: pd.DataFrame, v: Variant,
@@ -289,7 +308,8 @@ def variant_model(work: Path, args, train: Dataset, tr_meta: pd.DataFrame, v: Va
     cached?, card)``; its training rows (:func:`variant_rows`) are built only if the fit is
     not cached."""
     def fit():
-        return fit_rows(*variant_rows(work, args, train, tr_meta, v, extra), seed, v)
+        rows = variant_rows(work, args, train, tr_meta, v, extra)
+        return fit_rows(rows.X, rows.Y, rows.groups, rows.weights, seed, v, rows.records)
     return cached_model(work, f"candidate-{v.key}-seed{seed}-n{args.train_n}",
                         f"{variant_key(args, train, v, extra)}|{seed}", fit)
 
@@ -380,7 +400,8 @@ def candidates_section(rep: Report, st: Stages, work: Path, args, train: Dataset
         card = fitted[v.key, seeds[0]][2]
         d_ex, d_exv = ex.mean() - base_ex.mean(), exv.mean() - base_exv.mean()
         rows.append({"variant": v.key, "what": v.what,
-                     "train records": card.get("n_records"), "train rows": card.get("n_rows"),
+                     "train records": card.get("n_records"), "train twins": card.get("n_twins"),
+                     "train rows": card.get("n_rows"),
                      "fit s": float(np.mean([fitted[v.key, s][1] for s in seeds])),
                      "exact": _mean_sd(ex), f"exact visible (n={int(vis10.sum())})":
                          _mean_sd(exv),

@@ -11,6 +11,7 @@ from models_report import Report
 
 from rotorfault.models.context import GOAL_CONTEXT_AUC, context_auc, record_balance_weights
 from rotorfault.simulate.labels import FAULT_LABELS
+from rotorfault.simulate.training_twins import twin_groups
 
 #: Inputs of the context-only classifiers (preset and medium one-hot in every one).
 CONTEXT_INPUTS = {"speed ratio, preset, medium": ("speed_ratio",),
@@ -24,27 +25,32 @@ def context_table(rep: Report, tr_meta: pd.DataFrame, te_meta: pd.DataFrame, see
                   ) -> dict[tuple[str, str], dict[str, float]]:
     """Print the context-only AUC of each input set on both sets (and, where the run
     balances the context, on the weighted training set); returns
-    ``(set, inputs) -> label -> AUC``."""
+    ``(set, inputs) -> label -> AUC``.  ``tr_meta``: the good training records, their
+    training twins included, as the run's ``context_auc`` (a record and its twins share a
+    fold)."""
     def labels(meta: pd.DataFrame) -> pd.DataFrame:
         return meta[list(FAULT_LABELS)].astype(int).reset_index(drop=True)
 
     tr, te = tr_meta.reset_index(drop=True), te_meta.reset_index(drop=True)
-    context = {(role, name): context_auc(meta, labels(meta), speed_columns=cols, seed=seed)
+    groups = {"train": twin_groups(tr, tr["record_id"].to_numpy()), "test": None}
+    context = {(role, name): context_auc(meta, labels(meta), speed_columns=cols, seed=seed,
+                                         groups=groups[role])
                for role, meta in (("train", tr), ("test", te))
                for name, cols in CONTEXT_INPUTS.items()}
     if RUN.balance_context:
         name = list(CONTEXT_INPUTS)[-1]
         context[(WEIGHTED, name)] = context_auc(
             tr, labels(tr), speed_columns=CONTEXT_INPUTS[name], seed=seed,
-            sample_weight=record_balance_weights(tr, labels(tr)))
+            sample_weight=record_balance_weights(tr, labels(tr)), groups=groups["train"])
     rep.table(pd.DataFrame([{"set": role, "inputs": name, **{f"AUC {lab}": v[lab]
                                                              for lab in FAULT_LABELS}}
                             for (role, name), v in context.items()]),
               f"context-only classifiers (goal: AUC <= {GOAL_CONTEXT_AUC} for every label)",
               note="cross-validated ROC-AUC (5 folds) of a gradient-boosted tree model per "
                    "label that sees only the record's context: speed ratio (and speed in "
-                   "rpm), preset and medium, on the final labels of the good records. 0.5: "
-                   "the context says nothing about the label; above the goal a model can "
+                   "rpm), preset and medium, on the final labels of the good records (the "
+                   "training set's twins included, each in its record's fold). 0.5: the "
+                   "context says nothing about the label; above the goal a model can "
                    "learn the fault from where the record was drawn instead of from its "
                    "vibration. The weighted row: fitted and scored under the weights the "
                    "run's feature models train with (balance_context), which give every "

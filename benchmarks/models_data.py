@@ -19,6 +19,7 @@ from rotorfault.pipelines.run_config import load_run_config
 from rotorfault.simulate.config import SPEED_BANDS, load_config
 from rotorfault.simulate.dataset import Dataset, generate_dataset, inactive_summary
 from rotorfault.simulate.labels import FAULT_LABELS
+from rotorfault.simulate.training_twins import is_twin
 
 #: Test conditions: SNR in dB, None = clean.
 SNRS = (0.0, 5.0, 10.0, 20.0, 30.0, 40.0, None)
@@ -38,12 +39,14 @@ def atomic_parquet(frame: pd.DataFrame, path: Path) -> None:
     os.replace(tmp, path)
 
 
-def make_dataset(work: Path, role: str, n: int, seed: int, *, visibility: bool = False
-                 ) -> Dataset:
+def make_dataset(work: Path, role: str, n: int, seed: int, *, visibility: bool = False,
+                 twins: bool = False) -> Dataset:
     """The built-in default generation config at ``n`` records and ``seed``; ``visibility``:
     also the one-fault-removed twins (fault d', for test sets; a dataset of its own, in its
-    own directory)."""
-    path = work / "data" / (f"{role}-n{n}-seed{seed}" + ("-twins" if visibility else ""))
+    own directory); ``twins``: also each good record's training twins as records of the set
+    (``[train] twins``, as the run's training set)."""
+    path = work / "data" / (f"{role}-n{n}-seed{seed}" + ("-twins" if visibility else "")
+                            + ("-training-twins" if twins else ""))
     cfg = load_config(None, n_records=n, seed=seed)
     CACHE_LOG.append((path / "metadata.parquet").exists())
     t0 = time.perf_counter()
@@ -59,7 +62,8 @@ def make_dataset(work: Path, role: str, n: int, seed: int, *, visibility: bool =
 
     # the work dir is the benchmark's cache: a dataset an older rotorfault made (or one of
     # another visibility version) is made again, a matching one resumes
-    return generate_dataset(path, cfg, progress=progress, visibility=visibility, overwrite=True)
+    return generate_dataset(path, cfg, progress=progress, visibility=visibility, twins=twins,
+                            overwrite=True)
 
 
 def good_meta(ds: Dataset) -> pd.DataFrame:
@@ -75,11 +79,23 @@ def good_meta(ds: Dataset) -> pd.DataFrame:
     return meta
 
 
-def data_summary(ds: Dataset, role: str) -> dict:
+def drawn_metadata(ds: Dataset) -> pd.DataFrame:
+    """The metadata of a dataset's drawn records (its training twins left out)."""
     m = ds.metadata
+    return m[~is_twin(m, m["record_id"].to_numpy())]
+
+
+def drawn_meta(meta: pd.DataFrame) -> pd.DataFrame:
+    """:func:`good_meta` rows of the drawn records (the training twins left out)."""
+    return meta[~is_twin(meta.reset_index(drop=True), meta["record_id"].to_numpy())]
+
+
+def data_summary(ds: Dataset, role: str) -> dict:
+    m = drawn_metadata(ds)
     good = m[m["good"]]
     row = {"set": role, "seed": int(ds.info["config"]["seed"]), "records": len(m),
-           "good": len(good), "flagged": int((~m["good"]).sum())}
+           "good": len(good), "flagged": int((~m["good"]).sum()),
+           "training twins": int(len(ds.metadata) - len(m))}
     for lab in FAULT_LABELS:
         row[f"{lab} share"] = float(good[lab].mean())
         row[f"{lab} cleared"] = int(m["relabelled"].str.contains(lab).sum())
@@ -90,12 +106,15 @@ def data_summary(ds: Dataset, role: str) -> dict:
 
 def data_tables(rep: Report, train: Dataset, test: Dataset, tr_meta: pd.DataFrame) -> None:
     """The "Data" section: both sets' summaries, the train set's label shares and inactive
-    faults by preset and speed band."""
+    faults by preset and speed band (``tr_meta``: its good drawn records)."""
     rep.heading("Data")
     rep.table(pd.DataFrame([data_summary(train, "train"), data_summary(test, "test")]),
-              note="share: among good records; cleared: labelled fault never became "
-                   "physically active in max_attempts draws, so the generator cleared the "
-                   "label (column `relabelled`).")
+              note="records: the drawn records (shares among the good ones); training "
+                   "twins: each good drawn record once more per present crack, rub and "
+                   "looseness with only that fault removed, which the feature models and the "
+                   "CNN train on beside them as the run's do; cleared: labelled fault never "
+                   "became physically active in max_attempts draws, so the generator cleared "
+                   "the label (column `relabelled`).")
     rows = []
     for (preset, band), g in tr_meta.groupby(["preset", "speed_band"]):
         rows.append({"preset": preset, "speed band": band, "records": len(g),
@@ -107,7 +126,7 @@ def data_tables(rep: Report, train: Dataset, test: Dataset, tr_meta: pd.DataFram
                    "(balanced inside every preset and band) and redraws only inside the band, "
                    "so the shares differ from 0.5 only where a fault could not be made "
                    "active there (next table).")
-    rep.table(inactive_summary(train.metadata),
+    rep.table(inactive_summary(drawn_metadata(train)),
               "train set: share of each fault's target records left inactive, by preset and "
               "speed band drawn for", note=(
                   "targets: good records drawn with the fault; inactive: share of them whose "
