@@ -8,22 +8,24 @@ columns, the built-in default config's classifier parameters, each training reco
 drawn SNR and once noise-free; their d' sums over both planes.  They are candidates (k) and
 (kg) of the candidates section fitted with the training seed (one fit, shared).
 
-Data: two datasets from the built-in default generation config (both presets, dry and
-immersed, every fault combination, rotor parameters randomised), one to train on and one with
-another seed to test on.  Training records carry measurement noise at an SNR drawn per record
-from 0-40 dB; the test set is scored at 0, 5, 10, 20, 30, 40 dB and clean.  On top of that:
-a held-out rotor parameter range (train on one half of a randomised factor's range, test on
-the other half, against a control trained on as many records from the whole range), accuracy
-by fault severity (recall per severity bin, including how much each crack really breathed and
-how hard the stator pushed), by preset, medium and speed band, a context-only classifier per
-label (speed, preset and medium alone must not predict a fault), the separability of each fault
-inside sub-groups (the crack next to each combination of the other faults), the exact match
-with one label left out, a learning curve and the calibration of the probabilities, so that a
-fault that is physically hard to see in some records shows as evidence rather than being
-hidden by narrower generated ranges.  The test set carries each fault's one-fault-removed
-twin, so every model is also scored against the ideal observer's d' (PoD, a90, exact match on
-visible records), and a section compares feature-model candidates (input columns, training
-records, noise augmentation, denoising) over several model seeds.
+Data: two datasets of the built-in default run's scenarios (its ``[generate]`` and ``[test]``
+tables: both presets, dry and immersed, every fault combination, rotor and support factors
+randomised as the run draws them, 12.8 kHz; the training set with its training twins, as the
+run's), one to train on and one with another seed to test on. Training records carry
+measurement noise at an SNR drawn per record from 0-40 dB; the test set is scored at 0, 5, 10,
+20, 30, 40 dB and clean. On top of that: a held-out rotor parameter range (train on one half of
+a randomised factor's range, test on the other half, against a control trained on as many
+records from the whole range), accuracy by fault severity (recall per severity bin, including
+how much each crack really breathed and how hard the stator pushed), by preset, medium and
+speed band, a context-only classifier per label (speed, preset and medium alone must not
+predict a fault), the separability of each fault inside sub-groups (the crack next to each
+combination of the other faults), the exact match with one label left out, a learning curve and
+the calibration of the probabilities, so that a fault that is physically hard to see in some
+records shows as evidence rather than being hidden by narrower generated ranges. The test set
+carries each fault's one-fault-removed twin, so every model is also scored against the ideal
+observer's d' (PoD, a90, exact match on visible records), and a section compares feature-model
+candidates (input columns, training records, noise augmentation, denoising) over several model
+seeds.
 
     python benchmarks/bench_models.py                       # full run (5120 / 1280 records)
     python benchmarks/bench_models.py --quick --skip-cnn    # smoke run

@@ -5,6 +5,7 @@ or its key changed)."""
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import time
 from pathlib import Path
@@ -16,7 +17,7 @@ from models_report import CACHE_LOG, Report
 from rotorfault.features.dataset import PRESET_PLANE_PAIR, dataset_features, probe_pair
 from rotorfault.models import ModelFileError, load, read_card, save
 from rotorfault.pipelines.run_config import load_run_config
-from rotorfault.simulate.config import SPEED_BANDS, load_config
+from rotorfault.simulate.config import SPEED_BANDS
 from rotorfault.simulate.dataset import Dataset, generate_dataset, inactive_summary
 from rotorfault.simulate.labels import FAULT_LABELS
 from rotorfault.simulate.training_twins import is_twin
@@ -41,13 +42,18 @@ def atomic_parquet(frame: pd.DataFrame, path: Path) -> None:
 
 def make_dataset(work: Path, role: str, n: int, seed: int, *, visibility: bool = False,
                  twins: bool = False) -> Dataset:
-    """The built-in default generation config at ``n`` records and ``seed``; ``visibility``:
-    also the one-fault-removed twins (fault d', for test sets; a dataset of its own, in its
-    own directory); ``twins``: also each good record's training twins as records of the set
-    (``[train] twins``, as the run's training set)."""
+    """The built-in default run's generation config (its ``[generate]`` for the training
+    sets, its ``[test]`` for the test set: the scenarios ``rotorfault run`` draws) at ``n``
+    records and ``seed``; ``visibility``: also the one-fault-removed twins (fault d', for
+    test sets; a dataset of its own, in its own directory); ``twins``: also each good
+    record's training twins as records of the set (``[train] twins``, as the run's training
+    set).  Until stop 39 the benchmark drew from the simulation stage's built-in generation
+    config instead (10 kHz records, rotor factors k0 0.8-1.25, m2 0.85-1.2, c2 0.7-1.5, the
+    supports fixed), narrower than the run's."""
+    base = RUN.test if role == "test" else RUN.generation
     path = work / "data" / (f"{role}-n{n}-seed{seed}" + ("-twins" if visibility else "")
-                            + ("-training-twins" if twins else ""))
-    cfg = load_config(None, n_records=n, seed=seed)
+                            + ("-training-twins" if twins else "") + "-run")
+    cfg = dataclasses.replace(base, n_records=n, seed=seed)
     CACHE_LOG.append((path / "metadata.parquet").exists())
     t0 = time.perf_counter()
     last = [0.0]

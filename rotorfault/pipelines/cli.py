@@ -270,7 +270,7 @@ def cmd_score(args: argparse.Namespace) -> int:
                           progress=(lambda d, n: bar.update(d)) if bar else None,
                           rpm=args.rpm, fs=args.fs, units=args.units, fluid=args.fluid,
                           columns=columns, max_windows=args.max_windows,
-                          evidence=args.evidence, probe=args.probe)
+                          evidence=args.evidence, probe=args.probe, read=args.read)
     failed = [r for r in results if not r.ok]
     for r in failed:
         print(f"rotorfault score: {r.error}", file=sys.stderr)
@@ -287,6 +287,11 @@ def cmd_score(args: argparse.Namespace) -> int:
             print(f"note: only the first {args.max_windows} window(s) of {', '.join(cut[:5])}"
                   + (f" and {len(cut) - 5} more" if len(cut) > 5 else "")
                   + " were read and scored (--max-windows)")
+        apart = [f"{Path(r.file).name} ({r.read_note.split(': ', 1)[-1]})" for r in good
+                 if r.read_note]
+        if apart:
+            print("note: read window by window, not whole: " + "; ".join(apart[:3])
+                  + (f" and {len(apart) - 3} more" if len(apart) > 3 else ""))
         moved = [f"{Path(r.file).name} ({r.fs_hz:.6g} -> {r.features_fs_hz:.6g} Hz)"
                  for r in good if r.features_fs_hz != r.fs_hz]
         if moved:
@@ -474,6 +479,10 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--out", help="write results to this .csv or .json file")
     c.add_argument("--max-windows", type=int, default=8,
                    help="score at most this many record-length windows per file (default 8)")
+    c.add_argument("--read", choices=("whole", "windows"), default="whole",
+                   help="a steady file longer than one record: 'whole' joins its windows into "
+                   "one record when they are one steady motion, so every line is fitted over "
+                   "all of them (default); 'windows' scores each window and averages")
     c.add_argument("--evidence", type=int, default=3,
                    help="features of evidence shown per fault found (default 3; 0: none)")
     c.add_argument("--workers", type=int, default=1, help="local worker processes")

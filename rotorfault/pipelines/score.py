@@ -1,11 +1,13 @@
 """Scoring measured vibration files with a trained model (the API behind ``rotorfault score``).
 
 Each file is read in windows as long as the model's training records
-(:func:`~rotorfault.pipelines.vibration_csv.read_windows`), each window is resampled to the
-model's sample rate when the file's differs by more than 1 % (the wavelet-packet bands are in
-Hz), featurised at its own speed (given, from the keyphasor, or estimated), the fault
-probabilities are averaged over the windows, and the decision is the average against the
-model's per-label threshold.  A bad file gives a :class:`ScoreResult` with ``error`` set; it
+(:func:`~rotorfault.pipelines.vibration_csv.read_windows`).  When the windows are one steady
+motion they are joined into one record (:mod:`~rotorfault.pipelines.score_whole`: every line
+fitted over all of them); else each window is featurised at its own speed (given, from the
+keyphasor, or estimated) and the fault probabilities are averaged over the windows.  The
+signals are resampled to the model's sample rate when the file's differs by more than 1 % (the
+wavelet-packet bands are in Hz), and the decision is the probability against the model's
+per-label threshold.  A bad file gives a :class:`ScoreResult` with ``error`` set; it
 never stops the batch.
 
 A file whose speed (``speed_rpm`` column or keyphasor) changes by more than 10 % over it is a
@@ -41,6 +43,7 @@ from ..models.explain import feature_evidence
 from ..models.feature_classifier import FeatureClassifier
 from ..models.persistence import ModelFileError, load, read_card
 from ..simulate.labels import PRESET_PROBES
+from .score_whole import COHERENT_ORDER, READ_MODES, coherent_windows
 from .vibration_csv import UNITS, VibrationFileError, probe_planes, read_windows
 
 #: Windows scored per file at most (a longer recording is cut there).
@@ -90,6 +93,13 @@ class ScoreResult:
     #: scored in windows by a steady model; ``mode_note`` says so in one line).
     mode: str = "steady"
     mode_note: str = ""
+    #: How a steady file was featurised: ``whole`` (as one record: its windows joined, every
+    #: line fitted over all of them, :mod:`~rotorfault.pipelines.score_whole`, or a file of
+    #: one window) or ``windows`` (each window on its own, the probabilities averaged);
+    #: ``read_note`` says why a file asked to be read whole was read in windows.  ``""`` for a
+    #: transient read by a transient model.
+    read: str = ""
+    read_note: str = ""
     #: The first critical speed measured in a transient (rev/min; NaN otherwise).
     critical_rpm: float = math.nan
     #: The model directory that scored the file (of a run directory: its ``model`` or, for a
@@ -147,7 +157,7 @@ class ScoreResult:
                                           else self.speed_alternative_rpm),
                 "low_confidence_speed": self.low_confidence_speed,
                 "speed_note": self.speed_note(), "probe": self.probe, "mode": self.mode,
-                "mode_note": self.mode_note,
+                "mode_note": self.mode_note, "read": self.read, "read_note": self.read_note,
                 "critical_rpm": None if math.isnan(self.critical_rpm) else self.critical_rpm,
                 "model": self.model, "planes": self.planes}
 
@@ -259,7 +269,8 @@ def _check_options(rpm, fs, units, fluid, max_windows) -> None:
 def score_file(model: ScoringModel, path: str | Path, *, rpm: float | None = None,
                fs: float | None = None, units: str = "m", fluid: int = 0,
                columns: dict[str, str] | None = None, max_windows: int = MAX_WINDOWS,
-               evidence: int = 3, probe: str | None = None) -> ScoreResult:
+               evidence: int = 3, probe: str | None = None, read: str = "whole"
+               ) -> ScoreResult:
     """Fault probabilities, decisions, speed and evidence for one vibration file.
 
     Parameters
@@ -280,7 +291,13 @@ def score_file(model: ScoringModel, path: str | Path, *, rpm: float | None = Non
     columns : dict, optional
         Column mapping (:func:`~rotorfault.pipelines.vibration_csv.parse_column_map`).
     max_windows : int
-        Windows scored at most.
+        Windows scored at most (each as long as the model's training records).
+    read : {"whole", "windows"}
+        ``"whole"``: when the windows of a steady file are one steady motion
+        (:func:`~rotorfault.pipelines.score_whole.coherent_windows`), join them into one
+        record and fit every line over all of them (the noise on the lines falls as the
+        square root of the windows); else, or with ``"windows"``, featurise each window and
+        average the probabilities.  ``ScoreResult.read`` says which was done.
     evidence : int
         Features of evidence kept per label (0: none).
     probe : str, optional
@@ -294,13 +311,16 @@ def score_file(model: ScoringModel, path: str | Path, *, rpm: float | None = Non
         With ``error`` set (and nothing else) when the file cannot be scored.
     """
     _check_options(rpm, fs, units, fluid, max_windows)
+    if read not in READ_MODES:
+        raise ValueError(f"read={read!r} must be one of {', '.join(READ_MODES)}")
     model = model.for_file(path, columns)     # (a two-plane run's models know the same probes)
     probe = model.resolve_probe(probe)
     res = ScoreResult(file=str(path), labels=model.labels, probe=probe, model=model.path,
                       planes=model.planes)
     try:
         _score_into(res, model, Path(path), rpm=rpm, fs=fs, units=units, fluid=fluid,
-                    columns=columns, max_windows=max_windows, evidence=evidence, probe=probe)
+                    columns=columns, max_windows=max_windows, evidence=evidence, probe=probe,
+                    read=read)
     except (VibrationFileError, ValueError) as exc:
         msg = str(exc)
         return _failed(res, msg if msg.startswith(str(path)) else f"{path}: {msg}")
@@ -379,8 +399,58 @@ def model_rate_signals(signals: np.ndarray, fs: float, model_fs: float | None
     return resample_poly(sig, up, down, axis=-1), float(fs) * up / down
 
 
+def _check_window(w, sp: float, sm: ScoringModel) -> None:
+    """Refuse (ValueError, one line) a window too short or too coarsely sampled for ``sp``."""
+    revs = sp * w.x.size / w.fs
+    if revs < sm.min_revolutions:
+        raise ValueError(f"too short: {w.x.size} samples hold {revs:.1f} revolutions at "
+                         f"{sp * 60:.0f} rpm; the model needs at least "
+                         f"{sm.min_revolutions:g}")
+    if 20.0 * sp >= w.fs:
+        raise ValueError(f"sample rate {w.fs:g} Hz is too low for {sp * 60:.0f} rpm: the "
+                         f"10X line needs more than {20 * sp:g} Hz")
+
+
+def _whole_record(res: ScoreResult, planes: list[np.ndarray], keyphasors: list, speeds: list,
+                  fs: float, rpm):
+    """The windows joined into one record, ``(signals, speed Hz, confidence, runner-up Hz)``
+    (the last two NaN unless the speed was estimated over the joined record), when they are
+    one steady motion: the joined record's speed (given, from its keyphasor, or estimated
+    over all of it) is each window's to within half a frequency bin of a window's 10X, and
+    the windows' 1X keeps its phase at that speed (:func:`~.score_whole.coherent_windows`);
+    else None, with
+    ``res.read_note`` saying why (nothing to say for a file of one window)."""
+    if len(planes) < 2:
+        return None
+    joined = np.concatenate(planes, axis=1)
+    sp = conf = alt = math.nan
+    if rpm is not None:
+        sp = rpm / 60.0
+    elif all(k is not None for k in keyphasors):
+        try:
+            sp = speed_from_keyphasor(np.concatenate(keyphasors), fs)
+        except ValueError:                       # dead or flat: estimated, as a window's
+            pass
+    if math.isnan(sp):
+        est = estimate_speeds(joined[None, :2], fs)
+        sp, conf, alt = (float(est.speed_hz[0]), float(est.confidence[0]),
+                         float(est.alternative_hz[0]))
+    median = float(np.median(speeds))
+    window_s = planes[0].shape[1] / fs
+    if not (math.isfinite(sp) and sp > 0
+            and COHERENT_ORDER * abs(sp - median) * window_s <= 0.5):
+        res.read_note = (f"windows read one by one: the whole file's speed ({sp * 60:.1f} rpm) "
+                         f"is not its windows' ({median * 60:.1f} rpm)")
+        return None
+    coherent, why = coherent_windows(joined, fs, sp, planes[0].shape[1])
+    if not coherent:
+        res.read_note = f"windows read one by one: {why}"
+        return None
+    return joined, sp, conf, alt
+
+
 def _score_into(res: ScoreResult, sm: ScoringModel, path: Path, *, rpm, fs, units, fluid,
-                columns, max_windows, evidence, probe=None) -> None:
+                columns, max_windows, evidence, probe=None, read: str = "whole") -> None:
     from .score_transient import (
         MODE_STEADY_WINDOWS,
         file_speed_profile,
@@ -414,7 +484,19 @@ def _score_into(res: ScoreResult, sm: ScoringModel, path: Path, *, rpm, fs, unit
                          "resamples to its own rate): check the time unit"
                          + (", or record at a higher rate" if low else ""))
     window = max(8, int(round(sm.record_s * fs_probe)))
-    rows, speeds, sources, confidences = [], [], [], []
+
+    def featurise(planes: np.ndarray, sp: float) -> pd.DataFrame:
+        xy, fs_feat = model_rate_signals(planes, res.fs_hz, sm.fs_hz)
+        if 20.0 * sp >= fs_feat:
+            raise ValueError(f"{sp * 60:.0f} rpm is too fast for this model's sample rate "
+                             f"({fs_feat:g} Hz): its 10X line needs more than {20 * sp:g} Hz")
+        res.features_fs_hz = fs_feat
+        return (two_plane_features(xy, fs_feat, sp, denoise=sm.denoise) if sm.planes == 2
+                else extract_features(xy, fs_feat, speed=sp, denoise=sm.denoise))
+
+    # read whole: the windows are kept (at most max_windows) to be joined; else each is
+    # featurised as it is read, so a long recording never sits in memory whole
+    kept, keyphasors, rows, speeds, sources, confidences = [], [], [], [], [], []
     for k, w in enumerate(read_windows(path, columns=columns, fs=fs, units=units,
                                        window=window, max_windows=max_windows + 1,
                                        skip_roles=skip, planes=sm.planes)):
@@ -422,29 +504,29 @@ def _score_into(res: ScoreResult, sm: ScoringModel, path: Path, *, rpm, fs, unit
             res.truncated = True
             break
         sp, src, conf, alt = _window_speed(w, rpm)
-        revs = sp * w.x.size / w.fs
-        if revs < sm.min_revolutions:
-            raise ValueError(f"too short: {w.x.size} samples hold {revs:.1f} revolutions at "
-                             f"{sp * 60:.0f} rpm; the model needs at least "
-                             f"{sm.min_revolutions:g}")
-        if 20.0 * sp >= w.fs:
-            raise ValueError(f"sample rate {w.fs:g} Hz is too low for {sp * 60:.0f} rpm: the "
-                             f"10X line needs more than {20 * sp:g} Hz")
-        planes = [w.x, w.y] + ([w.x2, w.y2] if sm.planes == 2 else [])
-        xy, fs_feat = model_rate_signals(np.stack(planes), w.fs, sm.fs_hz)
-        if 20.0 * sp >= fs_feat:
-            raise ValueError(f"{sp * 60:.0f} rpm is too fast for this model's sample rate "
-                             f"({fs_feat:g} Hz): its 10X line needs more than {20 * sp:g} Hz")
-        feats = (two_plane_features(xy, fs_feat, sp, denoise=sm.denoise) if sm.planes == 2
-                 else extract_features(xy, fs_feat, speed=sp, denoise=sm.denoise))
-        rows.append(feats)
+        _check_window(w, sp, sm)
+        res.fs_hz = w.fs
+        planes = np.stack([w.x, w.y] + ([w.x2, w.y2] if sm.planes == 2 else []))
+        if read == "whole":
+            kept.append(planes)
+            keyphasors.append(w.keyphasor)
+        else:
+            rows.append(featurise(planes, sp))
         speeds.append(sp)
         sources.append(src)
         if not math.isnan(conf):
             confidences.append((conf, alt))
-        res.fs_hz = w.fs
-        res.features_fs_hz = fs_feat
         res.duration_s += w.x.size / w.fs
+        res.n_windows += 1
+    if kept:
+        whole = _whole_record(res, kept, keyphasors, speeds, res.fs_hz, rpm)
+        if whole is None:            # window by window after all (or a file of one window)
+            rows = [featurise(planes, sp) for planes, sp in zip(kept, speeds)]
+        else:
+            joined, sp, conf, alt = whole
+            rows, speeds, sources = [featurise(joined, sp)], [sp], sources[:1]
+            confidences = [] if math.isnan(conf) else [(conf, alt)]
+    res.read = "whole" if len(rows) == 1 else "windows"    # one record featurised, or many
     X = pd.concat(rows, ignore_index=True).assign(fluid=float(fluid))
     context = ["fluid"]
     read_as = probe if sm.planes == 1 else None   # a two-plane row reads the pair: none of them
@@ -455,7 +537,6 @@ def _score_into(res: ScoreResult, sm: ScoringModel, path: Path, *, rpm, fs, unit
     X = X[list(clf.feature_names_in_)]
     p = clf.predict_proba(X)
     mean = p.mean(axis=0)
-    res.n_windows = len(rows)
     res.speed_rpm = float(np.median(speeds) * 60.0)
     res.speed_source = "; ".join(dict.fromkeys(sources))
     if confidences:
@@ -476,7 +557,8 @@ def _score_into(res: ScoreResult, sm: ScoringModel, path: Path, *, rpm, fs, unit
 def results_frame(results: Iterable[ScoreResult], labels: Sequence[str] | None = None
                   ) -> pd.DataFrame:
     """Results as a table: ``file``, ``speed_rpm``, one 0/1 column per label, ``p_<label>``,
-    ``mode`` (``steady``, ``transient`` or ``steady-windows``, see :class:`ScoreResult`), then
+    ``mode`` (``steady``, ``transient`` or ``steady-windows``, see :class:`ScoreResult`),
+    ``read`` (``whole`` or ``windows``; empty for a transient read whole), then
     ``speed_source``, ``n_windows``, ``evidence``, ``error``, ``speed_confidence`` (of an
     estimated speed, empty otherwise) and ``speed_note`` (a low-confidence estimate; empty
     otherwise); the columns are the same when every file failed."""
@@ -493,9 +575,9 @@ def results_frame(results: Iterable[ScoreResult], labels: Sequence[str] | None =
                     "evidence": r.evidence_text(), "error": r.error or "",
                     "speed_confidence": (round(r.speed_confidence, 3) if r.ok
                                          else np.nan),
-                    "speed_note": r.speed_note(), "mode": r.mode})
+                    "speed_note": r.speed_note(), "mode": r.mode, "read": r.read})
         rows.append(row)
-    columns = (["file", "speed_rpm", *labels, *(f"p_{lab}" for lab in labels), "mode",
+    columns = (["file", "speed_rpm", *labels, *(f"p_{lab}" for lab in labels), "mode", "read",
                 "speed_source", "n_windows", "evidence", "error", "speed_confidence",
                 "speed_note"])
     frame = pd.DataFrame(rows, columns=columns)
@@ -513,5 +595,5 @@ def __getattr__(name: str):  # noqa: ANN202  (the re-exported functions of score
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
-__all__ = ["MAX_WINDOWS", "ScoreResult", "ScoringModel", "load_scoring_model", "results_frame",
-           "score_file"]
+__all__ = ["MAX_WINDOWS", "READ_MODES", "ScoreResult", "ScoringModel", "load_scoring_model",
+           "results_frame", "score_file"]

@@ -15,6 +15,7 @@ from pathlib import Path
 from ..models.persistence import ModelFileError
 from .score import (
     MAX_WINDOWS,
+    READ_MODES,
     ScoreResult,
     ScoringModel,
     _check_options,
@@ -108,7 +109,7 @@ def score_files(model_path: str | Path, paths: Sequence[str | Path], *,
         ``progress(done, total)`` after each file.
     **options
         Passed to :func:`score_file` (``rpm``, ``fs``, ``units``, ``fluid``, ``columns``,
-        ``max_windows``, ``evidence``).
+        ``max_windows``, ``evidence``, ``probe``, ``read``).
 
     Returns
     -------
@@ -119,6 +120,8 @@ def score_files(model_path: str | Path, paths: Sequence[str | Path], *,
         raise ValueError(f"workers={workers!r} must be a positive integer")
     _check_options(options.get("rpm"), options.get("fs"), options.get("units", "m"),
                    options.get("fluid", 0), options.get("max_windows", MAX_WINDOWS))
+    if options.get("read", "whole") not in READ_MODES:
+        raise ValueError(f"read={options['read']!r} must be one of {', '.join(READ_MODES)}")
     steady, transient = resolve_model_paths(Path(model_path).resolve())
     loaded = {}
     for mpath in (steady, transient):
