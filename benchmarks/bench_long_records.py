@@ -149,8 +149,8 @@ def main(argv=None) -> int:
             C = (p >= clf.thresholds_).astype(int)
             row = {"SNR dB": snr, "read": name,
                    "exact": np.mean(np.all(C == Y, axis=1)),
-                   f"exact, visible in 1 window (n={int(visible.sum())})":
-                       np.mean(np.all(C[visible] == Y[visible], axis=1))}
+                   "visible in 1 window": int(visible.sum()),
+                   "exact on them": np.mean(np.all(C[visible] == Y[visible], axis=1))}
             for j, lab in enumerate(ds.fault_labels):
                 row[f"acc {lab}"] = np.mean(C[:, j] == Y[:, j])
                 row[f"FA {lab}"] = np.mean(C[Y[:, j] == 0, j])

@@ -6,9 +6,10 @@ probabilities averaged: the noise on every line stays that of one window.  When 
 are one steady motion, joining them and fitting every line over all of them lowers the noise
 on the lines by the square root of the number of windows, as a longer record of the same
 rotor would (a crack's 2X or a rub's high harmonics rise out of it).  Measured on the default
-run's model and its test scenarios recorded for 8 s (``benchmarks/bench_long_records.py``):
-exact match at 0 / 10 / 20 dB 0.389 / 0.472 / 0.532 with the windows' probabilities averaged,
-0.429 / 0.540 / 0.556 read whole (one window alone: 0.353 / 0.464 / 0.536).
+run's model and its test scenarios recorded for 8 s (``benchmarks/bench_long_records.py``,
+251 records): exact match at 0 / 10 / 20 dB 0.418 / 0.514 / 0.582 with the windows'
+probabilities averaged, 0.466 / 0.546 / 0.594 read whole (the first window alone: 0.390 /
+0.522 / 0.574); crack accuracy 0.610 / 0.757 / 0.825 -> 0.689 / 0.789 / 0.837.
 
 The windows are joined only when the file is steady enough for it: the 1X phasor of each
 window, referred to the file's start at the joined record's speed, keeps its phase to within
