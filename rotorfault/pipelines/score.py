@@ -418,8 +418,7 @@ def _whole_record(res: ScoreResult, planes: list[np.ndarray], keyphasors: list, 
     one steady motion: the joined record's speed (given, from its keyphasor, or estimated
     over all of it) is each window's to within half a frequency bin of a window's 10X, and
     the windows' 1X keeps its phase at that speed (:func:`~.score_whole.coherent_windows`);
-    else None, with
-    ``res.read_note`` saying why (nothing to say for a file of one window)."""
+    else None, with ``res.read_note`` saying why (nothing to say for a file of one window)."""
     if len(planes) < 2:
         return None
     joined = np.concatenate(planes, axis=1)
@@ -437,7 +436,7 @@ def _whole_record(res: ScoreResult, planes: list[np.ndarray], keyphasors: list, 
                          float(est.alternative_hz[0]))
     median = float(np.median(speeds))
     window_s = planes[0].shape[1] / fs
-    if not (math.isfinite(sp) and sp > 0
+    if not (math.isfinite(sp) and sp > 0     # the 10X within half a bin of every window's
             and COHERENT_ORDER * abs(sp - median) * window_s <= 0.5):
         res.read_note = (f"windows read one by one: the whole file's speed ({sp * 60:.1f} rpm) "
                          f"is not its windows' ({median * 60:.1f} rpm)")
