@@ -13,7 +13,7 @@ and the exact match over the records visible in one second (every present crack,
 looseness at d' >= 10 over 1 s).
 
 The three ways are computed here on arrays with the functions ``score_file`` calls
-(``two_plane_features``, ``coherent_windows``); a check at the start writes a few records as
+(``two_plane_features``, ``one_steady_motion``); a check at the start writes a few records as
 CSV and asserts that ``score_file`` gives the same probabilities, so the figures are those of
 the command.
 
@@ -40,7 +40,7 @@ from rotorfault.models.visibility import VISIBLE_DPRIME
 from rotorfault.pipelines.csv_io import probe_xy, write_record_csv
 from rotorfault.pipelines.run_config import load_run_config
 from rotorfault.pipelines.score import load_scoring_model, score_file
-from rotorfault.pipelines.score_whole import COHERENT_ORDER, coherent_windows
+from rotorfault.pipelines.score_whole import one_steady_motion
 from rotorfault.simulate.dataset import generate_dataset
 from rotorfault.simulate.visibility import VISIBILITY_FAULTS, fault_dprime
 
@@ -104,9 +104,8 @@ def main(argv=None) -> int:
                                                  ds.fs, wsp[:, k]), fluid)
                         for k in range(args.seconds)])
         whole = proba(two_plane_features(sig[:, :, : args.seconds * n_win], ds.fs, sp), fluid)
-        same = COHERENT_ORDER * np.abs(sp - np.median(wsp, axis=1)) * window_s <= 0.5
-        joined = same & np.array([coherent_windows(s[:, : args.seconds * n_win], ds.fs, f,
-                                                   n_win)[0] for s, f in zip(sig, sp)])
+        joined = np.array([one_steady_motion(s[:, : args.seconds * n_win], ds.fs, f, w,
+                                             n_win)[0] for s, f, w in zip(sig, sp, wsp)])
         whole = np.where(joined[:, None], whole, per.mean(axis=0))   # as score_file falls back
         return per[0], per.mean(axis=0), whole, joined
 

@@ -85,19 +85,14 @@ def good_meta(ds: Dataset) -> pd.DataFrame:
     return meta
 
 
-def drawn_metadata(ds: Dataset) -> pd.DataFrame:
-    """The metadata of a dataset's drawn records (its training twins left out)."""
-    m = ds.metadata
-    return m[~is_twin(m, m["record_id"].to_numpy())]
-
-
 def drawn_meta(meta: pd.DataFrame) -> pd.DataFrame:
-    """:func:`good_meta` rows of the drawn records (the training twins left out)."""
+    """The rows of the drawn records of a metadata table (``Dataset.metadata`` or
+    :func:`good_meta`'s), the training twins left out."""
     return meta[~is_twin(meta.reset_index(drop=True), meta["record_id"].to_numpy())]
 
 
 def data_summary(ds: Dataset, role: str) -> dict:
-    m = drawn_metadata(ds)
+    m = drawn_meta(ds.metadata)
     good = m[m["good"]]
     row = {"set": role, "seed": int(ds.info["config"]["seed"]), "records": len(m),
            "good": len(good), "flagged": int((~m["good"]).sum()),
@@ -132,7 +127,7 @@ def data_tables(rep: Report, train: Dataset, test: Dataset, tr_meta: pd.DataFram
                    "(balanced inside every preset and band) and redraws only inside the band, "
                    "so the shares differ from 0.5 only where a fault could not be made "
                    "active there (next table).")
-    rep.table(inactive_summary(drawn_metadata(train)),
+    rep.table(inactive_summary(drawn_meta(train.metadata)),
               "train set: share of each fault's target records left inactive, by preset and "
               "speed band drawn for", note=(
                   "targets: good records drawn with the fault; inactive: share of them whose "

@@ -43,7 +43,7 @@ from ..models.explain import feature_evidence
 from ..models.feature_classifier import FeatureClassifier
 from ..models.persistence import ModelFileError, load, read_card
 from ..simulate.labels import PRESET_PROBES
-from .score_whole import COHERENT_ORDER, READ_MODES, coherent_windows
+from .score_whole import READ_MODES, one_steady_motion
 from .vibration_csv import UNITS, VibrationFileError, probe_planes, read_windows
 
 #: Windows scored per file at most (a longer recording is cut there).
@@ -415,10 +415,9 @@ def _whole_record(res: ScoreResult, planes: list[np.ndarray], keyphasors: list, 
                   fs: float, rpm):
     """The windows joined into one record, ``(signals, speed Hz, confidence, runner-up Hz)``
     (the last two NaN unless the speed was estimated over the joined record), when they are
-    one steady motion: the joined record's speed (given, from its keyphasor, or estimated
-    over all of it) is each window's to within half a frequency bin of a window's 10X, and
-    the windows' 1X keeps its phase at that speed (:func:`~.score_whole.coherent_windows`);
-    else None, with ``res.read_note`` saying why (nothing to say for a file of one window)."""
+    one steady motion at the joined record's speed (given, from its keyphasor, or estimated
+    over all of it: :func:`~.score_whole.one_steady_motion`); else None, with
+    ``res.read_note`` saying why (nothing to say for a file of one window)."""
     if len(planes) < 2:
         return None
     joined = np.concatenate(planes, axis=1)
@@ -434,15 +433,8 @@ def _whole_record(res: ScoreResult, planes: list[np.ndarray], keyphasors: list, 
         est = estimate_speeds(joined[None, :2], fs)
         sp, conf, alt = (float(est.speed_hz[0]), float(est.confidence[0]),
                          float(est.alternative_hz[0]))
-    median = float(np.median(speeds))
-    window_s = planes[0].shape[1] / fs
-    if not (math.isfinite(sp) and sp > 0     # the 10X within half a bin of every window's
-            and COHERENT_ORDER * abs(sp - median) * window_s <= 0.5):
-        res.read_note = (f"windows read one by one: the whole file's speed ({sp * 60:.1f} rpm) "
-                         f"is not its windows' ({median * 60:.1f} rpm)")
-        return None
-    coherent, why = coherent_windows(joined, fs, sp, planes[0].shape[1])
-    if not coherent:
+    steady, why = one_steady_motion(joined, fs, sp, speeds, planes[0].shape[1])
+    if not steady:
         res.read_note = f"windows read one by one: {why}"
         return None
     return joined, sp, conf, alt

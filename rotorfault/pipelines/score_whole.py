@@ -135,5 +135,31 @@ def coherent_windows(signals, fs: float, speed_hz: float, window: int) -> tuple[
     return True, ""
 
 
+def one_steady_motion(signals, fs: float, speed_hz: float, window_speeds_hz,
+                      window: int) -> tuple[bool, str]:
+    """Whether consecutive windows may be joined into one record read at ``speed_hz`` (the
+    whole file's speed), and if not, why in one line: that speed must be each window's to
+    within half a frequency bin of a window's 10X (the median of ``window_speeds_hz``, each
+    window's own speed), and the windows' 1X must keep its phase at it
+    (:func:`coherent_windows`).
+
+    Examples
+    --------
+    >>> fs, f = 1000.0, 12.0
+    >>> x = np.cos(2 * np.pi * f * np.arange(4000) / fs)[None]
+    >>> one_steady_motion(x, fs, f, [f] * 4, 1000)
+    (True, '')
+    >>> one_steady_motion(x, fs, f, [12.2] * 4, 1000)[1]
+    "the whole file's speed (720.0 rpm) is not its windows' (732.0 rpm)"
+    """
+    median = float(np.median(np.asarray(window_speeds_hz, dtype=float)))
+    window_s = window / fs
+    if not (math.isfinite(speed_hz) and speed_hz > 0
+            and COHERENT_ORDER * abs(speed_hz - median) * window_s <= 0.5):
+        return False, (f"the whole file's speed ({speed_hz * 60:.1f} rpm) is not its windows' "
+                       f"({median * 60:.1f} rpm)")
+    return coherent_windows(signals, fs, speed_hz, window)
+
+
 __all__ = ["COHERENT_ORDER", "COHERENT_PHASE_RAD", "READ_MODES", "coherent_windows",
-           "window_phases"]
+           "one_steady_motion", "window_phases"]
